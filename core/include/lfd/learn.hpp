@@ -1,0 +1,77 @@
+#pragma once
+// Policy learning and reproduction (thesis §5.4.3 - §5.4.5):
+//   learn_skill: DTW aligns every demonstration to the first (one warping path for all task spaces,
+//   Euclidean distance on the task-space vectors normalised per dimension), ridge regression per
+//   demonstration and task space on the normalised Gaussian basis, then mu_w, Sigma_w per task space,
+//   then the precision (eq. 4.1, 4.2, corrections with eq. 4.3).
+//   plan_reproduction: condition each task space's ProMP on the current state at t = 0 (eq. 5.3 with a
+//   small observation noise) and generate y*(t), yd*(t), ydd*(t) and the precision for the controller.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lfd/controller.hpp"
+#include "lfd/demonstration.hpp"
+#include "lfd/dtw.hpp"
+#include "lfd/skill.hpp"
+
+namespace lfd {
+
+struct LearnOptions {
+  BasisOptions basis;
+  DtwOptions dtw{0.0, 250};
+  bool align = true;           // false skips DTW (demonstrations are then only resampled)
+  PrecisionConfig precision;
+};
+
+/// Learn a skill from demonstrations (all of the pool's task spaces). Importance labels and
+/// corrections of `previous` (same pool) carry over. Throws lfd::Error on empty input or a
+/// demonstration recorded with another task-space pool.
+[[nodiscard]] Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& demos,
+                                const LearnOptions& opt, const Skill* previous = nullptr);
+
+/// An empty (unlearned) skill with the pool and options, all importance labels none.
+[[nodiscard]] Skill empty_skill(const TaskSpacePool& pool, const LearnOptions& opt);
+
+/// Aligned demonstrations (n_points x total_dim each), the first unchanged.
+[[nodiscard]] std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool,
+                                                                const std::vector<Demonstration>& demos,
+                                                                const DtwOptions& opt);
+
+/// Recompute skill.precision from the ProMPs, the importance labels and the corrections.
+void update_precision(Skill& skill);
+
+/// Per-time standard deviation of each task space (n_points x pool.size()).
+[[nodiscard]] Eigen::MatrixXd task_std(const Skill& skill);
+
+/// Label the task spaces a selection addresses; returns their names. Recomputes the precision.
+std::vector<std::string> set_importance(Skill& skill, const Selection& sel, Importance imp);
+
+/// Judge a correction (§4.3.1), store it and recompute the precision. Returns the verdicts.
+std::vector<Violation> add_correction(Skill& skill, Correction c);
+
+/// Mean trajectory and +-2 sigma band of one task space for plotting (n_points x dim each).
+struct TrajectoryBand {
+  Eigen::VectorXd times;
+  Eigen::MatrixXd mean, std;
+};
+[[nodiscard]] TrajectoryBand trajectory_band(const Skill& skill, int task_space);
+
+struct ReproductionPlan {
+  double duration = 0;
+  Eigen::VectorXd times;            // (n)
+  Eigen::MatrixXd y, yd, ydd;       // (n x total_dim)
+  Eigen::MatrixXd precision;        // (n x pool.size()), zero for unavailable task spaces
+  std::vector<char> active;         // per task space
+};
+
+/// \param y0 current pool values (total_dim); \param available per task space (objects seen);
+/// \param obs_std observation noise std of the conditioning, as a fraction of each kind's prior_std.
+[[nodiscard]] ReproductionPlan plan_reproduction(const Skill& skill, const Eigen::VectorXd& y0,
+                                                 const std::vector<char>& available, double obs_std = 1e-3);
+
+/// Targets at time t (clamped to [0, duration]; after the end the final state with zero velocity).
+void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out);
+
+}  // namespace lfd

@@ -1,0 +1,64 @@
+#pragma once
+// Precision of each task space over time (thesis §4.2, §5.4.4): the variance-based rule of eq. 4.1,
+// the spoken importance bias p_min of eq. 4.2, and the scoping of spoken selections to task spaces
+// (Tables 5.1, 5.2).
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lfd/task_space.hpp"
+
+namespace lfd {
+
+/// Parameters of one task-map kind.
+struct KindParams {
+  double p_max = 100.0;     // maximum precision (bounded by what the controller tolerates)
+  double sigma_max = 0.02;  // std at and above which the automatic precision is 0 (task-space units)
+  double prior_std = 1e-4;  // prior std of the ProMP weights (lets conditioning work with N = 1)
+  double violation = 0.01;  // distance above which a correction counts a task space as violated (§4.3.1)
+};
+
+struct PrecisionConfig {
+  std::array<KindParams, kNumTaskKinds> kinds{};
+  double smoothing_sigma = 2.5;  // s, the Gaussian of eq. 4.3
+  [[nodiscard]] const KindParams& of(TaskKind k) const { return kinds[static_cast<int>(k)]; }
+  KindParams& of(TaskKind k) { return kinds[static_cast<int>(k)]; }
+};
+
+enum class Importance { none = 0, important = 1, very_important = 2, unimportant = 3 };
+[[nodiscard]] const char* importance_name(Importance i);
+[[nodiscard]] std::optional<Importance> importance_from_name(const std::string& s);
+
+/// The bias p_min of eq. 4.2: important = p_max / 2, very important = 3/4 p_max, otherwise 0.
+[[nodiscard]] double importance_bias(Importance i, double p_max);
+
+/// Eq. 4.1 (Importance::none), eq. 4.2 (important, very important); 0 for unimportant (discarded).
+/// \param sigma the standard deviation of the task space at one time step (>= 0).
+[[nodiscard]] double precision_value(double sigma, double p_max, double sigma_max, Importance imp);
+
+/// Precision trajectory from the per-time standard deviation.
+[[nodiscard]] Eigen::VectorXd precision_trajectory(const Eigen::VectorXd& sigma, const KindParams& kp, Importance imp);
+
+/// A spoken selection: a subject (hand or object name) and an optional kind scope (Table 5.1).
+struct Selection {
+  std::string subject;             // "right_hand", "left_hand" or an object of the pool
+  std::optional<TaskKind> kind;    // scope: position, orientation, relative_position, alignment, gripper
+};
+
+/// Indices of the pool's task spaces that a selection addresses. A hand subject matches its own task
+/// spaces; an object subject matches every task space that refers to it. With a scope, only that kind
+/// matches; for an object, "position" also means relative_position and "orientation" alignment (the
+/// object's position and orientation maps). Throws lfd::Error when nothing matches, listing subjects.
+[[nodiscard]] std::vector<int> select(const TaskSpacePool& pool, const Selection& sel);
+
+/// sigma_max calibration of §6.1: for each kind, the largest standard deviation over time and dimension
+/// of task-space trajectories of random arm and hand motions, divided by `divisor` (5 in the thesis).
+/// \param trajectories each T x pool.total_dim(), aligned in time.
+[[nodiscard]] std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool,
+                                                                    const std::vector<Eigen::MatrixXd>& trajectories,
+                                                                    double divisor = 5.0);
+
+}  // namespace lfd

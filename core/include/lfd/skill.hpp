@@ -1,0 +1,51 @@
+#pragma once
+// A learned skill: one ProMP per task space, the precision of each task space over time, the spoken
+// importance labels and the corrections, and the ids of the demonstrations it was learned from.
+// Serialised as versioned JSON (format documented in the README, "Skill format").
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "lfd/correction.hpp"
+#include "lfd/precision.hpp"
+#include "lfd/promp.hpp"
+#include "lfd/task_space.hpp"
+
+namespace lfd {
+
+struct Skill {
+  static constexpr int kFormatVersion = 1;
+  std::string robot = "pr2";
+  TaskSpacePool pool;
+  BasisOptions basis;
+  PrecisionConfig precision_config;
+  int n_points = 1000;                     // time steps of the precision trajectories
+  double duration = 0;                     // s, mean duration of the demonstrations
+  std::vector<ProMP> promps;               // per task space (empty before the first demonstration)
+  std::vector<Importance> importance;      // per task space
+  Eigen::MatrixXd precision;               // n_points x pool.size()
+  std::vector<Correction> corrections;
+  std::vector<std::string> demonstrations; // ids, in the order learned (the first is the DTW reference)
+
+  [[nodiscard]] bool learned() const { return !promps.empty(); }
+  /// Times of the precision rows: n_points values from 0 to duration.
+  [[nodiscard]] Eigen::VectorXd times() const;
+};
+
+[[nodiscard]] nlohmann::json skill_to_json(const Skill& s);
+/// Throws lfd::Error naming the problem: wrong format_version, a missing field, wrong sizes.
+[[nodiscard]] Skill skill_from_json(const nlohmann::json& j);
+/// Parse text; malformed JSON is an lfd::Error with the parser's position.
+[[nodiscard]] Skill skill_from_text(const std::string& text);
+[[nodiscard]] Skill load_skill_file(const std::string& path);
+/// Write to path atomically (temporary file in the same directory, then rename).
+void save_skill_file(const Skill& s, const std::string& path);
+/// Atomic replace of a file's whole content (shared by the skill and demonstration writers).
+void write_file_atomic(const std::string& path, const std::string& content);
+
+nlohmann::json precision_config_to_json(const PrecisionConfig& c);
+[[nodiscard]] PrecisionConfig precision_config_from_json(const nlohmann::json& j);
+
+}  // namespace lfd

@@ -1,0 +1,81 @@
+#include "lfd/config.hpp"
+
+#include <fstream>
+
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+using nlohmann::json;
+
+std::vector<std::string> Config::object_names() const {
+  std::vector<std::string> v;
+  for (const auto& [k, _] : objects) v.push_back(k);
+  return v;
+}
+
+namespace {
+double num(const json& j, const char* key, double def, const std::string& where) {
+  if (!j.contains(key)) return def;
+  if (!j[key].is_number()) throw Error("config: " + where + "." + key + " must be a number");
+  return j[key].get<double>();
+}
+}  // namespace
+
+Config config_from_json(const json& j) {
+  if (!j.is_object()) throw Error("config: the document must be a JSON object");
+  Config c;
+  if (j.contains("objects")) {
+    const json& o = j["objects"];
+    if (!o.is_object()) throw Error("config: 'objects' must map internal names to lists of spoken names");
+    for (auto it = o.begin(); it != o.end(); ++it) {
+      if (!it.value().is_array()) throw Error("config: objects." + it.key() + " must be a list of spoken names");
+      for (const auto& s : it.value()) {
+        if (!s.is_string()) throw Error("config: objects." + it.key() + " must be a list of strings");
+        c.objects[it.key()].push_back(s.get<std::string>());
+      }
+    }
+  }
+  c.n_points = static_cast<int>(num(j, "n_points", 1000, "config"));
+  if (c.n_points < 2) throw Error("config: n_points must be >= 2");
+  if (j.contains("basis")) {
+    const json& b = j["basis"];
+    c.learn.basis.num_basis = static_cast<int>(num(b, "num_basis", c.learn.basis.num_basis, "basis"));
+    c.learn.basis.width = num(b, "width", c.learn.basis.width, "basis");
+    c.learn.basis.ridge = num(b, "ridge", c.learn.basis.ridge, "basis");
+    if (c.learn.basis.num_basis < 1) throw Error("config: basis.num_basis must be >= 1");
+  }
+  if (j.contains("dtw")) {
+    c.learn.dtw.band = num(j["dtw"], "band", c.learn.dtw.band, "dtw");
+    c.learn.dtw.max_points = static_cast<int>(num(j["dtw"], "max_points", c.learn.dtw.max_points, "dtw"));
+  }
+  if (!j.contains("precision")) throw Error("config: missing 'precision' (p_max, sigma_max per task-map kind)");
+  c.learn.precision = precision_config_from_json(j["precision"]);
+  if (j.contains("controller")) {
+    const json& k = j["controller"];
+    auto& cc = c.controller;
+    cc.kp = num(k, "kp", cc.kp, "controller");
+    cc.kd = num(k, "kd", cc.kd, "controller");
+    cc.regulariser = num(k, "regulariser", cc.regulariser, "controller");
+    cc.joint_damping = num(k, "joint_damping", cc.joint_damping, "controller");
+    cc.dt = num(k, "dt", cc.dt, "controller");
+    cc.limit_margin = num(k, "limit_margin", cc.limit_margin, "controller");
+    cc.brake_accel = num(k, "brake_accel", cc.brake_accel, "controller");
+    if (!(cc.dt > 0) || !(cc.regulariser > 0)) throw Error("config: controller.dt and controller.regulariser must be positive");
+  }
+  return c;
+}
+
+Config load_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot read config file '" + path + "'");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw Error("config '" + path + "': malformed JSON: " + e.what());
+  }
+  return config_from_json(j);
+}
+
+}  // namespace lfd

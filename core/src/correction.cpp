@@ -1,0 +1,69 @@
+#include "lfd/correction.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+const char* violation_name(Violation v) {
+  static constexpr const char* names[] = {"none", "corrected", "demonstration", "both"};
+  return names[static_cast<int>(v)];
+}
+
+int violation_sign(Violation v) {
+  switch (v) {
+    case Violation::demonstration: return +1;
+    case Violation::corrected:
+    case Violation::both: return -1;
+    default: return 0;
+  }
+}
+
+std::vector<Violation> judge(const TaskSpacePool& pool, const PrecisionConfig& cfg, const Correction& c) {
+  const int D = pool.total_dim();
+  if (c.desired.size() != D || c.stopped.size() != D)
+    throw Error("correction: desired and stopped states must have the pool's dimension", std::to_string(D) + " values");
+  for (const auto& e : c.examples)
+    if (e.y.size() != D) throw Error("correction: an example has the wrong dimension", std::to_string(D) + " values");
+  std::vector<Violation> out;
+  for (const TaskSpace& ts : pool.spaces()) {
+    const Eigen::VectorXd des = c.desired.segment(ts.offset, ts.dim);
+    double d_pos = 0;  // worst positive example
+    double d_neg = task_distance(ts, c.stopped.segment(ts.offset, ts.dim), des);  // closest negative
+    bool any_pos = false;
+    for (const auto& e : c.examples) {
+      const double d = task_distance(ts, e.y.segment(ts.offset, ts.dim), des);
+      if (e.positive) {
+        d_pos = std::max(d_pos, d);
+        any_pos = true;
+      } else {
+        d_neg = std::min(d_neg, d);
+      }
+    }
+    const double v = cfg.of(ts.kind).violation;
+    const bool pos_bad = any_pos && d_pos >= v;
+    const bool neg_bad = d_neg >= v;
+    Violation verdict;
+    // Without positive examples d_pos counts as 0: all (no) good examples are closer than the bad ones.
+    if (!pos_bad && !neg_bad) verdict = Violation::none;
+    else if (pos_bad && !neg_bad) verdict = Violation::corrected;
+    else if (!pos_bad && neg_bad) verdict = Violation::demonstration;
+    else verdict = Violation::both;
+    out.push_back(verdict);
+  }
+  return out;
+}
+
+void smooth_bias(Eigen::VectorXd& p, const Eigen::VectorXd& times, double t_cor, double bias, double sigma, double p_max) {
+  if (p.size() != times.size()) throw Error("smooth_bias: precision and times differ in length");
+  if (!(sigma > 0)) throw Error("smooth_bias: sigma must be positive", "sigma > 0 s");
+  for (int t = 0; t < p.size(); ++t) {
+    const double dt = t_cor - times[t];
+    p[t] = std::clamp(p[t] + bias * std::exp(-dt * dt / (2 * sigma * sigma)), 0.0, p_max);
+  }
+}
+
+}  // namespace lfd

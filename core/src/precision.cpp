@@ -1,0 +1,94 @@
+#include "lfd/precision.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+namespace {
+constexpr const char* kImportanceNames[] = {"none", "important", "very_important", "unimportant"};
+}
+
+const char* importance_name(Importance i) { return kImportanceNames[static_cast<int>(i)]; }
+std::optional<Importance> importance_from_name(const std::string& s) {
+  for (int i = 0; i < 4; ++i)
+    if (s == kImportanceNames[i]) return static_cast<Importance>(i);
+  return std::nullopt;
+}
+
+double importance_bias(Importance i, double p_max) {
+  switch (i) {
+    case Importance::important: return 0.5 * p_max;
+    case Importance::very_important: return 0.75 * p_max;
+    default: return 0.0;
+  }
+}
+
+double precision_value(double sigma, double p_max, double sigma_max, Importance imp) {
+  if (imp == Importance::unimportant) return 0.0;
+  const double p_min = importance_bias(imp, p_max);
+  if (sigma >= 0 && sigma < sigma_max) return std::min(p_max, p_max - p_max / sigma_max * sigma + p_min);
+  return p_min;
+}
+
+Eigen::VectorXd precision_trajectory(const Eigen::VectorXd& sigma, const KindParams& kp, Importance imp) {
+  Eigen::VectorXd p(sigma.size());
+  for (int t = 0; t < sigma.size(); ++t) p[t] = precision_value(sigma[t], kp.p_max, kp.sigma_max, imp);
+  return p;
+}
+
+std::vector<int> select(const TaskSpacePool& pool, const Selection& sel) {
+  const bool is_hand = sel.subject == "right_hand" || sel.subject == "left_hand";
+  std::vector<int> out;
+  for (int i = 0; i < pool.size(); ++i) {
+    const TaskSpace& ts = pool.spaces()[i];
+    const bool subject = is_hand ? hand_name(ts.hand) == sel.subject : ts.object == sel.subject;
+    if (!subject) continue;
+    if (sel.kind) {
+      TaskKind k = *sel.kind;
+      if (!is_hand && k == TaskKind::position) k = TaskKind::relative_position;
+      if (!is_hand && k == TaskKind::orientation) k = TaskKind::alignment;
+      if (ts.kind != k) continue;
+    }
+    out.push_back(i);
+  }
+  if (out.empty()) {
+    std::string subjects = "right_hand, left_hand";
+    for (const auto& o : pool.objects()) subjects += ", " + o;
+    throw Error("no task space matches '" + sel.subject + (sel.kind ? std::string(" ") + kind_name(*sel.kind) : "") + "'",
+                "a subject of " + subjects + " with an optional scope position, orientation, relative_position, alignment, gripper");
+  }
+  return out;
+}
+
+std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool, const std::vector<Eigen::MatrixXd>& trajs,
+                                                      double divisor) {
+  if (trajs.size() < 2) throw Error("calibration needs at least two trajectories", "two or more random motions");
+  const Eigen::Index T = trajs[0].rows();
+  for (const auto& t : trajs)
+    if (t.rows() != T || t.cols() != pool.total_dim())
+      throw Error("calibration trajectories must all be T x pool.total_dim()", "equal-length aligned trajectories");
+  std::array<double, kNumTaskKinds> out{};
+  const double n = static_cast<double>(trajs.size());
+  for (const TaskSpace& ts : pool.spaces()) {
+    for (int d = 0; d < ts.dim; ++d) {
+      for (Eigen::Index t = 0; t < T; ++t) {
+        double s = 0, s2 = 0;
+        for (const auto& tr : trajs) {
+          const double v = tr(t, ts.offset + d);
+          s += v;
+          s2 += v * v;
+        }
+        const double var = std::max(0.0, (s2 - s * s / n) / (n - 1));
+        auto& o = out[static_cast<int>(ts.kind)];
+        o = std::max(o, std::sqrt(var));
+      }
+    }
+  }
+  for (auto& o : out) o /= divisor;
+  return out;
+}
+
+}  // namespace lfd

@@ -1,0 +1,250 @@
+#include "lfd/robot_model.hpp"
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <kdl/chaindynparam.hpp>
+#include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
+#include <urdf_parser/urdf_parser.h>
+
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+const char* hand_name(Hand h) { return h == Hand::right ? "right_hand" : "left_hand"; }
+char hand_prefix(Hand h) { return h == Hand::right ? 'r' : 'l'; }
+
+namespace {
+
+KDL::Frame to_kdl(const urdf::Pose& p) {
+  return {KDL::Rotation::Quaternion(p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w),
+          KDL::Vector(p.position.x, p.position.y, p.position.z)};
+}
+
+KDL::Joint to_kdl(const urdf::Joint& j) {
+  const KDL::Frame f = to_kdl(j.parent_to_joint_origin_transform);
+  const KDL::Vector axis(j.axis.x, j.axis.y, j.axis.z);
+  switch (j.type) {
+    case urdf::Joint::REVOLUTE:
+    case urdf::Joint::CONTINUOUS:
+      return KDL::Joint(j.name, f.p, f.M * axis, KDL::Joint::RotAxis);
+    case urdf::Joint::PRISMATIC:
+      return KDL::Joint(j.name, f.p, f.M * axis, KDL::Joint::TransAxis);
+    default:
+      return KDL::Joint(j.name, KDL::Joint::None);
+  }
+}
+
+// URDF gives the inertia about the CoM in the inertial frame; KDL wants it in the link frame about
+// the CoM (the same convention as ROS's kdl_parser).
+KDL::RigidBodyInertia to_kdl(const urdf::Inertial& i) {
+  const KDL::Frame origin = to_kdl(i.origin);
+  const KDL::RotationalInertia rot(i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz);
+  const KDL::RigidBodyInertia rotated = origin.M * KDL::RigidBodyInertia(0, KDL::Vector::Zero(), rot);
+  return KDL::RigidBodyInertia(i.mass, origin.p, rotated.getRotationalInertia());
+}
+
+void add_children(const urdf::LinkConstSharedPtr& link, const std::string& parent, KDL::Tree& tree) {
+  for (const auto& child : link->child_links) {
+    const auto& j = *child->parent_joint;
+    const KDL::RigidBodyInertia inertia =
+        child->inertial ? to_kdl(*child->inertial) : KDL::RigidBodyInertia::Zero();
+    KDL::Segment seg(child->name, to_kdl(j), to_kdl(j.parent_to_joint_origin_transform), inertia);
+    tree.addSegment(seg, parent);
+    add_children(child, child->name, tree);
+  }
+}
+
+double subtree_mass(const urdf::LinkConstSharedPtr& link) {
+  double m = link->inertial ? link->inertial->mass : 0.0;
+  for (const auto& c : link->child_links) m += subtree_mass(c);
+  return m;
+}
+
+std::vector<std::string> movable_joints(const KDL::Chain& c) {
+  std::vector<std::string> names;
+  for (const auto& s : c.segments)
+    if (s.getJoint().getType() != KDL::Joint::None) names.push_back(s.getJoint().getName());
+  return names;
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+}  // namespace
+
+RobotModel RobotModel::from_urdf_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot read URDF file '" + path + "'", "a readable URDF file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return from_urdf_string(ss.str());
+}
+
+RobotModel RobotModel::from_urdf_string(const std::string& xml) {
+  const std::string accepted =
+      "a PR2 URDF with torso_lift_link, torso_lift_joint, {r,l}_gripper_tool_frame, {r,l}_gripper_joint "
+      "and the seven arm joints {r,l}_shoulder_pan_joint ... {r,l}_wrist_roll_joint";
+  urdf::ModelInterfaceSharedPtr u = urdf::parseURDF(xml);
+  if (!u) throw Error("URDF could not be parsed (malformed XML or an invalid robot description)", accepted);
+  if (!u->getRoot()) throw Error("URDF has no root link", accepted);
+
+  RobotModel m;
+  m.name_ = u->getName();
+  m.urdf_ = u;
+  KDL::Tree tree(u->getRoot()->name);
+  add_children(u->getRoot(), u->getRoot()->name, tree);
+  m.tree_ = tree;
+  m.base_frame_ = u->getLink("base_footprint") ? "base_footprint" : u->getRoot()->name;
+
+  if (!u->getLink("torso_lift_link")) throw Error("URDF lacks the link 'torso_lift_link'", accepted);
+  if (!tree.getChain(m.base_frame_, "torso_lift_link", m.torso_chain_))
+    throw Error("URDF has no chain from '" + m.base_frame_ + "' to 'torso_lift_link'", accepted);
+  const auto torso_joints = movable_joints(m.torso_chain_);
+  if (torso_joints != std::vector<std::string>{"torso_lift_joint"})
+    throw Error("the chain " + m.base_frame_ + " -> torso_lift_link must move only torso_lift_joint, has [" +
+                    join(torso_joints) + "]",
+                accepted);
+
+  for (Hand h : {Hand::right, Hand::left}) {
+    const std::string p(1, hand_prefix(h));
+    const std::string tool = p + "_gripper_tool_frame";
+    if (!u->getLink(tool)) throw Error("URDF lacks the link '" + tool + "'", accepted);
+    KDL::Chain& chain = m.arm_chain_[static_cast<int>(h)];
+    if (!tree.getChain("torso_lift_link", tool, chain))
+      throw Error("URDF has no chain from torso_lift_link to '" + tool + "'", accepted);
+    std::vector<std::string> expected;
+    for (const char* s : kArmJointSuffixes) expected.push_back(p + "_" + s);
+    for (const auto& j : expected)
+      if (!u->getJoint(j)) throw Error("URDF lacks the joint '" + j + "'", accepted);
+    const auto got = movable_joints(chain);
+    if (got != expected)
+      throw Error("the chain torso_lift_link -> " + tool + " must move exactly [" + join(expected) + "], has [" +
+                      join(got) + "]",
+                  accepted);
+  }
+  for (Hand h : {Hand::right, Hand::left})
+    for (const char* s : kArmJointSuffixes) m.joint_names_.push_back(std::string(1, hand_prefix(h)) + "_" + s);
+  for (Hand h : {Hand::right, Hand::left}) {
+    const std::string g = std::string(1, hand_prefix(h)) + "_gripper_joint";
+    auto j = u->getJoint(g);
+    if (!j) throw Error("URDF lacks the gripper gap joint '" + g + "'", accepted);
+    if (j->type != urdf::Joint::PRISMATIC) throw Error("'" + g + "' must be prismatic (the gap in metres)", accepted);
+    m.joint_names_.push_back(g);
+    if (auto child = u->getLink(j->child_link_name)) m.gripper_mass_[static_cast<int>(h)] = std::max(0.05, subtree_mass(child));
+  }
+  for (const auto& n : m.joint_names_) {
+    auto j = u->getJoint(n);
+    JointLimits l;
+    l.continuous = j->type == urdf::Joint::CONTINUOUS;
+    if (j->limits) {
+      if (!l.continuous) {
+        l.lower = j->limits->lower;
+        l.upper = j->limits->upper;
+      }
+      l.velocity = j->limits->velocity;
+      l.effort = j->limits->effort;
+    }
+    if (l.velocity <= 0 || l.effort <= 0)
+      throw Error("joint '" + n + "' needs positive velocity and effort limits", accepted);
+    if (!l.continuous && !(l.lower < l.upper))
+      throw Error("joint '" + n + "' has lower limit >= upper limit", accepted);
+    if (j->dynamics) l.damping = j->dynamics->damping;
+    m.limits_.push_back(l);
+  }
+  return m;
+}
+
+int RobotModel::joint_index(const std::string& name) const {
+  for (size_t i = 0; i < joint_names_.size(); ++i)
+    if (joint_names_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+struct ModelData::Arm {
+  Arm(const KDL::Chain& c, const KDL::Vector& g)
+      : fk(c), jac_solver(c), dyn(c, g), rne(c, g), q(c.getNrOfJoints()), qd(c.getNrOfJoints()),
+        qdd(c.getNrOfJoints()), tau(c.getNrOfJoints()), jac(c.getNrOfJoints()), mass(c.getNrOfJoints()),
+        f_ext(c.getNrOfSegments(), KDL::Wrench::Zero()) {}
+  KDL::ChainFkSolverPos_recursive fk;
+  KDL::ChainJntToJacSolver jac_solver;
+  KDL::ChainDynParam dyn;
+  KDL::ChainIdSolver_RNE rne;
+  KDL::JntArray q, qd, qdd, tau;
+  KDL::Jacobian jac;
+  KDL::JntSpaceInertiaMatrix mass;
+  KDL::Wrenches f_ext;
+};
+
+ModelData::ModelData(const RobotModel& model) : model_(model) {
+  set_torso(0.0);
+  // The torso only translates, so gravity in the torso frame equals gravity in the base frame.
+  const Eigen::Vector3d g = base_to_torso_.linear().transpose() * model.gravity();
+  for (Hand h : {Hand::right, Hand::left})
+    arm_[static_cast<int>(h)] = std::make_unique<Arm>(model.arm_chain(h), KDL::Vector(g.x(), g.y(), g.z()));
+}
+
+ModelData::~ModelData() = default;
+
+void ModelData::set_torso(double z) {
+  torso_ = z;
+  KDL::ChainFkSolverPos_recursive fk(model_.torso_chain());
+  KDL::JntArray q(1);
+  q(0) = z;
+  KDL::Frame f;
+  fk.JntToCart(q, f);
+  Eigen::Matrix3d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = f.M(r, c);
+  base_to_torso_.linear() = R;
+  base_to_torso_.translation() = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+}
+
+void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eigen::VectorXd& q,
+                     HandKinematics& out, bool with_jacobian) {
+  (void)model;
+  auto& arm = *data.arm_[static_cast<int>(h)];
+  const int off = RobotModel::arm_offset(h);
+  for (int i = 0; i < RobotModel::kArmDof; ++i) arm.q(i) = q[off + i];
+  KDL::Frame f;
+  arm.fk.JntToCart(arm.q, f);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) T.linear()(r, c) = f.M(r, c);
+  T.translation() = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
+  out.pose = data.base_to_torso_ * T;
+  if (!with_jacobian) return;
+  arm.jac_solver.JntToJac(arm.q, arm.jac);
+  const Eigen::Matrix3d& R = data.base_to_torso_.linear();
+  out.jacobian.topRows<3>() = R * arm.jac.data.topRows<3>();
+  out.jacobian.bottomRows<3>() = R * arm.jac.data.bottomRows<3>();
+}
+
+void dynamics(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
+              Eigen::MatrixXd& M, Eigen::VectorXd& h) {
+  M.setZero(RobotModel::kNq, RobotModel::kNq);
+  h.setZero(RobotModel::kNq);
+  for (Hand hand : {Hand::right, Hand::left}) {
+    auto& arm = *data.arm_[static_cast<int>(hand)];
+    const int off = RobotModel::arm_offset(hand);
+    for (int i = 0; i < RobotModel::kArmDof; ++i) {
+      arm.q(i) = q[off + i];
+      arm.qd(i) = qd[off + i];
+      arm.qdd(i) = 0;
+    }
+    arm.dyn.JntToMass(arm.q, arm.mass);
+    arm.rne.CartToJnt(arm.q, arm.qd, arm.qdd, arm.f_ext, arm.tau);
+    M.block<7, 7>(off, off) = arm.mass.data;
+    h.segment<7>(off) = arm.tau.data;
+    const int g = RobotModel::gripper_index(hand);
+    M(g, g) = model.gripper_mass(hand);
+  }
+}
+
+}  // namespace lfd

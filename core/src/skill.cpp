@@ -1,0 +1,228 @@
+#include "lfd/skill.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "lfd/demonstration.hpp"
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+using nlohmann::json;
+
+Eigen::VectorXd Skill::times() const { return Eigen::VectorXd::LinSpaced(n_points, 0.0, duration); }
+
+namespace {
+
+const json& need(const json& j, const char* name, const std::string& where) {
+  if (!j.is_object() || !j.contains(name)) throw Error("skill: " + where + " lacks the field '" + name + "'");
+  return j.at(name);
+}
+
+double number(const json& j, const char* name, const std::string& where) {
+  const json& v = need(j, name, where);
+  if (!v.is_number()) throw Error("skill: " + where + "." + name + " must be a number");
+  return v.get<double>();
+}
+
+std::string text(const json& j, const char* name, const std::string& where) {
+  const json& v = need(j, name, where);
+  if (!v.is_string()) throw Error("skill: " + where + "." + name + " must be a string");
+  return v.get<std::string>();
+}
+
+json correction_to_json(const Correction& c) {
+  json ex = json::array();
+  for (const auto& e : c.examples) ex.push_back({{"positive", e.positive}, {"y", to_json(e.y)}});
+  json verdict = json::array();
+  for (auto v : c.verdict) verdict.push_back(violation_name(v));
+  return {{"t", c.t},          {"hand", hand_name(c.hand)}, {"desired", to_json(c.desired)},
+          {"stopped", to_json(c.stopped)}, {"examples", ex}, {"verdict", verdict}};
+}
+
+Correction correction_from_json(const json& j, int D, int n_spaces, const std::string& where) {
+  Correction c;
+  c.t = number(j, "t", where);
+  const std::string hand = text(j, "hand", where);
+  if (hand == "right_hand") c.hand = Hand::right;
+  else if (hand == "left_hand") c.hand = Hand::left;
+  else throw Error("skill: " + where + ".hand must be right_hand or left_hand, is '" + hand + "'");
+  c.desired = vector_from_json(need(j, "desired", where), where + ".desired", D);
+  c.stopped = vector_from_json(need(j, "stopped", where), where + ".stopped", D);
+  const json& ex = need(j, "examples", where);
+  if (!ex.is_array()) throw Error("skill: " + where + ".examples must be an array");
+  for (size_t k = 0; k < ex.size(); ++k) {
+    const std::string w = where + ".examples[" + std::to_string(k) + "]";
+    const json& p = need(ex[k], "positive", w);
+    if (!p.is_boolean()) throw Error("skill: " + w + ".positive must be true or false");
+    c.examples.push_back({vector_from_json(need(ex[k], "y", w), w + ".y", D), p.get<bool>()});
+  }
+  const json& v = need(j, "verdict", where);
+  if (!v.is_array() || static_cast<int>(v.size()) != n_spaces)
+    throw Error("skill: " + where + ".verdict must have one entry per task space (" + std::to_string(n_spaces) + ")");
+  for (const auto& e : v) {
+    Violation got{};
+    bool ok = false;
+    for (int k = 0; k < 4; ++k)
+      if (e.is_string() && e.get<std::string>() == violation_name(static_cast<Violation>(k))) {
+        got = static_cast<Violation>(k);
+        ok = true;
+      }
+    if (!ok) throw Error("skill: " + where + ".verdict entries must be none, corrected, demonstration or both");
+    c.verdict.push_back(got);
+  }
+  return c;
+}
+
+}  // namespace
+
+json precision_config_to_json(const PrecisionConfig& c) {
+  json kinds = json::object();
+  for (int k = 0; k < kNumTaskKinds; ++k) {
+    const KindParams& p = c.kinds[k];
+    kinds[kind_name(static_cast<TaskKind>(k))] = {
+        {"p_max", p.p_max}, {"sigma_max", p.sigma_max}, {"prior_std", p.prior_std}, {"violation", p.violation}};
+  }
+  return {{"kinds", kinds}, {"smoothing_sigma", c.smoothing_sigma}};
+}
+
+PrecisionConfig precision_config_from_json(const json& j) {
+  PrecisionConfig c;
+  const json& kinds = need(j, "kinds", "precision");
+  for (int k = 0; k < kNumTaskKinds; ++k) {
+    const char* n = kind_name(static_cast<TaskKind>(k));
+    const std::string w = std::string("precision.kinds.") + n;
+    const json& kj = need(kinds, n, "precision.kinds");
+    KindParams& p = c.kinds[k];
+    p.p_max = number(kj, "p_max", w);
+    p.sigma_max = number(kj, "sigma_max", w);
+    p.prior_std = number(kj, "prior_std", w);
+    p.violation = number(kj, "violation", w);
+    if (!(p.p_max >= 0) || !(p.sigma_max > 0) || !(p.prior_std > 0) || !(p.violation > 0))
+      throw Error("skill: " + w + " needs p_max >= 0 and positive sigma_max, prior_std, violation");
+  }
+  c.smoothing_sigma = number(j, "smoothing_sigma", "precision");
+  if (!(c.smoothing_sigma > 0)) throw Error("skill: precision.smoothing_sigma must be positive");
+  return c;
+}
+
+json skill_to_json(const Skill& s) {
+  json spaces = json::array();
+  for (size_t i = 0; i < s.pool.spaces().size(); ++i) {
+    const TaskSpace& ts = s.pool.spaces()[i];
+    json js = {{"name", ts.name}, {"importance", importance_name(s.importance.at(i))}};
+    if (s.learned()) {
+      const ProMP& p = s.promps.at(i);
+      js["mu_w"] = to_json(p.mu);
+      js["sigma_w"] = to_json(p.sigma);
+      js["precision"] = to_json(Eigen::VectorXd(s.precision.col(i)));
+    }
+    spaces.push_back(std::move(js));
+  }
+  json corr = json::array();
+  for (const auto& c : s.corrections) corr.push_back(correction_to_json(c));
+  return {{"format", "lfd-skill"},
+          {"format_version", Skill::kFormatVersion},
+          {"robot", s.robot},
+          {"basis", {{"num_basis", s.basis.num_basis}, {"width", s.basis.width}, {"ridge", s.basis.ridge}}},
+          {"precision_config", precision_config_to_json(s.precision_config)},
+          {"n_points", s.n_points},
+          {"duration", s.duration},
+          {"task_spaces", spaces},
+          {"corrections", corr},
+          {"demonstrations", s.demonstrations}};
+}
+
+Skill skill_from_json(const json& j) {
+  if (!j.is_object()) throw Error("skill: the document must be a JSON object", "an lfd-skill JSON object");
+  if (!j.contains("format_version") || !j["format_version"].is_number_integer())
+    throw Error("skill: missing integer 'format_version'", "format_version " + std::to_string(Skill::kFormatVersion));
+  const int version = j["format_version"].get<int>();
+  if (version != Skill::kFormatVersion)
+    throw Error("skill: format_version " + std::to_string(version) + " is not supported",
+                "format_version " + std::to_string(Skill::kFormatVersion));
+  if (text(j, "format", "skill") != "lfd-skill") throw Error("skill: 'format' must be \"lfd-skill\"");
+  Skill s;
+  s.robot = text(j, "robot", "skill");
+  const json& b = need(j, "basis", "skill");
+  s.basis.num_basis = static_cast<int>(number(b, "num_basis", "basis"));
+  s.basis.width = number(b, "width", "basis");
+  s.basis.ridge = number(b, "ridge", "basis");
+  if (s.basis.num_basis < 1 || s.basis.num_basis > 1000) throw Error("skill: basis.num_basis must be 1 .. 1000");
+  s.precision_config = precision_config_from_json(need(j, "precision_config", "skill"));
+  s.n_points = static_cast<int>(number(j, "n_points", "skill"));
+  if (s.n_points < 2) throw Error("skill: n_points must be >= 2");
+  s.duration = number(j, "duration", "skill");
+  if (s.duration < 0) throw Error("skill: duration must be >= 0");
+  const json& spaces = need(j, "task_spaces", "skill");
+  if (!spaces.is_array() || spaces.empty()) throw Error("skill: 'task_spaces' must be a non-empty array");
+  std::vector<std::string> names;
+  for (size_t i = 0; i < spaces.size(); ++i) names.push_back(text(spaces[i], "name", "task_spaces[" + std::to_string(i) + "]"));
+  s.pool = TaskSpacePool::from_names(names);
+  const bool learned = spaces[0].contains("mu_w");
+  if (learned) s.precision.resize(s.n_points, s.pool.size());
+  const int K = s.basis.num_basis;
+  for (size_t i = 0; i < spaces.size(); ++i) {
+    const std::string w = "task_spaces[" + std::to_string(i) + "] (" + names[i] + ")";
+    const std::string imp = text(spaces[i], "importance", w);
+    auto im = importance_from_name(imp);
+    if (!im) throw Error("skill: " + w + ".importance '" + imp + "' is unknown", "none, important, very_important, unimportant");
+    s.importance.push_back(*im);
+    if (learned != spaces[i].contains("mu_w")) throw Error("skill: " + w + " must have mu_w like the other task spaces");
+    if (!learned) continue;
+    const int dk = s.pool.spaces()[i].dim * K;
+    ProMP p;
+    p.dim = s.pool.spaces()[i].dim;
+    p.num_basis = K;
+    p.mu = vector_from_json(need(spaces[i], "mu_w", w), w + ".mu_w", dk);
+    p.sigma = matrix_from_json(need(spaces[i], "sigma_w", w), w + ".sigma_w", dk, dk);
+    s.precision.col(i) = vector_from_json(need(spaces[i], "precision", w), w + ".precision", s.n_points);
+    s.promps.push_back(std::move(p));
+  }
+  const json& corr = need(j, "corrections", "skill");
+  if (!corr.is_array()) throw Error("skill: 'corrections' must be an array");
+  for (size_t k = 0; k < corr.size(); ++k)
+    s.corrections.push_back(correction_from_json(corr[k], s.pool.total_dim(), s.pool.size(), "corrections[" + std::to_string(k) + "]"));
+  const json& demos = need(j, "demonstrations", "skill");
+  if (!demos.is_array()) throw Error("skill: 'demonstrations' must be an array of ids");
+  for (const auto& d : demos) {
+    if (!d.is_string()) throw Error("skill: 'demonstrations' must be an array of ids");
+    s.demonstrations.push_back(d.get<std::string>());
+  }
+  return s;
+}
+
+Skill skill_from_text(const std::string& t) {
+  json j;
+  try {
+    j = json::parse(t);
+  } catch (const json::parse_error& e) {
+    throw Error(std::string("skill: malformed JSON: ") + e.what(), "an lfd-skill JSON document");
+  }
+  return skill_from_json(j);
+}
+
+Skill load_skill_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error("cannot read skill file '" + path + "'");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return skill_from_text(ss.str());
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error("cannot write '" + tmp + "'");
+    out << content;
+    out.flush();
+    if (!out) throw Error("writing '" + tmp + "' failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error("cannot rename '" + tmp + "' to '" + path + "'");
+}
+
+void save_skill_file(const Skill& s, const std::string& path) { write_file_atomic(path, skill_to_json(s).dump()); }
+
+}  // namespace lfd

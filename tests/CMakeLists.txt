@@ -1,0 +1,16 @@
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn config)
+foreach(t ${LFD_UNIT_TESTS})
+  add_executable(test_${t} unit/test_${t}.cpp)
+  target_include_directories(test_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${t} PRIVATE lfd_core GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60)
+endforeach()
+
+add_executable(lfd-bench bench/bench_core.cpp)
+target_link_libraries(lfd-bench PRIVATE lfd_core benchmark::benchmark benchmark::benchmark_main)
+# The benchmarks must at least run once in the suite (their figures are read from --benchmark_format=json).
+add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
+add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)
