@@ -226,6 +226,18 @@ void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eig
   out.jacobian.bottomRows<3>() = R * arm.jac.data.bottomRows<3>();
 }
 
+void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, Eigen::VectorXd& G) {
+  (void)model;
+  G.setZero(RobotModel::kNq);
+  for (Hand hand : {Hand::right, Hand::left}) {
+    auto& arm = *data.arm_[static_cast<int>(hand)];
+    const int off = RobotModel::arm_offset(hand);
+    for (int i = 0; i < RobotModel::kArmDof; ++i) arm.q(i) = q[off + i];
+    arm.dyn.JntToGravity(arm.q, arm.tau);
+    G.segment<7>(off) = arm.tau.data;
+  }
+}
+
 void dynamics(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
               Eigen::MatrixXd& M, Eigen::VectorXd& h) {
   M.setZero(RobotModel::kNq, RobotModel::kNq);

@@ -4,13 +4,21 @@
 //   qdd* = argmin  w ||qdd - qdd_reg||^2_M  +  sum_i p_i(t) ||J_i qdd + Jdot_i qd - a_i||^2
 //   a_i  = ydd*_i + kp (y*_i - y_i) + kd (yd*_i - J_i qd)        (desired task acceleration)
 //   qdd_reg = -joint_damping * qd                                 (joint-space regulariser)
-//   tau  = M qdd* + h(q, qd) + D qd                               (model: KDL mass matrix, RNE bias, URDF damping)
+//   tau  = M qdd* + h(q, qd) + D qd - c G(q)                      (model: KDL mass matrix, RNE bias, URDF damping)
+//
+// tau is the motor torque. The PR2's arms carry a passive spring counterbalance: the motors' effort
+// limits (30 Nm at the shoulder lift) are below the arm's own gravity torque (about 46 Nm with the arm
+// stretched out), so the plant (ODE world, model loop) applies c G(q) itself and the controller
+// commands the rest; c = ControllerConfig::counterbalance (1 on a PR2).
 //
 // The regulariser weighted by M is eq. 3.16's ||u - h||^2 with H = w M^-1 on torques. The precision
 // p_i(t) is the metric C_i = p_i I. Joint limits are enforced here whatever the targets ask: per-joint
 // acceleration bounds keep velocity within the URDF limit and let every joint brake before its
-// position limit (minus a margin); the bounded problem is solved by fixing clamped joints and solving
-// again for the rest; torques are finally clamped to the effort limits.
+// position limit (minus a margin), and the motor torques M qdd + h stay within the effort limits; the
+// problem with these bounds is solved exactly by an active-set method, so the accelerations the
+// torques produce are the ones that respect the bounds.
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "lfd/robot_model.hpp"
@@ -26,6 +34,8 @@ struct ControllerConfig {
   double dt = 0.001;            // s, control period used by the limit bounds
   double limit_margin = 0.01;   // rad or m inside the position limits
   double brake_accel = 10.0;    // rad/s^2 assumed available to stop before a position limit
+  double max_accel = 60.0;      // rad/s^2 (m/s^2 for the grippers), a bound on every joint's acceleration
+  double counterbalance = 1.0;  // fraction of the arms' gravity torque carried by the mechanism
 };
 
 /// Targets for every task space of the pool at one time.
@@ -35,8 +45,8 @@ struct ControlTargets {
 };
 
 struct ControlOutput {
-  Eigen::VectorXd qdd;          // (kNq) commanded accelerations after the limit bounds
-  Eigen::VectorXd tau;          // (kNq) torques after the effort clamp
+  Eigen::VectorXd qdd;          // (kNq) accelerations the torques produce (within the limit bounds)
+  Eigen::VectorXd tau;          // (kNq) motor torques, within the effort limits
   int limited = 0;              // number of joints whose bound or effort limit was active
 };
 
@@ -52,14 +62,18 @@ class Controller {
   void acceleration_bounds(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& lo, Eigen::VectorXd& hi) const;
 
  private:
+  void constraint(int k, Eigen::VectorXd& g, double& r) const;
+  void solve_bounded();
+  void active_set_qp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& c, const std::vector<char>& use, Eigen::VectorXd& x);
   const RobotModel& model_;
   const TaskSpacePool& pool_;
   ControllerConfig cfg_;
   ModelData data_;
   PoolValues now_, ahead_;
   Eigen::MatrixXd M_, A_, Jw_;
-  Eigen::VectorXd h_, b_, a_, lo_, hi_, damping_;
+  Eigen::VectorXd h_, g_, b_, a_, lo_, hi_, damping_;
   ControlOutput out_;
+  std::vector<int> active_;
 };
 
 }  // namespace lfd

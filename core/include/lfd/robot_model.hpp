@@ -102,6 +102,7 @@ class ModelData {
  private:
   friend void hand_kinematics(const RobotModel&, ModelData&, Hand, const Eigen::VectorXd&,
                               HandKinematics&, bool);
+  friend void gravity(const RobotModel&, ModelData&, const Eigen::VectorXd&, Eigen::VectorXd&);
   friend void dynamics(const RobotModel&, ModelData&, const Eigen::VectorXd&, const Eigen::VectorXd&,
                        Eigen::MatrixXd&, Eigen::VectorXd&);
   const RobotModel& model_;
@@ -114,6 +115,9 @@ class ModelData {
 /// FK (and the 6x7 Jacobian when with_jacobian) of hand h for q (dim kNq).
 void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eigen::VectorXd& q,
                      HandKinematics& out, bool with_jacobian = true);
+
+/// Gravity torques G(q) (kNq; zero for the grippers).
+void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, Eigen::VectorXd& G);
 
 /// Joint-space dynamics M(q) qdd + h(q, qd) = tau, with h = C(q,qd) qd + G(q).
 /// \param[out] M (kNq x kNq), block diagonal: the two arms (KDL) and the gripper gap masses.
