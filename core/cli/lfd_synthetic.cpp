@@ -11,6 +11,7 @@
 #include "lfd/error.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/model_loop.hpp"
+#include "lfd/realtime.hpp"
 #include "lfd/synthetic.hpp"
 
 using namespace lfd;
@@ -27,6 +28,7 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  lfd::keep_heap_resident();
   int demos = 5;
   unsigned seed = 1;
   std::string urdf = LFD_DEFAULT_URDF, config = LFD_DEFAULT_CONFIG;

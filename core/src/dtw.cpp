@@ -13,8 +13,11 @@ DtwResult dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const DtwOptio
   const int Ta = static_cast<int>(a.cols()), Tb = static_cast<int>(b.cols());
   if (Ta == 0 || Tb == 0) throw Error("dtw: empty signal", "signals with at least one sample");
   constexpr double inf = std::numeric_limits<double>::infinity();
-  // Cumulative cost, row-major in i. Cells outside the band stay infinite.
-  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(Tb, Ta, inf);  // column i holds all j: cache friendly
+  // Cumulative cost; column i holds all j (cache friendly). Cells outside the band stay infinite. The
+  // buffer is kept per thread: learning runs DTW once per demonstration on every "imitate".
+  thread_local Eigen::MatrixXd cost;
+  cost.resize(Tb, Ta);
+  cost.setConstant(inf);
   const double ra = Ta > 1 ? 1.0 / (Ta - 1) : 0.0, rb = Tb > 1 ? 1.0 / (Tb - 1) : 0.0;
   const bool banded = opt.band > 0;
   // The band must at least contain the diagonal steps between the corners.

@@ -87,10 +87,10 @@ Eigen::MatrixXd promp_mean(const ProMP& p, const Eigen::MatrixXd& Phi) {
 
 Eigen::MatrixXd promp_variance(const ProMP& p, const Eigen::MatrixXd& Phi) {
   const int K = p.num_basis, T = static_cast<int>(Phi.rows());
-  Eigen::MatrixXd var(T, p.dim);
+  Eigen::MatrixXd var(T, p.dim), PS(T, K);  // one buffer for Phi S: no allocation per dimension
   for (int d = 0; d < p.dim; ++d) {
-    const Eigen::MatrixXd S = p.sigma.block(d * K, d * K, K, K);
-    var.col(d) = ((Phi * S).cwiseProduct(Phi)).rowwise().sum();
+    PS.noalias() = Phi * p.sigma.block(d * K, d * K, K, K);
+    var.col(d) = PS.cwiseProduct(Phi).rowwise().sum();
   }
   return var;
 }

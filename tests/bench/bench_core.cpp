@@ -1,0 +1,109 @@
+// lfd-bench: Google Benchmark figures for the core (DESIGN §7). Run with --benchmark_format=json.
+#include <cstdlib>
+#include <random>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "lfd/config.hpp"
+#include "lfd/controller.hpp"
+#include "lfd/learn.hpp"
+#include "lfd/realtime.hpp"
+#include "lfd/synthetic.hpp"
+
+using namespace lfd;
+
+namespace {
+
+const RobotModel& model() {
+  static const RobotModel m = RobotModel::from_urdf_file(LFD_DEFAULT_URDF);
+  return m;
+}
+
+Eigen::Isometry3d at(double x, double y, double z) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(x, y, z);
+  return T;
+}
+
+// Ten synthetic drawing demonstrations, resampled to 1000 points, with the full pool of both hands
+// and two objects (40 task-space values per sample).
+const std::vector<Demonstration>& demos() {
+  static const std::vector<Demonstration> d = [] {
+    const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+    const double cells[10][2] = {{0.72, -0.20}, {0.66, -0.32}, {0.78, -0.26}, {0.70, -0.14}, {0.74, -0.38},
+                                 {0.64, -0.22}, {0.80, -0.16}, {0.68, -0.28}, {0.76, -0.34}, {0.72, -0.10}};
+    std::mt19937 rng(42);
+    std::vector<Demonstration> v;
+    for (int k = 0; k < 10; ++k) {
+      const Scene s = {{"blue_block", at(cells[k][0], cells[k][1], 0.6)}, {"green_block", at(0.62, -0.05, 0.6)}};
+      const Eigen::Vector3d target = s.at("blue_block").translation() + Eigen::Vector3d(-0.06, 0, 0);
+      v.push_back(make_demonstration("demo-" + std::to_string(k), model(), pool,
+                                     synthetic_drawing_samples(model(), s, target, rng), 1000));
+    }
+    return v;
+  }();
+  return d;
+}
+
+void BM_LearnSkill(benchmark::State& state) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  const auto& d = demos();
+  for (auto _ : state) {
+    Skill s = learn_skill(pool, d, cfg.learn);
+    benchmark::DoNotOptimize(s.precision.data());
+  }
+  state.counters["demos"] = static_cast<double>(d.size());
+  state.counters["samples"] = static_cast<double>(d[0].values.rows());
+  state.counters["task_values"] = static_cast<double>(pool.total_dim());
+}
+BENCHMARK(BM_LearnSkill)->Unit(benchmark::kMillisecond);
+
+void BM_ControllerTick(benchmark::State& state) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  const Skill skill = learn_skill(pool, demos(), cfg.learn);
+  const Scene scene = {{"blue_block", at(0.70, -0.24, 0.6)}, {"green_block", at(0.62, -0.05, 0.6)}};
+  ModelData data(model());
+  PoolValues pv;
+  Eigen::VectorXd q = synthetic_start_posture(), qd = Eigen::VectorXd::Constant(RobotModel::kNq, 0.1);
+  evaluate(model(), data, pool, q, scene, nullptr, pv, false);
+  const ReproductionPlan plan = plan_reproduction(skill, pv.y, pv.available);
+  Controller ctl(model(), pool, cfg.controller);
+  ControlTargets tg;
+  double t = 0;
+  for (auto _ : state) {
+    targets_at(plan, t, tg);
+    const ControlOutput& out = ctl.step(q, qd, scene, tg);
+    benchmark::DoNotOptimize(out.tau.data());
+    t += 0.001;
+    if (t > plan.duration) t = 0;
+  }
+  state.counters["task_spaces"] = pool.size();
+}
+BENCHMARK(BM_ControllerTick)->Unit(benchmark::kMicrosecond);
+
+void BM_Dtw1000(benchmark::State& state) {
+  const auto& d = demos();
+  const Eigen::MatrixXd a = d[0].values.transpose(), b = d[1].values.transpose();
+  const DtwOptions opt{0.0, static_cast<int>(state.range(0))};
+  for (auto _ : state) {
+    Eigen::VectorXd w = dtw_warp(a, b, opt);
+    benchmark::DoNotOptimize(w.data());
+  }
+}
+BENCHMARK(BM_Dtw1000)->Arg(250)->Arg(0)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // As the control programs do; LFD_DEFAULT_MALLOC=1 measures glibc's defaults instead.
+  const char* env = std::getenv("LFD_DEFAULT_MALLOC");
+  if (!(env && std::string(env) == "1")) lfd::keep_heap_resident();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,2 +1,178 @@
-#include <gtest/gtest.h>
-TEST(Placeholder, Builds) { SUCCEED(); }
+#include "learn_fixture.hpp"
+#include "lfd/error.hpp"
+#include "lfd/model_loop.hpp"
+
+using namespace lfd;
+using namespace lfd::test;
+
+namespace {
+struct LearnFixture : ::testing::Test {
+  Config cfg = load_config();
+  TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  int idx(const std::string& n) const { return pool.index(n); }
+};
+}  // namespace
+
+TEST_F(LearnFixture, LearnsOneProMPPerTaskSpaceWithPrecisionOverTime) {
+  const auto demos = drawing_demos(pool, 4);
+  const Skill s = learn_skill(pool, demos, cfg.learn);
+  ASSERT_EQ(s.promps.size(), size_t(pool.size()));
+  EXPECT_EQ(s.precision.rows(), 1000);
+  EXPECT_EQ(s.precision.cols(), pool.size());
+  double mean = 0;
+  for (const auto& d : demos) mean += d.duration / demos.size();
+  EXPECT_NEAR(s.duration, mean, 1e-12);
+  EXPECT_EQ(s.demonstrations, (std::vector<std::string>{"demo-1", "demo-2", "demo-3", "demo-4"}));
+  EXPECT_GE(s.precision.minCoeff(), 0.0);
+  EXPECT_LE(s.precision.maxCoeff(), 100.0);
+  // The block moved between demonstrations: the hand's absolute position varies near the drawing,
+  // the position relative to the target block varies less.
+  const Eigen::MatrixXd sd = task_std(s);
+  const int t_low = 500;  // about the drawing moment
+  EXPECT_LT(sd(t_low, idx("right_hand.relative_position.blue_block")), sd(t_low, idx("right_hand.position")));
+  EXPECT_LT(sd(t_low, idx("right_hand.relative_position.blue_block")), sd(t_low, idx("right_hand.relative_position.green_block")));
+  // The left arm never moved: full precision all the time.
+  EXPECT_GT(s.precision.col(idx("left_hand.position")).minCoeff(), 99.0);
+}
+
+TEST_F(LearnFixture, SingleDemonstrationGivesFullPrecisionEverywhere) {
+  const Skill s = learn_skill(pool, drawing_demos(pool, 1), cfg.learn);
+  EXPECT_GT(s.precision.minCoeff(), 99.0);
+}
+
+TEST_F(LearnFixture, DtwAlignmentReducesTheSpreadOfDemonstrationsWithDifferentTiming) {
+  SyntheticOptions opt;
+  opt.path_jitter = 0.0;
+  opt.timing_jitter = 0.3;
+  // The same block position every time: only the timing differs.
+  std::mt19937 rng(3);
+  std::vector<Demonstration> demos;
+  for (int k = 0; k < 5; ++k) {
+    const Scene sc = drawing_scene(0.72, -0.2);
+    demos.push_back(make_demonstration("d" + std::to_string(k), pr2(), pool,
+                                       synthetic_drawing_samples(pr2(), sc, {0.66, -0.2, 0.6}, rng, opt), 1000));
+  }
+  LearnOptions with = cfg.learn, without = cfg.learn;
+  without.align = false;
+  const double a = task_std(learn_skill(pool, demos, with)).col(idx("right_hand.position")).mean();
+  const double b = task_std(learn_skill(pool, demos, without)).col(idx("right_hand.position")).mean();
+  EXPECT_LT(a, 0.35 * b) << "aligned " << a << " unaligned " << b;
+}
+
+TEST_F(LearnFixture, ImportanceLabelsSetPrecisionAndSurviveRelearning) {
+  const auto demos = drawing_demos(pool, 3);
+  Skill s = learn_skill(pool, demos, cfg.learn);
+  const auto changed = set_importance(s, {"right_hand", TaskKind::position}, Importance::unimportant);
+  EXPECT_EQ(changed, (std::vector<std::string>{"right_hand.position"}));
+  set_importance(s, {"blue_block", std::nullopt}, Importance::very_important);
+  set_importance(s, {"green_block", std::nullopt}, Importance::important);
+  EXPECT_EQ(s.precision.col(idx("right_hand.position")).maxCoeff(), 0.0);
+  EXPECT_GE(s.precision.col(idx("right_hand.relative_position.blue_block")).minCoeff(), 75.0 - 1e-9);
+  EXPECT_GE(s.precision.col(idx("left_hand.alignment.green_block")).minCoeff(), 50.0 - 1e-9);
+  const Skill again = learn_skill(pool, drawing_demos(pool, 4), cfg.learn, &s);
+  EXPECT_EQ(again.importance, s.importance);
+  EXPECT_EQ(again.precision.col(idx("right_hand.position")).maxCoeff(), 0.0);
+}
+
+TEST_F(LearnFixture, EachCorrectionCaseMovesThePrecisionTheRightWay) {
+  const auto demos = drawing_demos(pool, 5);
+  const Skill base = learn_skill(pool, demos, cfg.learn);
+  const int tc = 400;
+  const double t_cor = base.times()[tc];
+  const Eigen::MatrixXd Phi = basis_matrix(base.basis, Eigen::VectorXd::Constant(1, double(tc) / 999));
+  Eigen::VectorXd desired(pool.total_dim());
+  for (const TaskSpace& ts : pool.spaces()) desired.segment(ts.offset, ts.dim) = promp_mean(base.promps[pool.index(ts.name)], Phi).row(0).transpose();
+  const int i = idx("right_hand.position");
+  auto run = [&](double d_stop, double d_pos) {
+    Skill s = base;
+    s.precision_config.of(TaskKind::position).sigma_max = 10.0;  // p close to p_max: decreases show clearly
+    update_precision(s);
+    const double before = s.precision(tc, i);
+    Correction c;
+    c.t = t_cor;
+    c.desired = desired;
+    c.stopped = desired;
+    c.stopped.segment<3>(pool.spaces()[i].offset) += Eigen::Vector3d(d_stop, 0, 0);
+    Eigen::VectorXd pos = desired;
+    pos.segment<3>(pool.spaces()[i].offset) += Eigen::Vector3d(0, d_pos, 0);
+    c.examples.push_back({pos, true});
+    const auto verdict = add_correction(s, c);
+    return std::make_tuple(verdict[i], before, s.precision(tc, i), s.precision(0, i));
+  };
+  {
+    auto [v, before, after, far] = run(0.002, 0.002);  // no violation
+    EXPECT_EQ(v, Violation::none);
+    EXPECT_DOUBLE_EQ(after, before);
+  }
+  {
+    auto [v, before, after, far] = run(0.002, 0.05);  // the correction violates it
+    EXPECT_EQ(v, Violation::corrected);
+    EXPECT_LT(after, before - 50);
+  }
+  {
+    auto [v, before, after, far] = run(0.05, 0.002);  // the reproduction violated it
+    EXPECT_EQ(v, Violation::demonstration);
+    EXPECT_GE(after, before);
+    EXPECT_DOUBLE_EQ(after, 100.0);  // +p_max, clamped
+  }
+  {
+    auto [v, before, after, far] = run(0.05, 0.05);  // both
+    EXPECT_EQ(v, Violation::both);
+    EXPECT_LT(after, before - 50);
+  }
+  // An increase shows where the precision is below p_max.
+  Skill s = base;
+  s.precision_config.of(TaskKind::position).sigma_max = 0.05;
+  update_precision(s);
+  Correction c;
+  c.t = t_cor;
+  c.desired = desired;
+  c.stopped = desired;
+  c.stopped.segment<3>(pool.spaces()[i].offset) += Eigen::Vector3d(0.05, 0, 0);
+  c.examples.push_back({desired, true});
+  const double before = s.precision(tc, i);
+  ASSERT_LT(before, 99.0);
+  (void)add_correction(s, c);
+  EXPECT_GT(s.precision(tc, i), before);
+  Skill unlearned = empty_skill(pool, cfg.learn);
+  EXPECT_THROW((void)add_correction(unlearned, c), Error);
+}
+
+TEST_F(LearnFixture, ReproductionStartsAtTheCurrentStateAndFollowsTheSkill) {
+  const auto demos = drawing_demos(pool, 3);
+  const Skill s = learn_skill(pool, demos, cfg.learn);
+  ModelData data(pr2());
+  PoolValues pv;
+  Eigen::VectorXd q0 = synthetic_start_posture();
+  q0[0] += 0.05;  // not exactly where the demonstrations started
+  Scene scene = drawing_scene(0.70, -0.24);
+  scene.erase("green_block");
+  evaluate(pr2(), data, pool, q0, scene, nullptr, pv, false);
+  const ReproductionPlan plan = plan_reproduction(s, pv.y, pv.available);
+  for (const TaskSpace& ts : pool.spaces()) {
+    if (!pv.available[pool.index(ts.name)]) {
+      EXPECT_EQ(plan.precision.col(pool.index(ts.name)).maxCoeff(), 0.0) << ts.name;
+      continue;
+    }
+    EXPECT_LE((plan.y.row(0).segment(ts.offset, ts.dim).transpose() - pv.y.segment(ts.offset, ts.dim)).norm(), 1e-6) << ts.name;
+  }
+  // Velocities are the time derivative of the positions.
+  const double dt = plan.duration / 999;
+  const Eigen::MatrixXd fd = (plan.y.middleRows(2, 996) - plan.y.middleRows(0, 996)) / (2 * dt);
+  EXPECT_LT((fd - plan.yd.middleRows(1, 996)).cwiseAbs().maxCoeff(), 2e-3);
+  ControlTargets tg;
+  targets_at(plan, plan.duration * 0.5, tg);
+  EXPECT_LT((tg.y - 0.5 * (plan.y.row(499) + plan.y.row(500)).transpose()).norm(), 1e-9);
+  targets_at(plan, plan.duration + 3.0, tg);
+  EXPECT_EQ(tg.y, plan.y.row(999).transpose());
+  EXPECT_EQ(tg.yd.norm(), 0.0);
+}
+
+TEST_F(LearnFixture, BadInputIsRejected) {
+  EXPECT_THROW((void)learn_skill(pool, {}, cfg.learn), Error);
+  const TaskSpacePool other = TaskSpacePool::from_names({"right_hand.position"});
+  const auto demos = drawing_demos(other, 1, 1, 100);
+  EXPECT_THROW((void)learn_skill(pool, demos, cfg.learn), Error);
+  const Skill s = empty_skill(pool, cfg.learn);
+  EXPECT_THROW((void)plan_reproduction(s, Eigen::VectorXd::Zero(pool.total_dim()), std::vector<char>(pool.size(), 1)), Error);
+}

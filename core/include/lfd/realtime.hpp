@@ -1,0 +1,8 @@
+#pragma once
+// Process set-up for the control programs (server, sim, benchmarks): keep freed memory in the heap so
+// that the per-tick and per-learn matrices of a few hundred kB do not go back to the kernel and fault
+// in again on the next use (glibc otherwise maps blocks above 128 kB fresh each time and trims the heap).
+namespace lfd {
+/// Call once at start-up, before threads start. Returns false where the C library refuses.
+bool keep_heap_resident();
+}  // namespace lfd

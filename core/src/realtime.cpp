@@ -1,0 +1,14 @@
+#include "lfd/realtime.hpp"
+
+#include <malloc.h>
+
+namespace lfd {
+
+bool keep_heap_resident() {
+  // 256 MiB: far above any matrix of the core, far below the machine's memory.
+  const bool a = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
+  const bool b = mallopt(M_TRIM_THRESHOLD, 512 << 20) == 1;
+  return a && b;
+}
+
+}  // namespace lfd
