@@ -21,6 +21,7 @@ find_package(Threads REQUIRED)
 
 set(LFD_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(core)
+add_subdirectory(sim)
 
 include(CTest)
 include(GoogleTest)

@@ -1,0 +1,10 @@
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+
+add_library(lfd_sim
+  src/world.cpp
+)
+target_include_directories(lfd_sim PUBLIC include)
+# Debian's ODE is built in double precision (pkg-config --variable=precision ode: dDOUBLE).
+target_compile_definitions(lfd_sim PUBLIC dDOUBLE)
+target_link_libraries(lfd_sim PUBLIC lfd_core PkgConfig::ODE)
