@@ -64,6 +64,7 @@ struct World::Impl {
   dWorldID world = nullptr;
   dSpaceID space = nullptr;
   dJointGroupID contacts = nullptr;
+  dThreadingImplementationID threading = nullptr;  // per world: ODE's default one is shared
   dGeomID table = nullptr;
   std::map<std::string, dGeomID> blocks;
   struct Body {
@@ -144,6 +145,8 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   dAllocateODEDataForThread(dAllocateMaskAll);
   auto& m = *impl_;
   m.world = dWorldCreate();
+  m.threading = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(m.world, dThreadingImplementationGetFunctions(m.threading), m.threading);
   dWorldSetGravity(m.world, 0, 0, -9.81);
   dWorldSetERP(m.world, 0.2);
   dWorldSetCFM(m.world, 1e-9);
@@ -182,7 +185,9 @@ World::~World() {
   destroy_robot();
   dJointGroupDestroy(m.contacts);
   dSpaceDestroy(m.space);
+  dWorldSetStepThreadingImplementation(m.world, nullptr, nullptr);
   dWorldDestroy(m.world);
+  dThreadingFreeImplementation(m.threading);
 }
 
 void World::update_scene_geoms() {
@@ -427,6 +432,16 @@ Eigen::Isometry3d World::tool_pose(Hand h) const {
   T.linear() = from_ode(dBodyGetRotation(b));
   T.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
   return T * impl_->palm_to_tool[static_cast<int>(h)];
+}
+
+void World::tool_velocity(Hand h, Eigen::Vector3d& v, Eigen::Vector3d& w) const {
+  dBodyID b = impl_->palm[static_cast<int>(h)];
+  const Eigen::Vector3d p = tool_pose(h).translation();
+  dVector3 pv;
+  dBodyGetPointVel(b, p.x(), p.y(), p.z(), pv);
+  v = Eigen::Vector3d(pv[0], pv[1], pv[2]);
+  const dReal* av = dBodyGetAngularVel(b);
+  w = Eigen::Vector3d(av[0], av[1], av[2]);
 }
 
 Eigen::Vector3d World::pencil_tip() const {

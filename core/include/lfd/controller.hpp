@@ -57,6 +57,8 @@ class Controller {
   const ControlOutput& step(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Scene& scene,
                             const ControlTargets& targets);
   [[nodiscard]] const ControllerConfig& config() const { return cfg_; }
+  /// Torso lift of the robot being controlled (m); 0 by default.
+  void set_torso(double z) { data_.set_torso(z); }
   [[nodiscard]] const PoolValues& values() const { return now_; }
   /// Acceleration bounds [lo, hi] per joint from the velocity and position limits (exposed for tests).
   void acceleration_bounds(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& lo, Eigen::VectorXd& hi) const;

@@ -88,6 +88,8 @@ class World {
   /// Pose of the tool frame from the simulated bodies (not from the model).
   [[nodiscard]] Eigen::Isometry3d tool_pose(Hand h) const;
   [[nodiscard]] Eigen::Vector3d pencil_tip() const;
+  /// Linear velocity of the tool frame's origin and angular velocity of the hand, base frame.
+  void tool_velocity(Hand h, Eigen::Vector3d& v, Eigen::Vector3d& w) const;
   /// Base pose in the room (x, y, yaw); moving the base moves the scene relative to the robot.
   void move_base(double dx, double dy, double dyaw);
   [[nodiscard]] Eigen::Vector3d base_pose() const { return base_; }

@@ -1,0 +1,89 @@
+// lfd-experiment: the drawing experiment of thesis §6 in simulation (DESIGN §5).
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <mutex>
+#include <string>
+
+#include "lfd/error.hpp"
+#include "lfd/realtime.hpp"
+#include "lfd/sim/experiment.hpp"
+
+using namespace lfd;
+using namespace lfd::sim;
+
+namespace {
+void usage() {
+  std::fprintf(stderr,
+               "usage: lfd-experiment --condition auto|spoken|correction[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
+               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--urdf FILE]\n");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  keep_heap_resident();
+  ExperimentOptions opt;
+  std::string json_path, plots, urdf = LFD_DEFAULT_URDF;
+  bool have_condition = false;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--condition") {
+        opt.conditions.clear();
+        const std::string v = value();
+        size_t p = 0;
+        while (p <= v.size()) {
+          const size_t q = v.find(',', p);
+          const std::string c = v.substr(p, q == std::string::npos ? std::string::npos : q - p);
+          if (c == "auto") opt.conditions.push_back(Condition::automatic);
+          else if (c == "spoken") opt.conditions.push_back(Condition::spoken);
+          else if (c == "correction") opt.conditions.push_back(Condition::correction);
+          else throw Error("unknown condition '" + c + "'", "auto, spoken, correction (comma-separated)");
+          if (q == std::string::npos) break;
+          p = q + 1;
+        }
+        have_condition = true;
+      } else if (a == "--demos") opt.max_demos = std::stoi(value());
+      else if (a == "--test-cells") opt.test_cells = parse_cells(value());
+      else if (a == "--trials") opt.trials = std::stoi(value());
+      else if (a == "--seed") opt.seed = static_cast<unsigned>(std::stoul(value()));
+      else if (a == "--threads") opt.threads = std::stoi(value());
+      else if (a == "--json") json_path = value();
+      else if (a == "--plots") plots = value();
+      else if (a == "--urdf") urdf = value();
+      else if (a == "--help" || a == "-h") {
+        usage();
+        return 0;
+      } else throw Error("unknown option '" + a + "'");
+    }
+    if (!have_condition) throw Error("--condition is required", "auto, spoken or correction");
+    std::mutex mu;
+    opt.progress = [&](int done, int total) {
+      std::lock_guard<std::mutex> lock(mu);
+      const int width = 40, filled = total ? width * done / total : width;
+      std::fprintf(stderr, "\r[%s%s] %d/%d reproductions", std::string(filled, '#').c_str(),
+                   std::string(width - filled, '.').c_str(), done, total);
+      if (done == total) std::fprintf(stderr, "\n");
+    };
+    const RobotModel model = RobotModel::from_urdf_file(urdf);
+    const ExperimentResult r = run_experiment(model, opt);
+    std::fputs(format_tables(r, opt).c_str(), stdout);
+    if (!json_path.empty()) {
+      std::ofstream out(json_path);
+      if (!out) throw Error("cannot write '" + json_path + "'");
+      out << experiment_json(r, opt).dump(2) << "\n";
+    }
+    if (!plots.empty()) std::fprintf(stderr, "lfd-experiment: --plots is not available in this build\n");
+    return 0;
+  } catch (const std::exception& e) {
+    const auto* le = dynamic_cast<const Error*>(&e);
+    std::fprintf(stderr, "lfd-experiment: %s%s%s\n", e.what(), le && !le->accepted().empty() ? "; expected: " : "",
+                 le ? le->accepted().c_str() : "");
+    usage();
+    return 2;
+  }
+}

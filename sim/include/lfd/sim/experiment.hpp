@@ -1,0 +1,80 @@
+#pragma once
+// The drawing experiment of thesis §6 in simulation: the simulated teacher gives 10 demonstrations of
+// "draw a point in the middle of the cell one row below the blue block" with the blue block on 10
+// training cells (the green block fixed on (1,6)); the skill learned from the first N demonstrations is
+// reproduced with the blue block on the test cells, 3 trials each; the drawn lines are measured.
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lfd/config.hpp"
+#include "lfd/learn.hpp"
+#include "lfd/sim/teacher.hpp"
+#include "lfd/sim/world.hpp"
+
+namespace lfd::sim {
+
+enum class Condition { automatic, spoken, correction };
+[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction"
+
+using Cell = std::array<int, 2>;  // (column from the left, row from the top)
+
+/// The training order (chronological), none of them a test cell or over the green block's cell.
+[[nodiscard]] std::vector<Cell> training_cells();
+/// The thesis's test cells: (1,1), (1,4), (2,2), (2,5), (3,1), (3,4).
+[[nodiscard]] std::vector<Cell> thesis_test_cells();
+/// Parse "1,1;1,4;2,2" (throws lfd::Error with the accepted form).
+[[nodiscard]] std::vector<Cell> parse_cells(const std::string& text);
+
+struct ExperimentOptions {
+  std::vector<Condition> conditions{Condition::automatic, Condition::spoken};
+  int max_demos = 10;                 // N = 1 .. max_demos (correction: only N = max_demos)
+  std::vector<Cell> test_cells = thesis_test_cells();
+  int trials = 3;
+  unsigned seed = 1;
+  int threads = 0;                    // 0: all cores
+  double start_jitter = 0.01;         // m, per trial: the arm's start pose differs a little
+  std::string config_path = LFD_DEFAULT_CONFIG;
+  std::function<void(int done, int total)> progress;  // called from worker threads, serialised
+};
+
+/// One reproduction's result (metres; `drawn` false when the pencil never marked the paper).
+struct TrialResult {
+  Condition condition{};
+  int n = 0;          // training demonstrations
+  int corrections = 0;
+  Cell cell{};        // the blue block's cell
+  int trial = 0;
+  DrawingMetrics metrics;
+  std::vector<Stroke> strokes;
+};
+
+struct ExperimentResult {
+  std::vector<TrialResult> trials;
+  std::vector<Eigen::MatrixXd> precision;  // for the figure: skill precision at N = max (auto, then corrections)
+  std::vector<std::string> precision_labels;
+  std::vector<std::string> task_spaces;
+  double skill_duration = 0;
+  double wall_seconds = 0, sim_seconds = 0, physics_seconds = 0;
+};
+
+[[nodiscard]] ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions& opt);
+
+/// The tables of §6.2 / Appendix A as text (per cell, mean and sigma per N, in cm).
+[[nodiscard]] std::string format_tables(const ExperimentResult& r, const ExperimentOptions& opt);
+[[nodiscard]] nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOptions& opt);
+
+// Pieces the server and tests use as well.
+/// Record one demonstration by the simulated teacher in the world's current scene (the arm is relaxed
+/// and starts at the teacher's start pose); samples at 100 Hz.
+[[nodiscard]] std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng,
+                                                        const TeacherOptions& topt = {});
+/// Reproduce a skill in the world from its current state with the controller at 1 kHz.
+/// `on_tick(t)` may return false to stop early (for corrections).
+void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg,
+               double extra_seconds = 0.5, const std::function<bool(double, const ReproductionPlan&)>& on_tick = {});
+
+}  // namespace lfd::sim

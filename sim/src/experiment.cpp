@@ -1,0 +1,412 @@
+#include "lfd/sim/experiment.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "lfd/error.hpp"
+
+namespace lfd::sim {
+
+const char* condition_name(Condition c) {
+  switch (c) {
+    case Condition::automatic: return "auto";
+    case Condition::spoken: return "spoken";
+    default: return "correction";
+  }
+}
+
+std::vector<Cell> training_cells() {
+  return {{4, 1}, {2, 3}, {5, 3}, {3, 2}, {1, 3}, {4, 4}, {5, 5}, {3, 3}, {2, 4}, {4, 2}};
+}
+
+std::vector<Cell> thesis_test_cells() { return {{1, 1}, {1, 4}, {2, 2}, {2, 5}, {3, 1}, {3, 4}}; }
+
+std::vector<Cell> parse_cells(const std::string& text) {
+  const std::string accepted = "cells as \"col,row;col,row;...\" with col 1..5 and row 1..5 (the target is one row below)";
+  std::vector<Cell> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ';');) {
+    if (item.empty()) continue;
+    int c = 0, r = 0;
+    char comma = 0, extra = 0;
+    std::stringstream is(item);
+    if (!(is >> c >> comma >> r) || comma != ',' || (is >> extra)) throw Error("cannot read cell '" + item + "'", accepted);
+    if (c < 1 || c > 5 || r < 1 || r > 5) throw Error("cell '" + item + "' is not a block position", accepted);
+    if (c == 1 && r == 5) throw Error("cell '1,5' would put the target under the green block", accepted);
+    out.push_back({c, r});
+  }
+  if (out.empty()) throw Error("no test cells given", accepted);
+  return out;
+}
+
+std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng, const TeacherOptions& topt) {
+  w.reset(posture_for_tip(w, teacher_start_tip(w)));
+  const SimulatedTeacher teacher(w, target, rng, topt);
+  std::vector<Sample> samples;
+  const int every = static_cast<int>(std::lround(0.01 / w.options().dt));  // 100 Hz
+  int k = 0;
+  for (double t = 0; t < teacher.duration(); t += w.options().dt, ++k) {
+    if (k % every == 0) samples.push_back({t, w.q(), w.qd(), w.options().torso, w.objects()});
+    teacher.apply(w, t);
+    w.step();
+  }
+  return samples;
+}
+
+void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, double extra_seconds,
+               const std::function<bool(double, const ReproductionPlan&)>& on_tick) {
+  ModelData data(w.model());
+  data.set_torso(w.options().torso);
+  PoolValues pv;
+  const Scene scene = w.objects();
+  evaluate(w.model(), data, pool, w.q(), scene, nullptr, pv, false);
+  const ReproductionPlan plan = plan_reproduction(skill, pv.y, pv.available);
+  ControllerConfig cfg = ccfg;
+  cfg.dt = w.options().dt;
+  Controller ctl(w.model(), pool, cfg);
+  ctl.set_torso(w.options().torso);
+  ControlTargets tg;
+  for (double t = 0; t < plan.duration + extra_seconds; t += cfg.dt) {
+    if (on_tick && !on_tick(t, plan)) return;
+    targets_at(plan, t, tg);
+    const ControlOutput& out = ctl.step(w.q(), w.qd(), scene, tg);
+    w.set_torques(out.tau);
+    w.step();
+  }
+}
+
+namespace {
+
+struct Job {
+  Condition condition;
+  int n, corrections;
+  const Skill* skill;
+  Cell cell;
+  int trial;
+};
+
+Eigen::Vector3d target_of(const World& w, const Cell& c) { return w.paper().cell_center(c[0], c[1] + 1); }
+
+void apply_spoken_selection(Skill& s) {
+  // §6.1: "the position of the right hand is unimportant", "the green block is unimportant",
+  // "the blue block is very important".
+  set_importance(s, {"right_hand", TaskKind::position}, Importance::unimportant);
+  set_importance(s, {"green_block", std::nullopt}, Importance::unimportant);
+  set_importance(s, {"blue_block", std::nullopt}, Importance::very_important);
+}
+
+// One positive correction at time t_cor of a reproduction in the scene of `cell`: the robot stops, the
+// teacher moves the relaxed arm so that the pencil presses on the right point, "like this".
+Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg,
+                const Cell& cell, double t_cor) {
+  World w(model);
+  w.place_block("blue_block", cell[0], cell[1]);
+  w.reset(posture_for_tip(w, teacher_start_tip(w)));
+  Eigen::VectorXd desired;
+  reproduce(w, pool, skill, ccfg, 0.0, [&](double t, const ReproductionPlan& plan) {
+    if (t < t_cor) return true;
+    ControlTargets tg;
+    targets_at(plan, t, tg);
+    desired = tg.y;
+    return false;
+  });
+  ModelData data(model);
+  data.set_torso(w.options().torso);
+  PoolValues pv;
+  evaluate(model, data, pool, w.q(), w.objects(), &desired, pv, false);
+  Correction c;
+  c.t = t_cor;
+  c.hand = Hand::right;
+  c.desired = desired;
+  c.stopped = pv.y;
+  const SimulatedTeacher teacher = SimulatedTeacher::move_tip(w, target_of(w, cell) - Eigen::Vector3d(0, 0, 0.003), 1.5);
+  for (double t = 0; t < 2.0; t += w.options().dt) {
+    teacher.apply(w, t);
+    w.step();
+  }
+  evaluate(model, data, pool, w.q(), w.objects(), &desired, pv, false);
+  c.examples.push_back({pv.y, true});
+  Skill out = skill;
+  (void)add_correction(out, c);
+  return out;
+}
+
+// The time of the lowest pencil point of the skill's mean (the tool frame's lowest point).
+double lowest_point_time(const Skill& s, const TaskSpacePool& pool) {
+  const TrajectoryBand b = trajectory_band(s, pool.index("right_hand.position"));
+  Eigen::Index i;
+  b.mean.col(2).minCoeff(&i);
+  return b.times[i];
+}
+
+}  // namespace
+
+ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions& opt) {
+  if (opt.max_demos < 1 || opt.max_demos > 10) throw Error("--demos must be 1..10", "1 .. 10 training demonstrations");
+  if (opt.trials < 1) throw Error("--trials must be at least 1");
+  const auto t0 = std::chrono::steady_clock::now();
+  const Config cfg = load_config(opt.config_path);
+  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  ExperimentResult res;
+  res.task_spaces = pool.names();
+
+  // Training: the teacher's demonstrations, blue block on the training cells in order.
+  std::vector<Demonstration> demos;
+  {
+    World w(model);
+    const auto cells = training_cells();
+    for (int k = 0; k < opt.max_demos; ++k) {
+      w.place_block("blue_block", cells[k][0], cells[k][1]);
+      std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
+      demos.push_back(make_demonstration("demo-" + std::to_string(k + 1), model, pool,
+                                         teacher_demonstration(w, target_of(w, cells[k]), rng), cfg.n_points));
+      res.sim_seconds += w.time();
+    }
+    res.physics_seconds += w.physics_seconds();
+  }
+  // Skills per condition and N.
+  std::vector<std::unique_ptr<Skill>> skills;
+  std::vector<Job> jobs;
+  auto add_jobs = [&](Condition c, int n, int corrections, const Skill* s) {
+    for (const Cell& cell : opt.test_cells)
+      for (int t = 0; t < opt.trials; ++t) jobs.push_back({c, n, corrections, s, cell, t});
+  };
+  for (Condition c : opt.conditions) {
+    if (c == Condition::correction) {
+      auto base = std::make_unique<Skill>(learn_skill(pool, demos, cfg.learn));
+      const double t1 = lowest_point_time(*base, pool);
+      res.precision.push_back(base->precision);
+      res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
+      auto c1 = std::make_unique<Skill>(corrected(model, pool, *base, cfg.controller, training_cells()[0], t1));
+      auto c2 = std::make_unique<Skill>(corrected(model, pool, *c1, cfg.controller, training_cells()[0], std::max(0.0, t1 - 2.0)));
+      res.precision.push_back(c1->precision);
+      res.precision_labels.push_back("one correction");
+      res.precision.push_back(c2->precision);
+      res.precision_labels.push_back("two corrections");
+      res.skill_duration = base->duration;
+      add_jobs(c, opt.max_demos, 1, c1.get());
+      add_jobs(c, opt.max_demos, 2, c2.get());
+      skills.push_back(std::move(base));
+      skills.push_back(std::move(c1));
+      skills.push_back(std::move(c2));
+      continue;
+    }
+    for (int n = 1; n <= opt.max_demos; ++n) {
+      auto s = std::make_unique<Skill>(
+          learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), cfg.learn));
+      if (c == Condition::spoken) apply_spoken_selection(*s);
+      if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
+        res.precision.push_back(s->precision);
+        res.precision_labels.push_back("auto, N = " + std::to_string(n));
+        res.skill_duration = s->duration;
+      }
+      add_jobs(c, n, 0, s.get());
+      skills.push_back(std::move(s));
+    }
+  }
+  // Reproductions in parallel; each job has its own world and its own seed, so the results do not
+  // depend on the number of threads.
+  res.trials.resize(jobs.size());
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex mu;
+  double sim = 0, phys = 0;
+  auto worker = [&] {
+    for (size_t j; (j = next.fetch_add(1)) < jobs.size();) {
+      const Job& job = jobs[j];
+      World w(model);
+      w.place_block("blue_block", job.cell[0], job.cell[1]);
+      std::mt19937 rng(opt.seed * 104729u + static_cast<unsigned>(j));
+      std::uniform_real_distribution<double> u(-opt.start_jitter, opt.start_jitter);
+      const Eigen::Vector3d start = teacher_start_tip(w) + Eigen::Vector3d(u(rng), u(rng), u(rng));
+      w.reset(posture_for_tip(w, start));
+      reproduce(w, pool, *job.skill, cfg.controller);
+      TrialResult& r = res.trials[j];
+      r.condition = job.condition;
+      r.n = job.n;
+      r.corrections = job.corrections;
+      r.cell = job.cell;
+      r.trial = job.trial;
+      r.strokes = w.strokes();
+      r.metrics = drawing_metrics(w.strokes(), w.paper().cell_center_paper(job.cell[0], job.cell[1] + 1));
+      std::lock_guard<std::mutex> lock(mu);
+      sim += w.time();
+      phys += w.physics_seconds();
+      const int d = ++done;
+      if (opt.progress) opt.progress(d, static_cast<int>(jobs.size()));
+    }
+  };
+  const int threads = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool_threads;
+  for (int i = 0; i < threads; ++i) pool_threads.emplace_back(worker);
+  for (auto& t : pool_threads) t.join();
+  res.sim_seconds += sim;
+  res.physics_seconds += phys;
+  res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+namespace {
+
+struct Stat {
+  double mean = 0, sd = 0;
+  int n = 0, missing = 0;
+};
+
+Stat stat(const std::vector<double>& v, int missing) {
+  Stat s;
+  s.n = static_cast<int>(v.size());
+  s.missing = missing;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x / v.size();
+  if (v.size() > 1) {
+    for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
+    s.sd = std::sqrt(s.sd / (v.size() - 1));
+  }
+  return s;
+}
+
+double metric(const DrawingMetrics& m, int which) { return which == 0 ? m.d_min : which == 1 ? m.d_max : m.length; }
+const char* metric_name(int which) { return which == 0 ? "d_min" : which == 1 ? "d_max" : "l"; }
+
+// Mean over the trials of one cell (cm), or nothing when no trial drew.
+Stat cell_stat(const ExperimentResult& r, Condition c, int n, int corr, const Cell& cell, int which) {
+  std::vector<double> v;
+  int missing = 0;
+  for (const auto& t : r.trials)
+    if (t.condition == c && t.n == n && t.corrections == corr && t.cell == cell) {
+      if (t.metrics.drawn) v.push_back(100 * metric(t.metrics, which));
+      else ++missing;
+    }
+  return stat(v, missing);
+}
+
+// Across cells: the mean and sigma of the per-cell means (as Table A.1).
+Stat across_cells(const ExperimentResult& r, const ExperimentOptions& opt, Condition c, int n, int corr, int which) {
+  std::vector<double> v;
+  int missing = 0;
+  for (const Cell& cell : opt.test_cells) {
+    const Stat s = cell_stat(r, c, n, corr, cell, which);
+    if (s.n > 0) v.push_back(s.mean);
+    missing += s.missing;
+  }
+  return stat(v, missing);
+}
+
+std::string fmt(const Stat& s) {
+  char buf[32];
+  if (s.n == 0) return "   none";
+  std::snprintf(buf, sizeof buf, "%7.2f%s", s.mean, s.missing ? "*" : " ");
+  return buf;
+}
+
+}  // namespace
+
+std::string format_tables(const ExperimentResult& r, const ExperimentOptions& opt) {
+  std::ostringstream o;
+  char buf[64];
+  for (Condition c : opt.conditions) {
+    if (c == Condition::correction) {
+      o << "\nCondition correction (N = " << opt.max_demos << "), values in cm, mean over " << opt.trials << " trial(s)\n";
+      for (int which = 0; which < 3; ++which) {
+        o << std::string(6, ' ') << metric_name(which) << "\n  pos.  ";
+        for (int corr = 1; corr <= 2; ++corr)
+          for (const Cell& cell : opt.test_cells) {
+            std::snprintf(buf, sizeof buf, "  %d:(%d,%d)", corr, cell[0], cell[1]);
+            o << buf;
+          }
+        o << "\n        ";
+        for (int corr = 1; corr <= 2; ++corr)
+          for (const Cell& cell : opt.test_cells) o << "  " << fmt(cell_stat(r, c, opt.max_demos, corr, cell, which));
+        o << "\n  mean  ";
+        for (int corr = 1; corr <= 2; ++corr) o << "  " << corr << " correction(s): " << fmt(across_cells(r, opt, c, opt.max_demos, corr, which));
+        o << "\n";
+      }
+      continue;
+    }
+    o << "\nCondition " << condition_name(c) << ": values in cm, per cell the mean over " << opt.trials
+      << " trial(s); mean and sigma over cells (* = some trials drew nothing, none = no trial drew)\n";
+    for (int which = 0; which < 3; ++which) {
+      o << metric_name(which) << "\n  N       ";
+      for (int n = 1; n <= opt.max_demos; ++n) {
+        std::snprintf(buf, sizeof buf, "%9d", n);
+        o << buf;
+      }
+      o << "\n";
+      for (const Cell& cell : opt.test_cells) {
+        std::snprintf(buf, sizeof buf, "  (%d,%d)   ", cell[0], cell[1]);
+        o << buf;
+        for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(cell_stat(r, c, n, 0, cell, which));
+        o << "\n";
+      }
+      o << "  mean    ";
+      for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(across_cells(r, opt, c, n, 0, which));
+      o << "\n  sigma   ";
+      for (int n = 1; n <= opt.max_demos; ++n) {
+        const Stat s = across_cells(r, opt, c, n, 0, which);
+        std::snprintf(buf, sizeof buf, "  %7.2f ", s.sd);
+        o << (s.n > 1 ? std::string(buf) : std::string("        - "));
+      }
+      o << "\n";
+    }
+  }
+  std::snprintf(buf, sizeof buf, "%.1f", r.wall_seconds);
+  o << "\n" << r.trials.size() << " reproductions, " << buf << " s wall";
+  std::snprintf(buf, sizeof buf, "%.0f", r.sim_seconds);
+  o << ", " << buf << " s simulated";
+  if (r.physics_seconds > 0) {
+    std::snprintf(buf, sizeof buf, "%.1f", r.sim_seconds / r.physics_seconds);
+    o << ", physics alone " << buf << "x real time";
+  }
+  o << "\n";
+  return o.str();
+}
+
+nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOptions& opt) {
+  using nlohmann::json;
+  json trials = json::array();
+  for (const auto& t : r.trials) {
+    json j = {{"condition", condition_name(t.condition)}, {"n", t.n}, {"corrections", t.corrections},
+              {"cell", {t.cell[0], t.cell[1]}}, {"trial", t.trial}, {"drawn", t.metrics.drawn}, {"points", t.metrics.points}};
+    if (t.metrics.drawn) {
+      j["d_min_cm"] = 100 * t.metrics.d_min;
+      j["d_max_cm"] = 100 * t.metrics.d_max;
+      j["length_cm"] = 100 * t.metrics.length;
+    }
+    trials.push_back(std::move(j));
+  }
+  json summary = json::object();
+  for (Condition c : opt.conditions) {
+    json per = json::array();
+    const bool corr = c == Condition::correction;
+    for (int n = corr ? opt.max_demos : 1; n <= opt.max_demos; ++n)
+      for (int k = corr ? 1 : 0; k <= (corr ? 2 : 0); ++k) {
+        json e = {{"n", n}, {"corrections", k}};
+        for (int which = 0; which < 3; ++which) {
+          const Stat s = across_cells(r, opt, c, n, k, which);
+          const std::string name = metric_name(which);
+          e[name + "_cells_drawn"] = s.n;
+          e[name + "_trials_not_drawn"] = s.missing;
+          if (s.n) {
+            e[name + "_mean_cm"] = s.mean;
+            e[name + "_sigma_cm"] = s.sd;
+          }
+        }
+        per.push_back(std::move(e));
+      }
+    summary[condition_name(c)] = per;
+  }
+  json cells = json::array();
+  for (const Cell& c : opt.test_cells) cells.push_back({c[0], c[1]});
+  return {{"options", {{"demos", opt.max_demos}, {"trials", opt.trials}, {"seed", opt.seed}, {"test_cells", cells}}},
+          {"trials", trials},
+          {"summary", summary},
+          {"timing", {{"wall_s", r.wall_seconds}, {"simulated_s", r.sim_seconds}, {"physics_s", r.physics_seconds}}}};
+}
+
+}  // namespace lfd::sim
