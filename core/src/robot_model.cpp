@@ -167,11 +167,14 @@ int RobotModel::joint_index(const std::string& name) const {
   return -1;
 }
 
+// KDL::Joint caches its last pose in mutable members, so a chain must not be shared by threads: every
+// ModelData owns copies of the chains its solvers work on, and the RobotModel stays read-only.
 struct ModelData::Arm {
-  Arm(const KDL::Chain& c, const KDL::Vector& g)
-      : fk(c), jac_solver(c), dyn(c, g), rne(c, g), q(c.getNrOfJoints()), qd(c.getNrOfJoints()),
-        qdd(c.getNrOfJoints()), tau(c.getNrOfJoints()), jac(c.getNrOfJoints()), mass(c.getNrOfJoints()),
-        f_ext(c.getNrOfSegments(), KDL::Wrench::Zero()) {}
+  Arm(const KDL::Chain& original, const KDL::Vector& g)
+      : chain(original), fk(chain), jac_solver(chain), dyn(chain, g), rne(chain, g), q(chain.getNrOfJoints()), qd(chain.getNrOfJoints()),
+        qdd(chain.getNrOfJoints()), tau(chain.getNrOfJoints()), jac(chain.getNrOfJoints()), mass(chain.getNrOfJoints()),
+        f_ext(chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
+  KDL::Chain chain;
   KDL::ChainFkSolverPos_recursive fk;
   KDL::ChainJntToJacSolver jac_solver;
   KDL::ChainDynParam dyn;
@@ -182,7 +185,7 @@ struct ModelData::Arm {
   KDL::Wrenches f_ext;
 };
 
-ModelData::ModelData(const RobotModel& model) : model_(model) {
+ModelData::ModelData(const RobotModel& model) : model_(model), torso_chain_(model.torso_chain()) {
   set_torso(0.0);
   // The torso only translates, so gravity in the torso frame equals gravity in the base frame.
   const Eigen::Vector3d g = base_to_torso_.linear().transpose() * model.gravity();
@@ -194,7 +197,7 @@ ModelData::~ModelData() = default;
 
 void ModelData::set_torso(double z) {
   torso_ = z;
-  KDL::ChainFkSolverPos_recursive fk(model_.torso_chain());
+  KDL::ChainFkSolverPos_recursive fk(torso_chain_);
   KDL::JntArray q(1);
   q(0) = z;
   KDL::Frame f;

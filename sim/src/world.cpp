@@ -88,6 +88,7 @@ struct World::Impl {
   Eigen::VectorXd tau, damping;
   Eigen::Vector3d hand_force[2], hand_torque[2];
   // Gravity torques of the whole tree (fingers and the pencil's gripper included): the counterbalance.
+  KDL::Tree tree;  // a copy of the model's tree for this world's solvers (KDL joints cache poses)
   std::unique_ptr<KDL::TreeIdSolver_RNE> tree_id;
   std::vector<int> tree_index;  // q index -> tree joint number
   int torso_index = -1;
@@ -98,7 +99,8 @@ Eigen::VectorXd arm_ik(const RobotModel& model, double torso, Hand h, const Eige
   ModelData data(model);
   data.set_torso(torso);
   const Eigen::Isometry3d Tt = data.base_to_torso().inverse() * T;  // in torso_lift_link
-  KDL::ChainIkSolverPos_LMA ik(model.arm_chain(h));
+  const KDL::Chain chain = model.arm_chain(h);  // a copy: KDL joints cache poses (see ModelData)
+  KDL::ChainIkSolverPos_LMA ik(chain);
   KDL::Frame goal;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) goal.M(r, c) = Tt.linear()(r, c);
@@ -153,7 +155,8 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   dWorldSetQuickStepNumIterations(m.world, 40);
   m.space = dHashSpaceCreate(nullptr);
   m.contacts = dJointGroupCreate(0);
-  const KDL::Tree& tree = model.tree();
+  m.tree = model.tree();
+  const KDL::Tree& tree = m.tree;
   m.tree_id = std::make_unique<KDL::TreeIdSolver_RNE>(tree, KDL::Vector(0, 0, -9.81));
   m.tree_index.assign(RobotModel::kNq, -1);
   for (const auto& [name, el] : tree.getSegments()) {
@@ -260,7 +263,7 @@ void World::reset(const Eigen::VectorXd& q) {
 
 void World::build_robot(const Eigen::VectorXd& q) {
   auto& m = *impl_;
-  const KDL::Tree& tree = model_.tree();
+  const KDL::Tree& tree = m.tree;
   // Link poses at q (torso fixed at its option value), from the model's KDL tree.
   KDL::JntArray jq(tree.getNrOfJoints());
   for (const auto& [name, el] : tree.getSegments()) {

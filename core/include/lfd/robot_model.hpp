@@ -86,7 +86,9 @@ struct HandKinematics {
   Eigen::Matrix<double, 6, 7> jacobian = Eigen::Matrix<double, 6, 7>::Zero();  // rows: v (3), omega (3)
 };
 
-/// Preallocated KDL solvers and buffers for one thread (the model stays const).
+/// Preallocated KDL solvers and buffers for one thread (the model stays const). A RobotModel may be
+/// shared by threads; anything that runs KDL solvers must work on its own copies of the chains or tree
+/// (KDL::Joint caches its last pose in mutable members), as ModelData does.
 class ModelData {
  public:
   explicit ModelData(const RobotModel& model);
@@ -106,6 +108,7 @@ class ModelData {
   friend void dynamics(const RobotModel&, ModelData&, const Eigen::VectorXd&, const Eigen::VectorXd&,
                        Eigen::MatrixXd&, Eigen::VectorXd&);
   const RobotModel& model_;
+  KDL::Chain torso_chain_;  // a private copy: KDL joints cache poses, chains must not be shared by threads
   double torso_ = 0;
   Eigen::Isometry3d base_to_torso_ = Eigen::Isometry3d::Identity();
   struct Arm;
