@@ -8,8 +8,8 @@ PACKAGES=(
   cmake g++ make pkg-config
   # core: linear algebra, JSON, URDF parsing, kinematics and dynamics
   libeigen3-dev nlohmann-json3-dev liburdfdom-dev liborocos-kdl-dev
-  # sim: rigid-body physics
-  libode-dev
+  # sim: rigid-body physics, camera images, ArUco markers, figures
+  libode-dev libopencv-dev libopencv-contrib-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -1,15 +1,18 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco calib3d imgcodecs)
 
 add_library(lfd_sim
   src/world.cpp
   src/teacher.cpp
   src/experiment.cpp
+  src/plots.cpp
 )
 target_include_directories(lfd_sim PUBLIC include)
 # Debian's ODE is built in double precision (pkg-config --variable=precision ode: dDOUBLE).
 target_compile_definitions(lfd_sim PUBLIC dDOUBLE)
-target_link_libraries(lfd_sim PUBLIC lfd_core PkgConfig::ODE)
+target_link_libraries(lfd_sim PUBLIC lfd_core PkgConfig::ODE ${OpenCV_LIBS})
+target_include_directories(lfd_sim PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(lfd_sim PUBLIC Threads::Threads)
 
 add_executable(lfd-experiment cli/lfd_experiment.cpp)

@@ -8,6 +8,7 @@
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/sim/experiment.hpp"
+#include "lfd/sim/plots.hpp"
 
 using namespace lfd;
 using namespace lfd::sim;
@@ -77,7 +78,8 @@ int main(int argc, char** argv) {
       if (!out) throw Error("cannot write '" + json_path + "'");
       out << experiment_json(r, opt).dump(2) << "\n";
     }
-    if (!plots.empty()) std::fprintf(stderr, "lfd-experiment: --plots is not available in this build\n");
+    if (!plots.empty())
+      for (const auto& f : write_plots(r, opt, plots)) std::fprintf(stderr, "lfd-experiment: wrote %s\n", f.c_str());
     return 0;
   } catch (const std::exception& e) {
     const auto* le = dynamic_cast<const Error*>(&e);

@@ -124,7 +124,14 @@ Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill&
   c.hand = Hand::right;
   c.desired = desired;
   c.stopped = pv.y;
-  const SimulatedTeacher teacher = SimulatedTeacher::move_tip(w, target_of(w, cell) - Eigen::Vector3d(0, 0, 0.003), 1.5);
+  // Where the pencil should be at t_cor in this scene: the demonstrated relation to the blue block
+  // (the skill's mean relative position at t_cor), pressing slightly when that is on the paper.
+  const TaskSpace& rel = pool.spaces()[pool.index("right_hand.relative_position.blue_block")];
+  const Eigen::Isometry3d block = w.objects().at("blue_block");
+  const Eigen::Vector3d tool = block * Eigen::Vector3d(desired.segment<3>(rel.offset));
+  Eigen::Vector3d tip = tool - Eigen::Vector3d(0, 0, w.options().pencil_length);
+  tip.z() = std::max(tip.z(), w.paper().pose.translation().z() - 0.003);
+  const SimulatedTeacher teacher = SimulatedTeacher::move_tip(w, tip, 1.5);
   for (double t = 0; t < 2.0; t += w.options().dt) {
     teacher.apply(w, t);
     w.step();
@@ -180,8 +187,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     if (c == Condition::correction) {
       auto base = std::make_unique<Skill>(learn_skill(pool, demos, cfg.learn));
       const double t1 = lowest_point_time(*base, pool);
-      res.precision.push_back(base->precision);
-      res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
+      if (res.precision.empty()) {
+        res.precision.push_back(base->precision);
+        res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
+      }
       auto c1 = std::make_unique<Skill>(corrected(model, pool, *base, cfg.controller, training_cells()[0], t1));
       auto c2 = std::make_unique<Skill>(corrected(model, pool, *c1, cfg.controller, training_cells()[0], std::max(0.0, t1 - 2.0)));
       res.precision.push_back(c1->precision);

@@ -2,7 +2,11 @@
 
 #include "fixture.hpp"
 #include "lfd/error.hpp"
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "lfd/sim/experiment.hpp"
+#include "lfd/sim/plots.hpp"
 
 using namespace lfd;
 using namespace lfd::sim;
@@ -70,4 +74,32 @@ TEST(Experiment, CellListsAreParsedOrRejected) {
   EXPECT_THROW((void)run_experiment(pr2(), opt), Error);
   for (const Cell& c : training_cells())
     for (const Cell& t : thesis_test_cells()) EXPECT_NE(c, t);
+}
+
+TEST(Experiment, CorrectionConditionAndPlotsAreProduced) {
+  ExperimentOptions opt;
+  opt.conditions = {Condition::correction};
+  opt.max_demos = 3;
+  opt.test_cells = {{2, 2}};
+  opt.trials = 1;
+  const ExperimentResult r = run_experiment(pr2(), opt);
+  ASSERT_EQ(r.trials.size(), 2u);  // one and two corrections
+  EXPECT_EQ(r.trials[0].corrections, 1);
+  EXPECT_EQ(r.trials[1].corrections, 2);
+  ASSERT_EQ(r.precision.size(), 3u);
+  // Each correction changed the precision somewhere.
+  EXPECT_GT((r.precision[1] - r.precision[0]).cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_GT((r.precision[2] - r.precision[1]).cwiseAbs().maxCoeff(), 1.0);
+  const std::string dir = ::testing::TempDir() + "lfd-plots";
+  const auto files = write_plots(r, opt, dir);
+  ASSERT_EQ(files.size(), 2u);  // drawings_correction.png, precision.png
+  for (const auto& f : files) {
+    const cv::Mat img = cv::imread(f);
+    ASSERT_FALSE(img.empty()) << f;
+    EXPECT_GT(img.cols, 150);
+    // Not blank: some pixels are coloured.
+    cv::Mat grey;
+    cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+    EXPECT_GT(cv::countNonZero(grey < 200), 500) << f;
+  }
 }
