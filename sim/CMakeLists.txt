@@ -7,6 +7,7 @@ add_library(lfd_sim
   src/teacher.cpp
   src/experiment.cpp
   src/plots.cpp
+  src/camera.cpp
 )
 target_include_directories(lfd_sim PUBLIC include)
 # Debian's ODE is built in double precision (pkg-config --variable=precision ode: dDOUBLE).

@@ -13,7 +13,7 @@ Eigen::VectorXd synthetic_start_posture() {
   Eigen::VectorXd q = Eigen::VectorXd::Zero(RobotModel::kNq);
   // Right arm out to the side, elbow bent, gripper pointing forward-down; left arm tucked-ish.
   q.segment<7>(0) << -0.9, 0.8, -0.3, -1.2, 0.0, -1.0, 0.0;
-  q.segment<7>(7) << 0.4, 1.0, 0.0, -2.05, 0.0, -0.1, 0.0;
+  q.segment<7>(7) << 1.2, -0.2, 0.5, -1.8, 0.0, -0.5, 0.0;  // raised to the left, clear of the table
   q[14] = 0.01;
   q[15] = 0.01;
   return q;

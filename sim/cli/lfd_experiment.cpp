@@ -17,7 +17,7 @@ namespace {
 void usage() {
   std::fprintf(stderr,
                "usage: lfd-experiment --condition auto|spoken|correction[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
-               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--urdf FILE]\n");
+               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--truth-poses] [--urdf FILE]\n");
 }
 }  // namespace
 
@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
       else if (a == "--json") json_path = value();
       else if (a == "--plots") plots = value();
       else if (a == "--urdf") urdf = value();
+      else if (a == "--truth-poses") opt.truth_poses = true;
       else if (a == "--help" || a == "-h") {
         usage();
         return 0;

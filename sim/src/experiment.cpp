@@ -44,26 +44,26 @@ std::vector<Cell> parse_cells(const std::string& text) {
   return out;
 }
 
-std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng, const TeacherOptions& topt) {
+std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng, const Scene& objects,
+                                          const TeacherOptions& topt) {
   w.reset(posture_for_tip(w, teacher_start_tip(w)));
   const SimulatedTeacher teacher(w, target, rng, topt);
   std::vector<Sample> samples;
   const int every = static_cast<int>(std::lround(0.01 / w.options().dt));  // 100 Hz
   int k = 0;
   for (double t = 0; t < teacher.duration(); t += w.options().dt, ++k) {
-    if (k % every == 0) samples.push_back({t, w.q(), w.qd(), w.options().torso, w.objects()});
+    if (k % every == 0) samples.push_back({t, w.q(), w.qd(), w.options().torso, objects});
     teacher.apply(w, t);
     w.step();
   }
   return samples;
 }
 
-void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, double extra_seconds,
-               const std::function<bool(double, const ReproductionPlan&)>& on_tick) {
+void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, const Scene& scene,
+               double extra_seconds, const std::function<bool(double, const ReproductionPlan&)>& on_tick) {
   ModelData data(w.model());
   data.set_torso(w.options().torso);
   PoolValues pv;
-  const Scene scene = w.objects();
   evaluate(w.model(), data, pool, w.q(), scene, nullptr, pv, false);
   const ReproductionPlan plan = plan_reproduction(skill, pv.y, pv.available);
   ControllerConfig cfg = ccfg;
@@ -102,13 +102,18 @@ void apply_spoken_selection(Skill& s) {
 
 // One positive correction at time t_cor of a reproduction in the scene of `cell`: the robot stops, the
 // teacher moves the relaxed arm so that the pencil presses on the right point, "like this".
+Scene seen(const World& w, const ExperimentOptions& opt, unsigned seed) {
+  return opt.truth_poses ? w.objects() : perceive_blocks(w, opt.camera, seed);
+}
+
 Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg,
-                const Cell& cell, double t_cor) {
+                const Cell& cell, double t_cor, const ExperimentOptions& opt) {
   World w(model);
   w.place_block("blue_block", cell[0], cell[1]);
   w.reset(posture_for_tip(w, teacher_start_tip(w)));
   Eigen::VectorXd desired;
-  reproduce(w, pool, skill, ccfg, 0.0, [&](double t, const ReproductionPlan& plan) {
+  const Scene scene = seen(w, opt, 77);
+  reproduce(w, pool, skill, ccfg, scene, 0.0, [&](double t, const ReproductionPlan& plan) {
     if (t < t_cor) return true;
     ControlTargets tg;
     targets_at(plan, t, tg);
@@ -118,7 +123,7 @@ Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill&
   ModelData data(model);
   data.set_torso(w.options().torso);
   PoolValues pv;
-  evaluate(model, data, pool, w.q(), w.objects(), &desired, pv, false);
+  evaluate(model, data, pool, w.q(), scene, &desired, pv, false);
   Correction c;
   c.t = t_cor;
   c.hand = Hand::right;
@@ -127,7 +132,8 @@ Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill&
   // Where the pencil should be at t_cor in this scene: the demonstrated relation to the blue block
   // (the skill's mean relative position at t_cor), pressing slightly when that is on the paper.
   const TaskSpace& rel = pool.spaces()[pool.index("right_hand.relative_position.blue_block")];
-  const Eigen::Isometry3d block = w.objects().at("blue_block");
+  if (!scene.count("blue_block")) throw Error("the camera does not see the blue block for the correction");
+  const Eigen::Isometry3d block = scene.at("blue_block");
   const Eigen::Vector3d tool = block * Eigen::Vector3d(desired.segment<3>(rel.offset));
   Eigen::Vector3d tip = tool - Eigen::Vector3d(0, 0, w.options().pencil_length);
   tip.z() = std::max(tip.z(), w.paper().pose.translation().z() - 0.003);
@@ -136,7 +142,7 @@ Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill&
     teacher.apply(w, t);
     w.step();
   }
-  evaluate(model, data, pool, w.q(), w.objects(), &desired, pv, false);
+  evaluate(model, data, pool, w.q(), scene, &desired, pv, false);
   c.examples.push_back({pv.y, true});
   Skill out = skill;
   (void)add_correction(out, c);
@@ -170,8 +176,11 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     for (int k = 0; k < opt.max_demos; ++k) {
       w.place_block("blue_block", cells[k][0], cells[k][1]);
       std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
+      const Scene objects = seen(w, opt, opt.seed * 31u + static_cast<unsigned>(k));
+      for (const auto& o : pool.objects())
+        if (!objects.count(o)) throw Error("the camera does not see the " + o + " during training demonstration " + std::to_string(k + 1));
       demos.push_back(make_demonstration("demo-" + std::to_string(k + 1), model, pool,
-                                         teacher_demonstration(w, target_of(w, cells[k]), rng), cfg.n_points));
+                                         teacher_demonstration(w, target_of(w, cells[k]), rng, objects), cfg.n_points));
       res.sim_seconds += w.time();
     }
     res.physics_seconds += w.physics_seconds();
@@ -191,8 +200,8 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
         res.precision.push_back(base->precision);
         res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
       }
-      auto c1 = std::make_unique<Skill>(corrected(model, pool, *base, cfg.controller, training_cells()[0], t1));
-      auto c2 = std::make_unique<Skill>(corrected(model, pool, *c1, cfg.controller, training_cells()[0], std::max(0.0, t1 - 2.0)));
+      auto c1 = std::make_unique<Skill>(corrected(model, pool, *base, cfg.controller, training_cells()[0], t1, opt));
+      auto c2 = std::make_unique<Skill>(corrected(model, pool, *c1, cfg.controller, training_cells()[0], std::max(0.0, t1 - 2.0), opt));
       res.precision.push_back(c1->precision);
       res.precision_labels.push_back("one correction");
       res.precision.push_back(c2->precision);
@@ -234,8 +243,11 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       std::uniform_real_distribution<double> u(-opt.start_jitter, opt.start_jitter);
       const Eigen::Vector3d start = teacher_start_tip(w) + Eigen::Vector3d(u(rng), u(rng), u(rng));
       w.reset(posture_for_tip(w, start));
-      reproduce(w, pool, *job.skill, cfg.controller);
+      const Scene scene = seen(w, opt, opt.seed * 131u + static_cast<unsigned>(j));
+      reproduce(w, pool, *job.skill, cfg.controller, scene);
       TrialResult& r = res.trials[j];
+      for (const auto& o : pool.objects())
+        if (!scene.count(o)) r.undetected.push_back(o);
       r.condition = job.condition;
       r.n = job.n;
       r.corrections = job.corrections;
@@ -364,8 +376,19 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
       o << "\n";
     }
   }
+  int undetected = 0;
+  for (const auto& t : r.trials)
+    if (!t.undetected.empty()) {
+      if (undetected++ < 10) {
+        o << "note: " << condition_name(t.condition) << " N=" << t.n << " cell (" << t.cell[0] << "," << t.cell[1] << ") trial "
+          << t.trial << ": the camera did not see";
+        for (const auto& u : t.undetected) o << " " << u;
+        o << "; its task spaces were switched off\n";
+      }
+    }
+  if (undetected > 10) o << "note: " << undetected - 10 << " more reproductions with undetected blocks\n";
   std::snprintf(buf, sizeof buf, "%.1f", r.wall_seconds);
-  o << "\n" << r.trials.size() << " reproductions, " << buf << " s wall";
+  o << "\n" << r.trials.size() << " reproductions (" << (opt.truth_poses ? "true" : "ArUco") << " block poses), " << buf << " s wall";
   std::snprintf(buf, sizeof buf, "%.0f", r.sim_seconds);
   o << ", " << buf << " s simulated";
   if (r.physics_seconds > 0) {
@@ -381,7 +404,8 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
   json trials = json::array();
   for (const auto& t : r.trials) {
     json j = {{"condition", condition_name(t.condition)}, {"n", t.n}, {"corrections", t.corrections},
-              {"cell", {t.cell[0], t.cell[1]}}, {"trial", t.trial}, {"drawn", t.metrics.drawn}, {"points", t.metrics.points}};
+              {"cell", {t.cell[0], t.cell[1]}}, {"trial", t.trial}, {"drawn", t.metrics.drawn}, {"points", t.metrics.points},
+              {"undetected", t.undetected}};
     if (t.metrics.drawn) {
       j["d_min_cm"] = 100 * t.metrics.d_min;
       j["d_max_cm"] = 100 * t.metrics.d_max;
@@ -412,7 +436,8 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
   }
   json cells = json::array();
   for (const Cell& c : opt.test_cells) cells.push_back({c[0], c[1]});
-  return {{"options", {{"demos", opt.max_demos}, {"trials", opt.trials}, {"seed", opt.seed}, {"test_cells", cells}}},
+  return {{"options", {{"demos", opt.max_demos}, {"trials", opt.trials}, {"seed", opt.seed}, {"test_cells", cells},
+                       {"poses", opt.truth_poses ? "truth" : "aruco"}}},
           {"trials", trials},
           {"summary", summary},
           {"timing", {{"wall_s", r.wall_seconds}, {"simulated_s", r.sim_seconds}, {"physics_s", r.physics_seconds}}}};

@@ -12,7 +12,7 @@ namespace {
 Eigen::VectorXd posture() {
   Eigen::VectorXd q = Eigen::VectorXd::Zero(RobotModel::kNq);
   q.segment<7>(0) << -0.6, 0.4, -0.8, -1.3, 0.3, -0.9, 0.2;
-  q.segment<7>(7) << 0.4, 1.0, 0.0, -2.05, 0.0, -0.1, 0.0;
+  q.segment<7>(7) << 1.2, -0.2, 0.5, -1.8, 0.0, -0.5, 0.0;  // raised to the left, clear of the table
   q[14] = 0.02;
   q[15] = 0.02;
   return q;

@@ -12,6 +12,7 @@
 
 #include "lfd/config.hpp"
 #include "lfd/learn.hpp"
+#include "lfd/sim/camera.hpp"
 #include "lfd/sim/teacher.hpp"
 #include "lfd/sim/world.hpp"
 
@@ -37,6 +38,8 @@ struct ExperimentOptions {
   unsigned seed = 1;
   int threads = 0;                    // 0: all cores
   double start_jitter = 0.01;         // m, per trial: the arm's start pose differs a little
+  bool truth_poses = false;           // true: the simulator's block poses instead of the camera's
+  CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
 };
@@ -50,6 +53,7 @@ struct TrialResult {
   int trial = 0;
   DrawingMetrics metrics;
   std::vector<Stroke> strokes;
+  std::vector<std::string> undetected;  // blocks the camera did not see: their task spaces were off
 };
 
 struct ExperimentResult {
@@ -69,12 +73,13 @@ struct ExperimentResult {
 
 // Pieces the server and tests use as well.
 /// Record one demonstration by the simulated teacher in the world's current scene (the arm is relaxed
-/// and starts at the teacher's start pose); samples at 100 Hz.
+/// and starts at the teacher's start pose); samples at 100 Hz with the given object poses.
 [[nodiscard]] std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng,
-                                                        const TeacherOptions& topt = {});
-/// Reproduce a skill in the world from its current state with the controller at 1 kHz.
-/// `on_tick(t)` may return false to stop early (for corrections).
-void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg,
+                                                        const Scene& objects, const TeacherOptions& topt = {});
+/// Reproduce a skill in the world from its current state with the controller at 1 kHz, objects as
+/// perceived in `scene` (a missing object switches its task spaces off). `on_tick(t)` may return false
+/// to stop early (for corrections).
+void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, const Scene& scene,
                double extra_seconds = 0.5, const std::function<bool(double, const ReproductionPlan&)>& on_tick = {});
 
 }  // namespace lfd::sim

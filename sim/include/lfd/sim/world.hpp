@@ -45,7 +45,7 @@ struct Paper {
 
 struct WorldOptions {
   double dt = 0.001;           // s
-  double torso = 0.15;         // m, fixed torso lift
+  double torso = 0.0;          // m, fixed torso lift (low: the head camera is nearer the paper)
   double pencil_length = 0.10; // m beyond the tool frame along its x axis (tip)
   double pencil_radius = 0.004;
   double press_threshold = 0.3;  // N normal force for the pencil to mark the paper
