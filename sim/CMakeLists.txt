@@ -8,6 +8,7 @@ add_library(lfd_sim
   src/experiment.cpp
   src/plots.cpp
   src/camera.cpp
+  src/sim_backend.cpp
 )
 target_include_directories(lfd_sim PUBLIC include)
 # Debian's ODE is built in double precision (pkg-config --variable=precision ode: dDOUBLE).
