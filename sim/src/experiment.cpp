@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "lfd/command.hpp"
 #include "lfd/error.hpp"
 
 namespace lfd::sim {
@@ -92,12 +93,16 @@ struct Job {
 
 Eigen::Vector3d target_of(const World& w, const Cell& c) { return w.paper().cell_center(c[0], c[1] + 1); }
 
-void apply_spoken_selection(Skill& s) {
-  // §6.1: "the position of the right hand is unimportant", "the green block is unimportant",
-  // "the blue block is very important".
-  set_importance(s, {"right_hand", TaskKind::position}, Importance::unimportant);
-  set_importance(s, {"green_block", std::nullopt}, Importance::unimportant);
-  set_importance(s, {"blue_block", std::nullopt}, Importance::very_important);
+// §6.1: the teacher's three instructions, as text through the command language.
+const char* const kSpokenSelection[] = {"the position of the right hand is unimportant", "the green block is unimportant",
+                                        "the blue block is very important"};
+
+void apply_spoken_selection(Skill& s, const CommandGrammar& grammar) {
+  for (const char* sentence : kSpokenSelection) {
+    const Command c = grammar.parse(sentence);
+    if (c.type != CommandType::select_task_space) throw Error(std::string("not a selection: ") + sentence);
+    set_importance(s, c.selection, c.importance);
+  }
 }
 
 // One positive correction at time t_cor of a reproduction in the scene of `cell`: the robot stops, the
@@ -165,6 +170,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   const auto t0 = std::chrono::steady_clock::now();
   const Config cfg = load_config(opt.config_path);
   const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  const CommandGrammar grammar(cfg.objects);
   ExperimentResult res;
   res.task_spaces = pool.names();
 
@@ -217,7 +223,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     for (int n = 1; n <= opt.max_demos; ++n) {
       auto s = std::make_unique<Skill>(
           learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), cfg.learn));
-      if (c == Condition::spoken) apply_spoken_selection(*s);
+      if (c == Condition::spoken) apply_spoken_selection(*s, grammar);
       if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
         res.precision.push_back(s->precision);
         res.precision_labels.push_back("auto, N = " + std::to_string(n));

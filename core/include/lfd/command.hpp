@@ -1,0 +1,65 @@
+#pragma once
+// The command language of thesis §5.3 (Tables 5.1, 5.2): one grammar definition, the single source of
+// truth. It parses typed (or recognised) text into a Command, enumerates every sentence it accepts
+// (for help, completion and speech test corpora), writes the speech recogniser's JSGF grammar, and
+// answers text it does not know with a clear error and the nearest sentences it does know.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lfd/precision.hpp"
+#include "lfd/robot_model.hpp"
+
+namespace lfd {
+
+enum class CommandType {
+  enter_learning, leave_learning, start_demonstration, stop_demonstration, new_demonstration,
+  forget_everything, yes, no, imitate, select_task_space,
+  stop, choose_hand, like_this, not_like_this, continue_reproduction,
+  move, turn, set_speed
+};
+[[nodiscard]] const char* command_name(CommandType t);
+
+enum class Direction { forward, backward, left, right };
+enum class Speed { full, half, low };
+
+struct Command {
+  CommandType type{};
+  std::string text;                  // the canonical sentence that matched
+  std::optional<Hand> hand;          // choose_hand
+  Selection selection;               // select_task_space
+  Importance importance = Importance::none;
+  Direction direction = Direction::forward;  // move, turn
+  bool step = false;                 // "move a step forward": a fixed time with a sine profile
+  Speed speed = Speed::full;         // set_speed
+};
+
+class CommandGrammar {
+ public:
+  /// objects: internal name -> spoken names ("the blue block", "the blue block's"); a name ending in
+  /// "'s" is a possessive form (Table 5.2).
+  explicit CommandGrammar(const std::map<std::string, std::vector<std::string>>& objects);
+
+  /// Parse a sentence (case and punctuation are ignored). Throws lfd::Error naming the text, with the
+  /// nearest accepted sentences in accepted() (see suggestions()).
+  [[nodiscard]] Command parse(const std::string& text) const;
+  /// The accepted sentences nearest to text (word edit distance), best first.
+  [[nodiscard]] std::vector<std::string> suggestions(const std::string& text, size_t n = 3) const;
+  /// Every sentence the grammar accepts, in canonical form.
+  [[nodiscard]] const std::vector<std::string>& sentences() const { return sentences_; }
+  /// JSGF grammar "lfd" with public rule <command>, for PocketSphinx.
+  [[nodiscard]] std::string jsgf() const;
+  /// Sentences that start with prefix (for completion).
+  [[nodiscard]] std::vector<std::string> complete(const std::string& prefix, size_t n = 10) const;
+
+  /// Lowercase, punctuation removed (apostrophes kept), single spaces.
+  [[nodiscard]] static std::string normalise(const std::string& text);
+
+ private:
+  std::vector<std::string> sentences_;
+  std::map<std::string, Command> table_;  // normalised sentence -> command
+  std::vector<std::pair<std::string, std::vector<std::string>>> jsgf_rules_;
+};
+
+}  // namespace lfd

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include "lfd/command.hpp"
+#include "lfd/config.hpp"
+#include "lfd/error.hpp"
+
+using namespace lfd;
+
+namespace {
+const CommandGrammar& grammar() {
+  static const CommandGrammar g(load_config().objects);
+  return g;
+}
+}  // namespace
+
+TEST(Command, SessionCommandsOfSection53) {
+  EXPECT_EQ(grammar().parse("Start demonstration.").type, CommandType::start_demonstration);
+  EXPECT_EQ(grammar().parse("start recording").type, CommandType::start_demonstration);
+  EXPECT_EQ(grammar().parse("stop recording").type, CommandType::stop_demonstration);
+  EXPECT_EQ(grammar().parse("new demonstration").type, CommandType::new_demonstration);
+  EXPECT_EQ(grammar().parse("Forget everything!").type, CommandType::forget_everything);
+  EXPECT_EQ(grammar().parse("yes").type, CommandType::yes);
+  EXPECT_EQ(grammar().parse("Show me what you've learned").type, CommandType::imitate);
+  EXPECT_EQ(grammar().parse("imitate").type, CommandType::imitate);
+  EXPECT_EQ(grammar().parse("stop").type, CommandType::stop);
+  const Command h = grammar().parse("the left hand");
+  EXPECT_EQ(h.type, CommandType::choose_hand);
+  EXPECT_EQ(*h.hand, Hand::left);
+  EXPECT_EQ(grammar().parse("like that").type, CommandType::like_this);
+  EXPECT_EQ(grammar().parse("not like this").type, CommandType::not_like_this);
+  EXPECT_EQ(grammar().parse("continue").type, CommandType::continue_reproduction);
+}
+
+TEST(Command, TaskSpaceSelectionWithTheScopesOfTables51And52) {
+  const Command a = grammar().parse("the right hand's position is important");
+  const Command b = grammar().parse("The position of the right hand is important");
+  for (const Command& c : {a, b}) {
+    EXPECT_EQ(c.type, CommandType::select_task_space);
+    EXPECT_EQ(c.selection.subject, "right_hand");
+    EXPECT_EQ(*c.selection.kind, TaskKind::position);
+    EXPECT_EQ(c.importance, Importance::important);
+  }
+  const Command blue = grammar().parse("the blue block is very important");
+  EXPECT_EQ(blue.selection.subject, "blue_block");
+  EXPECT_FALSE(blue.selection.kind.has_value());
+  EXPECT_EQ(blue.importance, Importance::very_important);
+  const Command rel = grammar().parse("the relative orientation of the green block is unimportant");
+  EXPECT_EQ(rel.selection.subject, "green_block");
+  EXPECT_EQ(*rel.selection.kind, TaskKind::alignment);
+  EXPECT_EQ(rel.importance, Importance::unimportant);
+  EXPECT_EQ(*grammar().parse("the green block's relative position is important").selection.kind, TaskKind::relative_position);
+  EXPECT_EQ(*grammar().parse("the orientation of the left hand is unimportant").selection.kind, TaskKind::orientation);
+}
+
+TEST(Command, TeleoperationCommands) {
+  const Command m = grammar().parse("move a step forward");
+  EXPECT_EQ(m.type, CommandType::move);
+  EXPECT_EQ(m.direction, Direction::forward);
+  EXPECT_TRUE(m.step);
+  const Command t = grammar().parse("turn left");
+  EXPECT_EQ(t.type, CommandType::turn);
+  EXPECT_FALSE(t.step);
+  EXPECT_EQ(grammar().parse("half speed").speed, Speed::half);
+}
+
+TEST(Command, UnknownTextGetsSuggestions) {
+  try {
+    (void)grammar().parse("start the demonstration");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("start the demonstration"), std::string::npos);
+    EXPECT_EQ(e.accepted().rfind("start demonstration", 0), 0u) << e.accepted();
+  }
+  EXPECT_EQ(grammar().suggestions("the blu block is very important").front(), "the blue block is very important");
+  EXPECT_THROW((void)grammar().parse("what time is it"), Error);
+  EXPECT_THROW((void)grammar().parse(""), Error);
+}
+
+TEST(Command, OneGrammarEnumeratesParsesAndWritesJsgf) {
+  const auto& all = grammar().sentences();
+  EXPECT_GT(all.size(), 70u);
+  for (const auto& s : all) EXPECT_NO_THROW((void)grammar().parse(s)) << s;
+  const std::string j = grammar().jsgf();
+  EXPECT_EQ(j.rfind("#JSGF V1.0;", 0), 0u);
+  EXPECT_NE(j.find("public <command>"), std::string::npos);
+  EXPECT_NE(j.find("show me what you've learned"), std::string::npos);
+  EXPECT_NE(j.find("the blue block's"), std::string::npos);
+  const auto c = grammar().complete("start");
+  EXPECT_EQ(c, (std::vector<std::string>{"start demonstration", "start recording"}));
+}
