@@ -10,6 +10,13 @@ struct LearnFixture : ::testing::Test {
   Config cfg = load_config();
   TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
   int idx(const std::string& n) const { return pool.index(n); }
+  // Eq. 4.1 for a task space whose demonstrations all agree: only the weight prior is left, so
+  // sigma_t = prior_std |phi_t| and p_t = p_max (1 - sigma_t / sigma_max).
+  Eigen::VectorXd prior_only_precision(const Skill& s, TaskKind k) const {
+    const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(s.n_points, 0.0, 1.0));
+    const KindParams& kp = s.precision_config.of(k);
+    return (kp.p_max * (1.0 - kp.prior_std * Phi.rowwise().norm().array() / kp.sigma_max)).matrix();
+  }
 };
 }  // namespace
 
@@ -31,13 +38,16 @@ TEST_F(LearnFixture, LearnsOneProMPPerTaskSpaceWithPrecisionOverTime) {
   const int t_low = 500;  // about the drawing moment
   EXPECT_LT(sd(t_low, idx("right_hand.relative_position.blue_block")), sd(t_low, idx("right_hand.position")));
   EXPECT_LT(sd(t_low, idx("right_hand.relative_position.blue_block")), sd(t_low, idx("right_hand.relative_position.green_block")));
-  // The left arm never moved: full precision all the time.
-  EXPECT_GT(s.precision.col(idx("left_hand.position")).minCoeff(), 99.0);
+  // The left arm never moved: only the prior's spread, exactly eq. 4.1 with sigma = prior_std |phi|.
+  EXPECT_LT((s.precision.col(idx("left_hand.position")) - prior_only_precision(s, TaskKind::position)).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-TEST_F(LearnFixture, SingleDemonstrationGivesFullPrecisionEverywhere) {
+TEST_F(LearnFixture, SingleDemonstrationGivesTheSameHighPrecisionEverywhere) {
   const Skill s = learn_skill(pool, drawing_demos(pool, 1), cfg.learn);
-  EXPECT_GT(s.precision.minCoeff(), 99.0);
+  // One demonstration has no spread: every task space gets p_max less the prior's share, exactly.
+  for (const TaskSpace& ts : pool.spaces())
+    EXPECT_LT((s.precision.col(idx(ts.name)) - prior_only_precision(s, ts.kind)).cwiseAbs().maxCoeff(), 1e-6) << ts.name;
+  EXPECT_GT(s.precision.minCoeff(), 85.0);
 }
 
 TEST_F(LearnFixture, DtwAlignmentReducesTheSpreadOfDemonstrationsWithDifferentTiming) {
