@@ -10,7 +10,7 @@ foreach(t ${LFD_UNIT_TESTS})
 endforeach()
 
 add_executable(lfd-bench bench/bench_core.cpp)
-target_link_libraries(lfd-bench PRIVATE lfd_core benchmark::benchmark)
+target_link_libraries(lfd-bench PRIVATE lfd_sim benchmark::benchmark)
 # The benchmarks must at least run once in the suite (their figures are read from --benchmark_format=json).
 add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
 add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)

@@ -1,10 +1,14 @@
 #include "lfd/sim/world.hpp"
 
 #include <chrono>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 #include <cmath>
 #include <functional>
 #include <mutex>
 
+#include <kdl/chaindynparam.hpp>
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/treefksolverpos_recursive.hpp>
 #include <kdl/treeidsolver_recursive_newton_euler.hpp>
@@ -93,6 +97,15 @@ struct World::Impl {
   std::vector<int> tree_index;  // q index -> tree joint number
   int torso_index = -1;
   KDL::JntArray tq, tzero, ttau;
+  // Faster, where the URDF allows: per arm one chain from torso_lift_link to the gripper's finger
+  // link that moves with the gap joint, which then carries every massive link of the arm.
+  struct ArmGravity {
+    KDL::Chain chain;
+    std::unique_ptr<KDL::ChainDynParam> dyn;
+    std::vector<int> qi;  // q index of each chain joint
+    KDL::JntArray q, g;
+  };
+  std::vector<ArmGravity> arm_gravity;
 };
 
 Eigen::VectorXd arm_ik(const RobotModel& model, double torso, Hand h, const Eigen::Isometry3d& T, const Eigen::VectorXd& seed) {
@@ -167,6 +180,39 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
     if (jt.getName() == "torso_lift_joint") m.torso_index = static_cast<int>(GetTreeElementQNr(el));
   }
   m.tq = m.tzero = m.ttau = KDL::JntArray(tree.getNrOfJoints());
+  {
+    // The chain form holds when the arm's massive links all lie on the chain to the gap joint's link.
+    auto urdf = model.urdf();
+    double arm_mass[2] = {0, 0}, chain_mass[2] = {0, 0};
+    std::vector<Impl::ArmGravity> arms;
+    for (Hand h : {Hand::right, Hand::left}) {
+      const std::string p(1, hand_prefix(h));
+      auto gap = urdf->getJoint(p + "_gripper_joint");
+      Impl::ArmGravity a;
+      if (!gap || !tree.getChain("torso_lift_link", gap->child_link_name, a.chain)) break;
+      for (const auto& seg : a.chain.segments) {
+        if (seg.getJoint().getType() != KDL::Joint::None) a.qi.push_back(model.joint_index(seg.getJoint().getName()));
+        chain_mass[static_cast<int>(h)] += seg.getInertia().getMass();
+      }
+      std::function<void(const urdf::LinkConstSharedPtr&)> sum = [&](const urdf::LinkConstSharedPtr& l) {
+        if (l->inertial) arm_mass[static_cast<int>(h)] += l->inertial->mass;
+        for (const auto& c : l->child_links) sum(c);
+      };
+      sum(urdf->getLink(p + "_shoulder_pan_link"));
+      a.q = a.g = KDL::JntArray(a.chain.getNrOfJoints());
+      arms.push_back(std::move(a));
+    }
+    bool exact = arms.size() == 2;
+    for (int h = 0; h < 2 && exact; ++h) {
+      exact = std::abs(arm_mass[h] - chain_mass[h]) < 1e-9;
+      for (int qi : arms[h].qi) exact = exact && qi >= 0;
+    }
+    if (exact) {
+      m.arm_gravity = std::move(arms);
+      // KDL solvers keep a reference to their chain: build them once the chains sit where they stay.
+      for (auto& a : m.arm_gravity) a.dyn = std::make_unique<KDL::ChainDynParam>(a.chain, KDL::Vector(0, 0, -9.81));
+    }
+  }
   m.tau = Eigen::VectorXd::Zero(RobotModel::kNq);
   m.damping.resize(RobotModel::kNq);
   for (int i = 0; i < RobotModel::kNq; ++i) m.damping[i] = model.limits()[i].damping;
@@ -467,15 +513,30 @@ Scene World::objects() const {
 void World::step() {
   auto& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
+#if defined(__SSE2__)
+  // Flush denormals to zero: a resting arm's velocities decay into denormal numbers, which made each
+  // step several times slower after a few seconds of idling (the server's sim idles most of the time).
+  _mm_setcsr(_mm_getcsr() | 0x8040);
+#endif
   dAllocateODEDataForThread(dAllocateMaskAll);
   // Joint torques: the command, the URDF damping and the arms' spring counterbalance.
   const Eigen::VectorXd qv = q(), qdv = qd();
-  for (int i = 0; i < RobotModel::kNq; ++i) m.tq(m.tree_index[i]) = qv[i];
-  if (m.torso_index >= 0) m.tq(m.torso_index) = opt_.torso;
-  m.tree_id->CartToJnt(m.tq, m.tzero, m.tzero, KDL::WrenchMap(), m.ttau);
+  Eigen::VectorXd counter = Eigen::VectorXd::Zero(RobotModel::kNq);
+  if (!m.arm_gravity.empty()) {
+    for (auto& a : m.arm_gravity) {
+      for (size_t k = 0; k < a.qi.size(); ++k) a.q(k) = qv[a.qi[k]];
+      a.dyn->JntToGravity(a.q, a.g);
+      for (size_t k = 0; k < a.qi.size(); ++k) counter[a.qi[k]] = a.g(k);
+    }
+  } else {
+    for (int i = 0; i < RobotModel::kNq; ++i) m.tq(m.tree_index[i]) = qv[i];
+    if (m.torso_index >= 0) m.tq(m.torso_index) = opt_.torso;
+    m.tree_id->CartToJnt(m.tq, m.tzero, m.tzero, KDL::WrenchMap(), m.ttau);
+    for (int i = 0; i < RobotModel::kNq; ++i) counter[i] = m.ttau(m.tree_index[i]);
+  }
   for (int i = 0; i < RobotModel::kNq; ++i) {
     const auto& j = m.joints[i];
-    const double t = m.tau[i] - m.damping[i] * qdv[i] + m.ttau(m.tree_index[i]);
+    const double t = m.tau[i] - m.damping[i] * qdv[i] + counter[i];
     if (j.slider) dJointAddSliderForce(j.id, t);
     else dJointAddHingeTorque(j.id, t);
   }

@@ -1,4 +1,5 @@
 // lfd-bench: Google Benchmark figures for the core (DESIGN §7). Run with --benchmark_format=json.
+#include <cmath>
 #include <cstdlib>
 #include <random>
 #include <string>
@@ -9,6 +10,9 @@
 #include "lfd/controller.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/realtime.hpp"
+#include "lfd/demonstration.hpp"
+#include "lfd/sim/teacher.hpp"
+#include "lfd/sim/world.hpp"
 #include "lfd/synthetic.hpp"
 
 using namespace lfd;
@@ -94,6 +98,63 @@ void BM_Dtw1000(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Dtw1000)->Arg(250)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// The ODE world with both arms: physics alone, and physics with the controller (full pool, a learned
+// skill being reproduced). rt_factor = simulated seconds per wall-clock second on one core.
+void BM_WorldStep(benchmark::State& state) {
+  lfd::sim::World w(model());
+  w.reset(lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w)));
+  for (auto _ : state) w.step();
+  state.counters["rt_factor"] = benchmark::Counter(static_cast<double>(state.iterations()) * w.options().dt, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WorldStep)->Unit(benchmark::kMicrosecond);
+
+void BM_WorldStepUnderControl(benchmark::State& state) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  lfd::sim::World w(model());
+  // The drawing skill from three of the simulated teacher's demonstrations (blue block on (4,1), (2,3), (5,3)).
+  std::vector<Demonstration> taught;
+  const int cells[3][2] = {{4, 1}, {2, 3}, {5, 3}};
+  for (int k = 0; k < 3; ++k) {
+    w.place_block("blue_block", cells[k][0], cells[k][1]);
+    std::mt19937 rng(k + 1);
+    const lfd::sim::SimulatedTeacher teacher(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng);
+    w.reset(lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w)));
+    std::vector<Sample> samples;
+    for (int i = 0; i * w.options().dt < teacher.duration(); ++i) {
+      if (i % 10 == 0) samples.push_back({i * w.options().dt, w.q(), w.qd(), w.options().torso, w.objects()});
+      teacher.apply(w, i * w.options().dt);
+      w.step();
+    }
+    taught.push_back(make_demonstration("d" + std::to_string(k), model(), pool, samples, 1000));
+  }
+  const Skill skill = learn_skill(pool, taught, cfg.learn);
+  w.place_block("blue_block", 2, 2);
+  w.reset(lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w)));
+  const Scene scene = w.objects();
+  ModelData data(model());
+  data.set_torso(w.options().torso);
+  PoolValues pv;
+  evaluate(model(), data, pool, w.q(), scene, nullptr, pv, false);
+  const ReproductionPlan plan = plan_reproduction(skill, pv.y, pv.available);
+  Controller ctl(model(), pool, cfg.controller);
+  ctl.set_torso(w.options().torso);
+  ControlTargets tg;
+  double t = 0;
+  for (auto _ : state) {
+    targets_at(plan, t, tg);
+    w.set_torques(ctl.step(w.q(), w.qd(), scene, tg).tau);
+    w.step();
+    t += w.options().dt;
+    if (t > plan.duration) {  // start the reproduction again from the start pose
+      w.reset(lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w)));
+      t = 0;
+    }
+  }
+  state.counters["rt_factor"] = benchmark::Counter(static_cast<double>(state.iterations()) * w.options().dt, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_WorldStepUnderControl)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
