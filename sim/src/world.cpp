@@ -434,6 +434,18 @@ void World::build_robot(const Eigen::VectorXd& q) {
         dJointSetHingeAxis(J.id, axis.x(), axis.y(), axis.z());
       }
       J.unwrapped = J.offset;
+      // URDF position limits as ODE joint stops (relative to the pose the joint was built in). A hinge
+      // stop must lie within +-pi of it; a wider range is left to the controller's limits.
+      if (qi >= 0 && !model_.limits()[qi].continuous) {
+        const double lo = model_.limits()[qi].lower - J.offset, hi = model_.limits()[qi].upper - J.offset;
+        if (J.slider) {
+          dJointSetSliderParam(J.id, dParamLoStop, lo);
+          dJointSetSliderParam(J.id, dParamHiStop, hi);
+        } else if (lo >= -M_PI && hi <= M_PI) {
+          dJointSetHingeParam(J.id, dParamLoStop, lo);
+          dJointSetHingeParam(J.id, dParamHiStop, hi);
+        }
+      }
       if (qi >= 0) m.joints[qi] = J;
       else m.joints.push_back(J);  // a movable joint the controller does not know: left passive
     }

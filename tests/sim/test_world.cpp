@@ -126,3 +126,20 @@ TEST(DrawingMetrics, NearestFurthestAndLength) {
   EXPECT_NEAR(m.length, 0.05, 1e-12);
   EXPECT_FALSE(drawing_metrics({}, {0, 0}).drawn);
 }
+
+TEST(World, JointStopsHoldTheUrdfLimits) {
+  World w(pr2());
+  Eigen::VectorXd q = posture();
+  q[3] = -0.3;  // elbow near its 0 upper limit
+  w.reset(q);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(16);
+  tau[3] = 15.0;  // pushes the elbow open, past the limit
+  double worst = -1e9;
+  for (int k = 0; k < 1500; ++k) {
+    w.set_torques(tau);
+    w.step();
+    worst = std::max(worst, w.q()[3]);
+  }
+  EXPECT_LT(worst, 0.01);  // the stop holds (a soft constraint: millimetres of give)
+  EXPECT_GT(w.q()[3], -0.05);
+}

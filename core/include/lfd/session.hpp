@@ -1,0 +1,105 @@
+#pragma once
+// The teaching session of thesis §5.3: the state machine of modes (idle, learning, recording,
+// reproducing, correcting, teleoperation), confirmations ("forget everything" then "yes"/"no", 10 s
+// timeout) and the robot's spoken replies. It runs on an injected clock (every call takes `now`, s)
+// and a Backend, so it is tested without sockets or physics. The owner calls tick() at the control
+// rate from one thread and command() from the same thread (the server queues commands into it).
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lfd/backend.hpp"
+#include "lfd/command.hpp"
+#include "lfd/controller.hpp"
+#include "lfd/learn.hpp"
+
+namespace lfd {
+
+enum class Mode { idle, learning, recording, reproducing, correcting, teleoperation };
+[[nodiscard]] const char* mode_name(Mode m);
+
+struct SessionOptions {
+  int n_points = 1000;
+  double sample_period = 0.01;     // s, 100 Hz recording
+  double confirm_timeout = 10.0;   // s for "yes" / "no"
+  double reproduction_tail = 0.5;  // s of holding the final target after the skill's duration
+  double base_speed[3] = {0.3, 0.15, 0.05};  // m/s at full, half, low speed
+  double turn_speed[3] = {0.6, 0.3, 0.1};    // rad/s
+  double step_duration = 2.0;      // s of "move a step ..." (sine velocity profile, §3.4.4)
+  double deadman = 0.3;            // s, the base stops unless commanded again within it
+};
+
+struct Reply {
+  bool accepted = false;  // false: the command makes no sense now; text says why
+  std::string text;       // what the robot says
+  Mode mode = Mode::idle; // the mode afterwards
+};
+
+class TeachingSession {
+ public:
+  TeachingSession(const RobotModel& model, Backend& backend, TaskSpacePool pool, LearnOptions learn,
+                  ControllerConfig controller, const CommandGrammar& grammar, SessionOptions opt = {});
+
+  /// Parse and apply a sentence. Unknown text throws lfd::Error with suggestions (see CommandGrammar).
+  Reply command(const std::string& text, double now);
+  Reply apply(const Command& c, double now);
+  /// Advance: record samples, drive a reproduction, run teleoperation, expire confirmations.
+  void tick(double now);
+
+  [[nodiscard]] Mode mode() const { return mode_; }
+  [[nodiscard]] const Skill& skill() const { return skill_; }
+  [[nodiscard]] const std::vector<Demonstration>& demonstrations() const { return demos_; }
+  [[nodiscard]] const TaskSpacePool& pool() const { return pool_; }
+  [[nodiscard]] const std::optional<ReproductionPlan>& plan() const { return plan_; }
+  /// Replies the robot said on its own (a reproduction finished, a confirmation expired), oldest first.
+  std::vector<std::string> take_events();
+
+  /// Restore persisted data (at start-up): the skill and the demonstrations it was learned from.
+  void restore(Skill skill, std::vector<Demonstration> demos);
+
+  // Persistence hooks: called when a demonstration stops and whenever the skill changes.
+  std::function<void(const Demonstration&)> on_demonstration;
+  std::function<void(const Skill&)> on_skill;
+  std::function<void()> on_forget;
+
+ private:
+  Reply reply(bool ok, const std::string& text);
+  void say(const std::string& text);
+  bool relearn();
+  void finish_reproduction(const std::string& why);
+  Reply start_reproduction(double now);
+
+  const RobotModel& model_;
+  Backend& backend_;
+  TaskSpacePool pool_;
+  LearnOptions learn_;
+  const CommandGrammar& grammar_;
+  SessionOptions opt_;
+  Controller controller_;
+  ModelData data_;
+  Mode mode_ = Mode::idle, return_mode_ = Mode::idle;
+  Skill skill_;
+  std::vector<Demonstration> demos_;
+  bool dirty_ = false;              // demonstrations not yet learned
+  bool may_start_ = false;          // "start demonstration" allowed (first, or after "new demonstration")
+  std::optional<double> forget_deadline_;
+  // recording
+  std::vector<Sample> samples_;
+  double record_start_ = 0, next_sample_ = 0;
+  // reproduction and correction
+  std::optional<ReproductionPlan> plan_;
+  Scene scene_;
+  double repro_start_ = 0, t_cor_ = 0;
+  std::optional<Correction> correction_;
+  bool hand_chosen_ = false;
+  ControlTargets targets_;
+  // teleoperation
+  BaseTwist twist_;
+  int speed_ = 0;
+  bool stepping_ = false;
+  double step_start_ = 0;
+  std::vector<std::string> events_;
+};
+
+}  // namespace lfd

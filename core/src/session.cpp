@@ -1,0 +1,327 @@
+#include "lfd/session.hpp"
+
+#include <cmath>
+
+#include "lfd/error.hpp"
+
+namespace lfd {
+
+const char* mode_name(Mode m) {
+  static constexpr const char* names[] = {"idle", "learning", "recording", "reproducing", "correcting", "teleoperation"};
+  return names[static_cast<int>(m)];
+}
+
+TeachingSession::TeachingSession(const RobotModel& model, Backend& backend, TaskSpacePool pool, LearnOptions learn,
+                                 ControllerConfig controller, const CommandGrammar& grammar, SessionOptions opt)
+    : model_(model), backend_(backend), pool_(std::move(pool)), learn_(std::move(learn)), grammar_(grammar), opt_(opt),
+      controller_(model, pool_, controller), data_(model) {
+  skill_ = empty_skill(pool_, learn_);
+}
+
+void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos) {
+  if (skill.pool.names() != pool_.names()) throw Error("the stored skill was learned with another task-space pool");
+  skill_ = std::move(skill);
+  demos_ = std::move(demos);
+  dirty_ = false;
+}
+
+std::vector<std::string> TeachingSession::take_events() {
+  std::vector<std::string> out;
+  out.swap(events_);
+  return out;
+}
+
+void TeachingSession::say(const std::string& text) {
+  backend_.say(text);
+  events_.push_back(text);
+}
+
+Reply TeachingSession::reply(bool ok, const std::string& text) {
+  backend_.say(text);
+  return {ok, text, mode_};
+}
+
+Reply TeachingSession::command(const std::string& text, double now) { return apply(grammar_.parse(text), now); }
+
+bool TeachingSession::relearn() {
+  if (!dirty_ && skill_.learned()) return true;
+  if (demos_.empty()) return false;
+  skill_ = learn_skill(pool_, demos_, learn_, &skill_);
+  dirty_ = false;
+  if (on_skill) on_skill(skill_);
+  return true;
+}
+
+void TeachingSession::finish_reproduction(const std::string& why) {
+  plan_.reset();
+  correction_.reset();
+  backend_.hold_arm(Hand::right);
+  backend_.hold_arm(Hand::left);
+  mode_ = return_mode_;
+  if (mode_ == Mode::learning) {
+    backend_.relax_arm(Hand::right);
+    backend_.relax_arm(Hand::left);
+  }
+  if (!why.empty()) say(why);
+}
+
+Reply TeachingSession::start_reproduction(double now) {
+  if (!relearn()) return reply(false, "I have not learned anything yet. Show me first.");
+  const RobotSnapshot s = backend_.state();
+  if (!s.healthy) return reply(false, "I cannot move now: " + s.status);
+  scene_ = s.objects;
+  data_.set_torso(s.torso);
+  controller_.set_torso(s.torso);
+  PoolValues pv;
+  evaluate(model_, data_, pool_, s.q, scene_, nullptr, pv, false);
+  plan_ = plan_reproduction(skill_, pv.y, pv.available);
+  std::string missing;
+  for (const auto& o : pool_.objects())
+    if (!scene_.count(o)) missing += (missing.empty() ? "" : " and the ") + o;
+  return_mode_ = mode_ == Mode::correcting ? return_mode_ : mode_;
+  backend_.hold_arm(Hand::right);
+  backend_.hold_arm(Hand::left);
+  mode_ = Mode::reproducing;
+  repro_start_ = now;
+  std::string text = "Watch this.";
+  if (!missing.empty()) {
+    std::string spoken = missing;
+    for (auto& ch : spoken)
+      if (ch == '_') ch = ' ';
+    text = "I cannot see the " + spoken + ", so I ignore it. " + text;
+  }
+  return reply(true, text);
+}
+
+Reply TeachingSession::apply(const Command& c, double now) {
+  // "stop" wins over everything.
+  if (c.type == CommandType::stop) {
+    if (mode_ == Mode::reproducing && plan_) {
+      t_cor_ = now - repro_start_;
+      const RobotSnapshot s = backend_.state();
+      Correction corr;
+      corr.t = std::min(t_cor_, plan_->duration);
+      targets_at(*plan_, corr.t, targets_);
+      corr.desired = targets_.y;
+      PoolValues pv;
+      evaluate(model_, data_, pool_, s.q, scene_, &targets_.y, pv, false);
+      corr.stopped = pv.y;
+      correction_ = corr;
+      hand_chosen_ = false;
+      backend_.hold_arm(Hand::right);
+      backend_.hold_arm(Hand::left);
+      mode_ = Mode::correcting;
+      return reply(true, "Stopped. Which hand?");
+    }
+    if (mode_ == Mode::teleoperation) {
+      twist_ = BaseTwist{};
+      backend_.command_base(twist_, opt_.deadman);
+      mode_ = Mode::idle;
+      return reply(true, "Stopped.");
+    }
+    if (mode_ == Mode::recording) return reply(false, "I am recording. Say \"stop demonstration\" to end it.");
+    return reply(false, "I am not moving.");
+  }
+  if (forget_deadline_ && c.type != CommandType::yes && c.type != CommandType::no) forget_deadline_.reset();
+  switch (c.type) {
+    case CommandType::enter_learning:
+      if (mode_ != Mode::idle) return reply(false, std::string("I cannot start learning while ") + mode_name(mode_) + ".");
+      mode_ = Mode::learning;
+      may_start_ = true;
+      backend_.relax_arm(Hand::right);
+      backend_.relax_arm(Hand::left);
+      return reply(true, "You have my attention.");
+    case CommandType::leave_learning:
+      if (mode_ != Mode::learning) return reply(false, "I am not in learning mode.");
+      relearn();
+      mode_ = Mode::idle;
+      backend_.hold_arm(Hand::right);
+      backend_.hold_arm(Hand::left);
+      return reply(true, demos_.empty() ? "Okay." : "Okay, I have learned from " + std::to_string(demos_.size()) + " demonstrations.");
+    case CommandType::new_demonstration:
+      if (mode_ != Mode::learning) return reply(false, "Say \"pay attention\" first: demonstrations are given in learning mode.");
+      may_start_ = true;
+      return reply(true, "Ready for a new demonstration.");
+    case CommandType::start_demonstration:
+      if (mode_ != Mode::learning) return reply(false, "Say \"pay attention\" first: demonstrations are given in learning mode.");
+      if (!may_start_) return reply(false, "Say \"new demonstration\" first.");
+      mode_ = Mode::recording;
+      may_start_ = false;
+      samples_.clear();
+      record_start_ = now;
+      next_sample_ = now;
+      tick(now);  // the first sample at the start
+      return reply(true, "Recording.");
+    case CommandType::stop_demonstration: {
+      if (mode_ != Mode::recording) return reply(false, "I am not recording.");
+      mode_ = Mode::learning;
+      const int n = static_cast<int>(demos_.size()) + 1;
+      try {
+        demos_.push_back(make_demonstration("demo-" + std::to_string(n), model_, pool_, samples_, opt_.n_points));
+      } catch (const Error& e) {
+        return reply(false, std::string("I could not use that demonstration: ") + e.what());
+      }
+      dirty_ = true;
+      if (on_demonstration) on_demonstration(demos_.back());
+      return reply(true, "I have recorded demonstration " + std::to_string(n) + ".");
+    }
+    case CommandType::forget_everything:
+      if (mode_ != Mode::learning && mode_ != Mode::idle) return reply(false, "Not now: I am " + std::string(mode_name(mode_)) + ".");
+      forget_deadline_ = now + opt_.confirm_timeout;
+      return reply(true, "Do you really want me to forget everything?");
+    case CommandType::yes:
+      if (!forget_deadline_) return reply(false, "There is nothing to confirm.");
+      forget_deadline_.reset();
+      demos_.clear();
+      skill_ = empty_skill(pool_, learn_);
+      dirty_ = false;
+      may_start_ = mode_ == Mode::learning;
+      if (on_forget) on_forget();
+      return reply(true, "I have forgotten everything.");
+    case CommandType::no:
+      if (!forget_deadline_) return reply(false, "There is nothing to confirm.");
+      forget_deadline_.reset();
+      return reply(true, "Okay, I keep everything.");
+    case CommandType::imitate:
+      if (mode_ != Mode::learning && mode_ != Mode::idle) return reply(false, "Not now: I am " + std::string(mode_name(mode_)) + ".");
+      return start_reproduction(now);
+    case CommandType::select_task_space: {
+      // Labels belong to the skill and are kept for when it is (re)learned.
+      std::vector<std::string> names;
+      try {
+        names = set_importance(skill_, c.selection, c.importance);
+      } catch (const Error& e) {
+        return reply(false, e.what());
+      }
+      if (on_skill && skill_.learned()) on_skill(skill_);
+      return reply(true, "Okay: " + c.text + ".");
+    }
+    case CommandType::choose_hand:
+      if (mode_ != Mode::correcting) return reply(false, "I only ask for a hand when I am stopped for a correction.");
+      correction_->hand = *c.hand;
+      hand_chosen_ = true;
+      backend_.relax_arm(*c.hand);
+      return reply(true, std::string("Move my ") + (*c.hand == Hand::right ? "right" : "left") + " hand.");
+    case CommandType::like_this:
+    case CommandType::not_like_this: {
+      if (mode_ != Mode::correcting || !hand_chosen_) return reply(false, "Stop me and choose a hand first.");
+      const RobotSnapshot s = backend_.state();
+      PoolValues pv;
+      evaluate(model_, data_, pool_, s.q, scene_, &correction_->desired, pv, false);
+      correction_->examples.push_back({pv.y, c.type == CommandType::like_this});
+      return reply(true, c.type == CommandType::like_this ? "Like this. Got it." : "Not like this. Got it.");
+    }
+    case CommandType::continue_reproduction: {
+      if (mode_ != Mode::correcting || !plan_) return reply(false, "There is nothing to continue.");
+      std::string text = "Continuing.";
+      if (!correction_->examples.empty()) {
+        (void)add_correction(skill_, *correction_);
+        if (on_skill) on_skill(skill_);
+        for (int i = 0; i < pool_.size(); ++i) {
+          if (plan_->active[i]) plan_->precision.col(i) = skill_.precision.col(i);
+          else plan_->precision.col(i).setZero();
+        }
+        text = "Thank you, I have learned from the correction. Continuing.";
+      }
+      correction_.reset();
+      backend_.hold_arm(Hand::right);
+      backend_.hold_arm(Hand::left);
+      mode_ = Mode::reproducing;
+      repro_start_ = now - t_cor_;
+      return reply(true, text);
+    }
+    case CommandType::move:
+    case CommandType::turn: {
+      if (mode_ != Mode::idle && mode_ != Mode::teleoperation)
+        return reply(false, "I only drive when I am not learning or demonstrating.");
+      twist_ = BaseTwist{};
+      const double v = opt_.base_speed[speed_], w = opt_.turn_speed[speed_];
+      if (c.type == CommandType::move) {
+        if (c.direction == Direction::forward) twist_.vx = v;
+        if (c.direction == Direction::backward) twist_.vx = -v;
+        if (c.direction == Direction::left) twist_.vy = v;
+        if (c.direction == Direction::right) twist_.vy = -v;
+      } else {
+        twist_.wz = c.direction == Direction::left ? w : -w;
+      }
+      stepping_ = c.step;
+      step_start_ = now;
+      mode_ = Mode::teleoperation;
+      tick(now);
+      return reply(true, c.step ? "Moving a step." : "Moving. Say \"stop\" to stop.");
+    }
+    case CommandType::set_speed:
+      speed_ = static_cast<int>(c.speed);
+      return reply(true, c.speed == Speed::full ? "Full speed." : c.speed == Speed::half ? "Half speed." : "Low speed.");
+    case CommandType::stop:
+      break;
+  }
+  return reply(false, "I did not understand that.");
+}
+
+void TeachingSession::tick(double now) {
+  if (forget_deadline_ && now > *forget_deadline_) {
+    forget_deadline_.reset();
+    say("I did not hear yes, so I keep everything.");
+  }
+  switch (mode_) {
+    case Mode::recording:
+      if (now + 1e-9 >= next_sample_) {
+        const RobotSnapshot s = backend_.state();
+        Sample smp;
+        smp.t = now - record_start_;
+        smp.q = s.q;
+        smp.qd = s.qd;
+        smp.torso = s.torso;
+        smp.objects = s.objects;
+        if (!samples_.empty() && !(smp.t > samples_.back().t)) break;
+        samples_.push_back(std::move(smp));
+        next_sample_ += opt_.sample_period;
+      }
+      break;
+    case Mode::reproducing: {
+      const double t = now - repro_start_;
+      if (t > plan_->duration + opt_.reproduction_tail) {
+        finish_reproduction("That is what I have learned.");
+        break;
+      }
+      const RobotSnapshot s = backend_.state();
+      if (!s.healthy) {
+        finish_reproduction("I stopped: " + s.status);
+        break;
+      }
+      targets_at(*plan_, t, targets_);
+      const ControlOutput& out = controller_.step(s.q, s.qd, scene_, targets_);
+      if (backend_.torque_controlled()) {
+        backend_.command_torques(out.tau);
+      } else {
+        const double dt = controller_.config().dt;
+        backend_.command_joint_targets(s.q + dt * s.qd + 0.5 * dt * dt * out.qdd, s.qd + dt * out.qdd);
+      }
+      break;
+    }
+    case Mode::teleoperation: {
+      BaseTwist tw = twist_;
+      if (stepping_) {
+        const double u = (now - step_start_) / opt_.step_duration;
+        if (u >= 1.0) {
+          backend_.command_base(BaseTwist{}, opt_.deadman);
+          mode_ = Mode::idle;
+          say("Done.");
+          break;
+        }
+        // A sine acceleration profile: the velocity rises and falls smoothly, (1 - cos 2 pi u) / 2.
+        const double f = 0.5 * (1.0 - std::cos(2 * M_PI * u));
+        tw.vx *= f;
+        tw.vy *= f;
+        tw.wz *= f;
+      }
+      backend_.command_base(tw, opt_.deadman);
+      break;
+    }
+    default:
+      break;
+  }
+}
+
+}  // namespace lfd

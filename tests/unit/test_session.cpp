@@ -1,0 +1,171 @@
+#include "fake_backend.hpp"
+#include "learn_fixture.hpp"
+#include "lfd/error.hpp"
+#include "lfd/session.hpp"
+
+using namespace lfd;
+using namespace lfd::test;
+
+namespace {
+struct SessionFixture : ::testing::Test {
+  Config cfg = load_config();
+  CommandGrammar grammar{cfg.objects};
+  TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  FakeBackend robot;
+  TeachingSession session{pr2(), robot, pool, cfg.learn, cfg.controller, grammar};
+  double now = 0;
+  int demos_saved = 0, skills_saved = 0;
+  void SetUp() override {
+    robot.snapshot.q = synthetic_start_posture();
+    robot.snapshot.objects = drawing_scene(0.72, -0.2);
+    session.on_demonstration = [&](const Demonstration&) { ++demos_saved; };
+    session.on_skill = [&](const Skill&) { ++skills_saved; };
+  }
+  Reply say(const std::string& text) { return session.command(text, now); }
+  void run(double seconds) {
+    for (double end = now + seconds; now < end - 1e-9; now += 0.001) session.tick(now);
+  }
+  // A person's demonstration: the fake robot's joints follow synthetic samples while recording.
+  void demonstrate(unsigned seed) {
+    std::mt19937 rng(seed);
+    const Scene scene = robot.snapshot.objects;
+    const auto samples = synthetic_drawing_samples(pr2(), scene, scene.at("blue_block").translation() + Eigen::Vector3d(-0.06, 0, 0), rng);
+    ASSERT_TRUE(say("start demonstration").accepted);
+    const double t0 = now;
+    for (const auto& s : samples) {
+      while (now < t0 + s.t) {
+        session.tick(now);
+        now += 0.001;
+      }
+      robot.snapshot.q = s.q;
+    }
+    ASSERT_TRUE(say("stop demonstration").accepted);
+    robot.snapshot.q = synthetic_start_posture();
+  }
+};
+}  // namespace
+
+TEST_F(SessionFixture, LearningModeRelaxesTheArmsAndSaysSo) {
+  const Reply r = say("pay attention");
+  EXPECT_TRUE(r.accepted);
+  EXPECT_EQ(r.text, "You have my attention.");
+  EXPECT_EQ(r.mode, Mode::learning);
+  EXPECT_TRUE(robot.relaxed[0] && robot.relaxed[1]);
+  EXPECT_EQ(robot.said.back(), "You have my attention.");
+  EXPECT_FALSE(say("pay attention").accepted);  // already learning: a reason, not silence
+  const Reply out = say("that's all");
+  EXPECT_EQ(out.mode, Mode::idle);
+  EXPECT_FALSE(robot.relaxed[0]);
+}
+
+TEST_F(SessionFixture, DemonstrationsAreRecordedAt100HzAndNeedNewDemonstrationBetween) {
+  EXPECT_FALSE(say("start demonstration").accepted);  // not in learning mode
+  say("pay attention");
+  demonstrate(1);
+  ASSERT_EQ(session.demonstrations().size(), 1u);
+  const Demonstration& d = session.demonstrations()[0];
+  EXPECT_EQ(d.values.rows(), 1000);
+  EXPECT_NEAR(static_cast<double>(d.samples.size()), d.duration * 100 + 1, 2.0);
+  EXPECT_EQ(demos_saved, 1);
+  const Reply again = say("start demonstration");
+  EXPECT_FALSE(again.accepted);
+  EXPECT_NE(again.text.find("new demonstration"), std::string::npos);
+  EXPECT_TRUE(say("new demonstration").accepted);
+  demonstrate(2);
+  EXPECT_EQ(session.demonstrations().size(), 2u);
+  EXPECT_FALSE(say("stop demonstration").accepted);  // not recording
+}
+
+TEST_F(SessionFixture, ForgetEverythingNeedsYesWithinTenSeconds) {
+  say("pay attention");
+  demonstrate(1);
+  say("forget everything");
+  EXPECT_TRUE(say("no").accepted);
+  EXPECT_EQ(session.demonstrations().size(), 1u);
+  say("forget everything");
+  run(10.5);  // no answer: the confirmation expires
+  EXPECT_EQ(session.take_events(), (std::vector<std::string>{"I did not hear yes, so I keep everything."}));
+  EXPECT_FALSE(say("yes").accepted);
+  EXPECT_EQ(session.demonstrations().size(), 1u);
+  say("forget everything");
+  run(3.0);
+  EXPECT_TRUE(say("yes").accepted);
+  EXPECT_TRUE(session.demonstrations().empty());
+  EXPECT_FALSE(session.skill().learned());
+}
+
+TEST_F(SessionFixture, ImitateReproducesWithTorquesAndReturnsToLearning) {
+  say("pay attention");
+  EXPECT_FALSE(say("imitate").accepted);  // nothing learned yet
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  EXPECT_TRUE(say("the blue block is very important").accepted);
+  const Reply r = say("show me what you've learned");
+  ASSERT_TRUE(r.accepted);
+  EXPECT_EQ(r.mode, Mode::reproducing);
+  EXPECT_GE(skills_saved, 1);
+  EXPECT_EQ(session.skill().importance[pool.index("right_hand.relative_position.blue_block")], Importance::very_important);
+  const size_t before = robot.torques.size();
+  run(1.0);
+  EXPECT_GE(robot.torques.size() - before, 999u);  // one command per tick
+  run(session.plan()->duration);
+  EXPECT_EQ(session.mode(), Mode::learning);
+  EXPECT_EQ(session.take_events().back(), "That is what I have learned.");
+  EXPECT_TRUE(robot.relaxed[0]);
+}
+
+TEST_F(SessionFixture, StopChooseHandLikeThisContinueAddsACorrection) {
+  say("pay attention");
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  say("imitate");
+  run(2.0);
+  EXPECT_FALSE(say("like this").accepted);  // not stopped
+  const Reply stop = say("stop");
+  EXPECT_EQ(stop.mode, Mode::correcting);
+  EXPECT_FALSE(say("like this").accepted);  // no hand chosen yet
+  EXPECT_TRUE(say("the right hand").accepted);
+  EXPECT_TRUE(robot.relaxed[0]);
+  robot.snapshot.q[3] += 0.2;  // the teacher moves the elbow
+  EXPECT_TRUE(say("like this").accepted);
+  EXPECT_TRUE(say("not like that").accepted);
+  const Reply c = say("continue");
+  EXPECT_TRUE(c.accepted);
+  EXPECT_EQ(c.mode, Mode::reproducing);
+  ASSERT_EQ(session.skill().corrections.size(), 1u);
+  EXPECT_EQ(session.skill().corrections[0].examples.size(), 2u);
+  EXPECT_NEAR(session.skill().corrections[0].t, 2.0, 0.01);
+}
+
+TEST_F(SessionFixture, TeleoperationWithStopAndASineStep) {
+  const Reply m = say("move forward");
+  EXPECT_EQ(m.mode, Mode::teleoperation);
+  run(0.5);
+  ASSERT_FALSE(robot.twists.empty());
+  EXPECT_NEAR(robot.twists.back().vx, 0.3, 1e-12);  // full speed
+  say("stop");
+  EXPECT_EQ(robot.twists.back().vx, 0.0);
+  EXPECT_EQ(session.mode(), Mode::idle);
+  say("half speed");
+  say("move a step left");
+  const double t0 = now;
+  double peak = 0;
+  while (now < t0 + 2.5) {
+    session.tick(now);
+    peak = std::max(peak, robot.twists.back().vy);
+    if (std::abs(now - (t0 + 0.1)) < 5e-4) EXPECT_LT(robot.twists.back().vy, 0.02);  // a smooth start
+    now += 0.001;
+  }
+  EXPECT_NEAR(peak, 0.15, 1e-3);
+  EXPECT_EQ(robot.twists.back().vy, 0.0);
+  EXPECT_EQ(session.mode(), Mode::idle);
+  say("pay attention");
+  EXPECT_FALSE(say("turn left").accepted);  // not while learning
+}
+
+TEST_F(SessionFixture, UnknownTextThrowsWithSuggestions) {
+  EXPECT_THROW((void)say("start the demonstration"), Error);
+  EXPECT_FALSE(say("stop").accepted);  // nothing moving: says so
+}
