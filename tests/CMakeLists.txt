@@ -15,7 +15,7 @@ target_link_libraries(lfd-bench PRIVATE lfd_sim benchmark::benchmark)
 add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
 add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)
 
-foreach(t world teacher experiment camera backend)
+foreach(t world teacher experiment camera backend session_sim)
   add_executable(test_sim_${t} sim/test_${t}.cpp)
   target_include_directories(test_sim_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_sim_${t} PRIVATE lfd_sim GTest::gtest GTest::gtest_main)

@@ -10,6 +10,8 @@
 
 #include "lfd/command.hpp"
 #include "lfd/error.hpp"
+#include "lfd/session.hpp"
+#include "lfd/sim/sim_backend.hpp"
 
 namespace lfd::sim {
 
@@ -174,21 +176,43 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   ExperimentResult res;
   res.task_spaces = pool.names();
 
-  // Training: the teacher's demonstrations, blue block on the training cells in order.
+  // Training: the teacher's demonstrations, blue block on the training cells in order, recorded through
+  // the teaching session exactly as a person's ("pay attention", "start demonstration", ...).
   std::vector<Demonstration> demos;
   {
-    World w(model);
+    SimBackendOptions bo;
+    bo.truth_poses = opt.truth_poses;
+    bo.camera = opt.camera;
+    SimBackend robot(model, bo);
+    TeachingSession session(model, robot, pool, cfg.learn, cfg.controller, grammar);
+    World& w = robot.world();
+    auto say = [&](const char* text) {
+      const Reply r = session.command(text, w.time());
+      if (!r.accepted) throw Error(std::string("the session refused \"") + text + "\": " + r.text);
+    };
+    say("pay attention");
     const auto cells = training_cells();
     for (int k = 0; k < opt.max_demos; ++k) {
       w.place_block("blue_block", cells[k][0], cells[k][1]);
-      std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
-      const Scene objects = seen(w, opt, opt.seed * 31u + static_cast<unsigned>(k));
+      w.reset(posture_for_tip(w, teacher_start_tip(w)));
+      for (int i = 0; i < 300; ++i) robot.step();  // the camera sees the new scene
       for (const auto& o : pool.objects())
-        if (!objects.count(o)) throw Error("the camera does not see the " + o + " during training demonstration " + std::to_string(k + 1));
-      demos.push_back(make_demonstration("demo-" + std::to_string(k + 1), model, pool,
-                                         teacher_demonstration(w, target_of(w, cells[k]), rng, objects), cfg.n_points));
-      res.sim_seconds += w.time();
+        if (!robot.state().objects.count(o))
+          throw Error("the camera does not see the " + o + " for training demonstration " + std::to_string(k + 1));
+      std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
+      const SimulatedTeacher teacher(w, target_of(w, cells[k]), rng);
+      if (k > 0) say("new demonstration");
+      say("start demonstration");
+      const double t0 = w.time();
+      while (w.time() - t0 < teacher.duration()) {
+        teacher.apply(w, w.time() - t0);
+        robot.step();
+        session.tick(w.time());
+      }
+      say("stop demonstration");
     }
+    demos = session.demonstrations();
+    res.sim_seconds += w.time();
     res.physics_seconds += w.physics_seconds();
   }
   // Skills per condition and N.

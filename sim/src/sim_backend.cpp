@@ -49,12 +49,14 @@ void SimBackend::command_joint_targets(const Eigen::VectorXd& q, const Eigen::Ve
 void SimBackend::relax_arm(Hand h) {
   std::lock_guard<std::mutex> lock(mu_);
   mode_[static_cast<int>(h)] = ArmMode::relaxed;
+  snapshot_.arm_relaxed[static_cast<int>(h)] = true;
 }
 
 void SimBackend::hold_arm(Hand h) {
   std::lock_guard<std::mutex> lock(mu_);
   mode_[static_cast<int>(h)] = ArmMode::held;
   hold_pending_[static_cast<int>(h)] = true;  // hold where the arm is at the next tick
+  snapshot_.arm_relaxed[static_cast<int>(h)] = false;
 }
 
 void SimBackend::command_base(const BaseTwist& twist, double deadman) {
