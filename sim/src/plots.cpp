@@ -123,7 +123,7 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
     const std::vector<std::pair<std::string, cv::Scalar>> spaces = {{"right_hand.relative_position.green_block", kGreen},
                                                                      {"right_hand.relative_position.blue_block", kBlue},
                                                                      {"right_hand.position", kRed}};
-    const int n = static_cast<int>(r.precision.size()), w = 460, h = 340;
+    const int n = static_cast<int>(r.precision.size()), w = 460, h = 380;
     cv::Mat img(h * n + 20, w + 80, CV_8UC3, kWhite);
     double pmax = 0;
     for (const auto& p : r.precision) pmax = std::max(pmax, p.maxCoeff());
