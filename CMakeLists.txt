@@ -22,6 +22,7 @@ find_package(Threads REQUIRED)
 set(LFD_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(server)
 
 include(CTest)
 include(GoogleTest)

@@ -10,6 +10,8 @@ PACKAGES=(
   libeigen3-dev nlohmann-json3-dev liburdfdom-dev liborocos-kdl-dev
   # sim: rigid-body physics, camera images, ArUco markers, figures
   libode-dev libopencv-dev libopencv-contrib-dev
+  # server: HTTP and WebSocket (Boost.Beast, header-only)
+  libboost-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )

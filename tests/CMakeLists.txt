@@ -22,3 +22,7 @@ foreach(t world teacher experiment camera backend session_sim)
   gtest_discover_tests(test_sim_${t} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --demos 1 --test-cells "2,2" --trials 1)
+
+add_executable(test_server server/test_server.cpp)
+target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60)

@@ -131,6 +131,11 @@ void SimBackend::step() {
   publish();
 }
 
+void SimBackend::refresh_perception() {
+  next_perception_ = world_->time();
+  publish();
+}
+
 void SimBackend::publish() {
   RobotSnapshot s;
   s.time = world_->time();

@@ -47,6 +47,8 @@ class SimBackend final : public Backend {
   [[nodiscard]] cv::Mat camera_image() const;
   /// Sim-only: the world, for the scene editor and the simulated teacher (owner thread only).
   [[nodiscard]] World& world() { return *world_; }
+  /// Look at the scene now (after the scene was edited) instead of at the next perception period.
+  void refresh_perception();
   /// Texts said so far (the sim has no speaker; the server speaks them).
   [[nodiscard]] std::deque<std::string> said() const;
 

@@ -1,0 +1,132 @@
+#include "lfd/server/http.hpp"
+
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "lfd/error.hpp"
+
+namespace lfd::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+struct HttpServer::Impl {
+  App& app;
+  net::io_context ioc;
+  tcp::acceptor acceptor{ioc};
+  std::thread accept_thread;
+  std::mutex mu;
+  std::set<std::shared_ptr<tcp::socket>> sockets;
+  std::vector<std::thread> workers;
+  bool stopping = false;
+
+  explicit Impl(App& a) : app(a) {}
+
+  void serve(std::shared_ptr<tcp::socket> sock) {
+    beast::flat_buffer buffer;
+    beast::error_code ec;
+    for (;;) {
+      http::request_parser<http::string_body> parser;
+      parser.body_limit(app.options().max_body);
+      http::read(*sock, buffer, parser, ec);
+      if (ec == http::error::body_limit) {
+        http::response<http::string_body> res{http::status::payload_too_large, 11};
+        res.set(http::field::content_type, "application/json");
+        res.body() = R"({"error":"request body too large","detail":"at most )" + std::to_string(app.options().max_body) + R"( bytes"})";
+        res.keep_alive(false);
+        res.prepare_payload();
+        http::write(*sock, res, ec);
+        break;
+      }
+      if (ec) break;
+      const auto& req = parser.get();
+      HttpRequest r;
+      r.method = std::string(req.method_string());
+      const std::string target(req.target());
+      const auto q = target.find('?');
+      r.path = target.substr(0, q);
+      r.query = q == std::string::npos ? "" : target.substr(q + 1);
+      r.authorization = std::string(req[http::field::authorization]);
+      r.body = req.body();
+      const HttpResponse out = app.handle(r);
+      http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
+      res.set(http::field::content_type, out.content_type);
+      res.set(http::field::cache_control, "no-store");
+      res.keep_alive(req.keep_alive());
+      res.body() = r.method == "HEAD" ? std::string() : out.body;
+      res.prepare_payload();
+      http::write(*sock, res, ec);
+      if (ec || !req.keep_alive()) break;
+    }
+    sock->shutdown(tcp::socket::shutdown_both, ec);
+    std::lock_guard<std::mutex> lock(mu);
+    sockets.erase(sock);
+  }
+};
+
+HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port) : impl_(std::make_unique<Impl>(app)) {
+  beast::error_code ec;
+  const auto addr = net::ip::make_address(bind, ec);
+  if (ec) throw Error("cannot use the address '" + bind + "': " + ec.message(), "an IPv4 or IPv6 address such as 127.0.0.1");
+  const tcp::endpoint ep(addr, port);
+  impl_->acceptor.open(ep.protocol(), ec);
+  if (!ec) impl_->acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) impl_->acceptor.bind(ep, ec);
+  if (!ec) impl_->acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) throw Error("cannot listen on " + bind + ":" + std::to_string(port) + ": " + ec.message(), "a free port (or --port 0)");
+}
+
+HttpServer::~HttpServer() { stop(); }
+
+unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }
+
+void HttpServer::start() {
+  impl_->accept_thread = std::thread([this] {
+    for (;;) {
+      auto sock = std::make_shared<tcp::socket>(impl_->ioc);
+      beast::error_code ec;
+      impl_->acceptor.accept(*sock, ec);
+      std::lock_guard<std::mutex> lock(impl_->mu);
+      if (impl_->stopping) break;
+      if (ec) continue;
+      impl_->sockets.insert(sock);
+      impl_->workers.emplace_back([this, sock] { impl_->serve(sock); });
+    }
+  });
+}
+
+void HttpServer::stop() {
+  beast::error_code ec;
+  tcp::endpoint self;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    if (impl_->stopping) return;
+    impl_->stopping = true;
+    self = impl_->acceptor.local_endpoint(ec);
+    for (const auto& s : impl_->sockets) s->shutdown(tcp::socket::shutdown_both, ec);
+  }
+  // A blocking accept() is not woken by closing the acceptor on Linux: connect once to release it.
+  if (impl_->accept_thread.joinable()) {
+    if (self.address().is_unspecified()) self.address(self.address().is_v6() ? net::ip::address(net::ip::address_v6::loopback())
+                                                                             : net::ip::address(net::ip::address_v4::loopback()));
+    tcp::socket wake(impl_->ioc);
+    wake.connect(self, ec);
+    impl_->accept_thread.join();
+  }
+  impl_->acceptor.close(ec);
+  std::vector<std::thread> workers;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    workers.swap(impl_->workers);
+  }
+  for (auto& t : workers) t.join();
+}
+
+}  // namespace lfd::server
