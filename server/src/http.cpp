@@ -7,6 +7,8 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
 
 #include "lfd/error.hpp"
 
@@ -29,6 +31,68 @@ struct HttpServer::Impl {
 
   explicit Impl(App& a) : app(a) {}
 
+  // GET /api/v1/stream (WebSocket, token required): the state as JSON {"type": "state", ...} at 50 Hz;
+  // the client may send {"type": "command", "text": "..."} and gets {"type": "reply", ...}. One thread
+  // per client does both (a Beast stream must not be read and written from two threads).
+  void stream(const std::shared_ptr<tcp::socket>& sock, http::request<http::string_body> req) {
+    const std::string target(req.target());
+    const auto q = target.find('?');
+    const std::string path = target.substr(0, q), query = q == std::string::npos ? "" : target.substr(q + 1);
+    const std::string token = "token=" + app.token();
+    const std::string auth(req[http::field::authorization]);
+    const bool authorised = auth == "Bearer " + app.token() || ("&" + query + "&").find("&" + token + "&") != std::string::npos;
+    beast::error_code ec;
+    if (path != "/api/v1/stream" || !authorised) {
+      http::response<http::string_body> res{path != "/api/v1/stream" ? http::status::not_found : http::status::unauthorized, req.version()};
+      res.set(http::field::content_type, "application/json");
+      res.body() = path != "/api/v1/stream" ? R"({"error":"no WebSocket here","detail":"/api/v1/stream"})"
+                                            : R"({"error":"missing or wrong access token","detail":"?token=<token>"})";
+      res.prepare_payload();
+      http::write(*sock, res, ec);
+      return;
+    }
+    beast::websocket::stream<tcp::socket&> ws(*sock);
+    ws.accept(req, ec);
+    if (ec) return;
+    ws.text(true);
+    using clock = std::chrono::steady_clock;
+    auto next = clock::now();
+    beast::flat_buffer in;
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        if (stopping) break;
+      }
+      if (sock->available(ec) > 0) {
+        in.clear();
+        ws.read(in, ec);
+        if (ec) break;
+        nlohmann::json reply = {{"type", "reply"}};
+        try {
+          const auto msg = nlohmann::json::parse(beast::buffers_to_string(in.data()));
+          if (msg.value("type", "") != "command" || !msg.contains("text") || !msg["text"].is_string()) throw std::runtime_error("expected {\"type\": \"command\", \"text\": \"...\"}");
+          const HttpResponse r = app.handle({"POST", "/api/v1/commands", "", "Bearer " + app.token(), nlohmann::json{{"text", msg["text"]}}.dump()});
+          reply["status"] = r.status;
+          reply["result"] = nlohmann::json::parse(r.body);
+        } catch (const std::exception& e) {
+          reply["status"] = 400;
+          reply["result"] = {{"error", e.what()}};
+        }
+        ws.write(net::buffer(reply.dump()), ec);
+        if (ec) break;
+      }
+      if (clock::now() >= next) {
+        const HttpResponse st = app.handle({"GET", "/api/v1/state", "", "", ""});
+        ws.write(net::buffer("{\"type\":\"state\",\"state\":" + st.body + "}"), ec);
+        if (ec) break;
+        next += std::chrono::milliseconds(20);
+        if (clock::now() > next + std::chrono::milliseconds(100)) next = clock::now();  // a slow client skips, never queues
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ws.close(beast::websocket::close_code::going_away, ec);
+  }
+
   void serve(std::shared_ptr<tcp::socket> sock) {
     beast::flat_buffer buffer;
     beast::error_code ec;
@@ -46,6 +110,10 @@ struct HttpServer::Impl {
         break;
       }
       if (ec) break;
+      if (beast::websocket::is_upgrade(parser.get())) {
+        stream(sock, parser.release());
+        break;
+      }
       const auto& req = parser.get();
       HttpRequest r;
       r.method = std::string(req.method_string());

@@ -6,6 +6,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -40,10 +41,10 @@ Result request(unsigned short port, http::verb verb, const std::string& target, 
     req.body() = body;
   }
   req.prepare_payload();
-  http::write(sock, req);
+  beast::error_code ec;
+  http::write(sock, req, ec);  // the server may answer (413) and close before the whole body is sent
   beast::flat_buffer buf;
   http::response<http::string_body> res;
-  beast::error_code ec;
   http::read(sock, buf, res, ec);
   return {static_cast<int>(res.result_int()), res.body()};
 }
@@ -154,4 +155,45 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
   const json st = again.get("/api/v1/state").j();
   EXPECT_EQ(st["skill_learned"], true);
   EXPECT_EQ(again.get("/api/v1/skill/precision").j()["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
+}
+
+TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {
+  Server s(options("stream"));
+  namespace websocket = beast::websocket;
+  net::io_context ioc;
+  net::ip::tcp::socket sock(ioc);
+  sock.connect({net::ip::make_address("127.0.0.1"), s.port});
+  websocket::stream<net::ip::tcp::socket&> ws(sock);
+  ws.handshake("127.0.0.1", "/api/v1/stream?token=" + s.app->token());
+  beast::flat_buffer buf;
+  ws.read(buf);
+  json first = json::parse(beast::buffers_to_string(buf.data()));
+  ASSERT_EQ(first["type"], "state");
+  const auto t0 = std::chrono::steady_clock::now();
+  int states = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) {
+    buf.clear();
+    ws.read(buf);
+    if (json::parse(beast::buffers_to_string(buf.data()))["type"] == "state") ++states;
+  }
+  EXPECT_GE(states, 45);
+  EXPECT_LE(states, 55);
+  ws.write(net::buffer(json{{"type", "command"}, {"text", "pay attention"}}.dump()));
+  for (int i = 0; i < 100; ++i) {
+    buf.clear();
+    ws.read(buf);
+    const json m = json::parse(beast::buffers_to_string(buf.data()));
+    if (m["type"] != "reply") continue;
+    EXPECT_EQ(m["result"]["reply"], "You have my attention.");
+    break;
+  }
+  ws.close(websocket::close_code::normal);
+  // Without the token there is no stream.
+  net::ip::tcp::socket sock2(ioc);
+  sock2.connect({net::ip::make_address("127.0.0.1"), s.port});
+  websocket::stream<net::ip::tcp::socket&> ws2(sock2);
+  beast::error_code ec;
+  ws2.handshake("127.0.0.1", "/api/v1/stream", ec);
+  EXPECT_TRUE(ec);
+  EXPECT_EQ(s.get("/api/v1/health").status, 200);
 }
