@@ -12,6 +12,8 @@ PACKAGES=(
   libode-dev libopencv-dev libopencv-contrib-dev
   # server: HTTP and WebSocket (Boost.Beast, header-only)
   libboost-dev
+  # browser end-to-end tests (driven by playwright-core from web/)
+  chromium
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
 )
@@ -24,4 +26,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-echo "setup.sh: all ${#PACKAGES[@]} packages present"
+# The dashboard builds with the machine's Node.js (20 or newer: Vite 8); Debian's own is the fallback.
+if ! command -v node >/dev/null 2>&1; then
+  $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
+fi
+echo "setup.sh: all ${#PACKAGES[@]} packages present; node $(node --version)"

@@ -9,3 +9,16 @@ target_link_libraries(lfd_server PUBLIC lfd_sim Boost::headers Threads::Threads)
 
 add_executable(lfd-server src/main.cpp)
 target_link_libraries(lfd-server PRIVATE lfd_server)
+target_compile_definitions(lfd-server PRIVATE LFD_WEB_DIST="${LFD_SOURCE_DIR}/web/dist")
+
+# The dashboard: npm packages from the lock file, then Vite builds web/dist (served by lfd-server).
+find_program(NPM npm REQUIRED)
+file(GLOB LFD_WEB_SOURCES ${LFD_SOURCE_DIR}/web/src/*)
+add_custom_command(
+  OUTPUT ${LFD_SOURCE_DIR}/web/dist/index.html
+  COMMAND ${NPM} ci --no-audit --no-fund --loglevel=error
+  COMMAND ${NPM} run build --silent
+  WORKING_DIRECTORY ${LFD_SOURCE_DIR}/web
+  DEPENDS ${LFD_SOURCE_DIR}/web/package-lock.json ${LFD_SOURCE_DIR}/web/index.html ${LFD_SOURCE_DIR}/web/vite.config.ts ${LFD_WEB_SOURCES}
+  COMMENT "Building the dashboard (web/dist)")
+add_custom_target(web ALL DEPENDS ${LFD_SOURCE_DIR}/web/dist/index.html)

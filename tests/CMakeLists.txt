@@ -26,3 +26,8 @@ add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --d
 add_executable(test_server server/test_server.cpp)
 target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60)
+
+find_program(NODE node REQUIRED)
+add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
+set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240)

@@ -244,6 +244,10 @@ json App::state_json() {
           {"objects", objects},
           {"scene", cells},
           {"base_pose", {s.base_pose.x(), s.base_pose.y(), s.base_pose.z()}},
+          {"pencil_cm", [&] {
+             const Eigen::Vector2d p = robot_->world().paper().to_paper(robot_->world().pencil_tip());
+             return json{100 * p.x(), 100 * p.y()};
+           }()},
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy}};
@@ -282,6 +286,7 @@ HttpResponse App::route(const HttpRequest& req) {
     }
   };
   if (req.method == "GET" && p == "/health") return json_response(200, {{"ok", true}, {"backend", "sim"}});
+  if (req.method == "GET" && p == "/grammar") return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
   if (req.method == "GET" && p == "/state") return json_response(200, on_loop([this] { return state_json(); }));
   if (req.method == "POST" && p == "/commands") {
     const json b = body_json();

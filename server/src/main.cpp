@@ -1,6 +1,7 @@
 // lfd-server: the operator server (DESIGN §5). Serves the REST API (and the dashboard from --web-root)
 // over the simulated PR2 until SIGINT or SIGTERM.
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <string>
 
@@ -42,6 +43,8 @@ int main(int argc, char** argv) {
         return 0;
       } else throw Error("unknown option '" + a + "'");
     }
+    // The dashboard built from web/ is served by default when it exists.
+    if (opt.web_root.empty() && std::filesystem::exists(std::string(LFD_WEB_DIST) + "/index.html")) opt.web_root = LFD_WEB_DIST;
     if (backend == "ros") throw Error("the ros backend is not part of this build yet", "--backend sim");
     if (backend != "sim") throw Error("unknown backend '" + backend + "'", "sim or ros");
     if (port < 0 || port > 65535) throw Error("--port must be 0..65535");

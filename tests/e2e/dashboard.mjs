@@ -1,0 +1,80 @@
+// Browser end-to-end test: Debian's Chromium (playwright-core) drives the dashboard served by a real
+// lfd-server on loopback: commands typed, the mode changes, the simulated teacher demonstrates, a
+// block is dragged to a new cell, "imitate" draws, the precision plot and the drawn line appear.
+// Usage: node dashboard.mjs <lfd-server> <web/dist> <screenshot.png>
+import { spawn } from "node:child_process";
+import { mkdtempSync, rmSync } from "node:fs";
+import { createRequire } from "node:module";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+
+const require = createRequire(new URL("../../web/package.json", import.meta.url));
+const { chromium } = require("playwright-core");
+const [serverBin, webRoot, shot] = process.argv.slice(2);
+const dataDir = mkdtempSync(join(tmpdir(), "lfd-e2e-"));
+const server = spawn(serverBin, ["--port", "0", "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot], { stdio: ["ignore", "pipe", "inherit"] });
+const url = await new Promise((resolve, reject) => {
+  let out = "";
+  server.stdout.on("data", (d) => { out += d; const m = out.match(/listening on (http:\S+)/); if (m) resolve(m[1]); });
+  server.on("exit", (c) => reject(new Error(`lfd-server exited (${c})`)));
+  setTimeout(() => reject(new Error("lfd-server did not start")), 30000);
+});
+let failed = 0;
+const check = (ok, what) => { console.log(`${ok ? "ok" : "FAILED"}: ${what}`); if (!ok) failed++; };
+const browser = await chromium.launch({
+  executablePath: "/usr/bin/chromium", headless: true,
+  args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 1100, height: 900 } });
+  page.on("pageerror", (e) => check(false, `page error: ${e}`));
+  await page.goto(url);
+  await page.waitForSelector("#connection.on", { timeout: 20000 });
+  check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");
+  const say = async (text) => { await page.fill("#command", text); await page.press("#command", "Enter"); };
+  await say("pay attention");
+  await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
+  check(true, "typing \"pay attention\" enters learning mode");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("You have my attention."));
+  for (const n of [1, 2]) {
+    await page.click("#teacher");
+    await page.waitForFunction((n) => document.querySelector("#transcript").textContent.includes(`recorded demonstration ${n}`), n, { timeout: 60000 });
+  }
+  check(true, "the simulated teacher's two demonstrations are recorded");
+  await say("the position of the right hand is unimportant");
+  await say("the green block is unimportant");
+  await say("the blue block is very important");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("the blue block is very important."));
+  // Drag the blue block from (2,3) to (3,2): cell centres at 25 + (c - 0.5) * 50 px.
+  const box = await page.locator("#scene").boundingBox();
+  const at = (c, r) => [box.x + 25 + (c - 0.5) * 50, box.y + 25 + (r - 0.5) * 50];
+  await page.mouse.move(...at(2, 3));
+  await page.mouse.down();
+  await page.mouse.move(...at(3, 2), { steps: 5 });
+  await page.mouse.up();
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("moved to (3,2)"), null, { timeout: 10000 });
+  check(true, "dragging the blue block moves it to another cell");
+  await say("imitate");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("reproduction finished"), null, { timeout: 60000 });
+  await page.waitForFunction(() => document.querySelector("#result").textContent.includes("d_min"), null, { timeout: 10000 });
+  const result = await page.textContent("#result");
+  const dmin = parseFloat(result.match(/d_min ([0-9.]+)/)[1]);
+  check(dmin <= 1.5, `the drawn point is ${dmin} cm from the target (<= 1.5)`);
+  check((await page.locator("#precision canvas").count()) > 0, "the precision plot is drawn");
+  // The drawn line is on the scene canvas: some red pixels.
+  const red = await page.evaluate(() => {
+    const c = document.querySelector("#scene"); const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] < 80 && d[i + 2] < 80) n++; return n;
+  });
+  check(red > 5, `the drawn line is shown (${red} red pixels)`);
+  await page.screenshot({ path: shot, fullPage: true });
+  check(true, `screenshot ${shot}`);
+} catch (e) {
+  check(false, `${e}`);
+} finally {
+  await browser.close();
+  server.kill("SIGTERM");
+  rmSync(dataDir, { recursive: true, force: true });
+}
+console.log(failed ? `${failed} failed` : "all passed");
+process.exit(failed ? 1 : 0);
