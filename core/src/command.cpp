@@ -60,6 +60,11 @@ std::string jsgf_alt(const std::vector<std::string>& alts) {
 // The grammar. Each entry is a family of sentences with the same meaning; the task-space selection
 // composes subjects (Table 5.2), scopes (Table 5.1) and importance levels.
 CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::string>>& objects) {
+  auto of = [](CommandType t) {
+    Command c;
+    c.type = t;
+    return c;
+  };
   auto add = [&](const std::string& sentence, Command c) {
     c.text = sentence;
     const std::string key = normalise(sentence);
@@ -68,7 +73,7 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
     sentences_.push_back(sentence);
   };
   auto simple = [&](CommandType t, const std::vector<std::string>& phrases, const std::string& rule) {
-    for (const auto& p : phrases) add(p, Command{t});
+    for (const auto& p : phrases) add(p, of(t));
     jsgf_rules_.push_back({rule, phrases});
   };
   simple(CommandType::enter_learning, {"pay attention", "learning mode", "let's learn"}, "enter_learning");
@@ -87,7 +92,7 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
   {
     std::vector<std::string> alts;
     for (auto [h, name] : {std::pair{Hand::right, "the right hand"}, std::pair{Hand::left, "the left hand"}}) {
-      Command c{CommandType::choose_hand};
+      Command c = of(CommandType::choose_hand);
       c.hand = h;
       add(name, c);
       alts.push_back(name);
@@ -101,14 +106,14 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
     std::vector<std::string> alts;
     for (const auto& [d, w] : dirs) {
       for (bool step : {false, true}) {
-        Command c{CommandType::move};
+        Command c = of(CommandType::move);
         c.direction = d;
         c.step = step;
         const std::string s = std::string("move ") + (step ? "a step " : "") + w;
         add(s, c);
         alts.push_back(s);
         if (d == Direction::left || d == Direction::right) {
-          Command t{CommandType::turn};
+          Command t = of(CommandType::turn);
           t.direction = d;
           t.step = step;
           const std::string ts = std::string("turn ") + (step ? "a step " : "") + w;
@@ -118,7 +123,7 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
       }
     }
     for (const auto& [sp, w] : {std::pair{Speed::full, "full speed"}, std::pair{Speed::half, "half speed"}, std::pair{Speed::low, "low speed"}}) {
-      Command c{CommandType::set_speed};
+      Command c = of(CommandType::set_speed);
       c.speed = sp;
       add(w, c);
       alts.push_back(w);
@@ -160,7 +165,7 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
     for (const auto& [w, l] : levels) level_alts.push_back(w);
     for (const auto& s : subjects)
       for (const auto& [lw, level] : levels) {
-        Command c{CommandType::select_task_space};
+        Command c = of(CommandType::select_task_space);
         c.importance = level;
         c.selection = {s.internal, std::nullopt};
         add(s.name + " is " + lw, c);

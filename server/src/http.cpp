@@ -1,5 +1,7 @@
 #include "lfd/server/http.hpp"
 
+#include <chrono>
+#include <map>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -28,6 +30,17 @@ struct HttpServer::Impl {
   std::set<std::shared_ptr<tcp::socket>> sockets;
   std::vector<std::thread> workers;
   bool stopping = false;
+  // Idle HTTP connections (no complete request for idle_timeout) are shut down by the reaper, so a
+  // client that stops sending cannot hold its thread for ever; streams are exempt.
+  std::map<const tcp::socket*, std::chrono::steady_clock::time_point> activity;
+  std::thread reaper;
+  static constexpr std::chrono::seconds idle_timeout{30};
+
+  void touch(const tcp::socket* s, bool exempt = false) {
+    std::lock_guard<std::mutex> lock(mu);
+    if (exempt) activity.erase(s);
+    else activity[s] = std::chrono::steady_clock::now();
+  }
 
   explicit Impl(App& a) : app(a) {}
 
@@ -111,6 +124,7 @@ struct HttpServer::Impl {
       }
       if (ec) break;
       if (beast::websocket::is_upgrade(parser.get())) {
+        touch(sock.get(), true);
         stream(sock, parser.release());
         break;
       }
@@ -132,9 +146,11 @@ struct HttpServer::Impl {
       res.prepare_payload();
       http::write(*sock, res, ec);
       if (ec || !req.keep_alive()) break;
+      touch(sock.get());
     }
     sock->shutdown(tcp::socket::shutdown_both, ec);
     std::lock_guard<std::mutex> lock(mu);
+    activity.erase(sock.get());
     sockets.erase(sock);
   }
 };
@@ -156,6 +172,22 @@ HttpServer::~HttpServer() { stop(); }
 unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }
 
 void HttpServer::start() {
+  impl_->reaper = std::thread([this] {
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      std::lock_guard<std::mutex> lock(impl_->mu);
+      if (impl_->stopping) return;
+      const auto now = std::chrono::steady_clock::now();
+      for (const auto& s : impl_->sockets) {
+        auto it = impl_->activity.find(s.get());
+        if (it != impl_->activity.end() && now - it->second > Impl::idle_timeout) {
+          beast::error_code ec;
+          s->shutdown(tcp::socket::shutdown_both, ec);
+          impl_->activity.erase(it);
+        }
+      }
+    }
+  });
   impl_->accept_thread = std::thread([this] {
     for (;;) {
       auto sock = std::make_shared<tcp::socket>(impl_->ioc);
@@ -165,6 +197,7 @@ void HttpServer::start() {
       if (impl_->stopping) break;
       if (ec) continue;
       impl_->sockets.insert(sock);
+      impl_->activity[sock.get()] = std::chrono::steady_clock::now();
       impl_->workers.emplace_back([this, sock] { impl_->serve(sock); });
     }
   });
@@ -181,6 +214,7 @@ void HttpServer::stop() {
     for (const auto& s : impl_->sockets) s->shutdown(tcp::socket::shutdown_both, ec);
   }
   // A blocking accept() is not woken by closing the acceptor on Linux: connect once to release it.
+  if (impl_->reaper.joinable()) impl_->reaper.join();
   if (impl_->accept_thread.joinable()) {
     if (self.address().is_unspecified()) self.address(self.address().is_v6() ? net::ip::address(net::ip::address_v6::loopback())
                                                                              : net::ip::address(net::ip::address_v4::loopback()));
