@@ -80,8 +80,14 @@ App::App(AppOptions opt)
   robot_ = std::make_unique<sim::SimBackend>(model_, bo);
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
   restore();
-  session_->on_demonstration = [this](const Demonstration& d) { persist_demonstration(d); };
-  session_->on_skill = [this](const Skill& s) { persist_skill(s); };
+  session_->on_demonstration = [this](const Demonstration& d) {
+    persist_demonstration(d);
+    event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}});
+  };
+  session_->on_skill = [this](const Skill& s) {
+    persist_skill(s);
+    event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
+  };
   session_->on_forget = [this] {
     std::error_code ec;
     fs::remove(fs::path(opt_.data_dir) / "skill.json", ec);
@@ -192,6 +198,7 @@ void App::tick_once() {
   if (teacher_) teacher_->apply(w, w.time() - teacher_start_);
   robot_->step();
   session_->tick(w.time());
+  for (auto& said : session_->take_events()) event({{"type", "said"}, {"text", said}});
   if (teacher_ && w.time() - teacher_start_ >= teacher_->duration()) {
     teacher_.reset();
     if (teacher_done_) {
@@ -204,6 +211,21 @@ void App::tick_once() {
   if (m == Mode::reproducing && last_mode_ != Mode::reproducing && last_mode_ != Mode::correcting) w.clear_drawing();
   if (last_mode_ == Mode::reproducing && m != Mode::reproducing && m != Mode::correcting) finish_reproduction_result();
   last_mode_ = m;
+}
+
+void App::event(json e) {
+  std::lock_guard<std::mutex> lock(events_mu_);
+  e["seq"] = next_seq_++;
+  events_.push_back(std::move(e));
+  if (events_.size() > 500) events_.pop_front();
+}
+
+json App::events_since(long since) {
+  std::lock_guard<std::mutex> lock(events_mu_);
+  json out = json::array();
+  for (const auto& e : events_)
+    if (e["seq"].get<long>() > since) out.push_back(e);
+  return out;
 }
 
 void App::finish_reproduction_result() {
@@ -228,6 +250,7 @@ void App::finish_reproduction_result() {
     }
   }
   last_reproduction_ = r;
+  event({{"type", "reproduction"}, {"result", r}});
 }
 
 json App::state_json() {
@@ -286,6 +309,16 @@ HttpResponse App::route(const HttpRequest& req) {
     }
   };
   if (req.method == "GET" && p == "/health") return json_response(200, {{"ok", true}, {"backend", "sim"}});
+  if (req.method == "GET" && p == "/events") {
+    const std::string since = query_value(req.query, "since");
+    long n = 0;
+    try {
+      n = since.empty() ? 0 : std::stol(since);
+    } catch (const std::exception&) {
+      return error(400, "since must be a number", "/events?since=SEQ");
+    }
+    return json_response(200, events_since(n));
+  }
   if (req.method == "GET" && p == "/grammar") return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
   if (req.method == "GET" && p == "/state") return json_response(200, on_loop([this] { return state_json(); }));
   if (req.method == "POST" && p == "/commands") {
@@ -300,7 +333,9 @@ HttpResponse App::route(const HttpRequest& req) {
       return json_response(422, j);
     }
     const Reply r = on_loop([&] { return session_->apply(c, robot_->world().time()); });
-    return json_response(200, {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}});
+    const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
+    event({{"type", "command"}, {"text", text}, {"result", out}});
+    return json_response(200, out);
   }
   if (req.method == "GET" && p == "/skill") return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
   if (req.method == "GET" && p == "/skill/precision") {

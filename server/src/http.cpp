@@ -70,6 +70,8 @@ struct HttpServer::Impl {
     ws.text(true);
     using clock = std::chrono::steady_clock;
     auto next = clock::now();
+    long seq = 0;
+    for (const auto& e : app.events_since(0)) seq = std::max(seq, e["seq"].get<long>());  // only new ones
     beast::flat_buffer in;
     for (;;) {
       {
@@ -94,6 +96,13 @@ struct HttpServer::Impl {
         ws.write(net::buffer(reply.dump()), ec);
         if (ec) break;
       }
+      for (auto& e : app.events_since(seq)) {
+        seq = e["seq"].get<long>();
+        nlohmann::json msg = {{"type", "event"}, {"event", e}};
+        ws.write(net::buffer(msg.dump()), ec);
+        if (ec) break;
+      }
+      if (ec) break;
       if (clock::now() >= next) {
         const HttpResponse st = app.handle({"GET", "/api/v1/state", "", "", ""});
         ws.write(net::buffer("{\"type\":\"state\",\"state\":" + st.body + "}"), ec);

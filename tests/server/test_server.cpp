@@ -179,14 +179,27 @@ TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {
   EXPECT_GE(states, 45);
   EXPECT_LE(states, 55);
   ws.write(net::buffer(json{{"type", "command"}, {"text", "pay attention"}}.dump()));
-  for (int i = 0; i < 100; ++i) {
+  bool replied = false, event = false;
+  for (int i = 0; i < 200 && !(replied && event); ++i) {
     buf.clear();
     ws.read(buf);
     const json m = json::parse(beast::buffers_to_string(buf.data()));
-    if (m["type"] != "reply") continue;
-    EXPECT_EQ(m["result"]["reply"], "You have my attention.");
-    break;
+    if (m["type"] == "reply") {
+      EXPECT_EQ(m["result"]["reply"], "You have my attention.");
+      replied = true;
+    }
+    // Every client hears about the command as an event, whoever sent it.
+    if (m["type"] == "event" && m["event"]["type"] == "command") {
+      EXPECT_EQ(m["event"]["text"], "pay attention");
+      event = true;
+    }
   }
+  EXPECT_TRUE(replied);
+  EXPECT_TRUE(event);
+  const json events = s.get("/api/v1/events?since=0").j();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back()["type"], "command");
+  EXPECT_EQ(s.get("/api/v1/events?since=x").status, 400);
   ws.close(websocket::close_code::normal);
   // Without the token there is no stream.
   net::ip::tcp::socket sock2(ioc);

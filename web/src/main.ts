@@ -173,12 +173,18 @@ function connect() {
   ws.onmessage = (ev) => {
     let msg: any;
     try { msg = JSON.parse(ev.data); } catch { return; }
+    if (msg?.type === "event" && typeof msg.event?.type === "string") {
+      const e = msg.event;
+      if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
+      if (e.type === "reproduction") note("robot: reproduction finished", "robot");
+      if (e.type === "skill" || e.type === "reproduction") refreshSlow();
+      return;
+    }
     if (msg?.type !== "state" || !isState(msg.state)) return;
     state = msg.state;
     $("mode").textContent = state!.mode;
     $("counts").textContent = `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`;
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
-      if (lastMode === "reproducing" && state!.mode !== "reproducing") note("robot: reproduction finished", "robot");
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;
       refreshSlow();

@@ -62,6 +62,10 @@ class App {
   /// Route a request (thread-safe). Never throws: errors become 4xx/5xx with {"error", "detail"}.
   HttpResponse handle(const HttpRequest& req);
 
+  /// Events after sequence number `since` (what the robot said, commands and their replies, recorded
+  /// demonstrations, skill changes, finished reproductions), oldest first; each has "seq" and "type".
+  nlohmann::json events_since(long since);
+
  private:
   void loop();
   void tick_once();
@@ -74,6 +78,7 @@ class App {
   void persist_demonstration(const Demonstration& d);
   void persist_skill(const Skill& s);
   void finish_reproduction_result();
+  void event(nlohmann::json e);
 
   AppOptions opt_;
   Config cfg_;
@@ -95,6 +100,10 @@ class App {
   std::function<void()> teacher_done_;
   Mode last_mode_ = Mode::idle;
   nlohmann::json last_reproduction_;
+
+  std::mutex events_mu_;
+  std::deque<nlohmann::json> events_;  // the last 500
+  long next_seq_ = 1;
 };
 
 }  // namespace lfd::server
