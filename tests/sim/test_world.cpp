@@ -3,6 +3,7 @@
 #include "fixture.hpp"
 #include "lfd/error.hpp"
 #include "lfd/sim/world.hpp"
+#include "lfd/synthetic.hpp"
 
 using namespace lfd;
 using namespace lfd::sim;
@@ -10,9 +11,8 @@ using lfd::test::pr2;
 
 namespace {
 Eigen::VectorXd posture() {
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(RobotModel::kNq);
+  Eigen::VectorXd q = synthetic_start_posture();  // the left arm raised, clear of the table
   q.segment<7>(0) << -0.6, 0.4, -0.8, -1.3, 0.3, -0.9, 0.2;
-  q.segment<7>(7) << 1.2, -0.2, 0.5, -1.8, 0.0, -0.5, 0.0;  // raised to the left, clear of the table
   q[14] = 0.02;
   q[15] = 0.02;
   return q;
