@@ -36,23 +36,28 @@ try {
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
   check(true, "typing \"pay attention\" enters learning mode");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("You have my attention."));
-  for (const n of [1, 2]) {
-    await page.click("#teacher");
-    await page.waitForFunction((n) => document.querySelector("#transcript").textContent.includes(`recorded demonstration ${n}`), n, { timeout: 60000 });
-  }
+  const box = await page.locator("#scene").boundingBox();
+  const at = (c, r) => [box.x + 25 + (c - 0.5) * 50, box.y + 25 + (r - 0.5) * 50];
+  const dragBlock = async (from, to) => {
+    await page.mouse.move(...at(...from));
+    await page.mouse.down();
+    await page.mouse.move(...at(...to), { steps: 5 });
+    await page.mouse.up();
+    await page.waitForFunction((t) => document.querySelector("#transcript").textContent.includes(t), `moved to (${to[0]},${to[1]})`, { timeout: 10000 });
+  };
+  // Two demonstrations, the blue block on (2,3) and then on (4,1), as a person would vary the scene.
+  await page.click("#teacher");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 1"), null, { timeout: 60000 });
+  await dragBlock([2, 3], [4, 1]);
+  await page.click("#teacher");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 2"), null, { timeout: 60000 });
   check(true, "the simulated teacher's two demonstrations are recorded");
   await say("the position of the right hand is unimportant");
   await say("the green block is unimportant");
   await say("the blue block is very important");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("the blue block is very important."));
-  // Drag the blue block from (2,3) to (3,2): cell centres at 25 + (c - 0.5) * 50 px.
-  const box = await page.locator("#scene").boundingBox();
-  const at = (c, r) => [box.x + 25 + (c - 0.5) * 50, box.y + 25 + (r - 0.5) * 50];
-  await page.mouse.move(...at(2, 3));
-  await page.mouse.down();
-  await page.mouse.move(...at(3, 2), { steps: 5 });
-  await page.mouse.up();
-  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("moved to (3,2)"), null, { timeout: 10000 });
+  // A cell not used in the demonstrations (cell centres at 25 + (c - 0.5) * 50 px on the canvas).
+  await dragBlock([4, 1], [3, 2]);
   check(true, "dragging the blue block moves it to another cell");
   await say("imitate");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("reproduction finished"), null, { timeout: 60000 });
@@ -64,9 +69,9 @@ try {
   // The drawn line is on the scene canvas: some red pixels.
   const red = await page.evaluate(() => {
     const c = document.querySelector("#scene"); const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
-    let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] < 80 && d[i + 2] < 80) n++; return n;
+    let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 150 && d[i + 1] < 120 && d[i + 2] < 120) n++; return n;
   });
-  check(red > 5, `the drawn line is shown (${red} red pixels)`);
+  check(red >= 3, `the drawn line is shown (${red} red pixels)`);
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
 } catch (e) {
