@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include "lfd/dtw.hpp"
 #include "lfd/error.hpp"
 
 namespace lfd {

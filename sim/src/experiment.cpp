@@ -10,8 +10,6 @@
 
 #include "lfd/command.hpp"
 #include "lfd/error.hpp"
-#include "lfd/session.hpp"
-#include "lfd/sim/sim_backend.hpp"
 
 namespace lfd::sim {
 
@@ -60,6 +58,25 @@ std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& targe
     w.step();
   }
   return samples;
+}
+
+void demonstrate_through_session(SimBackend& robot, TeachingSession& session, const Eigen::Vector3d& target,
+                                 std::mt19937& rng, bool first) {
+  World& w = robot.world();
+  auto say = [&](const char* text) {
+    const Reply r = session.command(text, w.time());
+    if (!r.accepted) throw Error(std::string("the session refused \"") + text + "\": " + r.text);
+  };
+  const SimulatedTeacher teacher(w, target, rng);
+  if (!first) say("new demonstration");
+  say("start demonstration");
+  const double t0 = w.time();
+  while (w.time() - t0 < teacher.duration()) {
+    teacher.apply(w, w.time() - t0);
+    robot.step();
+    session.tick(w.time());
+  }
+  say("stop demonstration");
 }
 
 void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, const Scene& scene,
@@ -186,11 +203,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     SimBackend robot(model, bo);
     TeachingSession session(model, robot, pool, cfg.learn, cfg.controller, grammar);
     World& w = robot.world();
-    auto say = [&](const char* text) {
-      const Reply r = session.command(text, w.time());
-      if (!r.accepted) throw Error(std::string("the session refused \"") + text + "\": " + r.text);
-    };
-    say("pay attention");
+    if (!session.command("pay attention", w.time()).accepted) throw Error("the session did not enter learning mode");
     const auto cells = training_cells();
     for (int k = 0; k < opt.max_demos; ++k) {
       w.place_block("blue_block", cells[k][0], cells[k][1]);
@@ -200,16 +213,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
         if (!robot.state().objects.count(o))
           throw Error("the camera does not see the " + o + " for training demonstration " + std::to_string(k + 1));
       std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
-      const SimulatedTeacher teacher(w, target_of(w, cells[k]), rng);
-      if (k > 0) say("new demonstration");
-      say("start demonstration");
-      const double t0 = w.time();
-      while (w.time() - t0 < teacher.duration()) {
-        teacher.apply(w, w.time() - t0);
-        robot.step();
-        session.tick(w.time());
-      }
-      say("stop demonstration");
+      demonstrate_through_session(robot, session, target_of(w, cells[k]), rng, k == 0);
     }
     demos = session.demonstrations();
     res.sim_seconds += w.time();

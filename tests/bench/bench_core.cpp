@@ -11,6 +11,7 @@
 #include "lfd/learn.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/demonstration.hpp"
+#include "lfd/sim/experiment.hpp"
 #include "lfd/sim/teacher.hpp"
 #include "lfd/sim/world.hpp"
 #include "lfd/synthetic.hpp"
@@ -119,14 +120,7 @@ void BM_WorldStepUnderControl(benchmark::State& state) {
   for (int k = 0; k < 3; ++k) {
     w.place_block("blue_block", cells[k][0], cells[k][1]);
     std::mt19937 rng(k + 1);
-    const lfd::sim::SimulatedTeacher teacher(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng);
-    w.reset(lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w)));
-    std::vector<Sample> samples;
-    for (int i = 0; i * w.options().dt < teacher.duration(); ++i) {
-      if (i % 10 == 0) samples.push_back({i * w.options().dt, w.q(), w.qd(), w.options().torso, w.objects()});
-      teacher.apply(w, i * w.options().dt);
-      w.step();
-    }
+    const auto samples = lfd::sim::teacher_demonstration(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng, w.objects());
     taught.push_back(make_demonstration("d" + std::to_string(k), model(), pool, samples, 1000));
   }
   const Skill skill = learn_skill(pool, taught, cfg.learn);

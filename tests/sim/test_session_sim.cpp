@@ -3,6 +3,7 @@
 #include "fixture.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
+#include "lfd/sim/experiment.hpp"
 #include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 
@@ -35,16 +36,7 @@ TEST(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
     w.place_block("blue_block", cells[k][0], cells[k][1]);
     w.reset(posture_for_tip(w, teacher_start_tip(w)));
     run(0.3);
-    const SimulatedTeacher teacher(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng);
-    if (k > 0) ASSERT_TRUE(say("new demonstration").accepted);
-    ASSERT_TRUE(say("start demonstration").accepted);
-    const double t0 = w.time();
-    while (w.time() - t0 < teacher.duration()) {
-      teacher.apply(w, w.time() - t0);
-      robot.step();
-      session.tick(w.time());
-    }
-    ASSERT_TRUE(say("stop demonstration").accepted);
+    demonstrate_through_session(robot, session, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng, k == 0);
   }
   ASSERT_EQ(session.demonstrations().size(), 3u);
   for (const char* s : {"the position of the right hand is unimportant", "the green block is unimportant",

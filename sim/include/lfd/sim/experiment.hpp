@@ -12,7 +12,9 @@
 
 #include "lfd/config.hpp"
 #include "lfd/learn.hpp"
+#include "lfd/session.hpp"
 #include "lfd/sim/camera.hpp"
+#include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 #include "lfd/sim/world.hpp"
 
@@ -76,6 +78,12 @@ struct ExperimentResult {
 /// and starts at the teacher's start pose); samples at 100 Hz with the given object poses.
 [[nodiscard]] std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng,
                                                         const Scene& objects, const TeacherOptions& topt = {});
+/// One demonstration by the simulated teacher through the teaching session on the SimBackend, as a
+/// person gives it: ("new demonstration" unless it is the first), "start demonstration", the teacher
+/// moves the relaxed arm along its path, "stop demonstration". The session must be in learning mode.
+/// Throws lfd::Error when the session refuses a command.
+void demonstrate_through_session(SimBackend& robot, TeachingSession& session, const Eigen::Vector3d& target,
+                                 std::mt19937& rng, bool first);
 /// Reproduce a skill in the world from its current state with the controller at 1 kHz, objects as
 /// perceived in `scene` (a missing object switches its task spaces off). `on_tick(t)` may return false
 /// to stop early (for corrections).
