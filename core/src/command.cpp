@@ -210,6 +210,26 @@ std::vector<std::string> CommandGrammar::complete(const std::string& prefix, siz
   return out;
 }
 
+std::optional<Instruction> CommandGrammar::instruction(const TaskSpacePool& pool, int index, Importance imp) const {
+  std::optional<Instruction> best;
+  for (const auto& sentence : sentences_) {  // canonical order: the first of equally narrow sentences wins
+    const Command& c = table_.at(normalise(sentence));
+    if (c.type != CommandType::select_task_space || c.importance != imp) continue;
+    std::vector<int> hit;
+    try {
+      hit = select(pool, c.selection);
+    } catch (const Error&) {
+      continue;  // a subject this pool does not have
+    }
+    if (std::find(hit.begin(), hit.end(), index) == hit.end()) continue;
+    if (best && best->task_spaces.size() <= hit.size()) continue;
+    Instruction in{sentence, {}};
+    for (int i : hit) in.task_spaces.push_back(pool.spaces()[i].name);
+    best = std::move(in);
+  }
+  return best;
+}
+
 std::string CommandGrammar::jsgf() const {
   std::string g = "#JSGF V1.0;\ngrammar lfd;\n\n";
   std::vector<std::string> top;

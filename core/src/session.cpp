@@ -93,6 +93,12 @@ Reply TeachingSession::start_reproduction(double now) {
   return reply(true, text);
 }
 
+std::optional<double> TeachingSession::reproduction_time(double now) const {
+  if (mode_ == Mode::reproducing) return now - repro_start_;
+  if (mode_ == Mode::correcting) return t_cor_;
+  return std::nullopt;
+}
+
 Reply TeachingSession::apply(const Command& c, double now) {
   // "stop" wins over everything.
   if (c.type == CommandType::stop) {
@@ -163,6 +169,7 @@ Reply TeachingSession::apply(const Command& c, double now) {
       }
       dirty_ = true;
       if (on_demonstration) on_demonstration(demos_.back());
+      relearn();  // the skill (and its precision) follows every demonstration at once
       return reply(true, "I have recorded demonstration " + std::to_string(n) + ".");
     }
     case CommandType::forget_everything:

@@ -3,10 +3,12 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "lfd/error.hpp"
@@ -63,9 +65,22 @@ std::string query_value(const std::string& query, const std::string& key) {
 
 }  // namespace
 
+struct App::ExperimentRun {
+  std::string id;
+  json request;
+  sim::ExperimentOptions options;
+  std::atomic<int> done{0}, total{0};
+  std::atomic<bool> cancel{false};
+  std::string status = "running";  // running, done, failed, cancelled (under exp_mu_)
+  std::string error, tables;
+  json result;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now(), finished;
+  std::thread thread;
+};
+
 App::App(AppOptions opt)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), model_(RobotModel::from_urdf_file(opt_.urdf_path)),
-      grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())) {
+      grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), data_(model_) {
   fs::create_directories(fs::path(opt_.data_dir) / "demonstrations");
   const fs::path tp = fs::path(opt_.data_dir) / "token";
   if (fs::exists(tp)) token_ = read_file(tp);
@@ -86,12 +101,15 @@ App::App(AppOptions opt)
   };
   session_->on_skill = [this](const Skill& s) {
     persist_skill(s);
+    ++skill_version_;
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
   session_->on_forget = [this] {
     std::error_code ec;
     fs::remove(fs::path(opt_.data_dir) / "skill.json", ec);
     for (const auto& e : fs::directory_iterator(fs::path(opt_.data_dir) / "demonstrations", ec)) fs::remove(e.path(), ec);
+    ++skill_version_;
+    event({{"type", "forgotten"}});
   };
 }
 
@@ -140,11 +158,25 @@ void App::persist_skill(const Skill& s) { save_skill_file(s, (fs::path(opt_.data
 
 void App::start() {
   if (running_.exchange(true)) return;
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    loop_alive_ = true;
+  }
   thread_ = std::thread([this] { loop(); });
+  publisher_ = std::thread([this] { publish_loop(); });
 }
 
 void App::stop() {
+  {
+    std::lock_guard<std::mutex> lock(exp_mu_);
+    for (auto& [id, run] : experiments_) run->cancel = true;
+  }
+  for (auto& [id, run] : experiments_)
+    if (run->thread.joinable()) run->thread.join();
   if (!running_.exchange(false)) return;
+  jobs_cv_.notify_all();
+  if (publisher_.joinable()) publisher_.join();
+  hub_.close_all();
   if (thread_.joinable()) thread_.join();
 }
 
@@ -153,17 +185,17 @@ auto App::on_loop(F f) -> decltype(f()) {
   using R = decltype(f());
   auto task = std::make_shared<std::packaged_task<R()>>(std::move(f));
   auto fut = task->get_future();
+  bool inline_run = false;
   {
     std::lock_guard<std::mutex> lock(jobs_mu_);
-    jobs_.push_back([task] { (*task)(); });
+    if (loop_alive_) jobs_.push_back([task] { (*task)(); });
+    else inline_run = true;  // no loop thread (not started or stopped): run it here, in order
   }
-  if (!running_) {  // no loop thread (not started): run it here
-    std::deque<std::function<void()>> jobs;
-    {
-      std::lock_guard<std::mutex> lock(jobs_mu_);
-      jobs.swap(jobs_);
-    }
-    for (auto& j : jobs) j();
+  if (inline_run) {
+    std::lock_guard<std::mutex> lock(inline_mu_);
+    (*task)();
+  } else {
+    jobs_cv_.notify_one();
   }
   return fut.get();
 }
@@ -172,25 +204,39 @@ void App::loop() {
   using clock = std::chrono::steady_clock;
   auto wall0 = clock::now();
   double sim0 = robot_->state().time;
-  while (running_) {
+  auto due = wall0;
+  auto run_jobs = [this] {
     std::deque<std::function<void()>> jobs;
     {
       std::lock_guard<std::mutex> lock(jobs_mu_);
       jobs.swap(jobs_);
     }
     for (auto& j : jobs) j();
+  };
+  while (running_) {
+    run_jobs();
+    if (opt_.sim_speed > 0) {
+      // Wait for the next tick, but take jobs (REST, stream) at once: a request never waits a tick.
+      std::unique_lock<std::mutex> lock(jobs_mu_);
+      if (jobs_cv_.wait_until(lock, due, [&] { return !jobs_.empty() || !running_; })) continue;
+    }
     tick_once();
     if (opt_.sim_speed > 0) {
       const double sim = robot_->state().time;
-      const auto due = wall0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>((sim - sim0) / opt_.sim_speed));
+      due = wall0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>((sim - sim0) / opt_.sim_speed));
       const auto now = clock::now();
-      if (due > now) std::this_thread::sleep_until(due);
-      else if (now - due > std::chrono::milliseconds(100)) {  // fell behind: re-sync instead of racing
-        wall0 = now;
+      if (now - due > std::chrono::milliseconds(100)) {  // fell behind: re-sync instead of racing
+        wall0 = due = now;
         sim0 = sim;
       }
     }
   }
+  // Jobs posted while stopping still run (their callers wait for them); later ones run inline.
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    loop_alive_ = false;
+  }
+  run_jobs();
 }
 
 void App::tick_once() {
@@ -198,6 +244,15 @@ void App::tick_once() {
   if (teacher_) teacher_->apply(w, w.time() - teacher_start_);
   robot_->step();
   session_->tick(w.time());
+  // The reproduction's task-space trajectory at 100 Hz (for the trajectories view).
+  if (const auto t = session_->reproduction_time(w.time()); t && session_->mode() == Mode::reproducing && w.time() >= next_record_) {
+    const RobotSnapshot s = robot_->state();
+    PoolValues pv;
+    evaluate(model_, data_, pool_, s.q, s.objects, recording_.values.empty() ? nullptr : &recording_.values.back(), pv, false);
+    recording_.times.push_back(*t);
+    recording_.values.push_back(pv.y);
+    next_record_ = w.time() + 0.01;
+  }
   for (auto& said : session_->take_events()) event({{"type", "said"}, {"text", said}});
   if (teacher_ && w.time() - teacher_start_ >= teacher_->duration()) {
     teacher_.reset();
@@ -208,7 +263,12 @@ void App::tick_once() {
     }
   }
   const Mode m = session_->mode();
-  if (m == Mode::reproducing && last_mode_ != Mode::reproducing && last_mode_ != Mode::correcting) w.clear_drawing();
+  if (m == Mode::reproducing && last_mode_ != Mode::reproducing && last_mode_ != Mode::correcting) {
+    w.clear_drawing();
+    ++drawing_epoch_;
+    recording_ = {};
+    next_record_ = 0;
+  }
   if (last_mode_ == Mode::reproducing && m != Mode::reproducing && m != Mode::correcting) finish_reproduction_result();
   last_mode_ = m;
 }
@@ -250,6 +310,12 @@ void App::finish_reproduction_result() {
     }
   }
   last_reproduction_ = r;
+  {
+    std::lock_guard<std::mutex> lock(views_mu_);
+    last_recording_ = std::move(recording_);
+  }
+  recording_ = {};
+  ++recording_version_;
   event({{"type", "reproduction"}, {"result", r}});
 }
 
@@ -274,6 +340,312 @@ json App::state_json() {
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy}};
+}
+
+
+// ---- views of the skill: precision and trajectories ---------------------------------------------
+
+namespace {
+
+// Trajectory views are for plots: 1e-5 (0.01 mm, 1e-5 rad) is far below what a plot shows.
+double rounded(double v) { return std::round(v * 1e5) / 1e5; }
+
+json rows_json(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& rows, int col0, int dim) {
+  json out = json::array();
+  for (Eigen::Index r : rows) {
+    json row = json::array();
+    for (int d = 0; d < dim; ++d) row.push_back(rounded(m(r, col0 + d)));
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+// `points` rows spread evenly over n (all of them when points <= 0 or >= n).
+std::vector<Eigen::Index> spread(Eigen::Index n, int points) {
+  std::vector<Eigen::Index> rows;
+  if (points <= 0 || points >= n) {
+    for (Eigen::Index i = 0; i < n; ++i) rows.push_back(i);
+  } else {
+    for (int k = 0; k < points; ++k) rows.push_back(std::lround(static_cast<double>(k) * (n - 1) / (points - 1)));
+  }
+  return rows;
+}
+
+}  // namespace
+
+json App::precision_json() {
+  return on_loop([this] {
+    const Skill& s = session_->skill();
+    json spaces = json::object();
+    if (s.learned())
+      for (int i = 0; i < s.pool.size(); ++i) {
+        json instructions = json::object();
+        for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant})
+          if (const auto in = grammar_.instruction(s.pool, i, imp))
+            instructions[importance_name(imp)] = {{"sentence", in->sentence}, {"task_spaces", in->task_spaces}};
+        spaces[s.pool.spaces()[i].name] = {{"importance", importance_name(s.importance[i])},
+                                           {"kind", kind_name(s.pool.spaces()[i].kind)},
+                                           {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))},
+                                           {"instructions", instructions}};
+      }
+    return json{{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces}};
+  });
+}
+
+json App::trajectories_json(const std::vector<std::string>& names, int points) {
+  struct Copy {
+    Skill skill;
+    std::vector<Demonstration> demos;  // values only (no samples)
+    long version = 0;
+  };
+  Copy c = on_loop([this] {
+    Copy c{session_->skill(), {}, skill_version_.load()};
+    for (const auto& d : session_->demonstrations()) c.demos.push_back({d.id, {}, d.duration, d.task_spaces, d.values});
+    return c;
+  });
+  const Skill& s = c.skill;
+  json out = json::object();
+  if (!s.learned()) return out;
+  std::lock_guard<std::mutex> lock(views_mu_);
+  if (aligned_version_ != c.version) {  // align as learn_skill did: DTW to the first demonstration
+    aligned_.clear();
+    if (!c.demos.empty()) {
+      if (cfg_.learn.align) aligned_ = align_demonstrations(s.pool, c.demos, cfg_.learn.dtw);
+      else
+        for (const auto& d : c.demos) aligned_.push_back(d.values);
+    }
+    aligned_version_ = c.version;
+  }
+  for (const auto& name : names) {
+    const int i = s.pool.index(name);
+    if (i < 0) continue;
+    const TaskSpace& ts = s.pool.spaces()[i];
+    const TrajectoryBand b = trajectory_band(s, i);
+    const auto rows = spread(b.times.size(), points);
+    json times = json::array();
+    for (auto r : rows) times.push_back(rounded(b.times[r]));
+    json demos = json::array();
+    for (const auto& a : aligned_) {
+      if (a.cols() != s.pool.total_dim()) continue;
+      demos.push_back(rows_json(a, spread(a.rows(), points > 0 ? std::min<int>(points, a.rows()) : a.rows()), ts.offset, ts.dim));
+    }
+    json rep = nullptr;
+    if (!last_recording_.times.empty()) {
+      const Eigen::Index n = static_cast<Eigen::Index>(last_recording_.times.size());
+      json rt = json::array(), rv = json::array();
+      for (auto r : spread(n, points)) {
+        rt.push_back(rounded(last_recording_.times[r]));
+        json row = json::array();
+        for (int d = 0; d < ts.dim; ++d) row.push_back(rounded(last_recording_.values[r][ts.offset + d]));
+        rv.push_back(std::move(row));
+      }
+      rep = {{"times", rt}, {"values", rv}};
+    }
+    out[name] = {{"kind", kind_name(ts.kind)}, {"dim", ts.dim}, {"importance", importance_name(s.importance[i])},
+                 {"times", times}, {"mean", rows_json(b.mean, rows, 0, ts.dim)}, {"std", rows_json(b.std, rows, 0, ts.dim)},
+                 {"demonstrations", demos}, {"reproduction", rep}};
+  }
+  return out;
+}
+
+// ---- the stream ----------------------------------------------------------------------------------
+
+std::shared_ptr<Subscription> App::subscribe() {
+  std::lock_guard<std::mutex> lock(published_mu_);
+  const Message drawing = make_message(json{{"type", "drawing"}, {"reset", true}, {"strokes", drawing_all_}}.dump());
+  return hub_.subscribe({last_precision_, last_trajectories_, drawing});
+}
+
+void App::publish_loop() {
+  using clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / std::max(1.0, opt_.stream_rate)));
+  auto next = clock::now();
+  long seq = 0;
+  for (const auto& e : events_since(0)) seq = std::max(seq, e["seq"].get<long>());
+  long skill_seen = -1, recording_seen = -1;
+  DrawingCursor cursor;
+  while (running_) {
+    struct Frame {
+      json state, drawing;
+    };
+    const Frame f = on_loop([&] {
+      Frame f{state_json(), nullptr};
+      const auto& strokes = robot_->world().strokes();
+      const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
+                         (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
+      const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
+      json changed = json::array();
+      for (size_t i = first; i < strokes.size(); ++i) {
+        const size_t from = !reset && i + 1 == cursor.strokes ? cursor.points : 0;
+        if (from >= strokes[i].points.size()) continue;
+        json pts = json::array();
+        for (size_t k = from; k < strokes[i].points.size(); ++k)
+          pts.push_back({rounded(100 * strokes[i].points[k].x()), rounded(100 * strokes[i].points[k].y())});
+        changed.push_back({{"index", i}, {"points", pts}});
+      }
+      cursor = {drawing_epoch_, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
+      if (reset || !changed.empty()) f.drawing = {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
+      return f;
+    });
+    const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + f.state.dump() + "}"), true);
+    if (!f.drawing.is_null()) {
+      {
+        std::lock_guard<std::mutex> lock(published_mu_);
+        if (f.drawing["reset"].get<bool>()) drawing_all_ = json::array();
+        for (const auto& st : f.drawing["strokes"]) {
+          const size_t i = st["index"].get<size_t>();
+          while (drawing_all_.size() <= i) drawing_all_.push_back(json::array());
+          for (const auto& p : st["points"]) drawing_all_[i].push_back(p);
+        }
+      }
+      hub_.publish(make_message(f.drawing.dump()));
+    }
+    for (auto& e : events_since(seq)) {
+      seq = e["seq"].get<long>();
+      hub_.publish(make_message(json{{"type", "event"}, {"event", e}}.dump()));
+    }
+    const long sv = skill_version_.load(), rv = recording_version_.load();
+    if (sv != skill_seen || rv != recording_seen) {
+      const bool skill_changed = sv != skill_seen;
+      skill_seen = sv;
+      recording_seen = rv;
+      Message prec, traj;
+      if (skill_changed) prec = make_message(json{{"type", "precision"}, {"precision", precision_json()}}.dump());
+      traj = make_message(json{{"type", "trajectories"}, {"task_spaces", trajectories_json(pool_.names(), 100)}}.dump());
+      {
+        std::lock_guard<std::mutex> lock(published_mu_);
+        if (prec) last_precision_ = prec;
+        last_trajectories_ = traj;
+      }
+      if (prec) hub_.publish(prec);
+      hub_.publish(traj);
+    }
+    next += period;
+    const auto now = clock::now();
+    if (next < now - std::chrono::milliseconds(100)) next = now;  // behind (a long view computation): skip, never burst
+    std::this_thread::sleep_until(next);
+  }
+}
+
+// ---- the experiment runner -----------------------------------------------------------------------
+
+json App::experiment_json(const ExperimentRun& run, bool full) {
+  const auto end = run.status == "running" ? std::chrono::steady_clock::now() : run.finished;
+  json j = {{"id", run.id}, {"status", run.status}, {"done", run.done.load()}, {"total", run.total.load()},
+            {"request", run.request}, {"elapsed_s", std::chrono::duration<double>(end - run.started).count()}};
+  if (!run.error.empty()) j["error"] = run.error;
+  if (full && run.status == "done") {
+    j["result"] = run.result;
+    j["tables"] = run.tables;
+  }
+  return j;
+}
+
+HttpResponse App::post_experiment(const json& b) {
+  const json example = {{"conditions", "auto,spoken"}, {"demos", 3}, {"trials", 1}, {"test_cells", "1,1;2,2"}, {"seed", 1}};
+  if (!b.is_object()) return error(400, "the body must be a JSON object", example);
+  static const std::set<std::string> known = {"conditions", "demos", "trials", "test_cells", "seed", "truth_poses", "threads"};
+  for (auto it = b.begin(); it != b.end(); ++it)
+    if (!known.count(it.key())) return error(400, "unknown field '" + it.key() + "'", example);
+  sim::ExperimentOptions o;
+  o.config_path = opt_.config_path;
+  o.threads = 1;  // one core for the experiment; the control loop keeps the other
+  o.truth_poses = opt_.truth_poses;
+  auto integer = [&](const char* key, int lo, int hi, int fallback) {
+    if (!b.contains(key)) return fallback;
+    if (!b[key].is_number_integer() || b[key].get<long>() < lo || b[key].get<long>() > hi)
+      throw Error(std::string("\"") + key + "\" must be an integer " + std::to_string(lo) + ".." + std::to_string(hi), example.dump());
+    return b[key].get<int>();
+  };
+  if (b.contains("conditions")) {
+    const json& c = b["conditions"];
+    std::string text;
+    if (c.is_string()) text = c.get<std::string>();
+    else if (c.is_array())
+      for (const auto& x : c) {
+        if (!x.is_string()) throw Error("\"conditions\" must be strings", "auto, spoken, correction");
+        text += (text.empty() ? "" : ",") + x.get<std::string>();
+      }
+    else throw Error("\"conditions\" must be a string or a list of strings", "\"auto,spoken\" or [\"auto\", \"spoken\"]");
+    o.conditions = sim::parse_conditions(text);
+  }
+  o.max_demos = integer("demos", 1, 10, 3);
+  o.trials = integer("trials", 1, 10, 1);
+  o.seed = static_cast<unsigned>(integer("seed", 0, 1 << 30, 1));
+  o.threads = integer("threads", 1, 64, 1);
+  if (b.contains("test_cells")) {
+    const json& c = b["test_cells"];
+    std::string text;
+    if (c.is_string()) text = c.get<std::string>();
+    else if (c.is_array())
+      for (const auto& x : c) {
+        if (!x.is_array() || x.size() != 2 || !x[0].is_number_integer() || !x[1].is_number_integer())
+          throw Error("each test cell must be [column, row]", "[[1,1],[2,2]] or \"1,1;2,2\"");
+        text += std::to_string(x[0].get<int>()) + "," + std::to_string(x[1].get<int>()) + ";";
+      }
+    else throw Error("\"test_cells\" must be a string or a list of cells", "[[1,1],[2,2]] or \"1,1;2,2\"");
+    o.test_cells = sim::parse_cells(text);
+  } else {
+    o.test_cells = {{1, 1}, {2, 2}};
+  }
+  if (b.contains("truth_poses")) {
+    if (!b["truth_poses"].is_boolean()) throw Error("\"truth_poses\" must be true or false");
+    o.truth_poses = b["truth_poses"].get<bool>();
+  }
+  std::shared_ptr<ExperimentRun> run;
+  {
+    std::lock_guard<std::mutex> lock(exp_mu_);
+    for (const auto& [id, r] : experiments_)
+      if (r->status == "running") return error(409, "experiment " + id + " is still running", "wait for it, or DELETE /api/v1/experiments/" + id);
+    run = std::make_shared<ExperimentRun>();
+    run->id = "exp-" + std::to_string(next_experiment_++);
+    json req = b;
+    req["conditions"] = json::array();
+    for (auto c : o.conditions) req["conditions"].push_back(sim::condition_name(c));
+    req["demos"] = o.max_demos;
+    req["trials"] = o.trials;
+    req["seed"] = o.seed;
+    req["test_cells"] = json::array();
+    for (const auto& c : o.test_cells) req["test_cells"].push_back({c[0], c[1]});
+    run->request = req;
+    experiments_[run->id] = run;
+  }
+  ExperimentRun* r = run.get();
+  o.progress = [this, r](int done, int total) {
+    const int before = r->done.exchange(done);
+    r->total = total;
+    if (total && (done == total || done * 20 / total != before * 20 / total))  // every 5 %
+      event({{"type", "experiment"}, {"id", r->id}, {"status", "running"}, {"done", done}, {"total", total}});
+  };
+  o.cancelled = [r] { return r->cancel.load(); };
+  run->options = o;
+  event({{"type", "experiment"}, {"id", run->id}, {"status", "running"}, {"done", 0}, {"total", 0}});
+  run->thread = std::thread([this, r] {
+    std::string status = "done", err, tables;
+    json result;
+    try {
+      const sim::ExperimentResult res = sim::run_experiment(model_, r->options);
+      result = sim::experiment_json(res, r->options);
+      tables = sim::format_tables(res, r->options);
+    } catch (const std::exception& e) {
+      status = r->cancel ? "cancelled" : "failed";
+      err = e.what();
+    }
+    {
+      std::lock_guard<std::mutex> lock(exp_mu_);
+      r->status = status;
+      r->error = err;
+      r->result = std::move(result);
+      r->tables = std::move(tables);
+      r->finished = std::chrono::steady_clock::now();
+    }
+    event({{"type", "experiment"}, {"id", r->id}, {"status", status}, {"done", r->done.load()}, {"total", r->total.load()}});
+  });
+  std::lock_guard<std::mutex> lock(exp_mu_);
+  json j = experiment_json(*run, false);
+  j["url"] = "/api/v1/experiments/" + run->id;
+  return json_response(202, j);
 }
 
 HttpResponse App::handle(const HttpRequest& req) {
@@ -338,26 +710,21 @@ HttpResponse App::route(const HttpRequest& req) {
     return json_response(200, out);
   }
   if (req.method == "GET" && p == "/skill") return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
-  if (req.method == "GET" && p == "/skill/precision") {
-    return json_response(200, on_loop([this] {
-      const Skill& s = session_->skill();
-      json spaces = json::object();
-      if (s.learned())
-        for (int i = 0; i < s.pool.size(); ++i)
-          spaces[s.pool.spaces()[i].name] = {{"importance", importance_name(s.importance[i])}, {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))}};
-      return json{{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces}};
-    }));
-  }
+  if (req.method == "GET" && p == "/skill/precision") return json_response(200, precision_json());
   if (req.method == "GET" && p == "/skill/trajectories") {
-    const std::string name = query_value(req.query, "task_space");
-    return on_loop([&]() -> HttpResponse {
-      const Skill& s = session_->skill();
-      const int i = s.pool.index(name);
-      if (i < 0) return error(404, "no task space '" + name + "'", s.pool.names());
-      if (!s.learned()) return error(409, "no skill learned yet");
-      const TrajectoryBand b = trajectory_band(s, i);
-      return json_response(200, {{"task_space", name}, {"times", to_json(b.times)}, {"mean", to_json(b.mean)}, {"std", to_json(b.std)}});
-    });
+    const std::string name = query_value(req.query, "task_space"), pts = query_value(req.query, "points");
+    int points = 0;
+    try {
+      points = pts.empty() ? 0 : std::stoi(pts);
+    } catch (const std::exception&) {
+      return error(400, "points must be a number", "/skill/trajectories?task_space=NAME&points=200");
+    }
+    if (pool_.index(name) < 0) return error(404, "no task space '" + name + "'", pool_.names());
+    json all = trajectories_json({name}, points);
+    if (!all.contains(name)) return error(409, "no skill learned yet", "demonstrate first");
+    json j = std::move(all[name]);
+    j["task_space"] = name;
+    return json_response(200, j);
   }
   if (req.method == "GET" && p == "/demonstrations") {
     return json_response(200, on_loop([this] {
@@ -399,7 +766,10 @@ HttpResponse App::route(const HttpRequest& req) {
       const double now = w.time();
       if (m == Mode::idle) session_->command("pay attention", now);
       // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-      if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+      if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
+        w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+        ++drawing_epoch_;
+      }
       Reply r = session_->command("start demonstration", now);
       if (!r.accepted) {
         session_->command("new demonstration", now);
@@ -422,6 +792,25 @@ HttpResponse App::route(const HttpRequest& req) {
     if (!running_) return error(503, "the control loop is not running");
     if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
     return json_response(200, fut.get());
+  }
+  if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());
+  if (p == "/experiments" && req.method == "GET") {
+    std::lock_guard<std::mutex> lock(exp_mu_);
+    json list = json::array();
+    for (const auto& [id, run] : experiments_) list.push_back(experiment_json(*run, false));
+    return json_response(200, list);
+  }
+  if (p.rfind("/experiments/", 0) == 0 && (req.method == "GET" || req.method == "DELETE")) {
+    const std::string id = p.substr(std::string("/experiments/").size());
+    std::lock_guard<std::mutex> lock(exp_mu_);
+    const auto it = experiments_.find(id);
+    if (it == experiments_.end()) return error(404, "no experiment '" + id + "'", "GET /api/v1/experiments lists them");
+    if (req.method == "DELETE") {
+      if (it->second->status != "running") return error(409, "experiment " + id + " is not running");
+      it->second->cancel = true;
+      return json_response(202, experiment_json(*it->second, false));
+    }
+    return json_response(200, experiment_json(*it->second, true));
   }
   return error(404, "no route " + req.method + " " + req.path);
 }

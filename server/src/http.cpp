@@ -34,7 +34,7 @@ struct HttpServer::Impl {
   // client that stops sending cannot hold its thread for ever; streams are exempt.
   std::map<const tcp::socket*, std::chrono::steady_clock::time_point> activity;
   std::thread reaper;
-  static constexpr std::chrono::seconds idle_timeout{30};
+  std::chrono::milliseconds idle_timeout{30000};
 
   void touch(const tcp::socket* s, bool exempt = false) {
     std::lock_guard<std::mutex> lock(mu);
@@ -44,9 +44,10 @@ struct HttpServer::Impl {
 
   explicit Impl(App& a) : app(a) {}
 
-  // GET /api/v1/stream (WebSocket, token required): the state as JSON {"type": "state", ...} at 50 Hz;
-  // the client may send {"type": "command", "text": "..."} and gets {"type": "reply", ...}. One thread
-  // per client does both (a Beast stream must not be read and written from two threads).
+  // GET /api/v1/stream (WebSocket, token required): the messages of App::subscribe (state at 50 Hz,
+  // events, precision, trajectories, drawing); the client may send {"type": "command", "text": "..."}
+  // and gets {"type": "reply", ...}. One thread per client does both (a Beast stream must not be read
+  // and written from two threads).
   void stream(const std::shared_ptr<tcp::socket>& sock, http::request<http::string_body> req) {
     const std::string target(req.target());
     const auto q = target.find('?');
@@ -68,16 +69,16 @@ struct HttpServer::Impl {
     ws.accept(req, ec);
     if (ec) return;
     ws.text(true);
-    using clock = std::chrono::steady_clock;
-    auto next = clock::now();
-    long seq = 0;
-    for (const auto& e : app.events_since(0)) seq = std::max(seq, e["seq"].get<long>());  // only new ones
+    // The hub queues this client's messages (bounded); this thread alone reads and writes the socket,
+    // so a slow client slows nobody but itself.
+    const std::shared_ptr<Subscription> sub = app.subscribe();
     beast::flat_buffer in;
     for (;;) {
       {
         std::lock_guard<std::mutex> lock(mu);
         if (stopping) break;
       }
+      if (sub->closed()) break;  // too slow for its queue, or the server stops
       if (sock->available(ec) > 0) {
         in.clear();
         ws.read(in, ec);
@@ -96,21 +97,10 @@ struct HttpServer::Impl {
         ws.write(net::buffer(reply.dump()), ec);
         if (ec) break;
       }
-      for (auto& e : app.events_since(seq)) {
-        seq = e["seq"].get<long>();
-        nlohmann::json msg = {{"type", "event"}, {"event", e}};
-        ws.write(net::buffer(msg.dump()), ec);
+      if (const Message m = sub->pop(std::chrono::milliseconds(2))) {
+        ws.write(net::buffer(*m), ec);
         if (ec) break;
       }
-      if (ec) break;
-      if (clock::now() >= next) {
-        const HttpResponse st = app.handle({"GET", "/api/v1/state", "", "", ""});
-        ws.write(net::buffer("{\"type\":\"state\",\"state\":" + st.body + "}"), ec);
-        if (ec) break;
-        next += std::chrono::milliseconds(20);
-        if (clock::now() > next + std::chrono::milliseconds(100)) next = clock::now();  // a slow client skips, never queues
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     ws.close(beast::websocket::close_code::going_away, ec);
   }
@@ -137,6 +127,7 @@ struct HttpServer::Impl {
         stream(sock, parser.release());
         break;
       }
+      touch(sock.get(), true);  // a request being handled (a demonstration may take a while) is not idle
       const auto& req = parser.get();
       HttpRequest r;
       r.method = std::string(req.method_string());
@@ -164,7 +155,9 @@ struct HttpServer::Impl {
   }
 };
 
-HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port) : impl_(std::make_unique<Impl>(app)) {
+HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, std::chrono::milliseconds idle_timeout)
+    : impl_(std::make_unique<Impl>(app)) {
+  impl_->idle_timeout = idle_timeout;
   beast::error_code ec;
   const auto addr = net::ip::make_address(bind, ec);
   if (ec) throw Error("cannot use the address '" + bind + "': " + ec.message(), "an IPv4 or IPv6 address such as 127.0.0.1");
@@ -183,13 +176,13 @@ unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint(
 void HttpServer::start() {
   impl_->reaper = std::thread([this] {
     for (;;) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      std::this_thread::sleep_for(std::min<std::chrono::milliseconds>(std::chrono::milliseconds(500), impl_->idle_timeout / 4));
       std::lock_guard<std::mutex> lock(impl_->mu);
       if (impl_->stopping) return;
       const auto now = std::chrono::steady_clock::now();
       for (const auto& s : impl_->sockets) {
         auto it = impl_->activity.find(s.get());
-        if (it != impl_->activity.end() && now - it->second > Impl::idle_timeout) {
+        if (it != impl_->activity.end() && now - it->second > impl_->idle_timeout) {
           beast::error_code ec;
           s->shutdown(tcp::socket::shutdown_both, ec);
           impl_->activity.erase(it);

@@ -34,19 +34,7 @@ int main(int argc, char** argv) {
         return argv[++i];
       };
       if (a == "--condition") {
-        opt.conditions.clear();
-        const std::string v = value();
-        size_t p = 0;
-        while (p <= v.size()) {
-          const size_t q = v.find(',', p);
-          const std::string c = v.substr(p, q == std::string::npos ? std::string::npos : q - p);
-          if (c == "auto") opt.conditions.push_back(Condition::automatic);
-          else if (c == "spoken") opt.conditions.push_back(Condition::spoken);
-          else if (c == "correction") opt.conditions.push_back(Condition::correction);
-          else throw Error("unknown condition '" + c + "'", "auto, spoken, correction (comma-separated)");
-          if (q == std::string::npos) break;
-          p = q + 1;
-        }
+        opt.conditions = parse_conditions(value());
         have_condition = true;
       } else if (a == "--demos") opt.max_demos = std::stoi(value());
       else if (a == "--test-cells") opt.test_cells = parse_cells(value());

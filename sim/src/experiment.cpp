@@ -45,6 +45,19 @@ std::vector<Cell> parse_cells(const std::string& text) {
   return out;
 }
 
+std::vector<Condition> parse_conditions(const std::string& text) {
+  std::vector<Condition> out;
+  std::stringstream ss(text);
+  for (std::string c; std::getline(ss, c, ',');) {
+    if (c == "auto") out.push_back(Condition::automatic);
+    else if (c == "spoken") out.push_back(Condition::spoken);
+    else if (c == "correction") out.push_back(Condition::correction);
+    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction (comma-separated)");
+  }
+  if (out.empty()) throw Error("no condition given", "auto, spoken, correction (comma-separated)");
+  return out;
+}
+
 std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& target, std::mt19937& rng, const Scene& objects,
                                           const TeacherOptions& topt) {
   w.reset(posture_for_tip(w, teacher_start_tip(w)));
@@ -186,6 +199,10 @@ double lowest_point_time(const Skill& s, const TaskSpacePool& pool) {
 ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions& opt) {
   if (opt.max_demos < 1 || opt.max_demos > 10) throw Error("--demos must be 1..10", "1 .. 10 training demonstrations");
   if (opt.trials < 1) throw Error("--trials must be at least 1");
+  if (opt.conditions.empty()) throw Error("no condition given", "auto, spoken, correction");
+  auto check_cancelled = [&] {
+    if (opt.cancelled && opt.cancelled()) throw Error("the experiment was cancelled");
+  };
   const auto t0 = std::chrono::steady_clock::now();
   const Config cfg = load_config(opt.config_path);
   const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
@@ -206,6 +223,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     if (!session.command("pay attention", w.time()).accepted) throw Error("the session did not enter learning mode");
     const auto cells = training_cells();
     for (int k = 0; k < opt.max_demos; ++k) {
+      check_cancelled();
       w.place_block("blue_block", cells[k][0], cells[k][1]);
       w.reset(posture_for_tip(w, teacher_start_tip(w)));
       for (int i = 0; i < 300; ++i) robot.step();  // the camera sees the new scene
@@ -270,6 +288,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   double sim = 0, phys = 0;
   auto worker = [&] {
     for (size_t j; (j = next.fetch_add(1)) < jobs.size();) {
+      if (opt.cancelled && opt.cancelled()) {
+        next = jobs.size();
+        break;
+      }
       const Job& job = jobs[j];
       World w(model);
       w.place_block("blue_block", job.cell[0], job.cell[1]);
@@ -300,6 +322,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   std::vector<std::thread> pool_threads;
   for (int i = 0; i < threads; ++i) pool_threads.emplace_back(worker);
   for (auto& t : pool_threads) t.join();
+  check_cancelled();
   res.sim_seconds += sim;
   res.physics_seconds += phys;
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

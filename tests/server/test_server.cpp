@@ -1,6 +1,9 @@
 // Headless server tests over real sockets on loopback.
 #include <filesystem>
 #include <fstream>
+#include <atomic>
+#include <optional>
+#include <thread>
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -70,6 +73,66 @@ struct Server {
   Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
 };
 
+// A WebSocket client of /api/v1/stream that reads JSON messages.
+struct WsClient {
+  net::io_context ioc;
+  net::ip::tcp::socket sock{ioc};
+  beast::websocket::stream<net::ip::tcp::socket&> ws{sock};
+  beast::flat_buffer buf;
+  WsClient(unsigned short port, const std::string& token, int rcvbuf = 0) {
+    if (rcvbuf > 0) {  // a small receive buffer: a client that does not read fills it at once
+      sock.open(net::ip::tcp::v4());
+      sock.set_option(net::socket_base::receive_buffer_size(rcvbuf));
+    }
+    sock.connect({net::ip::make_address("127.0.0.1"), port});
+    ws.handshake("127.0.0.1", "/api/v1/stream?token=" + token);
+  }
+  json read() {
+    buf.clear();
+    ws.read(buf);
+    return json::parse(beast::buffers_to_string(buf.data()));
+  }
+  // Read until a message satisfies pred (false after max messages).
+  template <class P>
+  std::optional<json> until(P pred, int max = 5000) {
+    for (int i = 0; i < max; ++i) {
+      json m = read();
+      if (pred(m)) return m;
+    }
+    return std::nullopt;
+  }
+};
+
+// A dashboard: reads the stream in its own thread and keeps every message but the state frames.
+struct Watcher {
+  WsClient client;
+  std::atomic<bool> watching{true};
+  std::vector<json> seen;
+  int drawn_points_before_result = 0;
+  bool result_seen = false;
+  std::thread reader;
+  Watcher(unsigned short port, const std::string& token) : client(port, token) {
+    reader = std::thread([this] {
+      try {
+        while (watching) {
+          json m = client.read();
+          if (m["type"] == "state") continue;
+          if (m["type"] == "drawing" && !result_seen)
+            for (const auto& st : m["strokes"]) drawn_points_before_result += static_cast<int>(st["points"].size());
+          if (m["type"] == "event" && m["event"]["type"] == "reproduction") result_seen = true;
+          seen.push_back(std::move(m));
+        }
+      } catch (const std::exception&) {
+      }
+    });
+  }
+  void stop() {
+    watching = false;
+    if (reader.joinable()) reader.join();  // a state frame arrives within 20 ms
+  }
+  ~Watcher() { stop(); }
+};
+
 AppOptions options(const std::string& name) {
   AppOptions o;
   o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-server-" + name + "-" + std::to_string(::getpid()))).string();
@@ -124,6 +187,8 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
   const AppOptions opt = options("session");
   {
     Server s(opt);
+    // A dashboard watching the stream all along.
+    Watcher watcher(s.port, s.app->token());
     ASSERT_EQ(s.say("pay attention").j()["reply"], "You have my attention.");
     const std::vector<std::array<int, 2>> cells = {{4, 1}, {2, 3}, {5, 3}};
     for (const auto& c : cells) {
@@ -133,6 +198,12 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
       EXPECT_EQ(d.j()["accepted"], true) << d.body;
     }
     EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 3u);
+    // The task-space table's control for the right hand's position says the sentence a teacher says.
+    const json table = s.get("/api/v1/skill/precision").j();
+    const json control = table["task_spaces"]["right_hand.position"]["instructions"]["unimportant"];
+    EXPECT_EQ(control["sentence"], "the right hand's position is unimportant");
+    EXPECT_EQ(control["task_spaces"], json::array({"right_hand.position"}));
+    EXPECT_EQ(s.say(control["sentence"]).j()["accepted"], true);
     for (const char* t : {"the position of the right hand is unimportant", "the green block is unimportant",
                           "the blue block is very important"})
       ASSERT_EQ(s.say(t).j()["accepted"], true) << t;
@@ -147,7 +218,54 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
     EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.5) << last.body;
     const json prec = s.get("/api/v1/skill/precision").j();
     EXPECT_EQ(prec["task_spaces"]["right_hand.position"]["importance"], "unimportant");
-    EXPECT_EQ(s.get("/api/v1/skill/trajectories?task_space=right_hand.relative_position.blue_block").j()["mean"].size(), 1000u);
+    // Trajectories: mean and band, the three aligned demonstrations and the last reproduction.
+    const json tr = s.get("/api/v1/skill/trajectories?task_space=right_hand.relative_position.blue_block").j();
+    EXPECT_EQ(tr["mean"].size(), 1000u);
+    EXPECT_EQ(tr["mean"][0].size(), 3u);
+    ASSERT_EQ(tr["demonstrations"].size(), 3u);
+    EXPECT_EQ(tr["demonstrations"][2].size(), 1000u);
+    ASSERT_TRUE(tr["reproduction"].is_object()) << tr["reproduction"].dump();
+    const json& rt = tr["reproduction"]["times"];
+    EXPECT_GT(rt.size(), 100u);
+    EXPECT_NEAR(rt.back().get<double>(), tr["times"].back().get<double>(), 0.6);  // the skill's duration + tail
+    // When the mean is lowest (the pencil on the paper), the reproduction is where the mean is, relative
+    // to the blue block (the task space said to be very important), within 2 cm.
+    size_t low = 0;
+    for (size_t k = 0; k < tr["mean"].size(); ++k)
+      if (tr["mean"][k][2].get<double>() < tr["mean"][low][2].get<double>()) low = k;
+    const double t_low = tr["times"][low].get<double>();
+    size_t near = 0;
+    for (size_t k = 0; k < rt.size(); ++k)
+      if (std::abs(rt[k].get<double>() - t_low) < std::abs(rt[near].get<double>() - t_low)) near = k;
+    for (int d = 0; d < 3; ++d)
+      EXPECT_NEAR(tr["reproduction"]["values"][near][d].get<double>(), tr["mean"][low][d].get<double>(), 0.02) << d << " at t " << t_low;
+    const json small = s.get("/api/v1/skill/trajectories?task_space=right_hand.position&points=50").j();
+    EXPECT_EQ(small["times"].size(), 50u);
+    EXPECT_EQ(small["demonstrations"][0].size(), 50u);
+    EXPECT_EQ(s.get("/api/v1/skill/trajectories?task_space=right_hand.position&points=x").status, 400);
+    // The watcher got the precision and trajectories on every skill change and drawn points while the
+    // pencil drew (before the result event).
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    watcher.stop();
+    int precisions = 0, trajectories = 0;
+    json last_prec, last_traj;
+    for (const auto& m : watcher.seen) {
+      if (m["type"] == "precision") {
+        ++precisions;
+        last_prec = m["precision"];
+      }
+      if (m["type"] == "trajectories") {
+        ++trajectories;
+        last_traj = m["task_spaces"];
+      }
+    }
+    EXPECT_GE(precisions, 4);  // start, after each demonstration (3), after each selection
+    EXPECT_EQ(last_prec["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
+    EXPECT_EQ(last_traj["right_hand.position"]["times"].size(), 100u);
+    EXPECT_EQ(last_traj["right_hand.position"]["demonstrations"].size(), 3u);
+    EXPECT_TRUE(last_traj["right_hand.position"]["reproduction"].is_object());
+    EXPECT_GT(watcher.drawn_points_before_result, 0);
+    EXPECT_TRUE(watcher.result_seen);
   }
   // Restart on the same data dir: the skill and the demonstrations are back.
   Server again(opt);
@@ -160,22 +278,25 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
 TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {
   Server s(options("stream"));
   namespace websocket = beast::websocket;
+  WsClient c(s.port, s.app->token());
+  auto& ws = c.ws;
+  auto& buf = c.buf;
   net::io_context ioc;
-  net::ip::tcp::socket sock(ioc);
-  sock.connect({net::ip::make_address("127.0.0.1"), s.port});
-  websocket::stream<net::ip::tcp::socket&> ws(sock);
-  ws.handshake("127.0.0.1", "/api/v1/stream?token=" + s.app->token());
-  beast::flat_buffer buf;
-  ws.read(buf);
-  json first = json::parse(beast::buffers_to_string(buf.data()));
-  ASSERT_EQ(first["type"], "state");
+  // A new client gets the current views at once: the precision (nothing learned yet) and the drawing.
+  const json first = c.read();
+  ASSERT_EQ(first["type"], "drawing") << first.dump();
+  EXPECT_EQ(first["reset"], true);
+  const auto prec = c.until([](const json& m) { return m["type"] == "precision"; }, 20);
+  ASSERT_TRUE(prec);
+  EXPECT_EQ((*prec)["precision"]["learned"], false);
+  const json st = *c.until([](const json& m) { return m["type"] == "state"; });
+  EXPECT_EQ(st["state"]["mode"], "idle");
+  const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  EXPECT_NEAR(st["stamp_us"].get<double>(), static_cast<double>(stamp), 1e6);
   const auto t0 = std::chrono::steady_clock::now();
   int states = 0;
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1)) {
-    buf.clear();
-    ws.read(buf);
-    if (json::parse(beast::buffers_to_string(buf.data()))["type"] == "state") ++states;
-  }
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(1))
+    if (c.read()["type"] == "state") ++states;
   EXPECT_GE(states, 45);
   EXPECT_LE(states, 55);
   ws.write(net::buffer(json{{"type", "command"}, {"text", "pay attention"}}.dump()));

@@ -88,3 +88,27 @@ TEST(Command, OneGrammarEnumeratesParsesAndWritesJsgf) {
   const auto c = grammar().complete("start");
   EXPECT_EQ(c, (std::vector<std::string>{"start demonstration", "start recording"}));
 }
+
+TEST(Command, AnInstructionForEveryTaskSpaceAndLevel) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  for (int i = 0; i < pool.size(); ++i)
+    for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant}) {
+      const auto in = grammar().instruction(pool, i, imp);
+      ASSERT_TRUE(in) << pool.spaces()[i].name;
+      // The sentence is one the grammar accepts, with that level, and it addresses exactly the listed spaces.
+      const Command c = grammar().parse(in->sentence);
+      EXPECT_EQ(c.type, CommandType::select_task_space);
+      EXPECT_EQ(c.importance, imp);
+      std::vector<std::string> names;
+      for (int k : select(pool, c.selection)) names.push_back(pool.spaces()[k].name);
+      EXPECT_EQ(names, in->task_spaces);
+      EXPECT_NE(std::find(names.begin(), names.end(), pool.spaces()[i].name), names.end());
+    }
+  // The narrowest sentence: the position of the right hand alone.
+  const auto pos = grammar().instruction(pool, pool.index("right_hand.position"), Importance::unimportant);
+  EXPECT_EQ(pos->sentence, "the right hand's position is unimportant");
+  EXPECT_EQ(pos->task_spaces, std::vector<std::string>{"right_hand.position"});
+  // No sentence for the importance "none" (it is not something a teacher says).
+  EXPECT_FALSE(grammar().instruction(pool, 0, Importance::none));
+}

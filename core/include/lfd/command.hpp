@@ -35,6 +35,12 @@ struct Command {
   Speed speed = Speed::full;         // set_speed
 };
 
+/// A spoken instruction for one task space: the sentence, and every task space it addresses.
+struct Instruction {
+  std::string sentence;
+  std::vector<std::string> task_spaces;
+};
+
 class CommandGrammar {
  public:
   /// objects: internal name -> spoken names ("the blue block", "the blue block's"); a name ending in
@@ -52,6 +58,11 @@ class CommandGrammar {
   [[nodiscard]] std::string jsgf() const;
   /// Sentences that start with prefix (for completion).
   [[nodiscard]] std::vector<std::string> complete(const std::string& prefix, size_t n = 10) const;
+
+  /// The sentence that labels task space `index` of `pool` with `imp` while addressing as few other
+  /// task spaces as possible (the dashboard's importance controls say exactly this, so a click and the
+  /// spoken sentence are the same instruction). Empty when no sentence addresses that task space.
+  [[nodiscard]] std::optional<Instruction> instruction(const TaskSpacePool& pool, int index, Importance imp) const;
 
   /// Lowercase, punctuation removed (apostrophes kept), single spaces.
   [[nodiscard]] static std::string normalise(const std::string& text);

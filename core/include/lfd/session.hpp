@@ -52,6 +52,9 @@ class TeachingSession {
   [[nodiscard]] const std::vector<Demonstration>& demonstrations() const { return demos_; }
   [[nodiscard]] const TaskSpacePool& pool() const { return pool_; }
   [[nodiscard]] const std::optional<ReproductionPlan>& plan() const { return plan_; }
+  /// The running reproduction's own time (s since its start, pauses for corrections excluded);
+  /// empty when no reproduction runs.
+  [[nodiscard]] std::optional<double> reproduction_time(double now) const;
   /// Replies the robot said on its own (a reproduction finished, a confirmation expired), oldest first.
   std::vector<std::string> take_events();
 

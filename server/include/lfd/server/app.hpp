@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <map>
 #include <functional>
 #include <future>
 #include <memory>
@@ -19,8 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/stream.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
+#include "lfd/sim/experiment.hpp"
 #include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 
@@ -34,6 +37,7 @@ struct AppOptions {
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::string urdf_path = LFD_DEFAULT_URDF;
   size_t max_body = 1 << 20;       // bytes; larger requests get 413
+  double stream_rate = 50;         // Hz of state frames on the stream
 };
 
 struct HttpRequest {
@@ -66,7 +70,28 @@ class App {
   /// demonstrations, skill changes, finished reproductions), oldest first; each has "seq" and "type".
   nlohmann::json events_since(long since);
 
+  /// A stream client: state frames at stream_rate ({"type": "state", "stamp_us", "state"}), events
+  /// ({"type": "event"}), the precision and trajectories whenever the skill changes or a reproduction
+  /// ends ({"type": "precision"}, {"type": "trajectories"}), drawn points as they appear
+  /// ({"type": "drawing"}). The current precision, trajectories and drawing come first.
+  std::shared_ptr<Subscription> subscribe();
+
  private:
+  struct ExperimentRun;
+  struct DrawingCursor {
+    long epoch = -1;
+    size_t strokes = 0, points = 0;  // strokes seen, points of the last one
+  };
+  // A recorded trajectory of the pool's values (the last reproduction).
+  struct Recorded {
+    std::vector<double> times;
+    std::vector<Eigen::VectorXd> values;
+  };
+  void publish_loop();
+  nlohmann::json precision_json();
+  nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);
+  HttpResponse post_experiment(const nlohmann::json& body);
+  nlohmann::json experiment_json(const ExperimentRun& run, bool full);
   void loop();
   void tick_once();
   template <class F>
@@ -91,7 +116,10 @@ class App {
 
   std::thread thread_;
   std::atomic<bool> running_{false};
+  bool loop_alive_ = false;       // under jobs_mu_: the loop thread takes jobs
+  std::mutex inline_mu_;          // jobs run outside the loop thread run one at a time
   std::mutex jobs_mu_;
+  std::condition_variable jobs_cv_;
   std::deque<std::function<void()>> jobs_;
 
   // Loop-thread state.
@@ -100,6 +128,27 @@ class App {
   std::function<void()> teacher_done_;
   Mode last_mode_ = Mode::idle;
   nlohmann::json last_reproduction_;
+  ModelData data_;
+  Recorded recording_;            // the reproduction running now (100 Hz)
+  double next_record_ = 0;
+  long drawing_epoch_ = 0;        // counts the clearings of the paper
+  std::atomic<long> skill_version_{0}, recording_version_{0};
+
+  // Shared with the publisher and the routes (not loop-thread state).
+  std::mutex views_mu_;
+  Recorded last_recording_;
+  long aligned_version_ = -1;
+  std::vector<Eigen::MatrixXd> aligned_;  // the demonstrations as DTW aligned them for the skill
+
+  Hub hub_;
+  std::thread publisher_;
+  std::mutex published_mu_;
+  Message last_precision_, last_trajectories_;
+  nlohmann::json drawing_all_ = nlohmann::json::array();  // every stroke so far (for new clients)
+
+  std::mutex exp_mu_;
+  std::map<std::string, std::shared_ptr<ExperimentRun>> experiments_;
+  int next_experiment_ = 1;
 
   std::mutex events_mu_;
   std::deque<nlohmann::json> events_;  // the last 500

@@ -31,6 +31,8 @@ using Cell = std::array<int, 2>;  // (column from the left, row from the top)
 [[nodiscard]] std::vector<Cell> thesis_test_cells();
 /// Parse "1,1;1,4;2,2" (throws lfd::Error with the accepted form).
 [[nodiscard]] std::vector<Cell> parse_cells(const std::string& text);
+/// Parse "auto,spoken,correction" (any non-empty subset; throws lfd::Error with the accepted names).
+[[nodiscard]] std::vector<Condition> parse_conditions(const std::string& text);
 
 struct ExperimentOptions {
   std::vector<Condition> conditions{Condition::automatic, Condition::spoken};
@@ -44,6 +46,7 @@ struct ExperimentOptions {
   CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
+  std::function<bool()> cancelled;    // polled between demonstrations and reproductions; true: throw lfd::Error
 };
 
 /// One reproduction's result (metres; `drawn` false when the pencil never marked the paper).

@@ -1,0 +1,60 @@
+#pragma once
+// The stream hub: one producer (the server's publisher thread) fans messages out to every WebSocket
+// client through a bounded queue per client. Publishing never blocks on a client: when a client's queue
+// is full, its oldest replaceable message (a state frame, superseded by the next one anyway) is dropped;
+// a client so slow that its queue is full of messages that must not be dropped (events, precision,
+// trajectories, drawing) is closed, and reconnects to a fresh view.
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace lfd::server {
+
+using Message = std::shared_ptr<const std::string>;
+
+class Subscription {
+ public:
+  explicit Subscription(size_t capacity) : capacity_(capacity) {}
+  /// The next message, waiting up to `timeout`; null on timeout or once closed.
+  Message pop(std::chrono::milliseconds timeout);
+  /// Queue a message (never blocks). replaceable: may be dropped when the queue is full.
+  void push(Message m, bool replaceable);
+  void close();
+  [[nodiscard]] bool closed() const;
+  /// State frames dropped because the client was slow.
+  [[nodiscard]] uint64_t dropped() const;
+  [[nodiscard]] size_t queued() const;
+
+ private:
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::pair<Message, bool>> q_;
+  size_t capacity_;
+  bool closed_ = false;
+  uint64_t dropped_ = 0;
+};
+
+class Hub {
+ public:
+  explicit Hub(size_t capacity = 64) : capacity_(capacity) {}
+  /// A new client; `initial` is queued first (the current precision, trajectories, drawing).
+  std::shared_ptr<Subscription> subscribe(const std::vector<Message>& initial = {});
+  /// Send to every client (subscriptions that are gone are forgotten).
+  void publish(const Message& m, bool replaceable = false);
+  void close_all();
+  [[nodiscard]] size_t clients();
+
+ private:
+  std::mutex mu_;
+  std::vector<std::weak_ptr<Subscription>> subs_;
+  size_t capacity_;
+};
+
+inline Message make_message(std::string s) { return std::make_shared<const std::string>(std::move(s)); }
+
+}  // namespace lfd::server

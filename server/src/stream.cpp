@@ -1,0 +1,96 @@
+#include "lfd/server/stream.hpp"
+
+#include <algorithm>
+
+namespace lfd::server {
+
+Message Subscription::pop(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (!cv_.wait_for(lock, timeout, [&] { return closed_ || !q_.empty(); }) || closed_) return nullptr;
+  Message m = std::move(q_.front().first);
+  q_.pop_front();
+  return m;
+}
+
+void Subscription::push(Message m, bool replaceable) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closed_) return;
+    if (q_.size() >= capacity_) {
+      const auto old = std::find_if(q_.begin(), q_.end(), [](const auto& e) { return e.second; });
+      if (old != q_.end()) {
+        q_.erase(old);
+        ++dropped_;
+      } else if (replaceable) {
+        ++dropped_;
+        return;
+      } else {
+        closed_ = true;  // too slow for messages that must arrive: the client reconnects
+        q_.clear();
+        cv_.notify_all();
+        return;
+      }
+    }
+    q_.emplace_back(std::move(m), replaceable);
+  }
+  cv_.notify_one();
+}
+
+void Subscription::close() {
+  std::lock_guard<std::mutex> lock(mu_);
+  closed_ = true;
+  cv_.notify_all();
+}
+
+bool Subscription::closed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return closed_;
+}
+
+uint64_t Subscription::dropped() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return dropped_;
+}
+
+size_t Subscription::queued() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return q_.size();
+}
+
+std::shared_ptr<Subscription> Hub::subscribe(const std::vector<Message>& initial) {
+  auto s = std::make_shared<Subscription>(capacity_);
+  for (const auto& m : initial)
+    if (m) s->push(m, false);
+  std::lock_guard<std::mutex> lock(mu_);
+  subs_.push_back(s);
+  return s;
+}
+
+void Hub::publish(const Message& m, bool replaceable) {
+  std::vector<std::shared_ptr<Subscription>> live;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::erase_if(subs_, [&](const std::weak_ptr<Subscription>& w) {
+      auto s = w.lock();
+      if (!s || s->closed()) return true;
+      live.push_back(std::move(s));
+      return false;
+    });
+  }
+  for (const auto& s : live) s->push(m, replaceable);
+}
+
+void Hub::close_all() {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (auto& w : subs_)
+    if (auto s = w.lock()) s->close();
+  subs_.clear();
+}
+
+size_t Hub::clients() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::erase_if(subs_, [](const std::weak_ptr<Subscription>& w) { return w.expired(); });
+  return subs_.size();
+}
+
+}  // namespace lfd::server
