@@ -1,5 +1,6 @@
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(Boost 1.74 REQUIRED)
 
 set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn config command session)
 foreach(t ${LFD_UNIT_TESTS})
@@ -24,6 +25,7 @@ endforeach()
 add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --demos 1 --test-cells "2,2" --trials 1)
 
 add_executable(test_server server/test_server.cpp)
+target_include_directories(test_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60)
 
@@ -31,3 +33,10 @@ find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
 set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240)
+
+add_executable(test_server_crash server/test_crash.cpp)
+target_include_directories(test_server_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_server_crash PRIVATE lfd_core Boost::headers GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_server_crash PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd-server>")
+add_dependencies(test_server_crash lfd-server)
+gtest_discover_tests(test_server_crash DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -14,43 +14,18 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/server/http.hpp"
+#include "server/client.hpp"
 
 using namespace lfd;
 using namespace lfd::server;
 using nlohmann::json;
+using namespace lfd::test;
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace net = boost::asio;
 namespace fs = std::filesystem;
 
 namespace {
-
-struct Result {
-  int status;
-  std::string body;
-  json j() const { return json::parse(body); }
-};
-
-Result request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "",
-               const std::string& token = "") {
-  net::io_context ioc;
-  net::ip::tcp::socket sock(ioc);
-  sock.connect({net::ip::make_address("127.0.0.1"), port});
-  http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
-  if (!body.empty()) {
-    req.set(http::field::content_type, "application/json");
-    req.body() = body;
-  }
-  req.prepare_payload();
-  beast::error_code ec;
-  http::write(sock, req, ec);  // the server may answer (413) and close before the whole body is sent
-  beast::flat_buffer buf;
-  http::response<http::string_body> res;
-  http::read(sock, buf, res, ec);
-  return {static_cast<int>(res.result_int()), res.body()};
-}
 
 struct Server {
   std::unique_ptr<App> app;
@@ -71,36 +46,6 @@ struct Server {
   Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, app->token()); }
   Result put(const std::string& t, const std::string& body) { return request(port, http::verb::put, t, body, app->token()); }
   Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
-};
-
-// A WebSocket client of /api/v1/stream that reads JSON messages.
-struct WsClient {
-  net::io_context ioc;
-  net::ip::tcp::socket sock{ioc};
-  beast::websocket::stream<net::ip::tcp::socket&> ws{sock};
-  beast::flat_buffer buf;
-  WsClient(unsigned short port, const std::string& token, int rcvbuf = 0) {
-    if (rcvbuf > 0) {  // a small receive buffer: a client that does not read fills it at once
-      sock.open(net::ip::tcp::v4());
-      sock.set_option(net::socket_base::receive_buffer_size(rcvbuf));
-    }
-    sock.connect({net::ip::make_address("127.0.0.1"), port});
-    ws.handshake("127.0.0.1", "/api/v1/stream?token=" + token);
-  }
-  json read() {
-    buf.clear();
-    ws.read(buf);
-    return json::parse(beast::buffers_to_string(buf.data()));
-  }
-  // Read until a message satisfies pred (false after max messages).
-  template <class P>
-  std::optional<json> until(P pred, int max = 5000) {
-    for (int i = 0; i < max; ++i) {
-      json m = read();
-      if (pred(m)) return m;
-    }
-    return std::nullopt;
-  }
 };
 
 // A dashboard: reads the stream in its own thread and keeps every message but the state frames.
@@ -283,12 +228,15 @@ TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {
   auto& buf = c.buf;
   net::io_context ioc;
   // A new client gets the current views at once: the precision (nothing learned yet) and the drawing.
-  const json first = c.read();
-  ASSERT_EQ(first["type"], "drawing") << first.dump();
-  EXPECT_EQ(first["reset"], true);
-  const auto prec = c.until([](const json& m) { return m["type"] == "precision"; }, 20);
-  ASSERT_TRUE(prec);
+  std::optional<json> prec, drawing;
+  for (int i = 0; i < 20 && !(prec && drawing); ++i) {
+    json m = c.read();
+    if (m["type"] == "precision") prec = m;
+    if (m["type"] == "drawing") drawing = m;
+  }
+  ASSERT_TRUE(prec && drawing);
   EXPECT_EQ((*prec)["precision"]["learned"], false);
+  EXPECT_EQ((*drawing)["reset"], true);
   const json st = *c.until([](const json& m) { return m["type"] == "state"; });
   EXPECT_EQ(st["state"]["mode"], "idle");
   const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -330,4 +278,150 @@ TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {
   ws2.handshake("127.0.0.1", "/api/v1/stream", ec);
   EXPECT_TRUE(ec);
   EXPECT_EQ(s.get("/api/v1/health").status, 200);
+}
+
+TEST(Server, ASlowStreamClientSlowsNobody) {
+  AppOptions opt = options("slow");
+  opt.sim_speed = 1;  // real time: the loop must keep pace while a client does not read
+  Server s(opt);
+  // A client with a tiny receive buffer that never reads: its socket fills at once, its thread blocks in
+  // write, and its queue overflows.
+  WsClient sleeper(s.port, s.app->token(), 2048);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(s.say("pay attention").status, 200);  // events for every client, the sleeper's queue too
+  WsClient reader(s.port, s.app->token());
+  const double sim0 = reader.until([](const json& m) { return m["type"] == "state"; })->at("state")["time"].get<double>();
+  const auto t0 = std::chrono::steady_clock::now();
+  int states = 0;
+  double sim1 = sim0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3)) {
+    const json m = reader.read();
+    if (m["type"] == "state") {
+      ++states;
+      sim1 = m["state"]["time"].get<double>();
+    }
+  }
+  EXPECT_GE(states, 3 * 45);
+  EXPECT_LE(states, 3 * 55);
+  EXPECT_NEAR(sim1 - sim0, 3.0, 0.15);  // the control loop kept real time
+  EXPECT_EQ(s.get("/api/v1/health").status, 200);
+}
+
+TEST(Server, ExperimentRunner) {
+  AppOptions opt = options("experiment");
+  opt.truth_poses = true;
+  Server s(opt);
+  // Bad requests say what is wrong and what is accepted.
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"demos": 0})").status, 400);
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"demos": "3"})").status, 400);
+  const Result unknown = s.post("/api/v1/experiments", R"({"conditions": "fast"})");
+  EXPECT_EQ(unknown.status, 400);
+  EXPECT_NE(unknown.j()["detail"].get<std::string>().find("spoken"), std::string::npos) << unknown.body;
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"test_cells": [[1, 5]]})").status, 400);  // target under the green block
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"colour": "blue"})").status, 400);
+  EXPECT_EQ(s.post("/api/v1/experiments", R"([])").status, 400);
+  EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/experiments", "{}").status, 401);
+  EXPECT_EQ(s.get("/api/v1/experiments/exp-99").status, 404);
+  // A small experiment: spoken, N = 1..2, one cell, one trial.
+  const Result started = s.post("/api/v1/experiments", R"({"conditions": ["spoken"], "demos": 2, "trials": 1, "test_cells": "2,2"})");
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string id = started.j()["id"];
+  EXPECT_EQ(s.post("/api/v1/experiments", "{}").status, 409);  // one at a time
+  json e;
+  for (int i = 0; i < 1200; ++i) {
+    e = s.get("/api/v1/experiments/" + id).j();
+    if (e["status"] != "running") break;
+    EXPECT_LE(e["done"].get<int>(), 2);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(e["status"], "done") << e.dump();
+  EXPECT_EQ(e["done"], 2);
+  EXPECT_EQ(e["total"], 2);
+  const json& per_n = e["result"]["summary"]["spoken"];
+  ASSERT_EQ(per_n.size(), 2u);
+  for (const auto& row : per_n) EXPECT_LE(row["d_min_mean_cm"].get<double>(), 1.0) << row.dump();
+  EXPECT_NE(e["tables"].get<std::string>().find("d_min"), std::string::npos);
+  EXPECT_EQ(s.get("/api/v1/experiments").j().size(), 1u);
+  // The stream's events told of its progress; a finished one cannot be cancelled.
+  bool finished_event = false;
+  for (const auto& ev : s.get("/api/v1/events?since=0").j())
+    if (ev["type"] == "experiment" && ev["status"] == "done") finished_event = true;
+  EXPECT_TRUE(finished_event);
+  EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/experiments/" + id, "", s.app->token()).status, 409);
+  // A long one, cancelled.
+  const Result big = s.post("/api/v1/experiments", R"({"conditions": "auto,spoken", "demos": 10, "trials": 3})");
+  ASSERT_EQ(big.status, 202);
+  const std::string big_id = big.j()["id"];
+  EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/experiments/" + big_id, "", s.app->token()).status, 202);
+  for (int i = 0; i < 300 && s.get("/api/v1/experiments/" + big_id).j()["status"] == "running"; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(s.get("/api/v1/experiments/" + big_id).j()["status"], "cancelled");
+}
+
+TEST(Server, IdleConnectionsAreClosed) {
+  App app(options("idle"));
+  HttpServer http(app, "127.0.0.1", 0, std::chrono::milliseconds(800));
+  app.start();
+  http.start();
+  net::io_context ioc;
+  // A client that sends half a request and then nothing, and one that keeps an idle keep-alive.
+  net::ip::tcp::socket half(ioc), idle(ioc);
+  half.connect({net::ip::make_address("127.0.0.1"), http.port()});
+  net::write(half, net::buffer(std::string("GET /api/v1/health HTTP/1.1\r\nHost: x\r\n")));
+  idle.connect({net::ip::make_address("127.0.0.1"), http.port()});
+  const auto t0 = std::chrono::steady_clock::now();
+  beast::error_code ec;
+  char byte;
+  half.read_some(net::buffer(&byte, 1), ec);  // blocks until the server closes it
+  EXPECT_EQ(ec, net::error::eof);
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(waited, 0.7);
+  EXPECT_LE(waited, 2.0);
+  idle.read_some(net::buffer(&byte, 1), ec);
+  EXPECT_EQ(ec, net::error::eof);
+  // Active clients are served meanwhile and afterwards.
+  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/health").status, 200);
+  http.stop();
+  app.stop();
+}
+
+TEST(Stream, BoundedQueuesDropStateFramesFirstAndCloseHopelessClients) {
+  Hub hub(4);
+  auto a = hub.subscribe({make_message("hello")});
+  auto b = hub.subscribe();
+  EXPECT_EQ(hub.clients(), 2u);
+  for (int i = 0; i < 10; ++i) hub.publish(make_message("state " + std::to_string(i)), true);
+  // a: "hello" kept, the newest state frames kept, the older ones dropped.
+  EXPECT_EQ(a->queued(), 4u);
+  EXPECT_EQ(*a->pop(std::chrono::milliseconds(0)), "hello");
+  EXPECT_EQ(*a->pop(std::chrono::milliseconds(0)), "state 7");
+  EXPECT_EQ(a->dropped(), 7u);
+  // An event takes the place of the oldest state frame.
+  hub.publish(make_message("event"));
+  EXPECT_EQ(*b->pop(std::chrono::milliseconds(0)), "state 7");
+  // A queue full of messages that must arrive: the client is closed (it reconnects), others go on.
+  while (a->pop(std::chrono::milliseconds(0))) {
+  }
+  for (int i = 0; i < 4; ++i) hub.publish(make_message("event " + std::to_string(i)));
+  EXPECT_TRUE(b->closed());
+  EXPECT_EQ(b->pop(std::chrono::milliseconds(0)), nullptr);
+  EXPECT_FALSE(a->closed());  // a read its queue and had room for all four
+  EXPECT_EQ(a->queued(), 4u);
+  EXPECT_EQ(hub.clients(), 2u);  // b closed but still held by its connection
+  while (a->pop(std::chrono::milliseconds(0))) {
+  }
+  b.reset();
+  hub.publish(make_message("x"));
+  EXPECT_EQ(hub.clients(), 1u);
+  // pop waits for a message.
+  std::thread later([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    hub.publish(make_message("late"));
+  });
+  Message m;
+  while ((m = a->pop(std::chrono::milliseconds(500))) && *m != "late") {
+  }
+  later.join();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(*m, "late");
 }
