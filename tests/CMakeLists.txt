@@ -40,3 +40,9 @@ target_link_libraries(test_server_crash PRIVATE lfd_core Boost::headers GTest::g
 target_compile_definitions(test_server_crash PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd-server>")
 add_dependencies(test_server_crash lfd-server)
 gtest_discover_tests(test_server_crash DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The server's figures (stream delay to 10 clients, GET /state latency under load): JSON on stdout.
+add_executable(lfd-bench-server bench/bench_server.cpp)
+target_include_directories(lfd-bench-server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lfd-bench-server PRIVATE lfd_server)
+add_test(NAME bench_server_smoke COMMAND lfd-bench-server --quick)

@@ -198,6 +198,8 @@ void HttpServer::start() {
       std::lock_guard<std::mutex> lock(impl_->mu);
       if (impl_->stopping) break;
       if (ec) continue;
+      // Small frames go out at once (Nagle would hold a frame until the previous one is acknowledged).
+      sock->set_option(tcp::no_delay(true), ec);
       impl_->sockets.insert(sock);
       impl_->activity[sock.get()] = std::chrono::steady_clock::now();
       impl_->workers.emplace_back([this, sock] { impl_->serve(sock); });
