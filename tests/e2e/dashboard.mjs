@@ -26,7 +26,7 @@ const browser = await chromium.launch({
   args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
 });
 try {
-  const page = await browser.newPage({ viewport: { width: 1100, height: 900 } });
+  const page = await browser.newPage({ viewport: { width: 1200, height: 900 } });
   page.on("pageerror", (e) => check(false, `page error: ${e}`));
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
@@ -36,9 +36,11 @@ try {
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
   check(true, "typing \"pay attention\" enters learning mode");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("You have my attention."));
-  const box = await page.locator("#scene").boundingBox();
+  let box = null;
   const at = (c, r) => [box.x + 25 + (c - 0.5) * 50, box.y + 25 + (r - 0.5) * 50];
   const dragBlock = async (from, to) => {
+    await page.locator("#scene").scrollIntoViewIfNeeded();
+    box = await page.locator("#scene").boundingBox();
     await page.mouse.move(...at(...from));
     await page.mouse.down();
     await page.mouse.move(...at(...to), { steps: 5 });
@@ -52,7 +54,12 @@ try {
   await page.click("#teacher");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 2"), null, { timeout: 60000 });
   check(true, "the simulated teacher's two demonstrations are recorded");
-  await say("the position of the right hand is unimportant");
+  // The task-space table: its button says the instruction for the right hand's position.
+  await page.waitForSelector('#task-spaces tr[data-space="right_hand.position"] button.unimportant', { timeout: 20000 });
+  await page.click('#task-spaces tr[data-space="right_hand.position"] button.unimportant');
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("you: the right hand's position is unimportant"));
+  await page.waitForFunction(() => document.querySelector('#task-spaces tr[data-space="right_hand.position"] td:nth-child(2)')?.textContent === "unimportant", null, { timeout: 10000 });
+  check(true, "the task-space table's button says the instruction and the table shows the new importance");
   await say("the green block is unimportant");
   await say("the blue block is very important");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("the blue block is very important."));
@@ -72,10 +79,23 @@ try {
     let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 150 && d[i + 1] < 120 && d[i + 2] < 120) n++; return n;
   });
   check(red >= 3, `the drawn line is shown (${red} red pixels)`);
+  // The trajectories panel: demonstrations, band and the reproduction, for the blue block's task space.
+  await page.waitForFunction(() => document.querySelector("#traj-space").value === "right_hand.relative_position.blue_block", null, { timeout: 10000 });
+  check((await page.locator("#trajectories canvas").count()) > 0, "the trajectories plot is drawn");
+  // The experiment runner: a small spoken experiment, its progress, table and the d_min-against-N plot.
+  await page.fill('#experiment-form input[name="demos"]', "2");
+  await page.fill('#experiment-form input[name="cells"]', "2,2");
+  await page.click("#experiment-start");
+  await page.waitForFunction(() => document.querySelector("#experiment-status").textContent.includes("done"), null, { timeout: 120000 });
+  const rows = await page.locator("#experiment-table tbody tr").count();
+  check(rows === 2, `the experiment's table has a row per N (${rows})`);
+  check((await page.locator("#experiment-plot canvas").count()) > 0, "the d_min-against-N plot is drawn");
+  check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
 } catch (e) {
-  check(false, `${e}`);
+  check(false, `${e.stack ?? e}`);
+  try { await browser.contexts()[0]?.pages()[0]?.screenshot({ path: shot, fullPage: true }); } catch {}
 } finally {
   await browser.close();
   server.kill("SIGTERM");

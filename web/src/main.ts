@@ -1,7 +1,9 @@
-// The lfd dashboard: command bar with completion, transcript, mode, the scene (paper, blocks, target,
-// pencil, drawn lines; drag a block to move it), the simulated teacher, results, the precision plot and
-// a teleoperation pad. State arrives over the WebSocket stream; commands go to the REST API. Every
-// message from the server is checked before it is used; the view reconnects by itself.
+// The lfd dashboard: command bar with history and completion, transcript, mode, the scene (paper,
+// blocks, target, pencil, the lines drawn live; drag a block to move it), the simulated teacher,
+// results, precision curves, trajectories (aligned demonstrations, mean ± 2σ, last reproduction), the
+// task-space table whose buttons say the instruction, the experiment runner and a teleoperation pad.
+// Everything live arrives over the WebSocket stream (state, events, precision, trajectories, drawing);
+// commands go to the REST API. Every message is checked before it is used; the view reconnects.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
@@ -11,12 +13,24 @@ const api = (path: string) => `/api/v1${path}`;
 const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
 type Cell = [number, number];
-interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: [number, number]; }
-interface Reproduction { strokes_cm: [number, number][][]; target_cm?: [number, number]; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
+type Point = [number, number];
+interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point; }
+interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
+interface Instruction { sentence: string; task_spaces: string[]; }
+interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
+interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; }
+interface Trajectory {
+  kind: string; dim: number; importance: string; times: number[]; mean: number[][]; std: number[][];
+  demonstrations: number[][][]; reproduction: { times: number[]; values: number[][] } | null;
+}
 
 function isState(x: unknown): x is State {
   const s = x as State;
   return typeof s === "object" && s !== null && typeof s.mode === "string" && typeof s.scene === "object" && typeof s.demonstrations === "number";
+}
+function isPrecision(x: unknown): x is Precision {
+  const p = x as Precision;
+  return typeof p === "object" && p !== null && typeof p.learned === "boolean" && Array.isArray(p.times) && typeof p.task_spaces === "object";
 }
 
 // ---- transcript and commands -------------------------------------------------------------------
@@ -24,39 +38,50 @@ function note(text: string, cls = "") {
   const li = document.createElement("li");
   li.textContent = text;
   if (cls) li.className = cls;
-  $("transcript").appendChild(li);
-  li.scrollIntoView({ block: "nearest" });
+  const t = $("transcript");
+  t.appendChild(li);
+  t.scrollTop = t.scrollHeight;  // the list scrolls, never the page
 }
 
 async function post(path: string, body: unknown, method = "POST"): Promise<{ status: number; json: any }> {
-  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", Authorization: `Bearer ${token}` }, body: JSON.stringify(body) });
+  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", Authorization: `Bearer ${token}` }, body: body === undefined ? undefined : JSON.stringify(body) });
   let json: any = null;
   try { json = await r.json(); } catch { json = { error: "no JSON in the answer" }; }
   return { status: r.status, json };
 }
 
+const history: string[] = [];
+let historyAt = 0;
 async function say(text: string) {
   note(`you: ${text}`);
+  history.push(text);
+  historyAt = history.length;
   const { status, json } = await post("/commands", { text });
-  if (status === 200 && typeof json.reply === "string") note(`robot: ${json.reply}`, "robot");
+  if (status === 200 && typeof json.reply === "string") note(`robot: ${json.reply}`, json.accepted ? "robot" : "refused");
   else if (status === 422) note(`not understood; did you mean: ${(json.suggestions ?? []).join(" | ")}`, "error");
   else note(`error ${status}: ${json.error ?? ""}`, "error");
-  refreshSlow();
+  refreshResult();
 }
 
+const input = $<HTMLInputElement>("command");
 $("command-form").addEventListener("submit", (e) => {
   e.preventDefault();
-  const input = $<HTMLInputElement>("command");
   const text = input.value.trim();
   if (text) void say(text);
   input.value = "";
+});
+input.addEventListener("keydown", (e) => {
+  if (e.key !== "ArrowUp" && e.key !== "ArrowDown") return;
+  if (!history.length || (input.list && input.value && !history.includes(input.value))) return;
+  e.preventDefault();
+  historyAt = Math.max(0, Math.min(history.length, historyAt + (e.key === "ArrowUp" ? -1 : 1)));
+  input.value = history[historyAt] ?? "";
 });
 document.querySelectorAll<HTMLButtonElement>("button[data-say]").forEach((b) => b.addEventListener("click", () => void say(b.dataset.say!)));
 $("teacher").addEventListener("click", async () => {
   note("teacher: demonstrating in the current scene ...");
   const { status, json } = await post("/sim/teacher/demonstrate", {});
   note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
-  refreshSlow();
 });
 
 fetch(api("/grammar")).then((r) => r.json()).then((g) => {
@@ -74,13 +99,14 @@ const ctx = canvas.getContext("2d")!;
 const COLS = 5, ROWS = 6, CELL_CM = 5, PX = 10, M = 25;  // 10 px per cm
 let state: State | null = null;
 let last: Reproduction | null = null;
+let strokes: Point[][] = [];  // the drawing, live from the stream
 let drag: { block: string; x: number; y: number } | null = null;
 
 function cellAt(x: number, y: number): Cell | null {
   const col = Math.floor((x - M) / (CELL_CM * PX)) + 1, row = Math.floor((y - M) / (CELL_CM * PX)) + 1;
   return col >= 1 && col <= COLS && row >= 1 && row <= ROWS ? [col, row] : null;
 }
-const toPx = (p: [number, number]): [number, number] => [M + p[1] * PX, M + p[0] * PX];  // paper (x down rows, y along columns)
+const toPx = (p: Point): Point => [M + p[1] * PX, M + p[0] * PX];  // paper (x down rows, y along columns)
 
 function drawScene() {
   ctx.clearRect(0, 0, canvas.width, canvas.height);
@@ -99,18 +125,16 @@ function drawScene() {
     ctx.strokeStyle = "#000";
     ctx.beginPath(); ctx.moveTo(tx - 6, ty); ctx.lineTo(tx + 6, ty); ctx.moveTo(tx, ty - 6); ctx.lineTo(tx, ty + 6); ctx.stroke();
   }
-  if (last) {
-    ctx.strokeStyle = "#d32f2f";
-    ctx.fillStyle = "#d32f2f";
-    ctx.lineWidth = 2;
-    for (const s of last.strokes_cm) {
-      if (s.length === 1) { const [x, y] = toPx(s[0]); ctx.beginPath(); ctx.arc(x, y, 2.5, 0, 2 * Math.PI); ctx.fill(); continue; }
-      ctx.beginPath();
-      s.forEach((p, i) => { const [x, y] = toPx(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
-      ctx.stroke();
-    }
-    ctx.lineWidth = 1;
+  ctx.strokeStyle = "#d32f2f";
+  ctx.fillStyle = "#d32f2f";
+  ctx.lineWidth = 2;
+  for (const s of strokes) {
+    if (s.length === 1) { const [x, y] = toPx(s[0]); ctx.beginPath(); ctx.arc(x, y, 2.5, 0, 2 * Math.PI); ctx.fill(); continue; }
+    ctx.beginPath();
+    s.forEach((p, i) => { const [x, y] = toPx(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
+    ctx.stroke();
   }
+  ctx.lineWidth = 1;
   if (state.pencil_cm) {
     const [x, y] = toPx(state.pencil_cm);
     ctx.strokeStyle = "#6a1b9a";
@@ -134,36 +158,183 @@ canvas.addEventListener("mouseup", async (e) => {
   else note(`${block.replace("_", " ")} moved to (${cell[0]},${cell[1]})`);
 });
 
-// ---- results and precision ---------------------------------------------------------------------
-let plot: uPlot | null = null;
-const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
-async function refreshSlow() {
-  try {
-    const r = await fetch(api("/reproductions/last"));
-    if (r.status === 200) {
-      last = (await r.json()) as Reproduction;
-      $("result").textContent = last.drawn
-        ? `d_min ${last.d_min_cm!.toFixed(2)} cm   d_max ${last.d_max_cm!.toFixed(2)} cm   l ${last.length_cm!.toFixed(2)} cm`
-        : "the last reproduction drew nothing";
-    }
-    const p = await (await fetch(api("/skill/precision"))).json();
-    if (!p.learned) return;
-    const data: uPlot.AlignedData = [p.times, ...PLOTTED.map((n) => p.task_spaces[n].precision)];
-    const series: uPlot.Series[] = [{ label: "t [s]" }, ...PLOTTED.map((n, i) => ({
-      label: `${n} (${p.task_spaces[n].importance})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
-    if (plot) plot.destroy();
-    plot = new uPlot({ width: 460, height: 260, series, scales: { x: { time: false } } }, data, $("precision"));
-  } catch (e) {
-    note(`could not refresh: ${e}`, "error");
+function applyDrawing(msg: any) {
+  if (!Array.isArray(msg.strokes)) return;
+  if (msg.reset) strokes = [];
+  for (const s of msg.strokes) {
+    if (typeof s?.index !== "number" || !Array.isArray(s.points)) continue;
+    while (strokes.length <= s.index) strokes.push([]);
+    strokes[s.index].push(...(s.points as Point[]));
   }
   drawScene();
 }
 
-// ---- the state stream, reconnecting by itself ---------------------------------------------------
+// ---- results ----------------------------------------------------------------------------------
+async function refreshResult() {
+  try {
+    const r = await fetch(api("/reproductions/last"));
+    if (r.status !== 200) return;
+    last = (await r.json()) as Reproduction;
+    $("result").textContent = last.drawn
+      ? `d_min ${last.d_min_cm!.toFixed(2)} cm   d_max ${last.d_max_cm!.toFixed(2)} cm   l ${last.length_cm!.toFixed(2)} cm`
+      : "the last reproduction drew nothing";
+  } catch (e) {
+    note(`could not load the result: ${e}`, "error");
+  }
+}
+
+// ---- precision and the task-space table ---------------------------------------------------------
+let precisionPlot: uPlot | null = null;
+const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
+const LEVELS: [string, string][] = [["important", "imp."], ["very_important", "very imp."], ["unimportant", "unimp."]];
+const short = (name: string) => name.replace("right_hand", "r").replace("left_hand", "l").replace("relative_position", "rel").replace("position", "pos").replace("_block", "");
+
+function showPrecision(p: Precision) {
+  const body = $("task-spaces").querySelector("tbody")!;
+  body.replaceChildren();
+  if (!p.learned) {
+    body.innerHTML = `<tr><td colspan="4">nothing learned yet</td></tr>`;
+    if (precisionPlot) { precisionPlot.destroy(); precisionPlot = null; }
+    return;
+  }
+  for (const [name, ts] of Object.entries(p.task_spaces)) {
+    const tr = document.createElement("tr");
+    tr.dataset.space = name;
+    const mean = ts.precision.reduce((a, b) => a + b, 0) / Math.max(1, ts.precision.length);
+    const cells = [name, ts.importance.replace("_", " "), mean.toFixed(1)];
+    for (const c of cells) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
+    const td = document.createElement("td");
+    for (const [level, label] of LEVELS) {
+      const ins = ts.instructions?.[level];
+      if (!ins) continue;
+      const b = document.createElement("button");
+      b.textContent = label;
+      b.className = `level ${level}` + (ts.importance === level ? " current" : "");
+      b.dataset.level = level;
+      b.title = `says "${ins.sentence}" (${ins.task_spaces.join(", ")})`;
+      b.addEventListener("click", () => void say(ins.sentence));
+      td.appendChild(b);
+    }
+    tr.appendChild(td);
+    body.appendChild(tr);
+  }
+  const shown = PLOTTED.filter((n) => p.task_spaces[n]);
+  const data: uPlot.AlignedData = [p.times, ...shown.map((n) => p.task_spaces[n].precision)];
+  const series: uPlot.Series[] = [{ label: "t [s]" }, ...shown.map((n, i) => ({
+    label: `${short(n)} (${p.task_spaces[n].importance.replace("_", " ")})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
+  if (precisionPlot) precisionPlot.destroy();
+  precisionPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } } }, data, $("precision"));
+}
+
+// ---- trajectories -------------------------------------------------------------------------------
+let trajectories: Record<string, Trajectory> = {};
+let trajPlot: uPlot | null = null;
+const spaceSelect = $<HTMLSelectElement>("traj-space"), dimSelect = $<HTMLSelectElement>("traj-dim");
+const DIM_NAMES: Record<string, string[]> = { position: ["x", "y", "z"], relative_position: ["x", "y", "z"], orientation: ["w", "x", "y", "z"], alignment: ["x·x", "y·y", "z·z"], gripper: ["opening"] };
+
+function showTrajectories(all: Record<string, Trajectory>) {
+  trajectories = all;
+  const names = Object.keys(all);
+  const chosen = spaceSelect.value && all[spaceSelect.value] ? spaceSelect.value : (all["right_hand.relative_position.blue_block"] ? "right_hand.relative_position.blue_block" : names[0]);
+  spaceSelect.replaceChildren(...names.map((n) => new Option(n, n, false, n === chosen)));
+  fillDims();
+  plotTrajectory();
+}
+function fillDims() {
+  const t = trajectories[spaceSelect.value];
+  if (!t) return;
+  const keep = Math.min(Number(dimSelect.value || 0), t.dim - 1);
+  const labels = DIM_NAMES[t.kind] ?? [];
+  dimSelect.replaceChildren(...Array.from({ length: t.dim }, (_, d) => new Option(labels[d] ?? `${d}`, `${d}`, false, d === keep)));
+}
+spaceSelect.addEventListener("change", () => { fillDims(); plotTrajectory(); });
+dimSelect.addEventListener("change", plotTrajectory);
+
+function plotTrajectory() {
+  const t = trajectories[spaceSelect.value];
+  if (!t || !t.times.length) return;
+  const d = Number(dimSelect.value || 0);
+  const xs = t.times;
+  const col = (rows: number[][]) => rows.map((r) => r[d]);
+  const mean = col(t.mean), sd = col(t.std);
+  // The reproduction on the skill's time axis (linear interpolation; nothing beyond its end).
+  const rep: (number | null)[] = xs.map((x) => {
+    const r = t.reproduction;
+    if (!r || !r.times.length || x > r.times[r.times.length - 1]) return null;
+    let k = r.times.findIndex((rt) => rt >= x);
+    if (k <= 0) return r.values[0][d];
+    const a = (x - r.times[k - 1]) / (r.times[k] - r.times[k - 1]);
+    return r.values[k - 1][d] * (1 - a) + r.values[k][d] * a;
+  });
+  const data: (number | null)[][] = [xs, ...t.demonstrations.map(col), mean, mean.map((m, i) => m + 2 * sd[i]), mean.map((m, i) => m - 2 * sd[i]), rep];
+  const series: uPlot.Series[] = [
+    { label: "t [s]" },
+    ...t.demonstrations.map((_, k) => ({ label: `demo ${k + 1}`, stroke: "#9e9e9e", width: 1 })),
+    { label: "mean", stroke: "#1565c0", width: 2 },
+    { label: "+2σ", stroke: "#64b5f6", width: 1, dash: [4, 4] },
+    { label: "−2σ", stroke: "#64b5f6", width: 1, dash: [4, 4] },
+    { label: "reproduction", stroke: "#d32f2f", width: 2 },
+  ];
+  if (trajPlot) trajPlot.destroy();
+  trajPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } }, legend: { show: false } }, data as uPlot.AlignedData, $("trajectories"));
+}
+
+// ---- the experiment runner ------------------------------------------------------------------------
+let experimentId = "";
+let dminPlot: uPlot | null = null;
+$("experiment-form").addEventListener("submit", async (e) => {
+  e.preventDefault();
+  const f = e.target as HTMLFormElement;
+  const conditions = ["auto", "spoken", "correction"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
+  const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
+  const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
+  if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
+  experimentId = json.id;
+  $("experiment-status").textContent = `${json.id} running`;
+  $<HTMLButtonElement>("experiment-cancel").disabled = false;
+});
+$("experiment-cancel").addEventListener("click", () => { if (experimentId) void post(`/experiments/${experimentId}`, undefined, "DELETE"); });
+
+async function refreshExperiment(id: string) {
+  const r = await fetch(api(`/experiments/${id}`));
+  if (r.status !== 200) return;
+  const e = await r.json();
+  experimentId = id;
+  const bar = $<HTMLProgressElement>("experiment-progress");
+  bar.max = Math.max(1, e.total);
+  bar.value = e.done;
+  $("experiment-status").textContent = `${e.id} ${e.status}: ${e.done}/${e.total} reproductions, ${e.elapsed_s.toFixed(1)} s` + (e.error ? ` (${e.error})` : "");
+  $<HTMLButtonElement>("experiment-cancel").disabled = e.status !== "running";
+  if (e.status === "done") showExperiment(e.result);
+}
+
+function showExperiment(result: any) {
+  const table = $<HTMLTableElement>("experiment-table");
+  const fmt = (row: any, m: string) => row[`${m}_mean_cm`] === undefined ? "—" : `${row[`${m}_mean_cm`].toFixed(2)} ± ${(row[`${m}_sigma_cm`] ?? 0).toFixed(2)}`;
+  let html = "<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>d_min [cm]</th><th>d_max [cm]</th><th>l [cm]</th><th>not drawn</th></tr></thead><tbody>";
+  const curves: Record<string, Map<number, number>> = {};
+  for (const [cond, rows] of Object.entries(result.summary as Record<string, any[]>)) {
+    for (const row of rows) {
+      html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
+      if (cond !== "correction" && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
+    }
+  }
+  table.innerHTML = html + "</tbody>";
+  const ns = [...new Set(Object.values(curves).flatMap((m) => [...m.keys()]))].sort((a, b) => a - b);
+  if (dminPlot) { dminPlot.destroy(); dminPlot = null; }
+  if (!ns.length) return;
+  const conds = Object.keys(curves);
+  const data = [ns, ...conds.map((c) => ns.map((n) => curves[c].get(n) ?? null))] as uPlot.AlignedData;
+  const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c, i) => ({ label: `${c} d_min [cm]`, stroke: ["#d32f2f", "#1976d2"][i % 2], width: 2, points: { show: true } }))];
+  dminPlot = new uPlot({ width: 460, height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
+    axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
+}
+
+// ---- the stream, reconnecting by itself ---------------------------------------------------------
 let lastMode = "", lastDemos = -1, retry = 500;
 function connect() {
   const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}`);
-  ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; refreshSlow(); };
+  ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; refreshResult(); };
   ws.onclose = () => {
     $("connection").textContent = "offline";
     $("connection").className = "badge off";
@@ -173,24 +344,32 @@ function connect() {
   ws.onmessage = (ev) => {
     let msg: any;
     try { msg = JSON.parse(ev.data); } catch { return; }
-    if (msg?.type === "event" && typeof msg.event?.type === "string") {
-      const e = msg.event;
-      if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
-      if (e.type === "reproduction") note("robot: reproduction finished", "robot");
-      if (e.type === "skill" || e.type === "reproduction") refreshSlow();
-      return;
+    switch (msg?.type) {
+      case "event": {
+        const e = msg.event;
+        if (typeof e?.type !== "string") return;
+        if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
+        if (e.type === "reproduction") { note("robot: reproduction finished", "robot"); refreshResult(); }
+        if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
+        return;
+      }
+      case "precision": if (isPrecision(msg.precision)) showPrecision(msg.precision); return;
+      case "trajectories": if (typeof msg.task_spaces === "object" && msg.task_spaces) showTrajectories(msg.task_spaces); return;
+      case "drawing": applyDrawing(msg); return;
+      case "state": break;
+      default: return;
     }
-    if (msg?.type !== "state" || !isState(msg.state)) return;
+    if (!isState(msg.state)) return;
     state = msg.state;
     $("mode").textContent = state!.mode;
     $("counts").textContent = `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`;
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;
-      refreshSlow();
     }
     drawScene();
   };
 }
 connect();
 drawScene();
+fetch(api("/experiments")).then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});
