@@ -92,6 +92,7 @@ App::App(AppOptions opt)
   ::chmod(tp.c_str(), 0600);
   sim::SimBackendOptions bo;
   bo.truth_poses = opt_.truth_poses;
+  bo.async_perception = opt_.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
   robot_ = std::make_unique<sim::SimBackend>(model_, bo);
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
   restore();

@@ -37,8 +37,12 @@ Eigen::Isometry3d camera_pose(const RobotModel& model, double torso, const Camer
   return T;
 }
 
-cv::Mat render_head_camera(const World& w, const CameraOptions& opt, unsigned seed) {
-  const Eigen::Isometry3d cam = camera_pose(w.model(), w.options().torso, opt);
+CameraView camera_view(const World& w) { return {&w.model(), w.options().torso, w.options().block_size, w.paper(), w.objects()}; }
+
+cv::Mat render_head_camera(const World& w, const CameraOptions& opt, unsigned seed) { return render_head_camera(camera_view(w), opt, seed); }
+
+cv::Mat render_head_camera(const CameraView& w, const CameraOptions& opt, unsigned seed) {
+  const Eigen::Isometry3d cam = camera_pose(*w.model, w.torso, opt);
   const Eigen::Isometry3d to_cam = cam.inverse();
   cv::Mat img(opt.height, opt.width, CV_8UC3, cv::Scalar(90, 90, 90));  // the room
   auto project = [&](const Eigen::Vector3d& p_base, cv::Point2f& out) {
@@ -56,7 +60,7 @@ cv::Mat render_head_camera(const World& w, const CameraOptions& opt, unsigned se
     }
     cv::fillConvexPoly(img, pts, colour, cv::LINE_AA, 4);
   };
-  const Paper& paper = w.paper();
+  const Paper& paper = w.paper;
   auto on_paper = [&](double x, double y, double z = 0) { return paper.pose * Eigen::Vector3d(x, y, z); };
   // Table, paper, grid lines.
   fill({on_paper(-0.15, -0.275), on_paper(-0.15, 0.525), on_paper(0.45, 0.525), on_paper(0.45, -0.275)}, cv::Scalar(60, 110, 150));
@@ -71,8 +75,8 @@ cv::Mat render_head_camera(const World& w, const CameraOptions& opt, unsigned se
     if (project(on_paper(0, c * paper.cell), a) && project(on_paper(H, c * paper.cell), b)) cv::line(img, a, b, cv::Scalar(170, 200, 170), 1, cv::LINE_AA);
   }
   // Blocks (their top faces) and tag boards: each marker image warped onto the board's projection.
-  const Scene objects = w.objects();
-  const double bs = w.options().block_size;
+  const Scene& objects = w.objects;
+  const double bs = w.block_size;
   // Lower boards first: a higher board is nearer the camera and covers a lower one.
   std::vector<std::pair<double, std::string>> order;
   for (const auto& [name, T] : objects) order.emplace_back(opt.tag_heights.count(name) ? opt.tag_heights.at(name) : 0.0, name);
@@ -163,10 +167,12 @@ Scene detect_blocks(const cv::Mat& image, const Eigen::Isometry3d& camera, const
   return out;
 }
 
-Scene perceive_blocks(const World& w, const CameraOptions& opt, unsigned seed) {
-  return detect_blocks(render_head_camera(w, opt, seed), camera_pose(w.model(), w.options().torso, opt), opt,
-                       w.options().block_size, w.paper().pose.linear().col(2),
-                       w.paper().pose.translation().dot(w.paper().pose.linear().col(2)));
+Scene perceive_blocks(const CameraView& v, const CameraOptions& opt, unsigned seed) {
+  const Eigen::Vector3d up = v.paper.pose.linear().col(2);
+  return detect_blocks(render_head_camera(v, opt, seed), camera_pose(*v.model, v.torso, opt), opt, v.block_size, up,
+                       v.paper.pose.translation().dot(up));
 }
+
+Scene perceive_blocks(const World& w, const CameraOptions& opt, unsigned seed) { return perceive_blocks(camera_view(w), opt, seed); }
 
 }  // namespace lfd::sim

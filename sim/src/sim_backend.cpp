@@ -16,10 +16,35 @@ SimBackend::SimBackend(const RobotModel& model, const SimBackendOptions& opt)
   target_q_ = hold_q_;
   target_qd_ = Eigen::VectorXd::Zero(RobotModel::kNq);
   seen_ = opt.truth_poses ? world_->objects() : perceive_blocks(*world_, opt.camera);
+  if (opt.async_perception && !opt.truth_poses)
+    perceiver_ = std::thread([this] {
+      for (;;) {
+        std::pair<CameraView, unsigned> job;
+        long gen = 0;
+        {
+          std::unique_lock<std::mutex> lock(pmu_);
+          pcv_.wait(lock, [&] { return perceiver_stop_ || pending_.has_value(); });
+          if (perceiver_stop_) return;
+          job = std::move(*pending_);
+          gen = pending_generation_;
+        }
+        Scene seen = perceive_blocks(job.first, opt_.camera, job.second);
+        std::lock_guard<std::mutex> lock(pmu_);
+        if (gen == generation_) detected_ = std::move(seen);
+        pending_.reset();  // free for the next view
+      }
+    });
   publish();
 }
 
-SimBackend::~SimBackend() = default;
+SimBackend::~SimBackend() {
+  {
+    std::lock_guard<std::mutex> lock(pmu_);
+    perceiver_stop_ = true;
+  }
+  pcv_.notify_all();
+  if (perceiver_.joinable()) perceiver_.join();
+}
 
 RobotSnapshot SimBackend::state() const {
   std::lock_guard<std::mutex> lock(mu_);
@@ -132,7 +157,14 @@ void SimBackend::step() {
 }
 
 void SimBackend::refresh_perception() {
-  next_perception_ = world_->time();
+  // At once and here, also with async perception: the next command must see the edited scene.
+  seen_ = opt_.truth_poses ? world_->objects() : perceive_blocks(*world_, opt_.camera, static_cast<unsigned>(world_->time() * 1000));
+  next_perception_ = world_->time() + opt_.perception_period;
+  if (perceiver_.joinable()) {
+    std::lock_guard<std::mutex> lock(pmu_);
+    detected_.reset();  // an older view's result must not overwrite this one
+    ++generation_;
+  }
   publish();
 }
 
@@ -144,8 +176,27 @@ void SimBackend::publish() {
   s.qd = world_->qd();
   s.torso = world_->options().torso;
   if (world_->time() >= next_perception_) {
-    seen_ = opt_.truth_poses ? world_->objects() : perceive_blocks(*world_, opt_.camera, static_cast<unsigned>(world_->time() * 1000));
+    const auto seed = static_cast<unsigned>(world_->time() * 1000);
+    if (opt_.truth_poses) {
+      seen_ = world_->objects();
+    } else if (perceiver_.joinable()) {
+      std::lock_guard<std::mutex> lock(pmu_);
+      if (!pending_) {
+        pending_.emplace(camera_view(*world_), seed);
+        pending_generation_ = generation_;
+        pcv_.notify_one();
+      }
+    } else {
+      seen_ = perceive_blocks(*world_, opt_.camera, seed);
+    }
     next_perception_ = world_->time() + opt_.perception_period;
+  }
+  if (perceiver_.joinable()) {
+    std::lock_guard<std::mutex> lock(pmu_);
+    if (detected_) {
+      seen_ = std::move(*detected_);
+      detected_.reset();
+    }
   }
   s.objects = seen_;
   s.base_pose = world_->base_pose();

@@ -1,3 +1,6 @@
+#include <chrono>
+#include <thread>
+
 #include <gtest/gtest.h>
 
 #include "fixture.hpp"
@@ -81,4 +84,29 @@ TEST(SimBackend, BaseTwistMovesTheSceneAndStopsAtTheDeadMan) {
   EXPECT_THROW(b.command_base({NAN, 0, 0}, 0.2), Error);
   b.say("You have my attention.");
   EXPECT_EQ(b.said().back(), "You have my attention.");
+}
+
+TEST(SimBackend, AsyncPerceptionFollowsTheSceneWithoutStallingTheStep) {
+  SimBackendOptions o;
+  o.async_perception = true;
+  SimBackend b(pr2(), o);
+  b.world().place_block("blue_block", 3, 2);
+  const Eigen::Vector3d truth = b.world().objects().at("blue_block").translation();
+  // Step in real time for 0.6 s: the camera looks every 0.2 s on its own thread; no step waits for it.
+  double slowest = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < 600; ++k) {
+    const auto s0 = std::chrono::steady_clock::now();
+    b.step();
+    slowest = std::max(slowest, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
+    std::this_thread::sleep_until(t0 + std::chrono::milliseconds(k + 1));
+  }
+  const RobotSnapshot s = b.state();
+  ASSERT_EQ(s.objects.count("blue_block"), 1u);
+  EXPECT_LT((s.objects.at("blue_block").translation() - truth).norm(), 0.005);
+  EXPECT_LT(slowest, 10.0);  // a synchronous detection takes about 17 ms
+  // refresh_perception() looks at once, whatever the thread is doing.
+  b.world().place_block("blue_block", 2, 4);
+  b.refresh_perception();
+  EXPECT_LT((b.state().objects.at("blue_block").translation() - b.world().objects().at("blue_block").translation()).norm(), 0.005);
 }

@@ -33,7 +33,18 @@ struct CameraOptions {
 /// Camera pose (optical frame: z forward, x right, y down) in the base frame for the head angles.
 [[nodiscard]] Eigen::Isometry3d camera_pose(const RobotModel& model, double torso, const CameraOptions& opt);
 
+/// What the head camera sees of a world at one instant, cheap to copy: rendering and detection can
+/// then run on another thread while the world steps on.
+struct CameraView {
+  const RobotModel* model = nullptr;
+  double torso = 0, block_size = 0.04;
+  Paper paper;
+  Scene objects;
+};
+[[nodiscard]] CameraView camera_view(const World& w);
+
 /// Render the head camera image (BGR) of the world's scene.
+[[nodiscard]] cv::Mat render_head_camera(const CameraView& v, const CameraOptions& opt, unsigned seed = 0);
 [[nodiscard]] cv::Mat render_head_camera(const World& w, const CameraOptions& opt, unsigned seed = 0);
 
 /// Detect the tags in an image and return the blocks' poses in the base frame (missing blocks are
@@ -42,7 +53,8 @@ struct CameraOptions {
 [[nodiscard]] Scene detect_blocks(const cv::Mat& image, const Eigen::Isometry3d& camera, const CameraOptions& opt,
                                   double block_size, const Eigen::Vector3d& up, double table_height);
 
-/// Render and detect in one go.
+/// Render and detect in one go (about 17 ms on this project's machine).
+[[nodiscard]] Scene perceive_blocks(const CameraView& v, const CameraOptions& opt, unsigned seed = 0);
 [[nodiscard]] Scene perceive_blocks(const World& w, const CameraOptions& opt, unsigned seed = 0);
 
 }  // namespace lfd::sim

@@ -5,7 +5,10 @@
 //   held arm:    a joint-space hold at the pose where it was held (computed-torque PD on the model);
 //   torques:     the controller's motor torques, for arms neither relaxed nor held;
 //   base:        a twist that moves the robot relative to the table, zeroed after the dead-man timeout.
+#include <condition_variable>
 #include <deque>
+#include <optional>
+#include <thread>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -23,6 +26,10 @@ struct SimBackendOptions {
   CameraOptions camera;
   bool truth_poses = false;   // object poses from the simulator instead of the camera
   double perception_period = 0.2;  // s between camera detections
+  // true: render and detect on a perception thread (about 17 ms) while the world steps on, as a real
+  // camera pipeline does; the poses arrive when detection is done. false: in step(), so results depend
+  // only on simulated time (experiments, tests at full speed).
+  bool async_perception = false;
   double hold_frequency = 6.0;     // Hz, the held arms' joint stiffness (critically damped)
 };
 
@@ -69,6 +76,15 @@ class SimBackend final : public Backend {
   double twist_until_ = -1;
   double next_perception_ = 0;
   Scene seen_;
+  // The perception thread (async_perception): one view in, one scene out.
+  std::thread perceiver_;
+  std::mutex pmu_;
+  std::condition_variable pcv_;
+  std::optional<std::pair<CameraView, unsigned>> pending_;
+  std::optional<Scene> detected_;
+  long generation_ = 0;        // views older than a refresh_perception() are discarded
+  long pending_generation_ = 0;
+  bool perceiver_stop_ = false;
   std::deque<std::string> said_;
 };
 
