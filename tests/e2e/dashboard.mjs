@@ -12,13 +12,19 @@ const require = createRequire(new URL("../../web/package.json", import.meta.url)
 const { chromium } = require("playwright-core");
 const [serverBin, webRoot, shot] = process.argv.slice(2);
 const dataDir = mkdtempSync(join(tmpdir(), "lfd-e2e-"));
-const server = spawn(serverBin, ["--port", "0", "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot], { stdio: ["ignore", "pipe", "inherit"] });
-const url = await new Promise((resolve, reject) => {
-  let out = "";
-  server.stdout.on("data", (d) => { out += d; const m = out.match(/listening on (http:\S+)/); if (m) resolve(m[1]); });
-  server.on("exit", (c) => reject(new Error(`lfd-server exited (${c})`)));
-  setTimeout(() => reject(new Error("lfd-server did not start")), 30000);
-});
+const start = (port) => {
+  const proc = spawn(serverBin, ["--port", `${port}`, "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot], { stdio: ["ignore", "pipe", "inherit"] });
+  const url = new Promise((resolve, reject) => {
+    let out = "";
+    proc.stdout.on("data", (d) => { out += d; const m = out.match(/listening on (http:\S+)/); if (m) resolve(m[1]); });
+    proc.on("exit", (c) => reject(new Error(`lfd-server exited (${c})`)));
+    setTimeout(() => reject(new Error("lfd-server did not start")), 30000);
+  });
+  return { proc, url };
+};
+let server = start(0);
+const url = await server.url;
+server = server.proc;
 let failed = 0;
 const check = (ok, what) => { console.log(`${ok ? "ok" : "FAILED"}: ${what}`); if (!ok) failed++; };
 const browser = await chromium.launch({
@@ -93,6 +99,18 @@ try {
   check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
+  // Restart the server on the same port and data dir: the view goes offline, reconnects by itself and
+  // shows the stored demonstrations and skill.
+  const stopped = new Promise((r) => server.on("exit", r));
+  server.kill("SIGTERM");
+  await stopped;
+  await page.waitForSelector("#connection.off", { timeout: 10000 });
+  const again = start(new URL(url).port);
+  server = again.proc;
+  await again.url;
+  await page.waitForSelector("#connection.on", { timeout: 20000 });
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("2 demonstration(s), skill learned"), null, { timeout: 10000 });
+  check(true, "after a server restart the view reconnects by itself and shows the stored skill");
 } catch (e) {
   check(false, `${e.stack ?? e}`);
   try { await browser.contexts()[0]?.pages()[0]?.screenshot({ path: shot, fullPage: true }); } catch {}
