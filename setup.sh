@@ -12,6 +12,9 @@ PACKAGES=(
   libode-dev libopencv-dev libopencv-contrib-dev
   # server: HTTP and WebSocket (Boost.Beast, header-only)
   libboost-dev
+  # speech: offline recognition (PocketSphinx 5prealpha, US English model), synthesis (espeak-ng),
+  # resampling of recorded and synthesized audio to 16 kHz
+  pocketsphinx pocketsphinx-en-us libpocketsphinx-dev libsphinxbase-dev espeak-ng libespeak-ng-dev libsamplerate0-dev
   # browser end-to-end tests (driven by playwright-core from web/)
   chromium
   # tests and benchmarks

@@ -1,12 +1,27 @@
 find_package(Boost 1.74 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SPEECH REQUIRED pocketsphinx sphinxbase espeak-ng samplerate)
+# Debian's sphinxbase.pc names /usr/include/sphinxbase, which does not exist (the headers are under the
+# multiarch directory): keep only the include directories that do.
+set(LFD_SPEECH_INCLUDES "")
+foreach(d ${SPEECH_INCLUDE_DIRS})
+  if(EXISTS ${d})
+    list(APPEND LFD_SPEECH_INCLUDES ${d})
+  endif()
+endforeach()
 
 add_library(lfd_server
   src/app.cpp
   src/http.cpp
   src/stream.cpp
+  src/speech.cpp
 )
 target_include_directories(lfd_server PUBLIC include)
-target_link_libraries(lfd_server PUBLIC lfd_sim Boost::headers Threads::Threads)
+target_include_directories(lfd_server PRIVATE ${LFD_SPEECH_INCLUDES})
+target_link_libraries(lfd_server PUBLIC lfd_sim Boost::headers Threads::Threads PRIVATE ${SPEECH_LIBRARIES})
+
+add_executable(lfd-transcribe src/transcribe.cpp)
+target_link_libraries(lfd-transcribe PRIVATE lfd_server)
 
 add_executable(lfd-server src/main.cpp)
 target_link_libraries(lfd-server PRIVATE lfd_server)

@@ -46,3 +46,15 @@ add_executable(lfd-bench-server bench/bench_server.cpp)
 target_include_directories(lfd-bench-server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-bench-server PRIVATE lfd_server)
 add_test(NAME bench_server_smoke COMMAND lfd-bench-server --quick)
+
+# Speech: a corpus synthesized at test time with espeak-ng (nothing recorded is committed).
+add_executable(test_speech speech/test_speech.cpp)
+target_include_directories(test_speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_speech DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+add_executable(make-speech-wav speech/make_wav.cpp)
+target_include_directories(make-speech-wav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(make-speech-wav PRIVATE lfd_server)
+add_test(NAME e2e_speech COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-speech.png)
+set_tests_properties(e2e_speech PROPERTIES TIMEOUT 120)

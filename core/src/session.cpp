@@ -83,6 +83,7 @@ Reply TeachingSession::start_reproduction(double now) {
   backend_.hold_arm(Hand::left);
   mode_ = Mode::reproducing;
   repro_start_ = now;
+  q_history_.clear();
   std::string text = "Watch this.";
   if (!missing.empty()) {
     std::string spoken = missing;
@@ -99,18 +100,24 @@ std::optional<double> TeachingSession::reproduction_time(double now) const {
   return std::nullopt;
 }
 
-Reply TeachingSession::apply(const Command& c, double now) {
+Reply TeachingSession::apply(const Command& c, double now) { return apply(c, now, std::nullopt); }
+
+Reply TeachingSession::apply(const Command& c, double now, std::optional<double> said_at) {
   // "stop" wins over everything.
   if (c.type == CommandType::stop) {
     if (mode_ == Mode::reproducing && plan_) {
-      t_cor_ = now - repro_start_;
-      const RobotSnapshot s = backend_.state();
+      const double at = said_at ? std::clamp(*said_at, repro_start_, now) : now;
+      t_cor_ = at - repro_start_;
+      Eigen::VectorXd q = backend_.state().q;
+      if (said_at)  // the arm's configuration when the teacher began to say "stop"
+        for (const auto& [t, qt] : q_history_)
+          if (t <= at + 1e-9) q = qt;
       Correction corr;
       corr.t = std::min(t_cor_, plan_->duration);
       targets_at(*plan_, corr.t, targets_);
       corr.desired = targets_.y;
       PoolValues pv;
-      evaluate(model_, data_, pool_, s.q, scene_, &targets_.y, pv, false);
+      evaluate(model_, data_, pool_, q, scene_, &targets_.y, pv, false);
       corr.stopped = pv.y;
       correction_ = corr;
       hand_chosen_ = false;
@@ -296,6 +303,10 @@ void TeachingSession::tick(double now) {
       if (!s.healthy) {
         finish_reproduction("I stopped: " + s.status);
         break;
+      }
+      if (q_history_.empty() || now - q_history_.back().first >= 0.01) {
+        q_history_.emplace_back(now, s.q);
+        while (now - q_history_.front().first > 5.0) q_history_.pop_front();
       }
       targets_at(*plan_, t, targets_);
       const ControlOutput& out = controller_.step(s.q, s.qd, scene_, targets_);

@@ -165,6 +165,7 @@ void App::start() {
   }
   thread_ = std::thread([this] { loop(); });
   publisher_ = std::thread([this] { publish_loop(); });
+  speaker_ = std::thread([this] { speech_loop(); });
 }
 
 void App::stop() {
@@ -176,6 +177,8 @@ void App::stop() {
     if (run->thread.joinable()) run->thread.join();
   if (!running_.exchange(false)) return;
   jobs_cv_.notify_all();
+  speech_cv_.notify_all();
+  if (speaker_.joinable()) speaker_.join();
   if (publisher_.joinable()) publisher_.join();
   hub_.close_all();
   if (thread_.joinable()) thread_.join();
@@ -275,6 +278,16 @@ void App::tick_once() {
 }
 
 void App::event(json e) {
+  // What the robot says is also spoken (synthesized for the stream's clients).
+  std::string speak;
+  if (e["type"] == "said") speak = e["text"].get<std::string>();
+  if (e["type"] == "command" && e["result"].contains("reply")) speak = e["result"]["reply"].get<std::string>();
+  if (!speak.empty()) {
+    std::lock_guard<std::mutex> lock(speech_mu_);
+    to_speak_.push_back(speak);
+    if (to_speak_.size() > 8) to_speak_.pop_front();  // never fall far behind
+    speech_cv_.notify_one();
+  }
   std::lock_guard<std::mutex> lock(events_mu_);
   e["seq"] = next_seq_++;
   events_.push_back(std::move(e));
@@ -649,6 +662,130 @@ HttpResponse App::post_experiment(const json& b) {
   return json_response(202, j);
 }
 
+
+// ---- speech ---------------------------------------------------------------------------------------
+
+namespace {
+std::string base64(const std::string& in) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < in.size(); i += 3) {
+    const uint32_t b = static_cast<uint8_t>(in[i]) << 16 | (i + 1 < in.size() ? static_cast<uint8_t>(in[i + 1]) << 8 : 0) |
+                       (i + 2 < in.size() ? static_cast<uint8_t>(in[i + 2]) : 0);
+    out += t[b >> 18 & 63];
+    out += t[b >> 12 & 63];
+    out += i + 1 < in.size() ? t[b >> 6 & 63] : '=';
+    out += i + 2 < in.size() ? t[b & 63] : '=';
+  }
+  return out;
+}
+}  // namespace
+
+void App::speech_loop() {
+  for (;;) {
+    std::string text;
+    {
+      std::unique_lock<std::mutex> lock(speech_mu_);
+      speech_cv_.wait(lock, [&] { return !running_ || !to_speak_.empty(); });
+      if (!running_) return;
+      text = std::move(to_speak_.front());
+      to_speak_.pop_front();
+    }
+    if (hub_.clients() == 0) continue;  // nobody to hear it
+    try {
+      const Audio a = synthesize(text, "en-us", 165);
+      hub_.publish(make_message(json{{"type", "speech"}, {"text", text}, {"seconds", a.seconds()}, {"wav_base64", base64(wav_bytes(a))}}.dump()));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "lfd-server: cannot speak: %s\n", e.what());
+    }
+  }
+}
+
+json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop) {
+  event({{"type", "heard"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
+         {"start", h.start}, {"end", h.end}});
+  if (h.rejected()) {
+    const std::string sorry = "Sorry, I did not understand that.";
+    on_loop([&] { robot_->say(sorry); });
+    event({{"type", "said"}, {"text", sorry}});
+    return {{"accepted", false}, {"reply", sorry}, {"heard", h.heard}};
+  }
+  const Command c = grammar_.parse(h.text);
+  return on_loop([&]() -> json {
+    const Mode m = session_->mode();
+    // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
+    if (h.keyword && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
+    if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the spotter already stopped
+    const double now = robot_->world().time();
+    const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
+    const Reply r = session_->apply(c, now, said_at);
+    const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
+                      {"spoken", true}, {"keyword", h.keyword}};
+    event({{"type", "command"}, {"text", h.text}, {"result", out}, {"spoken", true}});
+    return out;
+  });
+}
+
+App::Dictation::Dictation(App& app) : app_(app), rec_(app.grammar_.jsgf()) {}
+
+std::vector<json> App::Dictation::handle(const std::vector<Hypothesis>& hs) {
+  std::vector<json> out;
+  for (const auto& h : hs) {
+    out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
+                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}});
+    const double audio_now = static_cast<double>(samples_) / kSpeechRate;
+    const bool duplicate = !h.keyword && h.text == "stop" && h.start <= keyword_stop_at_ + 1.0;
+    const json r = app_.apply_heard(h, audio_now - h.start, duplicate);
+    if (h.keyword && !r.is_null()) keyword_stop_at_ = h.start;
+    if (!r.is_null()) out.push_back({{"type", "reply"}, {"status", 200}, {"result", r}});
+  }
+  return out;
+}
+
+std::vector<json> App::Dictation::feed(const int16_t* pcm, size_t n) {
+  samples_ += static_cast<long>(n);
+  return handle(rec_.feed(pcm, n));
+}
+
+std::vector<json> App::Dictation::finish() {
+  auto out = handle(rec_.finish());
+  rec_.reset();
+  samples_ = 0;
+  keyword_stop_at_ = -10;
+  return out;
+}
+
+HttpResponse App::recognize_wav(const std::string& body) {
+  const Audio a = parse_wav(body);
+  if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
+  std::lock_guard<std::mutex> lock(file_rec_mu_);
+  if (!file_rec_) file_rec_ = std::make_unique<SphinxRecognizer>(grammar_.jsgf());
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto hs = file_rec_->recognize(a);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::string text, heard;
+  bool keyword = false;
+  for (const auto& h : hs) {
+    if (h.keyword) {
+      keyword = true;
+      continue;
+    }
+    if (!h.rejected()) text += (text.empty() ? "" : " ") + h.text;
+    heard += (heard.empty() ? "" : " ") + h.heard;
+  }
+  json command = nullptr;
+  if (!text.empty()) {
+    try {
+      command = command_name(grammar_.parse(text).type);
+    } catch (const Error&) {
+      command = nullptr;  // two commands in one file
+    }
+  }
+  return json_response(200, {{"text", text}, {"command", command}, {"ms", ms}, {"heard", heard}, {"rejected", text.empty()},
+                             {"stop_spotted", keyword}, {"seconds", a.seconds()}});
+}
+
 HttpResponse App::handle(const HttpRequest& req) {
   try {
     return route(req);
@@ -795,6 +932,7 @@ HttpResponse App::route(const HttpRequest& req) {
     return json_response(200, fut.get());
   }
   if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());
+  if (p == "/speech/recognize" && req.method == "POST") return recognize_wav(req.body);
   if (p == "/experiments" && req.method == "GET") {
     std::lock_guard<std::mutex> lock(exp_mu_);
     json list = json::array();

@@ -72,6 +72,7 @@ struct HttpServer::Impl {
     // The hub queues this client's messages (bounded); this thread alone reads and writes the socket,
     // so a slow client slows nobody but itself.
     const std::shared_ptr<Subscription> sub = app.subscribe();
+    std::unique_ptr<App::Dictation> dictation;  // made on the first audio_start (loads the recogniser)
     beast::flat_buffer in;
     for (;;) {
       {
@@ -83,18 +84,46 @@ struct HttpServer::Impl {
         in.clear();
         ws.read(in, ec);
         if (ec) break;
-        nlohmann::json reply = {{"type", "reply"}};
-        try {
-          const auto msg = nlohmann::json::parse(beast::buffers_to_string(in.data()));
-          if (msg.value("type", "") != "command" || !msg.contains("text") || !msg["text"].is_string()) throw std::runtime_error("expected {\"type\": \"command\", \"text\": \"...\"}");
-          const HttpResponse r = app.handle({"POST", "/api/v1/commands", "", "Bearer " + app.token(), nlohmann::json{{"text", msg["text"]}}.dump()});
-          reply["status"] = r.status;
-          reply["result"] = nlohmann::json::parse(r.body);
-        } catch (const std::exception& e) {
-          reply["status"] = 400;
-          reply["result"] = {{"error", e.what()}};
+        std::vector<nlohmann::json> replies;
+        if (ws.got_binary()) {
+          // Dictation audio: 16 kHz mono s16le between {"type": "audio_start"} and {"type": "audio_end"}.
+          const std::string bytes = beast::buffers_to_string(in.data());
+          if (!dictation) {
+            replies.push_back({{"type", "error"}, {"error", "audio before {\"type\": \"audio_start\"}"}});
+          } else {
+            std::vector<int16_t> pcm(bytes.size() / 2);
+            for (size_t i = 0; i < pcm.size(); ++i)
+              pcm[i] = static_cast<int16_t>(static_cast<uint8_t>(bytes[2 * i]) | static_cast<uint8_t>(bytes[2 * i + 1]) << 8);
+            replies = dictation->feed(pcm.data(), pcm.size());
+          }
+        } else {
+          nlohmann::json reply = {{"type", "reply"}};
+          try {
+            const auto msg = nlohmann::json::parse(beast::buffers_to_string(in.data()));
+            const std::string type = msg.is_object() ? msg.value("type", "") : "";
+            if (type == "audio_start") {
+              if (!dictation) dictation = app.dictation();
+              replies.push_back({{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}});
+            } else if (type == "audio_end") {
+              if (dictation) replies = dictation->finish();
+            } else {
+              if (type != "command" || !msg.contains("text") || !msg["text"].is_string())
+                throw std::runtime_error("expected {\"type\": \"command\", \"text\": \"...\"}, audio_start or audio_end");
+              const HttpResponse r = app.handle({"POST", "/api/v1/commands", "", "Bearer " + app.token(), nlohmann::json{{"text", msg["text"]}}.dump()});
+              reply["status"] = r.status;
+              reply["result"] = nlohmann::json::parse(r.body);
+              replies.push_back(reply);
+            }
+          } catch (const std::exception& e) {
+            reply["status"] = 400;
+            reply["result"] = {{"error", e.what()}};
+            replies.push_back(reply);
+          }
         }
-        ws.write(net::buffer(reply.dump()), ec);
+        for (const auto& r : replies) {
+          ws.write(net::buffer(r.dump()), ec);
+          if (ec) break;
+        }
         if (ec) break;
       }
       if (const Message m = sub->pop(std::chrono::milliseconds(2))) {

@@ -169,3 +169,37 @@ TEST_F(SessionFixture, UnknownTextThrowsWithSuggestions) {
   EXPECT_THROW((void)say("start the demonstration"), Error);
   EXPECT_FALSE(say("stop").accepted);  // nothing moving: says so
 }
+
+TEST_F(SessionFixture, ADictatedStopRefersToTheMomentItWasBegun) {
+  say("pay attention");
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  say("imitate");
+  // The arm moves during the reproduction (the fake robot's elbow, 0.1 rad/s).
+  const Eigen::VectorXd q0 = robot.snapshot.q;
+  const double t0 = now;
+  for (double end = now + 2.0; now < end - 1e-9; now += 0.001) {
+    robot.snapshot.q[3] = q0[3] + 0.1 * (now - t0);
+    session.tick(now);
+  }
+  // "stop" was begun 0.5 s ago; the recogniser reports it now.
+  const Reply stop = session.apply(grammar.parse("stop"), now, now - 0.5);
+  EXPECT_EQ(stop.mode, Mode::correcting);
+  EXPECT_NEAR(*session.reproduction_time(now), 1.5, 0.011);
+  say("the right hand");
+  say("like this");
+  say("continue");
+  ASSERT_EQ(session.skill().corrections.size(), 1u);
+  const Correction& c = session.skill().corrections[0];
+  EXPECT_NEAR(c.t, 1.5, 0.011);
+  // The stopped state is the arm's at that moment, not now.
+  Eigen::VectorXd q_then = q0;
+  q_then[3] = q0[3] + 0.1 * 1.5;
+  ModelData data(pr2());
+  PoolValues pv;
+  evaluate(pr2(), data, pool, q_then, robot.snapshot.objects, &c.desired, pv, false);
+  EXPECT_LT((c.stopped - pv.y).cwiseAbs().maxCoeff(), 2e-3);
+  // "continue" resumed from the moment of the stop.
+  EXPECT_NEAR(*session.reproduction_time(now), 1.5, 0.011);
+}

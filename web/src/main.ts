@@ -330,12 +330,69 @@ function showExperiment(result: any) {
     axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
 }
 
+// ---- voice: push-to-talk and hands-free dictation, spoken replies --------------------------------
+// The microphone goes through an AudioWorklet (resampled to 16 kHz, s16le) to the stream as binary
+// frames between {"type": "audio_start"} and {"type": "audio_end"}; the server's recogniser answers
+// with {"type": "recognized"} (shown before it is applied) and {"type": "reply"}.
+let ws: WebSocket | null = null;
+let mic: { ctx: AudioContext; node: AudioWorkletNode; stream: MediaStream } | null = null;
+let sending = false;
+const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
+
+async function openMic() {
+  if (mic) return mic;
+  const stream = await navigator.mediaDevices.getUserMedia({ audio: { channelCount: 1, echoCancellation: true, noiseSuppression: false } });
+  const ctx = new AudioContext();
+  await ctx.audioWorklet.addModule("./mic-worklet.js");
+  const node = new AudioWorkletNode(ctx, "mic-processor");
+  node.port.onmessage = (e) => {
+    const { pcm, rms } = e.data as { pcm: ArrayBuffer; rms: number };
+    $<HTMLMeterElement>("level").value = Math.max(-60, 20 * Math.log10(rms + 1e-9));
+    if (sending && ws?.readyState === WebSocket.OPEN) ws.send(pcm);
+  };
+  ctx.createMediaStreamSource(stream).connect(node);
+  mic = { ctx, node, stream };
+  return mic;
+}
+async function startTalking() {
+  try {
+    await openMic();
+    if (!ws || ws.readyState !== WebSocket.OPEN) { voiceStatus("offline"); return; }
+    ws.send(JSON.stringify({ type: "audio_start" }));
+    sending = true;
+    voiceStatus("listening");
+  } catch (e) {
+    voiceStatus(`no microphone: ${e}`);
+  }
+}
+function stopTalking() {
+  if (!sending) return;
+  sending = false;
+  ws?.send(JSON.stringify({ type: "audio_end" }));
+  voiceStatus("");
+}
+const talk = $<HTMLButtonElement>("talk");
+talk.addEventListener("mousedown", () => void startTalking());
+talk.addEventListener("mouseup", stopTalking);
+talk.addEventListener("mouseleave", () => { if (!$<HTMLInputElement>("hands-free").checked) stopTalking(); });
+$<HTMLInputElement>("hands-free").addEventListener("change", (e) => {
+  if ((e.target as HTMLInputElement).checked) void startTalking();
+  else stopTalking();
+});
+function playReply(wavBase64: string) {
+  if ($<HTMLInputElement>("mute").checked) return;
+  const a = new Audio(`data:audio/wav;base64,${wavBase64}`);
+  a.play().catch(() => { /* autoplay may be refused until the page was clicked */ });
+}
+
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
 let lastMode = "", lastDemos = -1, retry = 500;
 function connect() {
-  const ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}`);
+  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}`);
+  ws.binaryType = "arraybuffer";
   ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; refreshResult(); };
   ws.onclose = () => {
+    if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
     $("connection").textContent = "offline";
     $("connection").className = "badge off";
     setTimeout(connect, retry);
@@ -356,6 +413,14 @@ function connect() {
       case "precision": if (isPrecision(msg.precision)) showPrecision(msg.precision); return;
       case "trajectories": if (typeof msg.task_spaces === "object" && msg.task_spaces) showTrajectories(msg.task_spaces); return;
       case "drawing": applyDrawing(msg); return;
+      case "recognized":
+        if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
+        else note(`heard: ${msg.text}${msg.keyword ? " (spotted)" : ""}`, "heard");
+        return;
+      case "reply":
+        if (msg.result?.spoken && typeof msg.result.reply === "string") note(`robot: ${msg.result.reply}`, msg.result.accepted ? "robot" : "refused");
+        return;
+      case "speech": if (typeof msg.wav_base64 === "string") playReply(msg.wav_base64); return;
       case "state": break;
       default: return;
     }

@@ -5,6 +5,7 @@
 // and a Backend, so it is tested without sockets or physics. The owner calls tick() at the control
 // rate from one thread and command() from the same thread (the server queues commands into it).
 #include <functional>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,10 @@ class TeachingSession {
   /// Parse and apply a sentence. Unknown text throws lfd::Error with suggestions (see CommandGrammar).
   Reply command(const std::string& text, double now);
   Reply apply(const Command& c, double now);
+  /// A dictated command: said_at is when the teacher began to say it (same clock as now). A "stop"
+  /// during a reproduction then refers to the robot's state at that time (thesis §7.3: the recogniser's
+  /// delay must not shift the correction), and "continue" resumes from there.
+  Reply apply(const Command& c, double now, std::optional<double> said_at);
   /// Advance: record samples, drive a reproduction, run teleoperation, expire confirmations.
   void tick(double now);
 
@@ -97,6 +102,7 @@ class TeachingSession {
   std::optional<Correction> correction_;
   bool hand_chosen_ = false;
   ControlTargets targets_;
+  std::deque<std::pair<double, Eigen::VectorXd>> q_history_;  // 100 Hz, the last 5 s of the reproduction
   // teleoperation
   BaseTwist twist_;
   int speed_ = 0;

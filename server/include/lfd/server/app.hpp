@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/speech.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
@@ -76,6 +77,25 @@ class App {
   /// ({"type": "drawing"}). The current precision, trajectories and drawing come first.
   std::shared_ptr<Subscription> subscribe();
 
+  /// Dictation on one stream: 16 kHz mono audio in, messages for the client out ({"type": "recognized"}
+  /// for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). Recognised
+  /// commands are applied like typed ones; a spotted "stop" at once (reproducing or teleoperation),
+  /// with the time it was begun; speech outside the grammar gets "Sorry, I did not understand that."
+  class Dictation {
+   public:
+    explicit Dictation(App& app);
+    std::vector<nlohmann::json> feed(const int16_t* pcm, size_t n);
+    std::vector<nlohmann::json> finish();
+
+   private:
+    std::vector<nlohmann::json> handle(const std::vector<Hypothesis>& hs);
+    App& app_;
+    SphinxRecognizer rec_;
+    long samples_ = 0;
+    double keyword_stop_at_ = -10;  // audio time of the last applied spotted "stop"
+  };
+  std::unique_ptr<Dictation> dictation() { return std::make_unique<Dictation>(*this); }
+
  private:
   struct ExperimentRun;
   struct DrawingCursor {
@@ -88,6 +108,9 @@ class App {
     std::vector<Eigen::VectorXd> values;
   };
   void publish_loop();
+  void speech_loop();
+  nlohmann::json apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop);
+  HttpResponse recognize_wav(const std::string& body);
   nlohmann::json precision_json();
   nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);
   HttpResponse post_experiment(const nlohmann::json& body);
@@ -145,6 +168,14 @@ class App {
   std::mutex published_mu_;
   Message last_precision_, last_trajectories_;
   nlohmann::json drawing_all_ = nlohmann::json::array();  // every stroke so far (for new clients)
+
+  // Speech: the robot's replies synthesized for the stream; one recogniser for POST /speech/recognize.
+  std::thread speaker_;
+  std::mutex speech_mu_;
+  std::condition_variable speech_cv_;
+  std::deque<std::string> to_speak_;
+  std::mutex file_rec_mu_;
+  std::unique_ptr<SphinxRecognizer> file_rec_;
 
   std::mutex exp_mu_;
   std::map<std::string, std::shared_ptr<ExperimentRun>> experiments_;

@@ -1,0 +1,379 @@
+#include "lfd/server/speech.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+#include <random>
+
+#include <espeak-ng/speak_lib.h>
+#include <pocketsphinx.h>
+#include <samplerate.h>
+
+#include "lfd/error.hpp"
+
+namespace lfd::server {
+
+// ---- audio ---------------------------------------------------------------------------------------
+
+namespace {
+uint32_t u32(const std::string& b, size_t at) {
+  return static_cast<uint8_t>(b[at]) | static_cast<uint8_t>(b[at + 1]) << 8 | static_cast<uint8_t>(b[at + 2]) << 16 |
+         static_cast<uint32_t>(static_cast<uint8_t>(b[at + 3])) << 24;
+}
+uint16_t u16(const std::string& b, size_t at) { return static_cast<uint16_t>(static_cast<uint8_t>(b[at]) | static_cast<uint8_t>(b[at + 1]) << 8); }
+void put32(std::string& s, uint32_t v) {
+  for (int i = 0; i < 4; ++i) s += static_cast<char>((v >> (8 * i)) & 0xff);
+}
+void put16(std::string& s, uint16_t v) {
+  s += static_cast<char>(v & 0xff);
+  s += static_cast<char>(v >> 8);
+}
+}  // namespace
+
+Audio parse_wav(const std::string& b) {
+  const std::string accepted = "a RIFF/WAVE file with PCM 8/16-bit or float 32-bit samples, any rate, mono or multi-channel";
+  if (b.size() < 12 || b.compare(0, 4, "RIFF") != 0 || b.compare(8, 4, "WAVE") != 0) throw Error("not a WAV file (no RIFF/WAVE header)", accepted);
+  int format = 0, channels = 0, bits = 0;
+  uint32_t rate = 0;
+  size_t at = 12;
+  while (at + 8 <= b.size()) {
+    const std::string id = b.substr(at, 4);
+    const uint32_t size = u32(b, at + 4);
+    const size_t body = at + 8;
+    if (body + size > b.size() && id != "data") throw Error("WAV chunk '" + id + "' runs past the end of the file", accepted);
+    if (id == "fmt ") {
+      if (size < 16) throw Error("WAV fmt chunk too short", accepted);
+      format = u16(b, body);
+      channels = u16(b, body + 2);
+      rate = u32(b, body + 4);
+      bits = u16(b, body + 14);
+      if (format == 0xFFFE && size >= 26) format = u16(b, body + 24);  // WAVE_FORMAT_EXTENSIBLE: the sub-format
+    } else if (id == "data") {
+      if (!channels || !rate) throw Error("WAV data before its fmt chunk", accepted);
+      if (!((format == 1 && (bits == 16 || bits == 8)) || (format == 3 && bits == 32)))
+        throw Error("unsupported WAV sample format " + std::to_string(format) + " with " + std::to_string(bits) + " bits", accepted);
+      const size_t n = std::min<size_t>(size, b.size() - body);
+      const size_t frame = static_cast<size_t>(channels) * bits / 8;
+      Audio a;
+      a.rate = static_cast<int>(rate);
+      a.samples.reserve(n / frame);
+      for (size_t f = 0; f + frame <= n; f += frame) {
+        double sum = 0;
+        for (int c = 0; c < channels; ++c) {
+          const size_t p = body + f + static_cast<size_t>(c) * bits / 8;
+          if (bits == 16) sum += static_cast<int16_t>(u16(b, p));
+          else if (bits == 8) sum += (static_cast<uint8_t>(b[p]) - 128) * 256.0;
+          else {
+            float v;
+            const uint32_t raw = u32(b, p);
+            std::memcpy(&v, &raw, 4);
+            sum += v * 32767.0;
+          }
+        }
+        a.samples.push_back(static_cast<int16_t>(std::clamp(sum / channels, -32768.0, 32767.0)));
+      }
+      return a;
+    }
+    at = body + size + (size & 1);
+  }
+  throw Error("WAV file without a data chunk", accepted);
+}
+
+std::string wav_bytes(const Audio& a) {
+  std::string s = "RIFF";
+  put32(s, static_cast<uint32_t>(36 + 2 * a.samples.size()));
+  s += "WAVEfmt ";
+  put32(s, 16);
+  put16(s, 1);
+  put16(s, 1);
+  put32(s, static_cast<uint32_t>(a.rate));
+  put32(s, static_cast<uint32_t>(a.rate * 2));
+  put16(s, 2);
+  put16(s, 16);
+  s += "data";
+  put32(s, static_cast<uint32_t>(2 * a.samples.size()));
+  for (int16_t v : a.samples) put16(s, static_cast<uint16_t>(v));
+  return s;
+}
+
+Audio resample(const Audio& a, int rate) {
+  if (a.rate == rate || a.samples.empty()) return {rate, a.samples};
+  std::vector<float> in(a.samples.size()), out(static_cast<size_t>(std::ceil(a.samples.size() * static_cast<double>(rate) / a.rate)) + 64);
+  src_short_to_float_array(a.samples.data(), in.data(), static_cast<int>(in.size()));
+  SRC_DATA d{};
+  d.data_in = in.data();
+  d.input_frames = static_cast<long>(in.size());
+  d.data_out = out.data();
+  d.output_frames = static_cast<long>(out.size());
+  d.src_ratio = static_cast<double>(rate) / a.rate;
+  if (const int err = src_simple(&d, SRC_SINC_BEST_QUALITY, 1)) throw Error(std::string("resampling failed: ") + src_strerror(err));
+  Audio r{rate, std::vector<int16_t>(static_cast<size_t>(d.output_frames_gen))};
+  src_float_to_short_array(out.data(), r.samples.data(), static_cast<int>(r.samples.size()));
+  return r;
+}
+
+Audio add_noise(const Audio& a, double snr_db, unsigned seed) {
+  // Signal power over the voiced samples (above 1 % of full scale), so leading silence does not count.
+  double power = 0;
+  size_t voiced = 0;
+  for (int16_t v : a.samples)
+    if (std::abs(v) > 327) {
+      power += static_cast<double>(v) * v;
+      ++voiced;
+    }
+  const double rms = voiced ? std::sqrt(power / voiced) : 1000.0;
+  const double noise_rms = rms / std::pow(10.0, snr_db / 20.0);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, noise_rms);
+  Audio out = a;
+  for (auto& v : out.samples) v = static_cast<int16_t>(std::clamp(v + n(rng), -32768.0, 32767.0));
+  return out;
+}
+
+// ---- synthesis -----------------------------------------------------------------------------------
+
+namespace {
+std::mutex espeak_mu;
+int espeak_rate = 0;
+int collect(short* wav, int n, espeak_EVENT* events) {
+  auto* out = static_cast<std::vector<int16_t>*>(events->user_data);
+  if (wav && n > 0) out->insert(out->end(), wav, wav + n);
+  return 0;
+}
+}  // namespace
+
+Audio synthesize(const std::string& text, const std::string& voice, int words_per_minute) {
+  std::lock_guard<std::mutex> lock(espeak_mu);
+  if (!espeak_rate) {
+    espeak_rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 0, nullptr, 0);
+    if (espeak_rate <= 0) throw Error("espeak-ng could not be initialised (is espeak-ng-data installed?)");
+    espeak_SetSynthCallback(collect);
+  }
+  if (espeak_SetVoiceByName(voice.c_str()) != EE_OK) throw Error("espeak-ng has no voice '" + voice + "'", "en-us, en-us+m3, en-us+f3, ...");
+  espeak_SetParameter(espeakRATE, words_per_minute, 0);
+  std::vector<int16_t> samples;
+  if (espeak_Synth(text.c_str(), text.size() + 1, 0, POS_CHARACTER, 0, espeakCHARS_UTF8, nullptr, &samples) != EE_OK)
+    throw Error("espeak-ng could not speak \"" + text + "\"");
+  return {espeak_rate, std::move(samples)};
+}
+
+// ---- recognition ---------------------------------------------------------------------------------
+
+namespace {
+
+// One PocketSphinx decoder with one search, in its own utterance over the stream.
+struct Decoder {
+  ps_decoder_t* ps = nullptr;
+  long utt_start = 0;  // stream sample at ps_start_utt
+  bool in_utt = false;
+  Decoder() = default;
+  Decoder(const Decoder&) = delete;
+  Decoder& operator=(const Decoder&) = delete;
+  ~Decoder() {
+    if (ps) ps_free(ps);
+  }
+  void init(const SphinxOptions& o, const std::vector<std::pair<std::string, std::string>>& extra) {
+    std::vector<std::string> args = {"-hmm", o.model_dir + "/en-us", "-dict", o.model_dir + "/cmudict-en-us.dict", "-logfn", "/dev/null"};
+    for (const auto& [k, v] : extra) {
+      args.push_back(k);
+      args.push_back(v);
+    }
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    cmd_ln_t* cfg = cmd_ln_parse_r(nullptr, ps_args(), static_cast<int32>(argv.size()), argv.data(), TRUE);
+    if (!cfg) throw Error("PocketSphinx rejected its options", "the pocketsphinx-en-us model in " + o.model_dir);
+    ps = ps_init(cfg);
+    cmd_ln_free_r(cfg);
+    if (!ps) throw Error("PocketSphinx could not load its model from " + o.model_dir, "install pocketsphinx-en-us");
+  }
+  void start(long at) {
+    ps_start_utt(ps);
+    utt_start = at;
+    in_utt = true;
+  }
+  void process(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, FALSE); }
+  // End the utterance; the hypothesis, its score and the first/last word frames (-1 if none).
+  std::string end(int32& score, int& sf, int& ef) {
+    ps_end_utt(ps);
+    in_utt = false;
+    score = 0;
+    const char* h = ps_get_hyp(ps, &score);
+    sf = ef = -1;
+    for (ps_seg_t* seg = ps_seg_iter(ps); seg; seg = ps_seg_next(seg)) {
+      const char* w = ps_seg_word(seg);
+      if (!w || w[0] == '<' || w[0] == '[' || std::strcmp(w, "SIL") == 0) continue;  // silence and fillers
+      int s = 0, e = 0;
+      ps_seg_frames(seg, &s, &e);
+      if (sf < 0) sf = s;
+      ef = e;
+    }
+    return h ? h : "";
+  }
+};
+
+}  // namespace
+
+// Frames of speech before the voice activity detector says "speech" (its -vad_startspeech).
+constexpr int kStartSpeech = 10;
+
+struct SphinxRecognizer::Impl {
+  SphinxOptions opt;
+  Decoder grammar, phones, keyword;
+  long samples = 0;          // fed so far in this stream
+  bool speaking = false;     // the grammar decoder's VAD
+  // Times come from the detector's transitions: with silence removal the decoder's frame numbers
+  // do not map to stream time. Speech began startspeech frames before the detector said so; it
+  // ended postspeech frames before the detector said silence.
+  long speech_start = 0, speech_end = 0;
+  bool keyword_fired = false;  // one hit per stretch of speech
+
+  std::vector<Hypothesis> close_utterance() {
+    std::vector<Hypothesis> out;
+    int32 gs = 0, ps = 0;
+    int sf = 0, ef = 0, psf = 0, pef = 0;
+    const std::string heard = grammar.end(gs, sf, ef);
+    phones.end(ps, psf, pef);
+    const int frames = ps_get_n_frames(grammar.ps);
+    if (heard.empty() || sf < 0 || frames <= 0) return out;
+    Hypothesis h;
+    h.heard = heard;
+    h.start = static_cast<double>(speech_start) / kSpeechRate;
+    h.end = static_cast<double>(std::max(speech_start, speech_end)) / kSpeechRate;
+    h.margin = static_cast<double>(gs - ps) / std::max(1, ef - sf + 1);
+    // The keyword spotter confirms a "stop" the grammar heard in the same stretch of speech.
+    if (h.margin >= opt.reject_margin || (keyword_fired && heard == "stop")) h.text = heard;
+    out.push_back(std::move(h));
+    return out;
+  }
+};
+
+SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
+  impl_->opt = opt;
+  impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)}});
+  if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
+  ps_set_search(impl_->grammar.ps, "grammar");
+  impl_->phones.init(opt, {{"-allphone_ci", "yes"}});  // context-dependent phones: 50x slower
+  if (ps_set_allphone_file(impl_->phones.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
+    throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
+  ps_set_search(impl_->phones.ps, "phones");
+  char threshold[32];
+  std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
+  impl_->keyword.init(opt, {{"-kws_threshold", threshold}});
+  if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
+  ps_set_search(impl_->keyword.ps, "stop");
+  if (opt.warm_up) {
+    // Two warm-up utterances with a noise floor: the first one after ps_init is unreliable.
+    Audio w = resample(synthesize("pay attention", "en-us", 160), kSpeechRate);
+    w.samples.insert(w.samples.begin(), 4000, 0);
+    w.samples.insert(w.samples.end(), 8000, 0);
+    w = add_noise(w, 30, 1);
+    for (int i = 0; i < 2; ++i) (void)recognize(w);
+  }
+  reset();
+}
+
+SphinxRecognizer::~SphinxRecognizer() = default;
+
+void SphinxRecognizer::reset() {
+  Impl& m = *impl_;
+  int32 s;
+  int a, b;
+  if (m.grammar.in_utt) m.grammar.end(s, a, b);
+  if (m.phones.in_utt) m.phones.end(s, a, b);
+  if (m.keyword.in_utt) m.keyword.end(s, a, b);
+  m.samples = 0;
+  m.speaking = false;
+  m.keyword_fired = false;
+  m.speech_start = m.speech_end = 0;
+  m.grammar.start(0);
+  m.phones.start(0);
+  m.keyword.start(0);
+}
+
+std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
+  Impl& m = *impl_;
+  std::vector<Hypothesis> out;
+  // In chunks of 20 ms: the grammar decoder's speech/silence state is watched between them.
+  for (size_t off = 0; off < n;) {
+    const size_t k = std::min<size_t>(320, n - off);
+    const int16_t* p = pcm + off;
+    m.grammar.process(p, k);
+    m.phones.process(p, k);
+    m.keyword.process(p, k);
+    m.samples += static_cast<long>(k);
+    off += k;
+    const bool speaking = ps_get_in_speech(m.grammar.ps) != 0;
+    if (speaking && !m.speaking) {
+      m.speech_start = std::max(0L, m.samples - kStartSpeech * 160L - static_cast<long>(k));
+      m.keyword_fired = false;
+    }
+    // The keyword: reported at once, with the time its stretch of speech began.
+    int32 score = 0;
+    const char* kw = ps_get_hyp(m.keyword.ps, &score);
+    if (kw && *kw) {
+      if (!m.keyword_fired) {
+        Hypothesis h;
+        h.text = h.heard = "stop";
+        h.keyword = true;
+        h.start = static_cast<double>(speaking || m.speaking ? m.speech_start : std::max(0L, m.samples - 8000L)) / kSpeechRate;
+        h.end = static_cast<double>(m.samples) / kSpeechRate;
+        out.push_back(h);
+        m.keyword_fired = true;
+      }
+      int32 s;
+      int a, b;
+      m.keyword.end(s, a, b);
+      m.keyword.start(m.samples);
+    }
+    // The grammar decoder's end of speech closes the utterance.
+    if (m.speaking && !speaking) {
+      m.speech_end = m.samples - m.opt.vad_postspeech * 160L;
+      for (auto& h : m.close_utterance()) out.push_back(std::move(h));
+      m.grammar.start(m.samples);
+      m.phones.start(m.samples);
+    } else if (!speaking && m.samples - m.grammar.utt_start > 10 * kSpeechRate) {
+      // A long silence: start afresh so that an utterance never drags seconds of silence along.
+      int32 s;
+      int a, b;
+      m.grammar.end(s, a, b);
+      m.phones.end(s, a, b);
+      m.grammar.start(m.samples);
+      m.phones.start(m.samples);
+    }
+    m.speaking = speaking;
+    if (!m.speaking && m.samples - m.keyword.utt_start > 10 * kSpeechRate) {
+      int32 s;
+      int a, b;
+      m.keyword.end(s, a, b);
+      m.keyword.start(m.samples);
+    }
+  }
+  return out;
+}
+
+std::vector<Hypothesis> SphinxRecognizer::finish() {
+  Impl& m = *impl_;
+  std::vector<Hypothesis> out;
+  if (m.grammar.in_utt) {
+    if (m.speaking) m.speech_end = m.samples;
+    out = m.close_utterance();
+  }
+  int32 s;
+  int a, b;
+  if (m.keyword.in_utt) m.keyword.end(s, a, b);
+  m.speaking = false;
+  return out;
+}
+
+std::vector<Hypothesis> SphinxRecognizer::recognize(const Audio& a) {
+  const Audio in = a.rate == kSpeechRate ? a : resample(a, kSpeechRate);
+  reset();
+  std::vector<Hypothesis> out = feed(in.samples.data(), in.samples.size());
+  for (auto& h : finish()) out.push_back(std::move(h));
+  return out;
+}
+
+}  // namespace lfd::server
