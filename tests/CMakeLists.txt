@@ -58,3 +58,9 @@ target_link_libraries(make-speech-wav PRIVATE lfd_server)
 add_test(NAME e2e_speech COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-speech.png)
 set_tests_properties(e2e_speech PROPERTIES TIMEOUT 120)
+
+# Speech figures (recognition real-time factor, end of utterance -> reply, "stop" onset -> halt): JSON.
+add_executable(lfd-bench-speech bench/bench_speech.cpp)
+target_include_directories(lfd-bench-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lfd-bench-speech PRIVATE lfd_server)
+add_test(NAME bench_speech_smoke COMMAND lfd-bench-speech --quick)

@@ -1,6 +1,9 @@
 #include "lfd/server/speech.hpp"
 
 #include <algorithm>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
@@ -164,6 +167,16 @@ Audio synthesize(const std::string& text, const std::string& voice, int words_pe
 
 namespace {
 
+// PocketSphinx's front end and scores go wrong with denormals flushed to zero (a thread that stepped
+// the ODE world has FTZ/DAZ set, and threads it starts inherit them): decode with IEEE behaviour.
+struct IeeeFloats {
+#if defined(__SSE2__)
+  unsigned saved = _mm_getcsr();
+  IeeeFloats() { _mm_setcsr(saved & ~0x8040u); }
+  ~IeeeFloats() { _mm_setcsr(saved); }
+#endif
+};
+
 // One PocketSphinx decoder with one search, in its own utterance over the stream.
 struct Decoder {
   ps_decoder_t* ps = nullptr;
@@ -251,8 +264,10 @@ struct SphinxRecognizer::Impl {
 };
 
 SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
+  const IeeeFloats ieee;
   impl_->opt = opt;
-  impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)}});
+  impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                            {"-vad_threshold", std::to_string(opt.vad_threshold)}});
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
   impl_->phones.init(opt, {{"-allphone_ci", "yes"}});  // context-dependent phones: 50x slower
@@ -278,6 +293,7 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
 SphinxRecognizer::~SphinxRecognizer() = default;
 
 void SphinxRecognizer::reset() {
+  const IeeeFloats ieee;
   Impl& m = *impl_;
   int32 s;
   int a, b;
@@ -294,6 +310,7 @@ void SphinxRecognizer::reset() {
 }
 
 std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
+  const IeeeFloats ieee;
   Impl& m = *impl_;
   std::vector<Hypothesis> out;
   // In chunks of 20 ms: the grammar decoder's speech/silence state is watched between them.
@@ -355,6 +372,7 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
 }
 
 std::vector<Hypothesis> SphinxRecognizer::finish() {
+  const IeeeFloats ieee;
   Impl& m = *impl_;
   std::vector<Hypothesis> out;
   if (m.grammar.in_utt) {

@@ -23,6 +23,7 @@
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
+#include "bench/stats.hpp"
 #include "server/client.hpp"
 
 using namespace lfd;
@@ -37,12 +38,6 @@ int64_t now_us() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-json percentiles(std::vector<double> v, const std::string& unit) {
-  if (v.empty()) return {{"count", 0}};
-  std::sort(v.begin(), v.end());
-  auto at = [&](double p) { return v[std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5))]; };
-  return {{"count", v.size()}, {"unit", unit}, {"p50", at(0.5)}, {"p95", at(0.95)}, {"p99", at(0.99)}, {"max", v.back()}};
-}
 
 struct Running {
   std::unique_ptr<App> app;
@@ -70,15 +65,7 @@ void teach(const AppOptions& base) {
   AppOptions o = base;
   o.sim_speed = 0;
   Running s(o);
-  check(s.say("pay attention").status == 200, "pay attention");
-  const int cells[3][2] = {{4, 1}, {2, 3}, {5, 3}};
-  for (const auto& c : cells) {
-    check(request(s.port(), http::verb::put, "/api/v1/sim/scene", json{{"blue_block", {c[0], c[1]}}}.dump(), s.app->token()).status == 200, "scene");
-    check(request(s.port(), http::verb::post, "/api/v1/sim/teacher/demonstrate", "{}", s.app->token()).status == 200, "demonstration");
-  }
-  for (const char* t : {"the position of the right hand is unimportant", "the green block is unimportant", "the blue block is very important"})
-    check(s.say(t).status == 200, t);
-  check(s.say("that's all").status == 200, "that's all");
+  teach_skill(s.port(), s.app->token());
 }
 
 // Start a reproduction and wait until it runs.

@@ -2,6 +2,7 @@
 // Clients of the server for tests and benchmarks over real loopback sockets: one HTTP request per
 // connection, and a WebSocket client of /api/v1/stream that reads JSON messages.
 #include <optional>
+#include <stdexcept>
 #include <string>
 
 #include <boost/asio/ip/tcp.hpp>
@@ -74,5 +75,22 @@ struct WsClient {
     return std::nullopt;
   }
 };
+
+/// Teach the drawing skill over REST: three demonstrations by the simulated teacher on three cells,
+/// the spoken selection of thesis §6.1, "that's all". Throws std::runtime_error naming the failed step.
+inline void teach_skill(unsigned short port, const std::string& token) {
+  auto need = [](const Result& r, const std::string& what) {
+    if (r.status != 200) throw std::runtime_error("teaching failed at " + what + ": " + r.body);
+  };
+  auto say = [&](const std::string& t) { need(request(port, http::verb::post, "/api/v1/commands", json{{"text", t}}.dump(), token), t); };
+  say("pay attention");
+  const int cells[3][2] = {{4, 1}, {2, 3}, {5, 3}};
+  for (const auto& c : cells) {
+    need(request(port, http::verb::put, "/api/v1/sim/scene", json{{"blue_block", {c[0], c[1]}}}.dump(), token), "scene");
+    need(request(port, http::verb::post, "/api/v1/sim/teacher/demonstrate", "{}", token), "demonstration");
+  }
+  for (const char* t : {"the position of the right hand is unimportant", "the green block is unimportant", "the blue block is very important"}) say(t);
+  say("that's all");
+}
 
 }  // namespace lfd::test

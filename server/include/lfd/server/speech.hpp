@@ -65,6 +65,10 @@ class Recognizer {
 struct SphinxOptions {
   std::string model_dir = "/usr/share/pocketsphinx/model/en-us";
   int vad_postspeech = 25;        // frames (10 ms) of silence that end an utterance
+  double vad_threshold = 2.5;     // the detector's speech/noise ratio. At 2.0 (the default) a 20 dB noise floor
+                                  // opened "speech" at the first frame and the noise spoilt the rejection score
+                                  // (corpus accuracy 93.8 %); at 3.0 sentences broke at weak syllables (89.8 %);
+                                  // 2.5: 95.0 %, out-of-grammar rejection 91.7 %
   double reject_margin = 2.0;     // per-frame score over the phone loop below which an utterance is rejected
                                   // (calibrated on the espeak voice en-us+m1, which the tests do not use)
   double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"

@@ -1,0 +1,147 @@
+// lfd-bench-speech: speech figures, JSON on stdout.
+//   rtf:     real-time factor of the recogniser (three decoders) on one core, over synthesized commands;
+//   latency: a real-time server; a WebSocket client streams synthesized commands in 20 ms chunks at
+//            real-time pace; from the end of each utterance's voice to the client's {"type": "reply"};
+//   stop:    during a reproduction the client says "stop": from the onset of the word to the state
+//            stream showing the robot stopped (mode "correcting", arms held).
+//   build/lfd-bench-speech [--quick]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include "lfd/command.hpp"
+#include "lfd/config.hpp"
+#include "lfd/realtime.hpp"
+#include "lfd/server/http.hpp"
+#include "bench/stats.hpp"
+#include "server/client.hpp"
+#include "speech/corpus.hpp"
+
+using namespace lfd;
+using namespace lfd::server;
+using namespace lfd::test;
+namespace fs = std::filesystem;
+using clk = std::chrono::steady_clock;
+
+namespace {
+
+
+// Stream an utterance in real time; returns when its last chunk is sent. on_chunk(t_audio_end_of_chunk).
+void stream_audio(WsClient& c, const Audio& a, clk::time_point t0) {
+  for (size_t off = 0; off < a.samples.size(); off += 320) {
+    const size_t n = std::min<size_t>(320, a.samples.size() - off);
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(static_cast<long>((off + n) * 1e6 / kSpeechRate)));
+    c.ws.binary(true);
+    c.ws.write(net::buffer(a.samples.data() + off, n * 2));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  keep_heap_resident();
+  const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  try {
+    const CommandGrammar grammar(load_config().objects);
+    // Real-time factor on one core.
+    std::vector<std::string> sentences = {"pay attention", "start demonstration", "stop demonstration", "the blue block is very important",
+                                          "the position of the right hand is unimportant", "show me what you've learned", "imitate",
+                                          "move a step forward", "not like that", "forget everything"};
+    if (quick) sentences.resize(2);
+    SphinxRecognizer rec(grammar.jsgf());
+    double audio = 0, busy = 0;
+    for (size_t i = 0; i < sentences.size(); ++i) {
+      const Utterance u = make_utterance(sentences[i], us_voices()[i % 3], 160, static_cast<unsigned>(i));
+      const auto t0 = clk::now();
+      (void)rec.recognize(u.audio);
+      busy += std::chrono::duration<double>(clk::now() - t0).count();
+      audio += u.audio.seconds();
+    }
+    const json rtf = {{"audio_s", audio}, {"decode_s", busy}, {"real_time_factor", busy / audio}};
+    std::fprintf(stderr, "rtf %.3f\n", busy / audio);
+
+    // A real-time server with a taught skill.
+    AppOptions o;
+    o.data_dir = (fs::temp_directory_path() / ("lfd-bench-speech-" + std::to_string(::getpid()))).string();
+    fs::remove_all(o.data_dir);
+    {
+      AppOptions fast = o;
+      fast.sim_speed = 0;
+      App app(fast);
+      HttpServer http(app, "127.0.0.1", 0);
+      app.start();
+      http.start();
+      teach_skill(http.port(), app.token());
+      http.stop();
+      app.stop();
+    }
+    App app(o);
+    HttpServer http(app, "127.0.0.1", 0);
+    app.start();
+    http.start();
+    WsClient c(http.port(), app.token());
+    c.ws.text(true);
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    if (!c.until([](const json& m) { return m["type"] == "audio_ready"; })) throw std::runtime_error("no audio_ready");
+    // Latency: commands that are accepted in turn (learning mode and back).
+    std::vector<double> latency;
+    const std::vector<std::string> turns = {"pay attention", "that's all"};
+    const int rounds = quick ? 1 : 10;
+    for (int r = 0; r < rounds; ++r)
+      for (const auto& t : turns) {
+        const Utterance u = make_utterance(t, us_voices()[r % 3], 160, static_cast<unsigned>(100 + r), 0.3, 0.8);
+        const auto t0 = clk::now();
+        std::thread sender([&] { stream_audio(c, u.audio, t0); });
+        const auto voice_end = t0 + std::chrono::microseconds(static_cast<long>(u.speech_end * 1e6));
+        const auto reply = c.until([](const json& m) { return m["type"] == "reply" || (m["type"] == "recognized" && m["rejected"] == true); });
+        const auto got = clk::now();
+        sender.join();
+        if (reply && (*reply)["type"] == "reply") latency.push_back(std::chrono::duration<double, std::milli>(got - voice_end).count());
+        else std::fprintf(stderr, "not recognised: %s\n", t.c_str());
+      }
+    std::fprintf(stderr, "end of utterance -> reply: %zu measured\n", latency.size());
+    // Stop: imitate, then "stop" 1.5 s into the reproduction.
+    std::vector<double> stop_ms;
+    for (int r = 0; r < (quick ? 1 : 3); ++r) {
+      if (request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"imitate"})", app.token()).j()["mode"] != "reproducing")
+        throw std::runtime_error("imitate failed");
+      if (!c.until([](const json& m) { return m["type"] == "state" && m["state"]["mode"] == "reproducing"; })) throw std::runtime_error("no reproduction");
+      std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+      const Utterance u = make_utterance("stop", us_voices()[r % 3], 160, static_cast<unsigned>(200 + r), 0.3, 0.8);
+      const auto t0 = clk::now();
+      const auto onset = t0 + std::chrono::microseconds(static_cast<long>(u.speech_start * 1e6));
+      std::thread sender([&] { stream_audio(c, u.audio, t0); });
+      const auto halted = c.until([](const json& m) {
+        return m["type"] == "state" && m["state"]["mode"] != "reproducing";
+      });
+
+      const auto got = clk::now();
+      sender.join();
+      if (halted && (*halted)["state"]["mode"] == "correcting") stop_ms.push_back(std::chrono::duration<double, std::milli>(got - onset).count());
+      // Back to idle for the next round: continue, wait for the end.
+      (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
+      for (int i = 0; i < 400 && request(http.port(), http::verb::get, "/api/v1/state").j()["mode"] == "reproducing"; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    c.ws.text(true);
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+    const json out = {{"benchmark", "lfd-bench-speech"},
+                      {"recognition", rtf},
+                      {"end_of_utterance_to_reply", percentiles(latency, "ms")},
+                      {"stop_onset_to_halt", percentiles(stop_ms, "ms")}};
+    std::printf("%s\n", out.dump(2).c_str());
+    http.stop();
+    app.stop();
+    fs::remove_all(o.data_dir);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lfd-bench-speech: %s\n", e.what());
+    return 1;
+  }
+}
