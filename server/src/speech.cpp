@@ -256,8 +256,8 @@ struct SphinxRecognizer::Impl {
     h.start = static_cast<double>(speech_start) / kSpeechRate;
     h.end = static_cast<double>(std::max(speech_start, speech_end)) / kSpeechRate;
     h.margin = static_cast<double>(gs - ps) / std::max(1, ef - sf + 1);
-    // The keyword spotter confirms a "stop" the grammar heard in the same stretch of speech.
-    if (h.margin >= opt.reject_margin || (keyword_fired && heard == "stop")) h.text = heard;
+    // "stop" is never rejected: a needless stop is safe, a missed one is not.
+    if (h.margin >= opt.reject_margin || heard == "stop") h.text = heard;
     out.push_back(std::move(h));
     return out;
   }

@@ -109,9 +109,12 @@ int main(int argc, char** argv) {
     // Stop: imitate, then "stop" 1.5 s into the reproduction.
     std::vector<double> stop_ms;
     for (int r = 0; r < (quick ? 1 : 3); ++r) {
+      // Frames queued while nobody read are stale: wait for one made after "imitate".
+      const auto since = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
       if (request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"imitate"})", app.token()).j()["mode"] != "reproducing")
         throw std::runtime_error("imitate failed");
-      if (!c.until([](const json& m) { return m["type"] == "state" && m["state"]["mode"] == "reproducing"; })) throw std::runtime_error("no reproduction");
+      if (!c.until([&](const json& m) { return m["type"] == "state" && m["stamp_us"].get<int64_t>() >= since && m["state"]["mode"] == "reproducing"; }))
+        throw std::runtime_error("no reproduction");
       std::this_thread::sleep_for(std::chrono::milliseconds(1500));
       const Utterance u = make_utterance("stop", us_voices()[r % 3], 160, static_cast<unsigned>(200 + r), 0.3, 0.8);
       const auto t0 = clk::now();

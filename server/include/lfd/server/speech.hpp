@@ -9,7 +9,8 @@
 //   - out-of-grammar rejection: a phone-loop decoder (allphone search, the model's phone language
 //     model) hears the same utterance unconstrained; a sentence of the grammar scores nearly as well
 //     per frame as the phone loop, while speech outside the grammar, forced onto the nearest command,
-//     scores far worse. Below `reject_margin` (per speech frame) the result is rejected;
+//     scores far worse. Below `reject_margin` (per speech frame) the result is rejected — except
+//     "stop": a needless stop is safe, a missed one is not;
 //   - "stop" is heard fast: a keyword-spotting decoder ("stop") runs beside them on every chunk and
 //     reports a hit at once, with the time the word began — the correction refers to the robot's
 //     state at that time (thesis §7.3), and the robot halts without waiting for the end of the
