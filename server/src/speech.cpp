@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <mutex>
 #include <random>
 
@@ -182,6 +183,7 @@ struct Decoder {
   ps_decoder_t* ps = nullptr;
   long utt_start = 0;  // stream sample at ps_start_utt
   bool in_utt = false;
+  std::function<void()> on_start;
   Decoder() = default;
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;
@@ -203,6 +205,7 @@ struct Decoder {
     if (!ps) throw Error("PocketSphinx could not load its model from " + o.model_dir, "install pocketsphinx-en-us");
   }
   void start(long at) {
+    if (on_start) on_start();
     ps_start_utt(ps);
     utt_start = at;
     in_utt = true;
@@ -234,7 +237,8 @@ constexpr int kStartSpeech = 10;
 
 struct SphinxRecognizer::Impl {
   SphinxOptions opt;
-  Decoder grammar, phones, keyword;
+  Decoder grammar, phones, keyword, confirm;
+  std::vector<int16_t> utterance;  // the audio of the grammar decoder's open utterance
   long samples = 0;          // fed so far in this stream
   bool speaking = false;     // the grammar decoder's VAD
   // Times come from the detector's transitions: with silence removal the decoder's frame numbers
@@ -258,14 +262,29 @@ struct SphinxRecognizer::Impl {
     h.margin = static_cast<double>(gs - ps) / std::max(1, ef - sf + 1);
     // "stop" is never rejected: a needless stop is safe, a missed one is not.
     if (h.margin >= opt.reject_margin || heard == "stop") h.text = heard;
+    // Below the margin but not far: spot the heard sentence as a keyphrase in the utterance's audio.
+    // The spotter weighs the phrase against a phone loop over the phrase's own frames only, so a short
+    // command is not drowned by the silence and noise around it (which the margin counts).
+    else if (h.margin >= opt.confirm_margin && confirmed(heard)) h.text = heard;
     out.push_back(std::move(h));
     return out;
+  }
+
+  bool confirmed(const std::string& phrase) {
+    if (ps_set_keyphrase(confirm.ps, "confirm", phrase.c_str()) != 0 || ps_set_search(confirm.ps, "confirm") != 0) return false;
+    ps_start_utt(confirm.ps);
+    ps_process_raw(confirm.ps, utterance.data(), utterance.size(), FALSE, TRUE);
+    ps_end_utt(confirm.ps);
+    int32 score = 0;
+    const char* h = ps_get_hyp(confirm.ps, &score);
+    return h && *h;
   }
 };
 
 SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
   const IeeeFloats ieee;
   impl_->opt = opt;
+  impl_->grammar.on_start = [m = impl_.get()] { m->utterance.clear(); };
   impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
                             {"-vad_threshold", std::to_string(opt.vad_threshold)}});
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
@@ -277,6 +296,9 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
   char threshold[32];
   std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
   impl_->keyword.init(opt, {{"-kws_threshold", threshold}});
+  char confirm_threshold[32];
+  std::snprintf(confirm_threshold, sizeof confirm_threshold, "%g", opt.confirm_threshold);
+  impl_->confirm.init(opt, {{"-kws_threshold", confirm_threshold}});
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
   if (opt.warm_up) {
@@ -319,6 +341,7 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
     const int16_t* p = pcm + off;
     m.grammar.process(p, k);
     m.phones.process(p, k);
+    m.utterance.insert(m.utterance.end(), p, p + k);
     m.keyword.process(p, k);
     m.samples += static_cast<long>(k);
     off += k;

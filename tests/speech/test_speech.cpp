@@ -41,17 +41,13 @@ bool heard_stop(const std::vector<Hypothesis>& hs) {
   return std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.keyword; });
 }
 
-// Run f(i) for i in [0, n) on two threads, each with its own recogniser.
+// Run f(i) for i in [0, n) in order on one recogniser: the model's cepstral normalisation carries from
+// one utterance to the next, so a fixed order makes the figures repeatable (two threads sharing the
+// cases varied them by two utterances from run to run).
 template <class F>
-void in_parallel(size_t n, F f) {
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    SphinxRecognizer rec(grammar().jsgf());
-    for (size_t i; (i = next++) < n;) f(rec, i);
-  };
-  std::thread other(work);
-  work();
-  other.join();
+void in_order(size_t n, F f) {
+  SphinxRecognizer rec(grammar().jsgf());
+  for (size_t i = 0; i < n; ++i) f(rec, i);
 }
 
 }  // namespace
@@ -69,7 +65,7 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
       for (int wpm : {140, 175}) cases.push_back({s, v, wpm});
   std::mutex mu;
   std::vector<std::string> errors;
-  in_parallel(cases.size(), [&](SphinxRecognizer& rec, size_t i) {
+  in_order(cases.size(), [&](SphinxRecognizer& rec, size_t i) {
     const Utterance u = make_utterance(cases[i].sentence, cases[i].voice, cases[i].wpm, static_cast<unsigned>(1000 + i));
     const auto hs = rec.recognize(u.audio);
     std::string got = text_of(hs);
@@ -103,7 +99,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
     for (const auto& v : us_voices()) cases.push_back({s, v});
   std::mutex mu;
   std::vector<std::string> accepted;
-  in_parallel(cases.size(), [&](SphinxRecognizer& rec, size_t i) {
+  in_order(cases.size(), [&](SphinxRecognizer& rec, size_t i) {
     const Utterance u = make_utterance(cases[i].sentence, cases[i].voice, 150, static_cast<unsigned>(5000 + i));
     const std::string got = text_of(rec.recognize(u.audio));
     if (!got.empty()) {
@@ -114,7 +110,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
   const double rejected = 1.0 - static_cast<double>(accepted.size()) / cases.size();
   std::printf("out of grammar: %.1f %% rejected (%zu of %zu taken for a command)\n", 100 * rejected, accepted.size(), cases.size());
   for (const auto& a : accepted) std::printf("  %s\n", a.c_str());
-  EXPECT_GE(rejected, 0.90);  // measured 91.7 %
+  EXPECT_GE(rejected, 0.90);  // measured 93.1 %
 }
 
 TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {

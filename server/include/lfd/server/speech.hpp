@@ -72,6 +72,9 @@ struct SphinxOptions {
                                   // 2.5: 95.0 %, out-of-grammar rejection 91.7 %
   double reject_margin = 2.0;     // per-frame score over the phone loop below which an utterance is rejected
                                   // (calibrated on the espeak voice en-us+m1, which the tests do not use)
+  double confirm_margin = -25;    // between this and reject_margin: accepted if the spotter finds the phrase
+  double confirm_threshold = 1e-5;   // the confirming spotter's threshold (1e-10 and 1e-20 took more
+                                     // out-of-grammar speech for commands)
   double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"
   bool warm_up = true;
 };
