@@ -2,38 +2,19 @@
 // lfd-server on loopback: commands typed, the mode changes, the simulated teacher demonstrates, a
 // block is dragged to a new cell, "imitate" draws, the precision plot and the drawn line appear.
 // Usage: node dashboard.mjs <lfd-server> <web/dist> <screenshot.png>
-import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync } from "node:fs";
-import { createRequire } from "node:module";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
+import { check, launchBrowser, run, startServer } from "./harness.mjs";
 
-const require = createRequire(new URL("../../web/package.json", import.meta.url));
-const { chromium } = require("playwright-core");
 const [serverBin, webRoot, shot] = process.argv.slice(2);
 const dataDir = mkdtempSync(join(tmpdir(), "lfd-e2e-"));
-const start = (port) => {
-  const proc = spawn(serverBin, ["--port", `${port}`, "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot], { stdio: ["ignore", "pipe", "inherit"] });
-  const url = new Promise((resolve, reject) => {
-    let out = "";
-    proc.stdout.on("data", (d) => { out += d; const m = out.match(/listening on (http:\S+)/); if (m) resolve(m[1]); });
-    proc.on("exit", (c) => reject(new Error(`lfd-server exited (${c})`)));
-    setTimeout(() => reject(new Error("lfd-server did not start")), 30000);
-  });
-  return { proc, url };
-};
+const start = (port) => startServer(serverBin, ["--port", `${port}`, "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot]);
 let server = start(0);
 const url = await server.url;
 server = server.proc;
-let failed = 0;
-const check = (ok, what) => { console.log(`${ok ? "ok" : "FAILED"}: ${what}`); if (!ok) failed++; };
-const browser = await chromium.launch({
-  executablePath: "/usr/bin/chromium", headless: true,
-  args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-});
-try {
-  const page = await browser.newPage({ viewport: { width: 1200, height: 900 } });
-  page.on("pageerror", (e) => check(false, `page error: ${e}`));
+const { browser, page } = await launchBrowser();
+await run(async () => {
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");
@@ -111,13 +92,4 @@ try {
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("2 demonstration(s), skill learned"), null, { timeout: 10000 });
   check(true, "after a server restart the view reconnects by itself and shows the stored skill");
-} catch (e) {
-  check(false, `${e.stack ?? e}`);
-  try { await browser.contexts()[0]?.pages()[0]?.screenshot({ path: shot, fullPage: true }); } catch {}
-} finally {
-  await browser.close();
-  server.kill("SIGTERM");
-  rmSync(dataDir, { recursive: true, force: true });
-}
-console.log(failed ? `${failed} failed` : "all passed");
-process.exit(failed ? 1 : 0);
+}, { browser, page, shot, cleanup: async () => { server.kill("SIGTERM"); rmSync(dataDir, { recursive: true, force: true }); } });
