@@ -95,6 +95,13 @@ App::App(AppOptions opt)
   bo.async_perception = opt_.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
   robot_ = std::make_unique<sim::SimBackend>(model_, bo);
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
+  // The instruction sentences per task space depend only on the grammar and the pool: found once.
+  for (int i = 0; i < pool_.size(); ++i) {
+    json& in = instructions_[pool_.spaces()[i].name] = json::object();
+    for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant})
+      if (const auto found = grammar_.instruction(pool_, i, imp))
+        in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
+  }
   restore();
   session_->on_demonstration = [this](const Demonstration& d) {
     persist_demonstration(d);
@@ -393,14 +400,11 @@ json App::precision_json() {
     json spaces = json::object();
     if (s.learned())
       for (int i = 0; i < s.pool.size(); ++i) {
-        json instructions = json::object();
-        for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant})
-          if (const auto in = grammar_.instruction(s.pool, i, imp))
-            instructions[importance_name(imp)] = {{"sentence", in->sentence}, {"task_spaces", in->task_spaces}};
-        spaces[s.pool.spaces()[i].name] = {{"importance", importance_name(s.importance[i])},
-                                           {"kind", kind_name(s.pool.spaces()[i].kind)},
-                                           {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))},
-                                           {"instructions", instructions}};
+        const std::string& name = s.pool.spaces()[i].name;
+        spaces[name] = {{"importance", importance_name(s.importance[i])},
+                        {"kind", kind_name(s.pool.spaces()[i].kind)},
+                        {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))},
+                        {"instructions", instructions_.value(name, json::object())}};
       }
     return json{{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces}};
   });
@@ -504,14 +508,14 @@ void App::publish_loop() {
     const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
     hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + f.state.dump() + "}"), true);
     if (!f.drawing.is_null()) {
-      {
-        std::lock_guard<std::mutex> lock(published_mu_);
-        if (f.drawing["reset"].get<bool>()) drawing_all_ = json::array();
-        for (const auto& st : f.drawing["strokes"]) {
-          const size_t i = st["index"].get<size_t>();
-          while (drawing_all_.size() <= i) drawing_all_.push_back(json::array());
-          for (const auto& p : st["points"]) drawing_all_[i].push_back(p);
-        }
+      // Under the lock with the update, so that a client subscribing now gets these points once: in its
+      // whole drawing or in this frame, not both (publishing never blocks).
+      std::lock_guard<std::mutex> lock(published_mu_);
+      if (f.drawing["reset"].get<bool>()) drawing_all_ = json::array();
+      for (const auto& st : f.drawing["strokes"]) {
+        const size_t i = st["index"].get<size_t>();
+        while (drawing_all_.size() <= i) drawing_all_.push_back(json::array());
+        for (const auto& p : st["points"]) drawing_all_[i].push_back(p);
       }
       hub_.publish(make_message(f.drawing.dump()));
     }
@@ -527,12 +531,12 @@ void App::publish_loop() {
       Message prec, traj;
       if (skill_changed) prec = make_message(json{{"type", "precision"}, {"precision", precision_json()}}.dump());
       traj = make_message(json{{"type", "trajectories"}, {"task_spaces", trajectories_json(pool_.names(), 100)}}.dump());
-      {
-        std::lock_guard<std::mutex> lock(published_mu_);
-        if (prec) last_precision_ = prec;
-        last_trajectories_ = traj;
+      std::lock_guard<std::mutex> lock(published_mu_);  // as for the drawing: each client gets each view once
+      if (prec) {
+        last_precision_ = prec;
+        hub_.publish(prec);
       }
-      if (prec) hub_.publish(prec);
+      last_trajectories_ = traj;
       hub_.publish(traj);
     }
     next += period;

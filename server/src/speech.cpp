@@ -5,7 +5,6 @@
 #include <xmmintrin.h>
 #endif
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <functional>

@@ -136,6 +136,7 @@ class App {
   std::unique_ptr<sim::SimBackend> robot_;
   std::unique_ptr<TeachingSession> session_;
   std::string token_;
+  nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
 
   std::thread thread_;
   std::atomic<bool> running_{false};
