@@ -32,14 +32,28 @@ using clk = std::chrono::steady_clock;
 namespace {
 
 
-// Stream an utterance in real time; returns when its last chunk is sent. on_chunk(t_audio_end_of_chunk).
-void stream_audio(WsClient& c, const Audio& a, clk::time_point t0) {
+// Stream an utterance in real time (20 ms chunks) and read the stream until pred holds; one thread does
+// both (a Beast WebSocket must not be read and written from two threads). Returns the message and when
+// it arrived.
+template <class P>
+std::optional<std::pair<json, clk::time_point>> say_until(WsClient& c, const Audio& a, P pred) {
+  const auto t0 = clk::now();
+  auto check_available = [&]() -> std::optional<std::pair<json, clk::time_point>> {
+    while (c.sock.available() > 0) {
+      json m = c.read();
+      if (pred(m)) return std::make_pair(std::move(m), clk::now());
+    }
+    return std::nullopt;
+  };
   for (size_t off = 0; off < a.samples.size(); off += 320) {
     const size_t n = std::min<size_t>(320, a.samples.size() - off);
     std::this_thread::sleep_until(t0 + std::chrono::microseconds(static_cast<long>((off + n) * 1e6 / kSpeechRate)));
     c.ws.binary(true);
     c.ws.write(net::buffer(a.samples.data() + off, n * 2));
+    if (auto hit = check_available()) return hit;
   }
+  if (auto m = c.until(pred)) return std::make_pair(std::move(*m), clk::now());
+  return std::nullopt;
 }
 
 }  // namespace
@@ -96,13 +110,9 @@ int main(int argc, char** argv) {
     for (int r = 0; r < rounds; ++r)
       for (const auto& t : turns) {
         const Utterance u = make_utterance(t, us_voices()[r % 3], 160, static_cast<unsigned>(100 + r), 0.3, 0.8);
-        const auto t0 = clk::now();
-        std::thread sender([&] { stream_audio(c, u.audio, t0); });
-        const auto voice_end = t0 + std::chrono::microseconds(static_cast<long>(u.speech_end * 1e6));
-        const auto reply = c.until([](const json& m) { return m["type"] == "reply" || (m["type"] == "recognized" && m["rejected"] == true); });
-        const auto got = clk::now();
-        sender.join();
-        if (reply && (*reply)["type"] == "reply") latency.push_back(std::chrono::duration<double, std::milli>(got - voice_end).count());
+        const auto voice_end = clk::now() + std::chrono::microseconds(static_cast<long>(u.speech_end * 1e6));
+        const auto reply = say_until(c, u.audio, [](const json& m) { return m["type"] == "reply" || (m["type"] == "recognized" && m["rejected"] == true); });
+        if (reply && reply->first["type"] == "reply") latency.push_back(std::chrono::duration<double, std::milli>(reply->second - voice_end).count());
         else std::fprintf(stderr, "not recognised: %s\n", t.c_str());
       }
     std::fprintf(stderr, "end of utterance -> reply: %zu measured\n", latency.size());
@@ -117,16 +127,11 @@ int main(int argc, char** argv) {
         throw std::runtime_error("no reproduction");
       std::this_thread::sleep_for(std::chrono::milliseconds(1500));
       const Utterance u = make_utterance("stop", us_voices()[r % 3], 160, static_cast<unsigned>(200 + r), 0.3, 0.8);
-      const auto t0 = clk::now();
-      const auto onset = t0 + std::chrono::microseconds(static_cast<long>(u.speech_start * 1e6));
-      std::thread sender([&] { stream_audio(c, u.audio, t0); });
-      const auto halted = c.until([](const json& m) {
-        return m["type"] == "state" && m["state"]["mode"] != "reproducing";
-      });
-
-      const auto got = clk::now();
-      sender.join();
-      if (halted && (*halted)["state"]["mode"] == "correcting") stop_ms.push_back(std::chrono::duration<double, std::milli>(got - onset).count());
+      const auto onset = clk::now() + std::chrono::microseconds(static_cast<long>(u.speech_start * 1e6));
+      const auto halted = say_until(c, u.audio, [](const json& m) { return m["type"] == "state" && m["state"]["mode"] != "reproducing"; });
+      if (halted) std::fprintf(stderr, "stop round %d (%s): %s\n", r, us_voices()[r % 3].c_str(), halted->first["state"]["mode"].get<std::string>().c_str());
+      if (halted && halted->first["state"]["mode"] == "correcting")
+        stop_ms.push_back(std::chrono::duration<double, std::milli>(halted->second - onset).count());
       // Back to idle for the next round: continue, wait for the end.
       (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
       for (int i = 0; i < 400 && request(http.port(), http::verb::get, "/api/v1/state").j()["mode"] == "reproducing"; ++i)
