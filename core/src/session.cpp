@@ -1,5 +1,6 @@
 #include "lfd/session.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "lfd/error.hpp"
@@ -274,6 +275,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
 }
 
 void TeachingSession::tick(double now) {
+  if (mode_ != Mode::reproducing) ref_time_.reset();
   if (forget_deadline_ && now > *forget_deadline_) {
     forget_deadline_.reset();
     say("I did not hear yes, so I keep everything.");
@@ -309,13 +311,29 @@ void TeachingSession::tick(double now) {
         while (now - q_history_.front().first > 5.0) q_history_.pop_front();
       }
       targets_at(*plan_, t, targets_);
-      const ControlOutput& out = controller_.step(s.q, s.qd, scene_, targets_);
       if (backend_.torque_controlled()) {
-        backend_.command_torques(out.tau);
-      } else {
-        const double dt = controller_.config().dt;
-        backend_.command_joint_targets(s.q + dt * s.qd + 0.5 * dt * dt * out.qdd, s.qd + dt * out.qdd);
+        backend_.command_torques(controller_.step(s.q, s.qd, scene_, targets_).tau);
+        break;
       }
+      // A position-controlled robot (the PR2's arm controllers over ROS): the controller's joint
+      // accelerations are integrated into a reference state, and the robot's own joint controllers
+      // follow it. The reference starts from the measured state (at the start and after a correction)
+      // and never strays far from it: an arm that does not follow stops the reproduction.
+      if (!ref_time_) {
+        ref_q_ = s.q;
+        ref_qd_ = Eigen::VectorXd::Zero(s.q.size());
+        ref_time_ = now;
+      }
+      const double dt = std::clamp(now - *ref_time_, 0.0, 0.05);
+      ref_time_ = now;
+      if ((ref_q_ - s.q).cwiseAbs().maxCoeff() > opt_.max_tracking_error) {
+        finish_reproduction("I stopped: my arm does not follow my commands.");
+        break;
+      }
+      const ControlOutput& out = controller_.step(ref_q_, ref_qd_, scene_, targets_);
+      ref_qd_ += dt * out.qdd;
+      ref_q_ += dt * ref_qd_;
+      backend_.command_joint_targets(ref_q_, ref_qd_);
       break;
     }
     case Mode::teleoperation: {

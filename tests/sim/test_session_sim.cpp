@@ -13,12 +13,18 @@ using lfd::test::pr2;
 
 // The whole teaching session on the simulated PR2, as a person would run it: three demonstrations by
 // the simulated teacher, the spoken selection of §6.1, the block on a cell not used in training,
-// "imitate", and the drawing measured.
-TEST(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
+// "imitate", and the drawing measured. Torque-controlled (the embedded sim) and position-controlled
+// (as the PR2 over ROS: the session integrates the controller into joint targets the arms follow).
+class SessionOnTheSimulatedRobot : public ::testing::TestWithParam<bool> {};
+
+TEST_P(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
   const Config cfg = load_config();
   const CommandGrammar grammar(cfg.objects);
   const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
-  SimBackend robot(pr2());
+  SimBackendOptions bo;
+  bo.position_controlled = GetParam();
+  SimBackend robot(pr2(), bo);
+  EXPECT_EQ(robot.torque_controlled(), !GetParam());
   TeachingSession session(pr2(), robot, pool, cfg.learn, cfg.controller, grammar);
   World& w = robot.world();
   auto say = [&](const std::string& text) { return session.command(text, w.time()); };
@@ -53,5 +59,9 @@ TEST(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
   EXPECT_EQ(session.mode(), Mode::learning);
   const DrawingMetrics m = drawing_metrics(w.strokes(), w.paper().cell_center_paper(2, 3));
   ASSERT_TRUE(m.drawn);
+  std::printf("d_min %.2f cm (%s)\n", 100 * m.d_min, GetParam() ? "joint targets" : "torques");
   EXPECT_LE(m.d_min, 0.015) << "cm: " << m.d_min * 100;
 }
+
+INSTANTIATE_TEST_SUITE_P(Control, SessionOnTheSimulatedRobot, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "JointTargets" : "Torques"; });

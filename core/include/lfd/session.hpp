@@ -29,6 +29,7 @@ struct SessionOptions {
   double turn_speed[3] = {0.6, 0.3, 0.1};    // rad/s
   double step_duration = 2.0;      // s of "move a step ..." (sine velocity profile, §3.4.4)
   double deadman = 0.3;            // s, the base stops unless commanded again within it
+  double max_tracking_error = 0.35;  // rad between the reference and a position-controlled arm
 };
 
 struct Reply {
@@ -103,6 +104,9 @@ class TeachingSession {
   bool hand_chosen_ = false;
   ControlTargets targets_;
   std::deque<std::pair<double, Eigen::VectorXd>> q_history_;  // 100 Hz, the last 5 s of the reproduction
+  // position-controlled robots: the integrated reference the arms follow
+  std::optional<double> ref_time_;
+  Eigen::VectorXd ref_q_, ref_qd_;
   // teleoperation
   BaseTwist twist_;
   int speed_ = 0;

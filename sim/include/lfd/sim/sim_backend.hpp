@@ -31,6 +31,9 @@ struct SimBackendOptions {
   // only on simulated time (experiments, tests at full speed).
   bool async_perception = false;
   double hold_frequency = 6.0;     // Hz, the held arms' joint stiffness (critically damped)
+  // true: behave as a position-controlled robot (the PR2 over ROS): torque_controlled() is false, so
+  // the session sends joint targets, which the arms follow with the hold stiffness.
+  bool position_controlled = false;
 };
 
 class SimBackend final : public Backend {
@@ -46,7 +49,7 @@ class SimBackend final : public Backend {
   void hold_arm(Hand h) override;
   void command_base(const BaseTwist& twist, double deadman) override;
   void say(const std::string& text) override;
-  [[nodiscard]] bool torque_controlled() const override { return true; }
+  [[nodiscard]] bool torque_controlled() const override { return !opt_.position_controlled; }
 
   /// One physics tick (call from the one thread that owns the world).
   void step();
