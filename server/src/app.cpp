@@ -63,6 +63,19 @@ std::string query_value(const std::string& query, const std::string& key) {
   return "";
 }
 
+// The robot model: for a ROS robot its own /robot_description unless told otherwise; the project's
+// URDF when there is none (then said on stderr, and the robot must match it).
+RobotModel load_model(const AppOptions& o, const RosConfig& rc) {
+  if (o.backend == "ros" && !o.project_urdf) {
+    if (const auto urdf = RosBackend::robot_description(rc, o.ros_wait)) return RobotModel::from_urdf_string(*urdf);
+    std::fprintf(stderr, "lfd-server: no %s from a ROS master within %.0f s: using the project's URDF %s (start with --project-urdf to "
+                         "skip the wait); still connecting\n", rc.robot_description.c_str(), o.ros_wait, o.urdf_path.c_str());
+  }
+  return RobotModel::from_urdf_file(o.urdf_path);
+}
+
+RosConfig ros_config_for(const AppOptions& o) { return o.backend == "ros" ? load_ros_config(o.ros_config) : RosConfig{}; }
+
 }  // namespace
 
 struct App::ExperimentRun {
@@ -79,7 +92,7 @@ struct App::ExperimentRun {
 };
 
 App::App(AppOptions opt)
-    : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), model_(RobotModel::from_urdf_file(opt_.urdf_path)),
+    : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), ros_cfg_(ros_config_for(opt_)), model_(load_model(opt_, ros_cfg_)),
       grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), data_(model_) {
   fs::create_directories(fs::path(opt_.data_dir) / "demonstrations");
   const fs::path tp = fs::path(opt_.data_dir) / "token";
@@ -90,10 +103,20 @@ App::App(AppOptions opt)
     write_file_atomic(tp.string(), token_ + "\n");
   }
   ::chmod(tp.c_str(), 0600);
-  sim::SimBackendOptions bo;
-  bo.truth_poses = opt_.truth_poses;
-  bo.async_perception = opt_.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
-  robot_ = std::make_unique<sim::SimBackend>(model_, bo);
+  if (opt_.backend == "ros") {
+    auto ros = std::make_unique<RosBackend>(model_, ros_cfg_);
+    ros_ = ros.get();
+    robot_ = std::move(ros);
+  } else if (opt_.backend == "sim") {
+    sim::SimBackendOptions bo;
+    bo.truth_poses = opt_.truth_poses;
+    bo.async_perception = opt_.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
+    auto sim = std::make_unique<sim::SimBackend>(model_, bo);
+    sim_ = sim.get();
+    robot_ = std::move(sim);
+  } else {
+    throw Error("unknown backend '" + opt_.backend + "'", "sim or ros");
+  }
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
   // The instruction sentences per task space depend only on the grammar and the pool: found once.
   for (int i = 0; i < pool_.size(); ++i) {
@@ -226,13 +249,16 @@ void App::loop() {
   };
   while (running_) {
     run_jobs();
-    if (opt_.sim_speed > 0) {
+    if (opt_.sim_speed > 0 || ros_) {
       // Wait for the next tick, but take jobs (REST, stream) at once: a request never waits a tick.
       std::unique_lock<std::mutex> lock(jobs_mu_);
       if (jobs_cv_.wait_until(lock, due, [&] { return !jobs_.empty() || !running_; })) continue;
     }
     tick_once();
-    if (opt_.sim_speed > 0) {
+    if (ros_) {  // a real robot: 1 kHz on the wall clock
+      due += std::chrono::milliseconds(1);
+      if (clock::now() - due > std::chrono::milliseconds(100)) due = clock::now();
+    } else if (opt_.sim_speed > 0) {
       const double sim = robot_->state().time;
       due = wall0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>((sim - sim0) / opt_.sim_speed));
       const auto now = clock::now();
@@ -250,22 +276,32 @@ void App::loop() {
   run_jobs();
 }
 
+double App::robot_time() const { return sim_ ? sim_->world().time() : robot_->state().time; }
+
 void App::tick_once() {
-  sim::World& w = robot_->world();
-  if (teacher_) teacher_->apply(w, w.time() - teacher_start_);
-  robot_->step();
-  session_->tick(w.time());
+  if (sim_) {
+    sim::World& w = sim_->world();
+    if (teacher_) teacher_->apply(w, w.time() - teacher_start_);
+    sim_->step();
+  }
+  const double now = robot_time();
+  session_->tick(now);
+  if (ros_)  // what went wrong (or right again) with the robot is said, like the session's replies
+    for (auto& f : ros_->take_faults()) {
+      ros_->say(f);
+      event({{"type", "said"}, {"text", f}});
+    }
   // The reproduction's task-space trajectory at 100 Hz (for the trajectories view).
-  if (const auto t = session_->reproduction_time(w.time()); t && session_->mode() == Mode::reproducing && w.time() >= next_record_) {
+  if (const auto t = session_->reproduction_time(now); t && session_->mode() == Mode::reproducing && now >= next_record_) {
     const RobotSnapshot s = robot_->state();
     PoolValues pv;
     evaluate(model_, data_, pool_, s.q, s.objects, recording_.values.empty() ? nullptr : &recording_.values.back(), pv, false);
     recording_.times.push_back(*t);
     recording_.values.push_back(pv.y);
-    next_record_ = w.time() + 0.01;
+    next_record_ = now + 0.01;
   }
   for (auto& said : session_->take_events()) event({{"type", "said"}, {"text", said}});
-  if (teacher_ && w.time() - teacher_start_ >= teacher_->duration()) {
+  if (teacher_ && now - teacher_start_ >= teacher_->duration()) {
     teacher_.reset();
     if (teacher_done_) {
       auto done = std::move(teacher_done_);
@@ -275,7 +311,8 @@ void App::tick_once() {
   }
   const Mode m = session_->mode();
   if (m == Mode::reproducing && last_mode_ != Mode::reproducing && last_mode_ != Mode::correcting) {
-    w.clear_drawing();
+    if (sim_) sim_->world().clear_drawing();
+    else drawing_since_ = RosBackend::ros_now();
     ++drawing_epoch_;
     recording_ = {};
     next_record_ = 0;
@@ -309,20 +346,57 @@ json App::events_since(long since) {
   return out;
 }
 
+std::vector<sim::Stroke> App::current_strokes() {
+  if (sim_) return sim_->world().strokes();
+  std::vector<sim::Stroke> out;
+  const auto d = ros_->sim_drawing();
+  if (!d || !d->contains("strokes")) return out;
+  for (const auto& st : (*d)["strokes"]) {
+    if (st.value("start", 0.0) < drawing_since_) continue;
+    sim::Stroke k;
+    for (const auto& p : st["points_cm"]) k.points.emplace_back(p[0].get<double>() / 100, p[1].get<double>() / 100);
+    out.push_back(std::move(k));
+  }
+  return out;
+}
+
+json App::scene_json() {
+  json j = json::object();
+  if (sim_) {
+    const sim::World& w = sim_->world();
+    for (const char* b : {"blue_block", "green_block"}) j["cells"][b] = w.block_cell(b);
+    const auto cell = w.block_cell("blue_block");
+    if (w.paper().valid(cell[0], cell[1] + 1)) {
+      const Eigen::Vector2d t = w.paper().cell_center_paper(cell[0], cell[1] + 1);
+      j["target_cm"] = {100 * t.x(), 100 * t.y()};
+    }
+    const Eigen::Vector2d p = w.paper().to_paper(w.pencil_tip());
+    j["pencil_cm"] = {100 * p.x(), 100 * p.y()};
+    return j;
+  }
+  // lfd-sim-ros reports its scene with its drawing; a real PR2 has no paper to report.
+  const auto d = ros_->sim_drawing();
+  j["cells"] = d && d->contains("cells") ? (*d)["cells"] : json::object();
+  if (d && d->contains("target_cm")) j["target_cm"] = (*d)["target_cm"];
+  j["pencil_cm"] = d && d->contains("pencil_cm") ? (*d)["pencil_cm"] : json(nullptr);
+  return j;
+}
+
 void App::finish_reproduction_result() {
-  sim::World& w = robot_->world();
-  const auto cell = w.block_cell("blue_block");
+  const json scene = scene_json();
+  const std::vector<sim::Stroke> strokes = current_strokes();
   json poly = json::array();
-  for (const auto& s : w.strokes()) {
+  for (const auto& s : strokes) {
     json stroke = json::array();
     for (const auto& p : s.points) stroke.push_back({100 * p.x(), 100 * p.y()});
     poly.push_back(stroke);
   }
-  json r = {{"strokes_cm", poly}, {"blue_block", {cell[0], cell[1]}}, {"time", w.time()}};
-  if (w.paper().valid(cell[0], cell[1] + 1)) {
-    const Eigen::Vector2d target = w.paper().cell_center_paper(cell[0], cell[1] + 1);
-    const sim::DrawingMetrics m = sim::drawing_metrics(w.strokes(), target);
-    r["target_cm"] = {100 * target.x(), 100 * target.y()};
+  json r = {{"strokes_cm", poly}, {"time", robot_time()}};
+  if (scene["cells"].contains("blue_block")) r["blue_block"] = scene["cells"]["blue_block"];
+  if (scene.contains("target_cm")) {
+    const Eigen::Vector2d target(scene["target_cm"][0].get<double>() / 100, scene["target_cm"][1].get<double>() / 100);
+    const sim::DrawingMetrics m = sim::drawing_metrics(strokes, target);
+    r["target_cm"] = scene["target_cm"];
     r["drawn"] = m.drawn;
     if (m.drawn) {
       r["d_min_cm"] = 100 * m.d_min;
@@ -344,23 +418,21 @@ json App::state_json() {
   const RobotSnapshot s = robot_->state();
   json objects = json::object();
   for (const auto& [name, T] : s.objects) objects[name] = pose_to_json(T);
-  json cells = json::object();
-  for (const char* b : {"blue_block", "green_block"}) cells[b] = robot_->world().block_cell(b);
+  const json scene = scene_json();
   return {{"time", s.time},
+          {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
           {"joint_names", s.joint_names},
           {"q", to_json(s.q)},
           {"arm_relaxed", {s.arm_relaxed[0], s.arm_relaxed[1]}},
           {"objects", objects},
-          {"scene", cells},
+          {"scene", scene["cells"]},
           {"base_pose", {s.base_pose.x(), s.base_pose.y(), s.base_pose.z()}},
-          {"pencil_cm", [&] {
-             const Eigen::Vector2d p = robot_->world().paper().to_paper(robot_->world().pencil_tip());
-             return json{100 * p.x(), 100 * p.y()};
-           }()},
+          {"pencil_cm", scene["pencil_cm"]},
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
-          {"healthy", s.healthy}};
+          {"healthy", s.healthy},
+          {"status", s.status}};
 }
 
 
@@ -488,7 +560,7 @@ void App::publish_loop() {
     };
     const Frame f = on_loop([&] {
       Frame f{state_json(), nullptr};
-      const auto& strokes = robot_->world().strokes();
+      const std::vector<sim::Stroke> strokes = current_strokes();
       const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
                          (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
       const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
@@ -721,7 +793,7 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
     if (h.keyword && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
     if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the spotter already stopped
-    const double now = robot_->world().time();
+    const double now = robot_time();
     const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
     const Reply r = session_->apply(c, now, said_at);
     const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
@@ -846,7 +918,7 @@ HttpResponse App::route(const HttpRequest& req) {
       json j = {{"error", e.what()}, {"detail", "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
       return json_response(422, j);
     }
-    const Reply r = on_loop([&] { return session_->apply(c, robot_->world().time()); });
+    const Reply r = on_loop([&] { return session_->apply(c, robot_time()); });
     const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
     event({{"type", "command"}, {"text", text}, {"result", out}});
     return json_response(200, out);
@@ -881,6 +953,7 @@ HttpResponse App::route(const HttpRequest& req) {
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
     return json_response(200, r);
   }
+  if (ros_ && p.rfind("/sim/", 0) == 0) return sim_over_ros(req);
   if (p == "/sim/scene" && req.method == "GET")
     return json_response(200, on_loop([this] { return state_json()["scene"]; }));
   if (p == "/sim/scene" && req.method == "PUT") {
@@ -891,9 +964,9 @@ HttpResponse App::route(const HttpRequest& req) {
         const json& v = it.value();
         if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
           return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-        robot_->world().place_block(it.key(), v[0].get<int>(), v[1].get<int>());
+        sim_->world().place_block(it.key(), v[0].get<int>(), v[1].get<int>());
       }
-      robot_->refresh_perception();  // the next command sees the new scene
+      sim_->refresh_perception();  // the next command sees the new scene
       return json_response(200, state_json()["scene"]);
     });
   }
@@ -904,7 +977,7 @@ HttpResponse App::route(const HttpRequest& req) {
       if (teacher_) return {{"error", "the teacher is already demonstrating"}};
       const Mode m = session_->mode();
       if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-      sim::World& w = robot_->world();
+      sim::World& w = sim_->world();
       const double now = w.time();
       if (m == Mode::idle) session_->command("pay attention", now);
       // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
@@ -924,7 +997,7 @@ HttpResponse App::route(const HttpRequest& req) {
       teacher_.emplace(w, w.paper().cell_center(cell[0], cell[1] + 1), rng);
       teacher_start_ = now;
       teacher_done_ = [this, done] {
-        const Reply stop = session_->command("stop demonstration", robot_->world().time());
+        const Reply stop = session_->command("stop demonstration", robot_time());
         done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
                          {"mode", mode_name(session_->mode())}});
       };
@@ -954,6 +1027,71 @@ HttpResponse App::route(const HttpRequest& req) {
       return json_response(202, experiment_json(*it->second, false));
     }
     return json_response(200, experiment_json(*it->second, true));
+  }
+  return error(404, "no route " + req.method + " " + req.path);
+}
+
+// The sim routes with --backend ros: lfd-sim-ros's services do what the embedded world does in-process
+// (a real PR2 has none of them: the answer then says so).
+HttpResponse App::sim_over_ros(const HttpRequest& req) {
+  const std::string p = req.path.substr(std::string("/api/v1").size());
+  const auto place_time = RosBackend::ros_now();
+  if (p == "/sim/scene" && req.method == "GET") {
+    const json cells = on_loop([this] { return scene_json()["cells"]; });
+    if (cells.empty()) return error(409, "no simulated scene: " + ros_cfg_.sim_drawing + " is silent (is lfd-sim-ros running?)");
+    return json_response(200, cells);
+  }
+  if (p == "/sim/scene" && req.method == "PUT") {
+    json b = json::parse(req.body, nullptr, false);
+    if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      const json& v = it.value();
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
+        return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
+      if (const auto err = ros_->sim_place_block(it.key(), v[0].get<int>(), v[1].get<int>())) return error(409, *err);
+    }
+    // The next command must see the new scene: wait for markers and a report made after the move.
+    for (int i = 0; i < 40; ++i) {
+      const auto d = ros_->sim_drawing();
+      bool fresh = d && d->value("time", 0.0) > place_time + 0.25;
+      for (auto it = b.begin(); fresh && it != b.end(); ++it)
+        fresh = ros_->marker_time(it.key()) > place_time && d->contains("cells") && (*d)["cells"].value(it.key(), json()) == it.value();
+      if (fresh) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return json_response(200, on_loop([this] { return scene_json()["cells"]; }));
+  }
+  if (p == "/sim/teacher/demonstrate" && req.method == "POST") {
+    const json ready = on_loop([&]() -> json {
+      const Mode m = session_->mode();
+      if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+      if (m == Mode::idle) session_->command("pay attention", robot_time());
+      return {{"ok", true}};
+    });
+    if (ready.contains("error")) return error(409, ready["error"].get<std::string>());
+    // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
+    if (const auto err = ros_->sim_trigger(ros_cfg_.sim_teacher_prepare, 2.0)) return error(409, *err);
+    const json started = on_loop([&]() -> json {
+      Reply r = session_->command("start demonstration", robot_time());
+      if (!r.accepted) {
+        session_->command("new demonstration", robot_time());
+        r = session_->command("start demonstration", robot_time());
+      }
+      if (!r.accepted) return {{"error", r.text}};
+      return {{"ok", true}};
+    });
+    if (started.contains("error")) return error(409, started["error"].get<std::string>());
+    for (int i = 0; i < 60 && !robot_->state().arm_relaxed[0]; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::string message;
+    const auto err = robot_->state().arm_relaxed[0] ? ros_->sim_trigger(ros_cfg_.sim_teacher_demonstrate, 2.0, &message)
+                                                    : std::optional<std::string>("the right arm was not relaxed (the controller switch did not happen)");
+    const json stopped = on_loop([&]() -> json {
+      const Reply stop = session_->command("stop demonstration", robot_time());
+      return {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
+              {"mode", mode_name(session_->mode())}, {"teacher", message}};
+    });
+    if (err) return error(409, *err, stopped);
+    return json_response(200, stopped);
   }
   return error(404, "no route " + req.method + " " + req.path);
 }

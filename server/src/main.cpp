@@ -15,14 +15,16 @@ using namespace lfd::server;
 namespace {
 void usage() {
   std::fprintf(stderr, "usage: lfd-server [--backend sim|ros] [--port N] [--bind ADDR] [--data-dir DIR] [--web-root DIR]\n"
-                       "                  [--sim-speed X] [--truth-poses]\n");
+                       "                  [--sim-speed X] [--truth-poses]           (sim)\n"
+                       "                  [--ros-config FILE] [--project-urdf]      (ros: names of server/ros/pr2.json; the\n"
+                       "                   project's URDF instead of /robot_description; ROS_MASTER_URI from the environment)\n");
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   keep_heap_resident();
   AppOptions opt;
-  std::string bind = "127.0.0.1", backend = "sim";
+  std::string bind = "127.0.0.1";
   int port = 8080;
   try {
     for (int i = 1; i < argc; ++i) {
@@ -31,7 +33,9 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw Error("option " + a + " needs a value");
         return argv[++i];
       };
-      if (a == "--backend") backend = value();
+      if (a == "--backend") opt.backend = value();
+      else if (a == "--ros-config") opt.ros_config = value();
+      else if (a == "--project-urdf") opt.project_urdf = true;
       else if (a == "--port") port = std::stoi(value());
       else if (a == "--bind") bind = value();
       else if (a == "--data-dir") opt.data_dir = value();
@@ -45,8 +49,7 @@ int main(int argc, char** argv) {
     }
     // The dashboard built from web/ is served by default when it exists.
     if (opt.web_root.empty() && std::filesystem::exists(std::string(LFD_WEB_DIST) + "/index.html")) opt.web_root = LFD_WEB_DIST;
-    if (backend == "ros") throw Error("the ros backend is not part of this build yet", "--backend sim");
-    if (backend != "sim") throw Error("unknown backend '" + backend + "'", "sim or ros");
+    if (opt.backend != "sim" && opt.backend != "ros") throw Error("unknown backend '" + opt.backend + "'", "sim or ros");
     if (port < 0 || port > 65535) throw Error("--port must be 0..65535");
     // Signals are taken by sigwait below, not by whichever thread happens to run.
     sigset_t set;

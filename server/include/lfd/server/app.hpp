@@ -20,6 +20,8 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/ros_backend.hpp"
+#include "lfd/server/ros_config.hpp"
 #include "lfd/server/speech.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/config.hpp"
@@ -31,6 +33,10 @@
 namespace lfd::server {
 
 struct AppOptions {
+  std::string backend = "sim";     // "sim": the embedded ODE world; "ros": a PR2 (or lfd-sim-ros) over ROS1
+  std::string ros_config = LFD_DEFAULT_ROS_CONFIG;
+  bool project_urdf = false;       // ros: the project's URDF instead of the robot's /robot_description
+  double ros_wait = 5.0;           // ros: s to wait for the master at start for /robot_description
   std::string data_dir = "lfd-data";
   std::string web_root;            // static files (the dashboard); empty: none
   double sim_speed = 1.0;          // simulated seconds per wall second; 0: as fast as possible (tests)
@@ -121,19 +127,29 @@ class App {
   auto on_loop(F f) -> decltype(f());
   HttpResponse route(const HttpRequest& req);
   HttpResponse static_file(const std::string& path) const;
+  HttpResponse sim_over_ros(const HttpRequest& req);
   nlohmann::json state_json();
   void restore();
   void persist_demonstration(const Demonstration& d);
   void persist_skill(const Skill& s);
   void finish_reproduction_result();
+  /// The robot's clock (sim: simulated time; ros: steady time since start).
+  double robot_time() const;
+  /// What the pencil drew since the paper was last cleared (sim: the world; ros: lfd-sim-ros's report).
+  std::vector<sim::Stroke> current_strokes();
+  /// Block cells on the paper, the cell below the blue block (if any), the pencil tip on the paper.
+  nlohmann::json scene_json();
   void event(nlohmann::json e);
 
   AppOptions opt_;
   Config cfg_;
+  RosConfig ros_cfg_;
   RobotModel model_;
   CommandGrammar grammar_;
   TaskSpacePool pool_;
-  std::unique_ptr<sim::SimBackend> robot_;
+  std::unique_ptr<Backend> robot_;
+  sim::SimBackend* sim_ = nullptr;  // the embedded world (backend "sim"), or
+  RosBackend* ros_ = nullptr;       // the robot over ROS (backend "ros")
   std::unique_ptr<TeachingSession> session_;
   std::string token_;
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
@@ -156,6 +172,7 @@ class App {
   Recorded recording_;            // the reproduction running now (100 Hz)
   double next_record_ = 0;
   long drawing_epoch_ = 0;        // counts the clearings of the paper
+  double drawing_since_ = 0;      // ros: ROS time of the last clearing (strokes begun before are old)
   std::atomic<long> skill_version_{0}, recording_version_{0};
 
   // Shared with the publisher and the routes (not loop-thread state).

@@ -1,0 +1,464 @@
+// lfd-sim-ros: the simulated PR2 (the ODE world of lfd_sim) as a ROS node that behaves like a PR2
+// toward the ros backend (PR2_FACTS.md §2), with the names of server/ros/pr2.json:
+//   publishes  /joint_states (100 Hz, every joint by name, torso_lift_joint included),
+//              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate),
+//              /lfd_sim/drawing (std_msgs/String, JSON: the pencil's strokes with their ROS start times
+//              and the cell below the blue block: the simulator's ground truth for the metrics);
+//   follows    <arm>_controller/command (JointTrajectory: stamp 0 = now, splined from the current
+//              desired state through the points, empty = hold) while that controller runs;
+//              <r|l>_gripper_controller/command (Pr2GripperCommand), /base_controller/command (Twist,
+//              zeroed after base_timeout without a new one);
+//   serves     pr2_controller_manager/{switch_controller, list_controllers, load_controller} with the
+//              stiff arm controllers and the loose ones of mannequin mode (loose = the arm relaxed,
+//              carried by its counterbalance, movable by hand);
+//              /lfd_sim/place_block, /lfd_sim/teacher/prepare, /lfd_sim/teacher/demonstrate (the
+//              simulated teacher moves the relaxed right arm to draw under the blue block);
+//   prints     what it is told on /robotsound.
+// The robot's URDF (the project's) is put on /robot_description. One thread steps the world at 1 kHz
+// in real time; ROS callbacks hand it jobs.
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <functional>
+#include <future>
+#include <mutex>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include <ros/ros.h>
+#include <geometry_msgs/Twist.h>
+#include <sensor_msgs/JointState.h>
+#include <std_msgs/String.h>
+#include <std_srvs/Trigger.h>
+#include <trajectory_msgs/JointTrajectory.h>
+
+#include <ar_track_alvar_msgs/AlvarMarkers.h>
+#include <lfd_sim/PlaceBlock.h>
+#include <pr2_controllers_msgs/Pr2GripperCommand.h>
+#include <pr2_mechanism_msgs/ListControllers.h>
+#include <pr2_mechanism_msgs/LoadController.h>
+#include <pr2_mechanism_msgs/SwitchController.h>
+#include <sound_play/SoundRequest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "lfd/error.hpp"
+#include "lfd/server/ros_config.hpp"
+#include "lfd/sim/sim_backend.hpp"
+#include "lfd/sim/teacher.hpp"
+
+using namespace lfd;
+using nlohmann::json;
+
+namespace {
+
+// One arm's joint trajectory as the PR2's JointTrajectoryActionController runs it: cubic Hermite
+// segments from the desired state when the message came through each point; the last point held.
+struct ArmTrajectory {
+  struct Knot {
+    double t;
+    Eigen::VectorXd q, qd;
+  };
+  std::vector<Knot> knots;  // at least one
+
+  void hold(double now, const Eigen::VectorXd& q) { knots = {{now, q, Eigen::VectorXd::Zero(q.size())}}; }
+  void desired(double t, Eigen::VectorXd& q, Eigen::VectorXd& qd) const {
+    if (knots.size() == 1 || t >= knots.back().t) {
+      q = knots.back().q;
+      qd = Eigen::VectorXd::Zero(q.size());
+      return;
+    }
+    if (t <= knots.front().t) {
+      q = knots.front().q;
+      qd = knots.front().qd;
+      return;
+    }
+    size_t i = 1;
+    while (knots[i].t < t) ++i;
+    const Knot &a = knots[i - 1], &b = knots[i];
+    const double h = b.t - a.t, s = (t - a.t) / h;
+    const double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s, h01 = -2 * s * s * s + 3 * s * s, h11 = s * s * s - s * s;
+    q = h00 * a.q + h10 * h * a.qd + h01 * b.q + h11 * h * b.qd;
+    const double d00 = (6 * s * s - 6 * s) / h, d10 = 3 * s * s - 4 * s + 1, d01 = (-6 * s * s + 6 * s) / h, d11 = 3 * s * s - 2 * s;
+    qd = d00 * a.q + d10 * a.qd + d01 * b.q + d11 * b.qd;
+  }
+};
+
+std::atomic<bool> g_stop{false};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "lfd_sim_ros");  // ROS remappings are taken from argv here
+  std::string config_path = LFD_DEFAULT_ROS_CONFIG, urdf_path = LFD_DEFAULT_URDF;
+  bool truth = false;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--ros-config") config_path = value();
+      else if (a == "--urdf") urdf_path = value();
+      else if (a == "--truth-poses") truth = true;
+      else if (a == "--help" || a == "-h") {
+        std::printf("usage: lfd-sim-ros [--ros-config FILE] [--urdf FILE] [--truth-poses]\n");
+        return 0;
+      } else throw Error("unknown option '" + a + "'", "--ros-config FILE, --urdf FILE, --truth-poses");
+    }
+    const server::RosConfig cfg = server::load_ros_config(config_path);
+    bool said_waiting = false;
+    while (!ros::master::check()) {
+      if (!said_waiting) std::fprintf(stderr, "lfd-sim-ros: waiting for the ROS master at %s\n", ros::master::getURI().c_str());
+      said_waiting = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      if (!ros::ok()) return 0;
+    }
+    std::ifstream in(urdf_path);
+    if (!in) throw Error("cannot read the URDF " + urdf_path);
+    std::stringstream urdf;
+    urdf << in.rdbuf();
+    const RobotModel model = RobotModel::from_urdf_string(urdf.str());
+    ros::NodeHandle nh;
+    ros::param::set(cfg.robot_description, urdf.str());
+
+    sim::SimBackendOptions bo;
+    bo.truth_poses = truth;
+    bo.async_perception = true;  // real time: the camera must not stall the 1 kHz physics
+    bo.position_controlled = true;
+    sim::SimBackend robot(model, bo);
+    sim::World& world = robot.world();
+    ModelData data(model);
+
+    // Shared between the ROS callbacks and the physics thread.
+    std::mutex mu;
+    std::deque<std::function<void()>> jobs;  // run on the physics thread
+    std::set<std::string> loaded = {cfg.arm_controller[0], cfg.arm_controller[1], cfg.loose_controller[0], cfg.loose_controller[1]};
+    std::set<std::string> running = {cfg.arm_controller[0], cfg.arm_controller[1]};
+    ArmTrajectory traj[2];
+    Eigen::VectorXd gripper_goal(2);
+    {
+      const Eigen::VectorXd q = world.q();
+      for (int a = 0; a < 2; ++a) {
+        const int off = RobotModel::arm_offset(static_cast<Hand>(a));
+        traj[a].hold(0, q.segment(off, RobotModel::kArmDof));
+        gripper_goal[a] = q[RobotModel::gripper_index(static_cast<Hand>(a))];
+      }
+    }
+    std::optional<sim::SimulatedTeacher> teacher;
+    double teacher_start = 0;
+    std::promise<std::string>* teacher_done = nullptr;
+    std::vector<double> stroke_start;  // ROS time each stroke began
+    std::mt19937 rng(1);
+
+    auto run_on_physics = [&](std::function<void()> f) {
+      auto p = std::make_shared<std::promise<void>>();
+      auto fut = p->get_future();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        jobs.push_back([f = std::move(f), p] {
+          f();
+          p->set_value();
+        });
+      }
+      fut.wait();
+    };
+
+    std::vector<ros::Subscriber> subs;
+    for (int a = 0; a < 2; ++a) {
+      subs.push_back(nh.subscribe<trajectory_msgs::JointTrajectory>(
+          cfg.arm_command(a), 10, boost::function<void(const trajectory_msgs::JointTrajectory::ConstPtr&)>([&, a](const trajectory_msgs::JointTrajectory::ConstPtr& m) {
+            const int off = RobotModel::arm_offset(static_cast<Hand>(a));
+            std::vector<int> col(RobotModel::kArmDof, -1);
+            for (int i = 0; i < RobotModel::kArmDof; ++i)
+              for (size_t k = 0; k < m->joint_names.size(); ++k)
+                if (m->joint_names[k] == model.joint_names()[off + i]) col[i] = static_cast<int>(k);
+            const RobotSnapshot snap = robot.state();  // the physics thread owns the world
+            std::lock_guard<std::mutex> lock(mu);
+            if (!running.count(cfg.arm_controller[a])) return;  // only the running controller listens
+            const double now = snap.time;
+            Eigen::VectorXd q, qd;
+            traj[a].desired(now, q, qd);
+            if (m->points.empty()) {  // stop: hold where the arm is
+              traj[a].hold(now, snap.q.segment(off, RobotModel::kArmDof));
+              return;
+            }
+            for (int i = 0; i < RobotModel::kArmDof; ++i)
+              if (col[i] < 0) {
+                ROS_ERROR("Unable to locate joint %s in the commanded trajectory.", model.joint_names()[off + i].c_str());
+                return;
+              }
+            ArmTrajectory t;
+            t.knots.push_back({now, q, qd});
+            for (const auto& p : m->points) {
+              if (p.positions.size() != m->joint_names.size()) {
+                ROS_ERROR("Trajectory point with %zu positions for %zu joints: ignored.", p.positions.size(), m->joint_names.size());
+                return;
+              }
+              ArmTrajectory::Knot k{now + p.time_from_start.toSec(), Eigen::VectorXd(RobotModel::kArmDof), Eigen::VectorXd::Zero(RobotModel::kArmDof)};
+              for (int i = 0; i < RobotModel::kArmDof; ++i) {
+                k.q[i] = p.positions[col[i]];
+                if (p.velocities.size() == m->joint_names.size()) k.qd[i] = p.velocities[col[i]];
+              }
+              if (k.t <= t.knots.back().t) k.t = t.knots.back().t + 1e-3;
+              t.knots.push_back(std::move(k));
+            }
+            traj[a] = std::move(t);
+          })));
+      subs.push_back(nh.subscribe<pr2_controllers_msgs::Pr2GripperCommand>(
+          cfg.gripper_command[a], 10, boost::function<void(const pr2_controllers_msgs::Pr2GripperCommand::ConstPtr&)>([&, a](const pr2_controllers_msgs::Pr2GripperCommand::ConstPtr& m) {
+            std::lock_guard<std::mutex> lock(mu);
+            const auto& lim = model.limits()[RobotModel::gripper_index(static_cast<Hand>(a))];
+            gripper_goal[a] = std::clamp(m->position, lim.lower, lim.upper);
+          })));
+    }
+    subs.push_back(nh.subscribe<geometry_msgs::Twist>(cfg.base_command, 10, boost::function<void(const geometry_msgs::Twist::ConstPtr&)>([&](const geometry_msgs::Twist::ConstPtr& m) {
+      std::lock_guard<std::mutex> lock(mu);
+      robot.command_base({m->linear.x, m->linear.y, m->angular.z}, cfg.base_timeout);
+    })));
+    subs.push_back(nh.subscribe<sound_play::SoundRequest>(cfg.sound, 10, boost::function<void(const sound_play::SoundRequest::ConstPtr&)>([](const sound_play::SoundRequest::ConstPtr& m) {
+      if (m->sound == sound_play::SoundRequest::SAY) std::printf("lfd-sim-ros says: %s\n", m->arg.c_str());
+      std::fflush(stdout);
+    })));
+
+    const std::string manager = cfg.switch_controller.substr(0, cfg.switch_controller.rfind('/'));
+    std::vector<ros::ServiceServer> services;
+    services.push_back(nh.advertiseService<pr2_mechanism_msgs::SwitchController::Request, pr2_mechanism_msgs::SwitchController::Response>(
+        cfg.switch_controller, [&](pr2_mechanism_msgs::SwitchController::Request& req, pr2_mechanism_msgs::SwitchController::Response& res) {
+          const RobotSnapshot snap = robot.state();
+          std::lock_guard<std::mutex> lock(mu);
+          res.ok = false;
+          std::set<std::string> next = running;
+          for (const auto& c : req.stop_controllers) {
+            if (!running.count(c) && req.strictness == req.STRICT) return true;
+            next.erase(c);
+          }
+          for (const auto& c : req.start_controllers) {
+            if (!loaded.count(c) && req.strictness == req.STRICT) return true;
+            if (loaded.count(c)) next.insert(c);
+          }
+          for (int a = 0; a < 2; ++a)  // one controller per arm's joints
+            if (next.count(cfg.arm_controller[a]) && next.count(cfg.loose_controller[a])) return true;
+          for (int a = 0; a < 2; ++a) {
+            const Hand h = static_cast<Hand>(a);
+            if (next.count(cfg.loose_controller[a]) && !running.count(cfg.loose_controller[a])) robot.relax_arm(h);
+            if (next.count(cfg.arm_controller[a]) && !running.count(cfg.arm_controller[a])) {
+              robot.hold_arm(h);
+              traj[a].hold(snap.time, snap.q.segment(RobotModel::arm_offset(h), RobotModel::kArmDof));
+            }
+            if (!next.count(cfg.loose_controller[a]) && !next.count(cfg.arm_controller[a])) robot.relax_arm(h);  // no controller: limp
+          }
+          running = next;
+          res.ok = true;
+          return true;
+        }));
+    services.push_back(nh.advertiseService<pr2_mechanism_msgs::ListControllers::Request, pr2_mechanism_msgs::ListControllers::Response>(
+        cfg.list_controllers, [&](pr2_mechanism_msgs::ListControllers::Request&, pr2_mechanism_msgs::ListControllers::Response& res) {
+          std::lock_guard<std::mutex> lock(mu);
+          for (const auto& c : loaded) {
+            res.controllers.push_back(c);
+            res.state.push_back(running.count(c) ? "running" : "stopped");
+          }
+          return true;
+        }));
+    services.push_back(nh.advertiseService<pr2_mechanism_msgs::LoadController::Request, pr2_mechanism_msgs::LoadController::Response>(
+        manager + "/load_controller", [&](pr2_mechanism_msgs::LoadController::Request& req, pr2_mechanism_msgs::LoadController::Response& res) {
+          std::lock_guard<std::mutex> lock(mu);
+          res.ok = req.name == cfg.arm_controller[0] || req.name == cfg.arm_controller[1] || req.name == cfg.loose_controller[0] ||
+                   req.name == cfg.loose_controller[1];
+          if (res.ok) loaded.insert(req.name);
+          return true;
+        }));
+    services.push_back(nh.advertiseService<lfd_sim::PlaceBlock::Request, lfd_sim::PlaceBlock::Response>(
+        cfg.sim_place_block, [&](lfd_sim::PlaceBlock::Request& req, lfd_sim::PlaceBlock::Response& res) {
+          run_on_physics([&] {
+            try {
+              world.place_block(req.name, req.column, req.row);
+              robot.refresh_perception();
+              res.ok = true;
+            } catch (const std::exception& e) {
+              res.ok = false;
+              res.message = e.what();
+            }
+          });
+          return true;
+        }));
+    services.push_back(nh.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
+        cfg.sim_teacher_prepare, [&](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+          run_on_physics([&] {
+            if (teacher) {
+              res.success = false;
+              res.message = "the teacher is demonstrating";
+              return;
+            }
+            // The arm to the teacher's start pose (beside the paper, pencil up), held there.
+            if ((world.pencil_tip() - sim::teacher_start_tip(world)).norm() > 0.03) world.reset(sim::posture_for_tip(world, sim::teacher_start_tip(world)));
+            std::lock_guard<std::mutex> lock(mu);
+            for (int a = 0; a < 2; ++a) traj[a].hold(world.time(), world.q().segment(RobotModel::arm_offset(static_cast<Hand>(a)), RobotModel::kArmDof));
+            res.success = true;
+            res.message = "the right arm is at the start pose";
+          });
+          return true;
+        }));
+    services.push_back(nh.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
+        cfg.sim_teacher_demonstrate, [&](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+          std::promise<std::string> done;
+          auto fut = done.get_future();
+          std::string refused;
+          run_on_physics([&] {
+            std::lock_guard<std::mutex> lock(mu);
+            const auto cell = world.block_cell("blue_block");
+            if (teacher) refused = "the teacher is already demonstrating";
+            else if (running.count(cfg.arm_controller[0])) refused = "the right arm is held by " + cfg.arm_controller[0] + ": relax it first (" + cfg.loose_controller[0] + ")";
+            else if (!world.paper().valid(cell[0], cell[1] + 1)) refused = "the blue block is on the last row: no cell below it";
+            if (!refused.empty()) return;
+            teacher.emplace(world, world.paper().cell_center(cell[0], cell[1] + 1), rng);
+            teacher_start = world.time();
+            teacher_done = &done;
+          });
+          if (!refused.empty()) {
+            res.success = false;
+            res.message = refused;
+            return true;
+          }
+          res.message = fut.get();
+          res.success = true;
+          return true;
+        }));
+
+    ros::Publisher joint_pub = nh.advertise<sensor_msgs::JointState>(cfg.joint_states, 10);
+    ros::Publisher marker_pub = nh.advertise<ar_track_alvar_msgs::AlvarMarkers>(cfg.marker_topic, 10);
+    ros::Publisher drawing_pub = nh.advertise<std_msgs::String>(cfg.sim_drawing, 2, true);
+    ros::AsyncSpinner spinner(4);
+    spinner.start();
+    std::fprintf(stderr, "lfd-sim-ros: the simulated PR2 is up (master %s)\n", ros::master::getURI().c_str());
+
+    using clk = std::chrono::steady_clock;
+    const double dt = world.options().dt;
+    auto wall0 = clk::now();
+    const double t0 = world.time();
+    double next_joint_state = 0, next_marker = 0, next_drawing = 0;
+    const int n = RobotModel::kNq;
+    while (ros::ok() && !g_stop) {
+      std::deque<std::function<void()>> todo;
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        todo.swap(jobs);
+      }
+      for (auto& j : todo) j();
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        const double now = world.time();
+        Eigen::VectorXd q = world.q(), tq = q, tqd = Eigen::VectorXd::Zero(n);
+        for (int a = 0; a < 2; ++a) {
+          const Hand h = static_cast<Hand>(a);
+          const int off = RobotModel::arm_offset(h);
+          Eigen::VectorXd aq, aqd;
+          traj[a].desired(now, aq, aqd);
+          tq.segment(off, RobotModel::kArmDof) = aq;
+          tqd.segment(off, RobotModel::kArmDof) = aqd;
+          tq[RobotModel::gripper_index(h)] = gripper_goal[a];
+        }
+        robot.command_joint_targets(tq, tqd);  // relaxed arms ignore them
+        if (teacher) teacher->apply(world, now - teacher_start);
+      }
+      robot.step();
+      const double now = world.time();
+      if (teacher && now - teacher_start >= teacher->duration()) {
+        char msg[64];
+        std::snprintf(msg, sizeof msg, "demonstrated for %.2f s", teacher->duration());
+        teacher.reset();
+        teacher_done->set_value(msg);
+        teacher_done = nullptr;
+      }
+      const RobotSnapshot s = robot.state();
+      if (now >= next_joint_state) {
+        sensor_msgs::JointState js;
+        js.header.stamp = ros::Time::now();
+        for (int i = 0; i < n; ++i) {
+          js.name.push_back(s.joint_names[i]);
+          js.position.push_back(s.q[i]);
+          js.velocity.push_back(s.qd[i]);
+          js.effort.push_back(s.effort.size() == n ? s.effort[i] : 0.0);
+        }
+        js.name.push_back("torso_lift_joint");
+        js.position.push_back(s.torso);
+        js.velocity.push_back(0);
+        js.effort.push_back(0);
+        joint_pub.publish(js);
+        next_joint_state = now + 0.01 - 1e-9;
+      }
+      if (now >= next_marker) {
+        // ar_track_alvar on the PR2: output_frame torso_lift_link, the marker's own header filled.
+        data.set_torso(s.torso);
+        ar_track_alvar_msgs::AlvarMarkers ms;
+        ms.header.stamp = ros::Time::now();
+        ms.header.frame_id = "torso_lift_link";
+        for (const auto& [name, pose] : s.objects) {
+          const auto id = cfg.marker_ids.find(name);
+          if (id == cfg.marker_ids.end()) continue;
+          const Eigen::Isometry3d p = data.base_to_torso().inverse() * pose;
+          ar_track_alvar_msgs::AlvarMarker m;
+          m.header = ms.header;
+          m.id = static_cast<uint32_t>(id->second);
+          const Eigen::Quaterniond r(p.linear());
+          m.pose.pose.position.x = p.translation().x();
+          m.pose.pose.position.y = p.translation().y();
+          m.pose.pose.position.z = p.translation().z();
+          m.pose.pose.orientation.w = r.w();
+          m.pose.pose.orientation.x = r.x();
+          m.pose.pose.orientation.y = r.y();
+          m.pose.pose.orientation.z = r.z();
+          ms.markers.push_back(m);
+        }
+        marker_pub.publish(ms);
+        next_marker = now + bo.perception_period - 1e-9;
+      }
+      // Strokes: stamped with the ROS time they began; those of the last minute are reported.
+      const auto& strokes = world.strokes();
+      if (strokes.size() < stroke_start.size()) stroke_start.clear();
+      while (stroke_start.size() < strokes.size()) stroke_start.push_back(ros::WallTime::now().toSec());
+      if (now >= next_drawing) {
+        json report = {{"strokes", json::array()}};
+        const double wall = ros::WallTime::now().toSec();
+        for (size_t k = 0; k < strokes.size(); ++k) {
+          if (wall - stroke_start[k] > 60) continue;
+          json pts = json::array();
+          for (const auto& p : strokes[k].points) pts.push_back({100 * p.x(), 100 * p.y()});
+          report["strokes"].push_back({{"start", stroke_start[k]}, {"points_cm", pts}});
+        }
+        for (const char* b : {"blue_block", "green_block"}) {
+          const auto c = world.block_cell(b);
+          report["cells"][b] = {c[0], c[1]};
+        }
+        const Eigen::Vector2d tip = world.paper().to_paper(world.pencil_tip());
+        report["pencil_cm"] = {100 * tip.x(), 100 * tip.y()};
+        report["time"] = wall;
+        const auto cell = world.block_cell("blue_block");
+        if (world.paper().valid(cell[0], cell[1] + 1)) {
+          const Eigen::Vector2d t = world.paper().cell_center_paper(cell[0], cell[1] + 1);
+          report["target_cm"] = {100 * t.x(), 100 * t.y()};
+        }
+        std_msgs::String msg;
+        msg.data = report.dump();
+        drawing_pub.publish(msg);
+        next_drawing = now + 0.2 - 1e-9;
+      }
+      // Real time: sleep to the wall time of this step; re-sync after a stall.
+      const auto due = wall0 + std::chrono::duration_cast<clk::duration>(std::chrono::duration<double>(now - t0));
+      const auto wall_now = clk::now();
+      if (wall_now - due > std::chrono::milliseconds(100)) wall0 = wall_now - std::chrono::duration_cast<clk::duration>(std::chrono::duration<double>(now - t0));
+      else std::this_thread::sleep_until(due);
+      (void)dt;
+    }
+    spinner.stop();
+    return 0;
+  } catch (const std::exception& e) {
+    const auto* le = dynamic_cast<const Error*>(&e);
+    std::fprintf(stderr, "lfd-sim-ros: %s%s%s\n", e.what(), le && !le->accepted().empty() ? "; expected: " : "", le ? le->accepted().c_str() : "");
+    return 2;
+  }
+}
