@@ -338,6 +338,16 @@ void App::event(json e) {
   if (events_.size() > 500) events_.pop_front();
 }
 
+void App::commanding_client_gone() {
+  on_loop([this] {
+    if (session_->mode() != Mode::teleoperation) return;
+    session_->command("stop", robot_time());
+    const std::string why = "The dashboard that drove me is gone, so I stopped.";
+    robot_->say(why);
+    event({{"type", "said"}, {"text", why}});
+  });
+}
+
 json App::events_since(long since) {
   std::lock_guard<std::mutex> lock(events_mu_);
   json out = json::array();

@@ -73,6 +73,7 @@ struct HttpServer::Impl {
     // so a slow client slows nobody but itself.
     const std::shared_ptr<Subscription> sub = app.subscribe();
     std::unique_ptr<App::Dictation> dictation;  // made on the first audio_start (loads the recogniser)
+    bool commanded = false;                      // this client sent commands (typed or dictated)
     beast::flat_buffer in;
     for (;;) {
       {
@@ -102,6 +103,7 @@ struct HttpServer::Impl {
             const auto msg = nlohmann::json::parse(beast::buffers_to_string(in.data()));
             const std::string type = msg.is_object() ? msg.value("type", "") : "";
             if (type == "audio_start") {
+              commanded = true;
               if (!dictation) dictation = app.dictation();
               replies.push_back({{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}});
             } else if (type == "audio_end") {
@@ -109,6 +111,7 @@ struct HttpServer::Impl {
             } else {
               if (type != "command" || !msg.contains("text") || !msg["text"].is_string())
                 throw std::runtime_error("expected {\"type\": \"command\", \"text\": \"...\"}, audio_start or audio_end");
+              commanded = true;
               const HttpResponse r = app.handle({"POST", "/api/v1/commands", "", "Bearer " + app.token(), nlohmann::json{{"text", msg["text"]}}.dump()});
               reply["status"] = r.status;
               reply["result"] = nlohmann::json::parse(r.body);
@@ -132,6 +135,7 @@ struct HttpServer::Impl {
       }
     }
     ws.close(beast::websocket::close_code::going_away, ec);
+    if (commanded) app.commanding_client_gone();  // a dropped dashboard must not leave the base driving
   }
 
   void serve(std::shared_ptr<tcp::socket> sock) {

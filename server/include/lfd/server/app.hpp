@@ -102,6 +102,9 @@ class App {
   };
   std::unique_ptr<Dictation> dictation() { return std::make_unique<Dictation>(*this); }
 
+  /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
+  void commanding_client_gone();
+
  private:
   struct ExperimentRun;
   struct DrawingCursor {
