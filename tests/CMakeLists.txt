@@ -75,3 +75,13 @@ target_compile_definitions(test_ros PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd
 add_dependencies(test_ros lfd-server lfd-sim-ros)
 add_test(NAME ros_stack COMMAND test_ros)
 set_tests_properties(ros_stack PROPERTIES TIMEOUT 300)
+
+# The ros backend's figures (command -> first trajectory point, arm command jitter): JSON on stdout.
+add_executable(lfd-bench-ros bench/bench_ros.cpp)
+target_include_directories(lfd-bench-ros PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lfd-bench-ros PRIVATE lfd_ros_messages Boost::headers nlohmann_json::nlohmann_json)
+set_target_properties(lfd-bench-ros PROPERTIES CXX_STANDARD 17)
+target_compile_definitions(lfd-bench-ros PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd-server>" LFD_SIM_ROS_BINARY="$<TARGET_FILE:lfd-sim-ros>")
+add_dependencies(lfd-bench-ros lfd-server lfd-sim-ros)
+add_test(NAME bench_ros_smoke COMMAND lfd-bench-ros --quick)
+set_tests_properties(bench_ros_smoke PROPERTIES TIMEOUT 180)
