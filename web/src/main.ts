@@ -14,7 +14,8 @@ const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as 
 
 type Cell = [number, number];
 type Point = [number, number];
-interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point; }
+interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
+  backend?: string; healthy?: boolean; status?: string; }
 interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
 interface Instruction { sentence: string; task_spaces: string[]; }
 interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
@@ -427,6 +428,10 @@ function connect() {
     if (!isState(msg.state)) return;
     state = msg.state;
     $("mode").textContent = state!.mode;
+    // The robot's health: a lost ROS robot (or no master yet) says why.
+    const healthy = state!.healthy !== false;
+    $("robot").textContent = `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`;
+    $("robot").className = `badge ${healthy ? "on" : "off"}`;
     $("counts").textContent = `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`;
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
