@@ -25,7 +25,7 @@ include(ros/messages.cmake)
 add_library(lfd_ros src/ros_backend.cpp)
 target_include_directories(lfd_ros PUBLIC include)
 target_compile_definitions(lfd_ros PUBLIC LFD_DEFAULT_ROS_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/ros/pr2.json")
-target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_ros_messages)
+target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_sim lfd_ros_messages)
 
 add_executable(lfd-sim-ros src/sim_ros.cpp)
 target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_ros_messages)

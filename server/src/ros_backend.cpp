@@ -8,10 +8,16 @@
 
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
 #include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 #include <trajectory_msgs/JointTrajectory.h>
+
+#include <opencv2/imgproc.hpp>
 
 #include <ar_track_alvar_msgs/AlvarMarkers.h>
 #include <lfd_sim/PlaceBlock.h>
@@ -21,6 +27,7 @@
 #include <sound_play/SoundRequest.h>
 
 #include "lfd/error.hpp"
+#include "lfd/sim/camera.hpp"
 
 namespace lfd::server {
 
@@ -43,13 +50,52 @@ void init_ros(const std::string& node) {
 
 std::string strip_slash(const std::string& s) { return !s.empty() && s[0] == '/' ? s.substr(1) : s; }
 
+// A sensor_msgs/Image as a grey cv::Mat (copied); empty with the reason when its encoding is not one of ours.
+cv::Mat grey_image(const sensor_msgs::Image& m, std::string& why) {
+  int type = 0, code = -1;
+  if (m.encoding == "mono8") type = CV_8UC1;
+  else if (m.encoding == "bgr8") type = CV_8UC3, code = cv::COLOR_BGR2GRAY;
+  else if (m.encoding == "rgb8") type = CV_8UC3, code = cv::COLOR_RGB2GRAY;
+  else if (m.encoding == "bgra8") type = CV_8UC4, code = cv::COLOR_BGRA2GRAY;
+  else if (m.encoding == "rgba8") type = CV_8UC4, code = cv::COLOR_RGBA2GRAY;
+  else {
+    why = "the camera image's encoding '" + m.encoding + "' is not one of mono8, bgr8, rgb8, bgra8, rgba8";
+    return {};
+  }
+  const size_t row = static_cast<size_t>(m.width) * CV_ELEM_SIZE(type);
+  if (m.height == 0 || m.step < row || m.data.size() < static_cast<size_t>(m.step) * m.height) {
+    why = "a camera image of " + std::to_string(m.width) + "x" + std::to_string(m.height) + " with step " + std::to_string(m.step) + " holds only " +
+          std::to_string(m.data.size()) + " bytes";
+    return {};
+  }
+  const cv::Mat wrapped(static_cast<int>(m.height), static_cast<int>(m.width), type, const_cast<uint8_t*>(m.data.data()), m.step);
+  cv::Mat grey;
+  if (code < 0) grey = wrapped.clone();
+  else cv::cvtColor(wrapped, grey, code);
+  return grey;
+}
+
+Eigen::Isometry3d to_eigen(const geometry_msgs::Transform& t) {
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
+  p.translation() = Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z);
+  return p;
+}
+
 }  // namespace
 
 struct RosBackend::Node {
   ros::NodeHandle nh;
-  ros::Subscriber joint_states, markers, drawing;
+  ros::Subscriber joint_states, markers, drawing, image, camera_info;
+  std::unique_ptr<tf2_ros::Buffer> tf;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener;
   ros::Publisher arm[2], gripper[2], base, sound;
   ros::AsyncSpinner spinner{2};
+};
+
+struct RosBackend::CameraInput {
+  const sensor_msgs::Image& image;
+  const tf2_ros::Buffer& tf;
 };
 
 double RosBackend::ros_now() { return ros::WallTime::now().toSec(); }
@@ -169,6 +215,20 @@ void RosBackend::connect_loop() {
             marker_wall_[name] = ros_now();
           }
         }));
+  if (cfg_.marker_source == "camera") {
+    node->tf = std::make_unique<tf2_ros::Buffer>();
+    node->tf_listener = std::make_unique<tf2_ros::TransformListener>(*node->tf, nh);
+    node->camera_info = nh.subscribe<sensor_msgs::CameraInfo>(
+        cfg_.camera_info, 1, boost::function<void(const sensor_msgs::CameraInfo::ConstPtr&)>([this](const sensor_msgs::CameraInfo::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mu_);
+          camera_k_ = {m->K[0], m->K[4], m->K[2], m->K[5]};
+        }));
+    tf2_ros::Buffer* tf = node->tf.get();
+    node->image = nh.subscribe<sensor_msgs::Image>(
+        cfg_.camera_image, 1, boost::function<void(const sensor_msgs::Image::ConstPtr&)>([this, tf](const sensor_msgs::Image::ConstPtr& m) {
+          camera_image(CameraInput{*m, *tf});
+        }));
+  }
   node->drawing = nh.subscribe<std_msgs::String>(cfg_.sim_drawing, 2, boost::function<void(const std_msgs::String::ConstPtr&)>([this](const std_msgs::String::ConstPtr& m) {
     json j = json::parse(m->data, nullptr, false);
     if (j.is_discarded()) return;
@@ -186,6 +246,58 @@ void RosBackend::connect_loop() {
   node_ = std::move(node);
   status_ = "no joint states on " + cfg_.joint_states + " yet";
   connected_ = true;
+}
+
+void RosBackend::camera_image(const CameraInput& in) {
+  const sensor_msgs::Image& m = in.image;
+  const tf2_ros::Buffer& tf = in.tf;
+  const double now = clock();
+  std::array<double, 4> k;
+  double torso = 0;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (now - last_detection_ < 1.0 / cfg_.camera_rate) return;
+    last_detection_ = now;
+    k = camera_k_;
+    torso = snapshot_.torso;
+  }
+  auto once = [this](const std::string& what, const std::string& text) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (counters_.contains(what)) return;
+    counters_[what] = text;
+    fault(text);
+  };
+  if (!(k[0] > 0 && k[1] > 0)) return once("no_camera_info", "The camera image comes without a calibration: nothing on " + cfg_.camera_info + " yet.");
+  std::string why;
+  const cv::Mat grey = grey_image(m, why);
+  if (grey.empty()) return once("bad_image", "I cannot read the camera: " + why + ".");
+  const std::string frame = strip_slash(m.header.frame_id);
+  Eigen::Isometry3d torso_camera;
+  try {
+    // At the image's time if tf has it, else the latest (a head that holds still).
+    const ros::Time at = tf.canTransform("torso_lift_link", frame, m.header.stamp) ? m.header.stamp : ros::Time(0);
+    torso_camera = to_eigen(tf.lookupTransform("torso_lift_link", frame, at).transform);
+  } catch (const tf2::TransformException& e) {
+    return once("no_camera_tf", "I do not know where the camera is: no transform from '" + frame + "' to torso_lift_link (" + e.what() + ").");
+  }
+  ModelData d(model_);
+  d.set_torso(torso);
+  sim::CameraOptions opt;
+  opt.width = static_cast<int>(m.width);
+  opt.height = static_cast<int>(m.height);
+  opt.fx = k[0];
+  opt.fy = k[1];
+  opt.cx = k[2];
+  opt.cy = k[3];
+  opt.tag_ids = cfg_.marker_ids;
+  opt.tag_heights = cfg_.tag_heights;
+  const Scene seen = sim::detect_blocks(grey, d.base_to_torso() * torso_camera, opt, cfg_.block_size, Eigen::Vector3d::UnitZ(), cfg_.table_height);
+  std::lock_guard<std::mutex> lock(mu_);
+  const double wall = ros_now();
+  for (const auto& [name, pose] : seen) {
+    markers_[name] = {now, pose};
+    marker_wall_[name] = wall;
+  }
 }
 
 RobotSnapshot RosBackend::state() const {
@@ -463,9 +575,22 @@ RosConfig load_ros_config(const std::string& path) {
   if (j.contains("markers")) {
     const json& m = j["markers"];
     str(m, "source", c.marker_source);
-    if (c.marker_source != "ar_track_alvar" && c.marker_source != "none")
-      throw Error("ROS config " + path + ": markers.source '" + c.marker_source + "' is not known", "ar_track_alvar or none");
+    if (c.marker_source != "ar_track_alvar" && c.marker_source != "camera" && c.marker_source != "none")
+      throw Error("ROS config " + path + ": markers.source '" + c.marker_source + "' is not known", "ar_track_alvar, camera or none");
     str(m, "topic", c.marker_topic);
+    str(m, "image", c.camera_image);
+    str(m, "camera_info", c.camera_info);
+    num(m, "rate", c.camera_rate);
+    num(m, "table_height", c.table_height);
+    num(m, "block_size", c.block_size);
+    if (m.contains("tag_heights")) {
+      if (!m["tag_heights"].is_object()) throw Error("ROS config " + path + ": markers.tag_heights must be {\"name\": metres, ...}");
+      c.tag_heights.clear();
+      for (auto it = m["tag_heights"].begin(); it != m["tag_heights"].end(); ++it) {
+        if (!it.value().is_number()) throw Error("ROS config " + path + ": markers.tag_heights." + it.key() + " must be a number (m)");
+        c.tag_heights[it.key()] = it.value().get<double>();
+      }
+    }
     if (m.contains("ids")) {
       c.marker_ids.clear();
       for (auto it = m["ids"].begin(); it != m["ids"].end(); ++it) {

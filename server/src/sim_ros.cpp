@@ -2,6 +2,8 @@
 // toward the ros backend (PR2_FACTS.md §2), with the names of server/ros/pr2.json:
 //   publishes  /joint_states (100 Hz, every joint by name, torso_lift_joint included),
 //              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate),
+//              the head camera's image and camera_info (bgr8, 640x480, at the perception rate, while
+//              someone listens) and its optical frame on /tf_static (relative to torso_lift_link),
 //              /lfd_sim/drawing (std_msgs/String, JSON: the pencil's strokes with their ROS start times
 //              and the cell below the blue block: the simulator's ground truth for the metrics);
 //   follows    <arm>_controller/command (JointTrajectory: stamp 0 = now, splined from the current
@@ -17,7 +19,9 @@
 // The robot's URDF (the project's) is put on /robot_description. One thread steps the world at 1 kHz
 // in real time; ROS callbacks hand it jobs.
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <fstream>
 #include <functional>
@@ -26,12 +30,16 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
 #include <std_srvs/Trigger.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <trajectory_msgs/JointTrajectory.h>
 
 #include <ar_track_alvar_msgs/AlvarMarkers.h>
@@ -332,6 +340,67 @@ int main(int argc, char** argv) {
     ros::Publisher joint_pub = nh.advertise<sensor_msgs::JointState>(cfg.joint_states, 10);
     ros::Publisher marker_pub = nh.advertise<ar_track_alvar_msgs::AlvarMarkers>(cfg.marker_topic, 10);
     ros::Publisher drawing_pub = nh.advertise<std_msgs::String>(cfg.sim_drawing, 2, true);
+    // The head camera: its frame on /tf_static (the head holds still), its images rendered on a thread
+    // of their own from a view the physics thread takes (rendering takes about 10 ms).
+    const std::string camera_frame = "head_mount_kinect_rgb_optical_frame";
+    tf2_ros::StaticTransformBroadcaster static_tf;
+    {
+      data.set_torso(world.options().torso);
+      const Eigen::Isometry3d T = data.base_to_torso().inverse() * sim::camera_pose(model, world.options().torso, bo.camera);
+      const Eigen::Quaterniond r(T.linear());
+      geometry_msgs::TransformStamped t;
+      t.header.stamp = ros::Time::now();
+      t.header.frame_id = "torso_lift_link";
+      t.child_frame_id = camera_frame;
+      t.transform.translation.x = T.translation().x();
+      t.transform.translation.y = T.translation().y();
+      t.transform.translation.z = T.translation().z();
+      t.transform.rotation.w = r.w();
+      t.transform.rotation.x = r.x();
+      t.transform.rotation.y = r.y();
+      t.transform.rotation.z = r.z();
+      static_tf.sendTransform(t);
+    }
+    ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(cfg.camera_image, 1);
+    ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(cfg.camera_info, 1);
+    std::mutex cam_mu;
+    std::condition_variable cam_cv;
+    std::optional<sim::CameraView> cam_view;
+    bool cam_stop = false;
+    std::thread camera([&] {
+      unsigned seed = 1;
+      for (;;) {
+        sim::CameraView v;
+        {
+          std::unique_lock<std::mutex> lock(cam_mu);
+          cam_cv.wait(lock, [&] { return cam_stop || cam_view; });
+          if (cam_stop) return;
+          v = *cam_view;
+          cam_view.reset();
+        }
+        const cv::Mat img = sim::render_head_camera(v, bo.camera, seed++);
+        sensor_msgs::Image m;
+        m.header.stamp = ros::Time::now();
+        m.header.frame_id = camera_frame;
+        m.height = static_cast<uint32_t>(img.rows);
+        m.width = static_cast<uint32_t>(img.cols);
+        m.encoding = "bgr8";
+        m.step = static_cast<uint32_t>(img.cols * 3);
+        m.data.resize(static_cast<size_t>(m.step) * m.height);
+        for (int r = 0; r < img.rows; ++r) std::memcpy(m.data.data() + static_cast<size_t>(r) * m.step, img.ptr(r), m.step);
+        sensor_msgs::CameraInfo info;
+        info.header = m.header;
+        info.height = m.height;
+        info.width = m.width;
+        info.distortion_model = "plumb_bob";
+        info.D = {0, 0, 0, 0, 0};
+        info.K = {bo.camera.fx, 0, bo.camera.cx, 0, bo.camera.fy, bo.camera.cy, 0, 0, 1};
+        info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        info.P = {bo.camera.fx, 0, bo.camera.cx, 0, 0, bo.camera.fy, bo.camera.cy, 0, 0, 0, 1, 0};
+        info_pub.publish(info);
+        image_pub.publish(m);
+      }
+    });
     ros::AsyncSpinner spinner(4);
     spinner.start();
     std::fprintf(stderr, "lfd-sim-ros: the simulated PR2 is up (master %s)\n", ros::master::getURI().c_str());
@@ -415,6 +484,11 @@ int main(int argc, char** argv) {
           ms.markers.push_back(m);
         }
         marker_pub.publish(ms);
+        if (image_pub.getNumSubscribers() > 0) {
+          std::lock_guard<std::mutex> lock(cam_mu);
+          cam_view = sim::camera_view(world);
+          cam_cv.notify_one();
+        }
         next_marker = now + bo.perception_period - 1e-9;
       }
       // Strokes: stamped with the ROS time they began; those of the last minute are reported.
@@ -454,6 +528,12 @@ int main(int argc, char** argv) {
       else std::this_thread::sleep_until(due);
       (void)dt;
     }
+    {
+      std::lock_guard<std::mutex> lock(cam_mu);
+      cam_stop = true;
+      cam_cv.notify_one();
+    }
+    camera.join();
     spinner.stop();
     return 0;
   } catch (const std::exception& e) {

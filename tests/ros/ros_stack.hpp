@@ -102,6 +102,7 @@ struct RosStack {
   fs::path dir;
   unsigned short master_port = 0, port = 0;
   std::string token;
+  int server_starts = 0;
   Child roscore, sim, server;
 
   RosStack() {
@@ -129,9 +130,11 @@ struct RosStack {
     if (!wait_for([&] { return read_text((dir / "sim.log").string()).find("is up") != std::string::npos; }, 30))
       throw std::runtime_error("lfd-sim-ros did not come up: " + read_text((dir / "sim.log").string()));
   }
-  void start_server() {
-    const std::string out = (dir / "server.out").string();
-    server = Child({LFD_SERVER_BINARY, "--backend", "ros", "--port", "0", "--data-dir", (dir / "data").string()}, out);
+  void start_server(const std::vector<std::string>& extra = {}) {
+    const std::string out = (dir / ("server-" + std::to_string(++server_starts) + ".out")).string();
+    std::vector<std::string> argv = {LFD_SERVER_BINARY, "--backend", "ros", "--port", "0", "--data-dir", (dir / "data").string()};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    server = Child(argv, out);
     std::string line;
     if (!wait_for([&] {
           line = read_text(out);

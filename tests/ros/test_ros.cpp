@@ -1,7 +1,11 @@
 // The ros backend against a real roscore on loopback: lfd-server --backend ros drives lfd-sim-ros over
 // ROS topics and services. One stack for the whole suite (in this order): the teaching session, the
 // topics and types seen with the real ROS tools, the base stopping, and the robot killed and back.
+#include <array>
 #include <atomic>
+#include <cmath>
+#include <fstream>
+#include <map>
 #include <mutex>
 
 #include <gtest/gtest.h>
@@ -223,4 +227,51 @@ TEST_F(Ros, KilledRobotIsReportedAndRecoveredFrom) {
   ASSERT_TRUE(r.j()["accepted"].get<bool>()) << r.body;
   EXPECT_TRUE(wait_for([&] { return listener->arm_count() > m + 50; }, 5.0));
   EXPECT_EQ(stack->say("stop").status, 200);
+}
+
+// markers.source "camera": the project's ArUco detector on the head camera's sensor_msgs/Image and
+// CameraInfo, the camera's frame from tf (lfd-sim-ros renders the images and puts the optical frame on
+// /tf_static). The blocks it finds are where the simulator's ground truth (ar_track_alvar with
+// --truth-poses) puts them, also after a block is moved.
+TEST_F(Ros, BlocksFromTheHeadCameraImage) {
+  ASSERT_EQ(request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"blue_block": [3, 2], "green_block": [1, 5]})", stack->token).status, 200);
+  auto positions = [] {
+    std::map<std::string, std::array<double, 3>> out;
+    const json objects = stack->get("/api/v1/state").j()["objects"];
+    for (auto it = objects.begin(); it != objects.end(); ++it) {
+      const json& p = it.value();  // x, y, z, qw, qx, qy, qz
+      out[it.key()] = {p[0].get<double>(), p[1].get<double>(), p[2].get<double>()};
+    }
+    return out;
+  };
+  auto distance = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+    return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+  };
+  std::map<std::string, std::array<double, 3>> truth;
+  ASSERT_TRUE(wait_for([&] {
+    truth = positions();
+    return truth.count("blue_block") && truth.count("green_block") && stack->get("/api/v1/state").j()["scene"]["blue_block"] == json{3, 2};
+  }, 5.0));
+  const fs::path config = stack->dir / "camera.json";
+  std::ofstream(config) << R"({"markers": {"source": "camera"}})";
+  stack->server.stop(SIGINT);
+  stack->start_server({"--ros-config", config.string()});
+  std::map<std::string, std::array<double, 3>> seen;
+  ASSERT_TRUE(wait_for([&] {
+    seen = positions();
+    return seen.count("blue_block") && seen.count("green_block");
+  }, 5.0)) << "blocks from " << stack->get("/api/v1/state").body;
+  for (const char* b : {"blue_block", "green_block"}) {
+    const double err = distance(seen[b], truth[b]);
+    std::printf("camera over ROS: %s %.1f mm from the truth\n", b, 1000 * err);
+    EXPECT_LT(err, 0.005) << b;
+  }
+  // Moved: the camera follows.
+  ASSERT_EQ(request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"blue_block": [4, 4]})", stack->token).status, 200);
+  EXPECT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["scene"]["blue_block"] == json{4, 4}; }, 5.0));
+  EXPECT_TRUE(wait_for([&] { return positions().count("blue_block") && distance(positions()["blue_block"], seen["blue_block"]) > 0.05; }, 5.0))
+      << "the blue block seen where it was moved to";
+  // Back to the default configuration for whatever runs next.
+  stack->server.stop(SIGINT);
+  stack->start_server();
 }

@@ -15,6 +15,7 @@
 // Faults: no master at start: state() is unhealthy with the reason and the backend retries every
 // second (the server goes on serving); joint states older than stale_after: unhealthy (the session
 // stops), arms held, base zeroed, and healthy again when they come back.
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -77,7 +78,9 @@ class RosBackend final : public Backend {
 
  private:
   struct Node;
+  struct CameraInput;  // an image and the tf buffer to place its frame
   void connect_loop();
+  void camera_image(const CameraInput& in);  // markers.source "camera": detect the tags
   void command_loop();
   void switch_loop();
   void fault(const std::string& text);
@@ -97,6 +100,8 @@ class RosBackend final : public Backend {
   std::map<std::string, std::pair<double, Eigen::Isometry3d>> markers_;  // name -> (clock, pose in base)
   std::map<std::string, double> marker_wall_;                            // name -> ROS wall time
   std::optional<nlohmann::json> drawing_;
+  std::array<double, 4> camera_k_{};  // fx, fy, cx, cy from camera_info
+  double last_detection_ = -1e9;     // clock() of the last detected image
   // arms: streaming joint targets, held, or relaxed (loose controller running)
   enum class Arm { held, streaming, relaxed };
   Arm arm_[2] = {Arm::held, Arm::held};

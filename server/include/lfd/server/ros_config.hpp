@@ -17,9 +17,17 @@ struct RosConfig {
   std::string base_command = "/base_controller/command";
   double base_timeout = 0.2;      // s: the PR2 base controller zeroes its command after this
   double base_resend_rate = 20;   // Hz while the base moves (faster than 1 / base_timeout)
-  std::string marker_source = "ar_track_alvar";  // or "none"
+  std::string marker_source = "ar_track_alvar";  // or "camera" (the project's ArUco detector) or "none"
   std::string marker_topic = "/ar_pose_marker";
   std::map<std::string, int> marker_ids = {{"green_block", 1}, {"blue_block", 5}};
+  // markers.source "camera": the head camera's rectified image and its calibration (the Kinect as PR2
+  // sites launch it, PR2_FACTS.md §2.8); the image's frame is looked up in tf relative to torso_lift_link.
+  std::string camera_image = "/kinect_head/rgb/image_rect_color";
+  std::string camera_info = "/kinect_head/rgb/camera_info";
+  double camera_rate = 5;          // Hz: images detected at most this often (about 5 ms each)
+  double table_height = 0.55;      // m: the table top along the base frame's z (the tags' plane follows)
+  double block_size = 0.04;        // m: the blocks' edge
+  std::map<std::string, double> tag_heights = {{"green_block", 0.06}, {"blue_block", 0.10}};  // m above each block's top
   std::string sound = "/robotsound";
   std::string voice = "voice_kal_diphone";
   double command_rate = 100;      // Hz of the streamed arm trajectories
