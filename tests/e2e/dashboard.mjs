@@ -18,6 +18,8 @@ await run(async () => {
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");
+  await page.waitForSelector("#robot.on", { timeout: 5000 });
+  check((await page.textContent("#robot")) === "sim", "the robot badge shows the backend, healthy");
   const say = async (text) => { await page.fill("#command", text); await page.press("#command", "Enter"); };
   await say("pay attention");
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
