@@ -220,7 +220,7 @@ TEST_F(Ros, KilledRobotIsReportedAndRecoveredFrom) {
   // Back: healthy again, said so, and it reproduces again.
   stack->start_sim();
   ASSERT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["healthy"].get<bool>(); }, 10.0));
-  EXPECT_TRUE(said(stack->get("/api/v1/events?since=0").j(), "The robot is back."));
+  EXPECT_TRUE(wait_for([&] { return said(stack->get("/api/v1/events?since=0").j(), "The robot is back."); }, 2.0));
   ASSERT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["objects"].contains("blue_block"); }, 5.0));
   const size_t m = listener->arm_count();
   const Result r = stack->say("imitate");
