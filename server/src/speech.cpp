@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <mutex>
+#include <optional>
 #include <random>
 
 #include <espeak-ng/speak_lib.h>
@@ -182,7 +182,6 @@ struct Decoder {
   ps_decoder_t* ps = nullptr;
   long utt_start = 0;  // stream sample at ps_start_utt
   bool in_utt = false;
-  std::function<void()> on_start;
   Decoder() = default;
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;
@@ -204,7 +203,6 @@ struct Decoder {
     if (!ps) throw Error("PocketSphinx could not load its model from " + o.model_dir, "install pocketsphinx-en-us");
   }
   void start(long at) {
-    if (on_start) on_start();
     ps_start_utt(ps);
     utt_start = at;
     in_utt = true;
@@ -236,7 +234,7 @@ constexpr int kStartSpeech = 10;
 
 struct SphinxRecognizer::Impl {
   SphinxOptions opt;
-  Decoder grammar, phones, keyword, confirm;
+  Decoder grammar, phones, keyword;
   std::vector<int16_t> utterance;  // the audio of the grammar decoder's open utterance
   long samples = 0;          // fed so far in this stream
   bool speaking = false;     // the grammar decoder's VAD
@@ -245,59 +243,105 @@ struct SphinxRecognizer::Impl {
   // ended postspeech frames before the detector said silence.
   long speech_start = 0, speech_end = 0;
   bool keyword_fired = false;  // one hit per stretch of speech
+  // A rejected utterance waits join_window for more speech: a pause inside a sentence ("the left ...
+  // hand") must not split it into two rejected halves.
+  struct Pending {
+    Hypothesis h;                 // heard empty: nothing decodable yet
+    std::vector<int16_t> audio;   // from its decoder utterance's start to its close
+    long start = 0, closed = 0;   // stream samples
+    bool joining = false;         // speech resumed within the window: the next close decodes both
+  };
+  std::optional<Pending> pending;
 
-  std::vector<Hypothesis> close_utterance() {
-    std::vector<Hypothesis> out;
+  // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
+  void restart(long at) {
+    utterance.clear();
+    grammar.start(at);
+    phones.start(at);
+  }
+
+  // End both decoders' utterance and judge it; nullopt when nothing was heard.
+  std::optional<Hypothesis> judge(long start, long end) {
     int32 gs = 0, ps = 0;
     int sf = 0, ef = 0, psf = 0, pef = 0;
     const std::string heard = grammar.end(gs, sf, ef);
     phones.end(ps, psf, pef);
     const int frames = ps_get_n_frames(grammar.ps);
-    if (heard.empty() || sf < 0 || frames <= 0) return out;
+    if (heard.empty() || sf < 0 || frames <= 0) return std::nullopt;
     Hypothesis h;
     h.heard = heard;
-    h.start = static_cast<double>(speech_start) / kSpeechRate;
-    h.end = static_cast<double>(std::max(speech_start, speech_end)) / kSpeechRate;
-    h.margin = static_cast<double>(gs - ps) / std::max(1, ef - sf + 1);
+    h.start = static_cast<double>(start) / kSpeechRate;
+    h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+    h.frames = ef - sf + 1;
+    h.margin = static_cast<double>(gs - ps) / std::max(1, h.frames);
     // "stop" is never rejected: a needless stop is safe, a missed one is not.
-    if (h.margin >= opt.reject_margin || heard == "stop") h.text = heard;
-    // Below the margin but not far: spot the heard sentence as a keyphrase in the utterance's audio.
-    // The spotter weighs the phrase against a phone loop over the phrase's own frames only, so a short
-    // command is not drowned by the silence and noise around it (which the margin counts).
-    else if (h.margin >= opt.confirm_margin && confirmed(heard)) h.text = heard;
-    out.push_back(std::move(h));
-    return out;
+    if (h.margin >= opt.required_margin(h.frames) || heard == "stop") h.text = heard;
+    return h;
   }
 
-  bool confirmed(const std::string& phrase) {
-    if (ps_set_keyphrase(confirm.ps, "confirm", phrase.c_str()) != 0 || ps_set_search(confirm.ps, "confirm") != 0) return false;
-    ps_start_utt(confirm.ps);
-    ps_process_raw(confirm.ps, utterance.data(), utterance.size(), FALSE, TRUE);
-    ps_end_utt(confirm.ps);
-    int32 score = 0;
-    const char* h = ps_get_hyp(confirm.ps, &score);
-    return h && *h;
+  // Decode a stretch of the stream again as one utterance (both decoders are between utterances).
+  std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
+    for (Decoder* d : {&grammar, &phones}) {
+      d->start(start);
+      d->process(audio.data(), audio.size());
+    }
+    return judge(start, end);
+  }
+
+  // The grammar decoder heard the end of speech (or the stream ended): judge the utterance, join it
+  // to a waiting rejected one, or make it wait. Leaves both decoders between utterances.
+  void close_utterance(std::vector<Hypothesis>& out) {
+    const long start = speech_start, end = std::max(speech_start, speech_end);
+    std::optional<Hypothesis> h = judge(start, end);
+    if (pending && pending->joining) {
+      std::vector<int16_t> both = pending->audio;
+      both.insert(both.end(), utterance.begin(), utterance.end());
+      const long joined_start = pending->h.heard.empty() ? start : pending->start;
+      std::optional<Hypothesis> j = decode(both, joined_start, end);
+      if (j && !j->rejected()) {
+        pending.reset();
+        out.push_back(std::move(*j));
+        return;
+      }
+      if (h && !h->rejected()) {  // the second part is a command of its own
+        if (!pending->h.heard.empty()) out.push_back(std::move(pending->h));
+        pending.reset();
+        out.push_back(std::move(*h));
+        return;
+      }
+      // Both rejected: the joined stretch waits in its turn (a sentence may pause twice).
+      pending = Pending{j ? std::move(*j) : Hypothesis{}, std::move(both), joined_start, samples, false};
+      if (pending->audio.size() > static_cast<size_t>(12 * kSpeechRate)) flush(out);
+      return;
+    }
+    flush(out);
+    if (h && !h->rejected()) out.push_back(std::move(*h));
+    else if (opt.join_window > 0) pending = Pending{h ? std::move(*h) : Hypothesis{}, utterance, start, samples, false};
+    else if (h) out.push_back(std::move(*h));
+  }
+
+  // Report the waiting rejected utterance, if any.
+  void flush(std::vector<Hypothesis>& out) {
+    if (pending && !pending->h.heard.empty()) out.push_back(std::move(pending->h));
+    pending.reset();
   }
 };
 
 SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
   const IeeeFloats ieee;
   impl_->opt = opt;
-  impl_->grammar.on_start = [m = impl_.get()] { m->utterance.clear(); };
   impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
                             {"-vad_threshold", std::to_string(opt.vad_threshold)}});
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
-  impl_->phones.init(opt, {{"-allphone_ci", "yes"}});  // context-dependent phones: 50x slower
+  impl_->phones.init(opt, {{"-allphone_ci", "yes"}, {"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                           {"-vad_threshold", std::to_string(opt.vad_threshold)}});  // context-dependent phones: 50x slower
   if (ps_set_allphone_file(impl_->phones.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
     throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
   ps_set_search(impl_->phones.ps, "phones");
   char threshold[32];
   std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
   impl_->keyword.init(opt, {{"-kws_threshold", threshold}});
-  char confirm_threshold[32];
-  std::snprintf(confirm_threshold, sizeof confirm_threshold, "%g", opt.confirm_threshold);
-  impl_->confirm.init(opt, {{"-kws_threshold", confirm_threshold}});
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
   if (opt.warm_up) {
@@ -325,8 +369,8 @@ void SphinxRecognizer::reset() {
   m.speaking = false;
   m.keyword_fired = false;
   m.speech_start = m.speech_end = 0;
-  m.grammar.start(0);
-  m.phones.start(0);
+  m.pending.reset();
+  m.restart(0);
   m.keyword.start(0);
 }
 
@@ -345,10 +389,13 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
     m.samples += static_cast<long>(k);
     off += k;
     const bool speaking = ps_get_in_speech(m.grammar.ps) != 0;
+    const long window = static_cast<long>(m.opt.join_window * kSpeechRate);
     if (speaking && !m.speaking) {
       m.speech_start = std::max(0L, m.samples - kStartSpeech * 160L - static_cast<long>(k));
       m.keyword_fired = false;
+      if (m.pending && m.samples - m.pending->closed <= window) m.pending->joining = true;
     }
+    if (m.pending && !m.pending->joining && m.samples - m.pending->closed > window) m.flush(out);
     // The keyword: reported at once, with the time its stretch of speech began.
     int32 score = 0;
     const char* kw = ps_get_hyp(m.keyword.ps, &score);
@@ -370,17 +417,15 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
     // The grammar decoder's end of speech closes the utterance.
     if (m.speaking && !speaking) {
       m.speech_end = m.samples - m.opt.vad_postspeech * 160L;
-      for (auto& h : m.close_utterance()) out.push_back(std::move(h));
-      m.grammar.start(m.samples);
-      m.phones.start(m.samples);
+      m.close_utterance(out);
+      m.restart(m.samples);
     } else if (!speaking && m.samples - m.grammar.utt_start > 10 * kSpeechRate) {
       // A long silence: start afresh so that an utterance never drags seconds of silence along.
       int32 s;
       int a, b;
       m.grammar.end(s, a, b);
       m.phones.end(s, a, b);
-      m.grammar.start(m.samples);
-      m.phones.start(m.samples);
+      m.restart(m.samples);
     }
     m.speaking = speaking;
     if (!m.speaking && m.samples - m.keyword.utt_start > 10 * kSpeechRate) {
@@ -399,8 +444,9 @@ std::vector<Hypothesis> SphinxRecognizer::finish() {
   std::vector<Hypothesis> out;
   if (m.grammar.in_utt) {
     if (m.speaking) m.speech_end = m.samples;
-    out = m.close_utterance();
+    m.close_utterance(out);
   }
+  m.flush(out);
   int32 s;
   int a, b;
   if (m.keyword.in_utt) m.keyword.end(s, a, b);

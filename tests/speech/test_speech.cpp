@@ -82,10 +82,12 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   const double accuracy = 1.0 - static_cast<double>(errors.size()) / cases.size();
   std::printf("sentence accuracy %.2f %% (%zu errors of %zu utterances, %zu sentences)\n", 100 * accuracy, errors.size(), cases.size(), sentences.size());
   for (const auto& e : errors) std::printf("  %s\n", e.c_str());
-  // Measured 95.0 % (876 utterances); the target is 98 %: the phone-loop rejection also rejects short
-  // commands ("no", "imitate", "turn left", "low speed") of some voices, and a few long selections by
-  // the female voice are lost. The floor guards against regressions; the gap is an open defect.
-  EXPECT_GE(accuracy, 0.94);
+  // Measured 97.4 % (876 utterances; the thresholds were calibrated on other voices and sentences with
+  // build/lfd-tune-speech --calibration, where it is 99.0 %); the target is 98 %: en-us+f3's "turn ..."
+  // commands and a few one-word commands ("no", "imitate") still score below the margin they need, and
+  // "not like that" comes out as "not like this" for that voice. The floor guards against regressions;
+  // the gap is an open defect.
+  EXPECT_GE(accuracy, 0.965);
 }
 
 TEST(Speech, OutOfGrammarSpeechIsRejected) {
@@ -110,7 +112,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
   const double rejected = 1.0 - static_cast<double>(accepted.size()) / cases.size();
   std::printf("out of grammar: %.1f %% rejected (%zu of %zu taken for a command)\n", 100 * rejected, accepted.size(), cases.size());
   for (const auto& a : accepted) std::printf("  %s\n", a.c_str());
-  EXPECT_GE(rejected, 0.90);  // measured 93.1 %
+  EXPECT_GE(rejected, 0.90);  // measured 93.1 % (95.8 % on the calibration sentences)
 }
 
 TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {

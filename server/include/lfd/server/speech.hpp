@@ -7,16 +7,20 @@
 //     ends (vad_postspeech of silence) and decodes it; the utterance's start and end are the first and
 //     last word's frames, in seconds from the start of the stream;
 //   - out-of-grammar rejection: a phone-loop decoder (allphone search, the model's phone language
-//     model) hears the same utterance unconstrained; a sentence of the grammar scores nearly as well
-//     per frame as the phone loop, while speech outside the grammar, forced onto the nearest command,
-//     scores far worse. Below `reject_margin` (per speech frame) the result is rejected — except
-//     "stop": a needless stop is safe, a missed one is not;
+//     model, the same voice activity detection, so both hear the same frames) hears the same utterance
+//     unconstrained; a sentence of the grammar scores nearly as well per frame as the phone loop, while
+//     speech outside the grammar, forced onto the nearest command, scores far worse. Below the
+//     length-dependent required_margin() the result is rejected — except "stop": a needless stop is
+//     safe, a missed one is not;
+//   - a rejected utterance waits join_window: if speech resumes, the two are decoded again as one
+//     (a pause inside "the left ... hand is important" closed the first half at the detector);
 //   - "stop" is heard fast: a keyword-spotting decoder ("stop") runs beside them on every chunk and
 //     reports a hit at once, with the time the word began — the correction refers to the robot's
 //     state at that time (thesis §7.3), and the robot halts without waiting for the end of the
 //     utterance and the grammar decode;
 //   - warm-up: the model's feat.params forces batch cepstral normalisation, which makes a cold first
 //     utterance unreliable; a synthesized utterance is decoded at construction.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -48,6 +52,7 @@ struct Hypothesis {
   double start = 0, end = 0;  // s since the start of the stream: first and last word
   bool keyword = false;     // the fast "stop" path
   double margin = 0;        // per-frame score of the grammar path relative to the phone loop (higher: surer)
+  int frames = 0;           // frames (10 ms) from the first word's start to the last word's end
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
@@ -70,13 +75,23 @@ struct SphinxOptions {
                                   // opened "speech" at the first frame and the noise spoilt the rejection score
                                   // (corpus accuracy 93.8 %); at 3.0 sentences broke at weak syllables (89.8 %);
                                   // 2.5: 95.0 %, out-of-grammar rejection 91.7 %
-  double reject_margin = 2.0;     // per-frame score over the phone loop below which an utterance is rejected
-                                  // (calibrated on the espeak voice en-us+m1, which the tests do not use)
-  double confirm_margin = -25;    // between this and reject_margin: accepted if the spotter finds the phrase
-  double confirm_threshold = 1e-5;   // the confirming spotter's threshold (1e-10 and 1e-20 took more
-                                     // out-of-grammar speech for commands)
+  // Rejection: an utterance is accepted when its margin over the phone loop reaches a threshold that
+  // rises with the words' length, from reject_margin_short (at 0.5 s and less) by reject_margin_slope
+  // per frame up to reject_margin. A short command scores lower: the silence and noise around it,
+  // whose score difference the margin counts too, weigh more per frame of its words. Calibrated with
+  // build/lfd-tune-speech --calibration (voices en-us+m1 and en-us+f2 and 24 out-of-grammar sentences
+  // the tests do not use): 6 errors in 584 utterances, 2 of 48 out-of-grammar taken.
+  double reject_margin_short = -10;
+  double reject_margin_slope = 0.2;
+  double reject_margin = 6;
+  [[nodiscard]] double required_margin(int frames) const {
+    return std::min(reject_margin, reject_margin_short + reject_margin_slope * std::max(0, frames - 50));
+  }
   double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"
   bool warm_up = true;
+  double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
+                                     // together with it (a pause inside a sentence split it at the detector);
+                                     // its "Sorry" comes this much later (or at the end of the stream)
 };
 
 class SphinxRecognizer final : public Recognizer {

@@ -1,0 +1,114 @@
+// lfd-tune-speech: the speech test corpus decoded with the recogniser's options given on the command
+// line; one JSON line per utterance (every hypothesis with its scores) on stdout, the sentence accuracy
+// and out-of-grammar rejection on stderr. For calibrating SphinxOptions: the figures in speech.hpp
+// were measured with it.
+//   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
+//                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
+// --calibration decodes two other voices and other out-of-grammar sentences than the tests do: the
+// thresholds are set on those, the tests then measure them.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "lfd/command.hpp"
+#include "lfd/config.hpp"
+#include "speech/corpus.hpp"
+
+using namespace lfd;
+using namespace lfd::server;
+using namespace lfd::test;
+
+int main(int argc, char** argv) {
+  SphinxOptions o;
+  std::string set = "all";
+  size_t every = 1;  // decode every n-th utterance only (a quick look)
+  // --calibration: voices and out-of-grammar sentences the tests do not use, to set thresholds on
+  bool calibration = false;
+  std::string only;  // decode this sentence only
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--set") set = next();
+    else if (a == "--postspeech") o.vad_postspeech = std::stoi(next());
+    else if (a == "--vad") o.vad_threshold = std::stod(next());
+    else if (a == "--reject") o.reject_margin = std::stod(next());
+    else if (a == "--reject-short") o.reject_margin_short = std::stod(next());
+    else if (a == "--reject-slope") o.reject_margin_slope = std::stod(next());
+    else if (a == "--join") o.join_window = std::stod(next());
+    else if (a == "--every") every = std::stoul(next());
+    else if (a == "--calibration") calibration = true;
+    else if (a == "--only") only = next();
+    else {
+      std::fprintf(stderr,
+                   "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration\n",
+                   a.c_str());
+      return 2;
+    }
+  }
+  const CommandGrammar g(load_config().objects);
+  const std::vector<std::string> voices = calibration ? std::vector<std::string>{"en-us+m1", "en-us+f2"} : us_voices();
+  const std::vector<std::string> oog = calibration ? std::vector<std::string>{
+      "please pass the salt", "is it raining outside", "my phone is on the desk", "we need more paper",
+      "turn off the radio", "where is the station", "I would like a sandwich", "the robot looks tired",
+      "go to the kitchen and wait", "can you help me with this", "it is cold in here", "how old are you",
+      "the train leaves at noon", "bring the red cup", "what did you say", "open the window",
+      "my name is peter", "let's go outside", "the book is on the shelf", "see you tomorrow",
+      "the green light is on", "hand me the pen", "we are late again", "that is a nice picture"} : out_of_grammar();
+  SphinxRecognizer rec(g.jsgf(), o);
+  auto run = [&](const std::string& which, const std::string& sentence, const std::string& voice, int wpm, unsigned seed) {
+    const Utterance u = make_utterance(sentence, voice, wpm, seed);
+    const auto hs = rec.recognize(u.audio);
+    nlohmann::json j = {{"set", which}, {"sentence", sentence}, {"voice", voice}, {"wpm", wpm}, {"snr", u.snr_db}};
+    std::string text;
+    bool keyword = false;
+    for (const auto& h : hs) {
+      j["hyps"].push_back({{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames}, {"start", h.start}, {"end", h.end}});
+      if (h.keyword) keyword = true;
+      else if (!h.rejected()) text += (text.empty() ? "" : " ") + h.text;
+    }
+    if (which == "in" && sentence == "stop" && text.empty() && keyword) text = "stop";
+    j["text"] = text;
+    std::printf("%s\n", j.dump().c_str());
+    std::fflush(stdout);
+    return text;
+  };
+  size_t n_in = 0, err_in = 0, n_oog = 0, acc_oog = 0;
+  if (set == "in" || set == "all") {
+    size_t i = 0;
+    for (const auto& s : g.sentences())
+      for (const auto& v : voices)
+        for (int wpm : {140, 175}) {
+          if (i % every || (!only.empty() && s != only)) {
+            ++i;
+            continue;
+          }
+          const std::string t = run("in", s, v, wpm, static_cast<unsigned>(1000 + i++));
+          ++n_in;
+          if (CommandGrammar::normalise(t) != CommandGrammar::normalise(s)) ++err_in;
+        }
+  }
+  if (set == "oog" || set == "all") {
+    size_t i = 0;
+    for (const auto& s : oog)
+      for (const auto& v : voices) {
+        if (i % every) {
+          ++i;
+          continue;
+        }
+        ++n_oog;
+        if (!run("oog", s, v, 150, static_cast<unsigned>(5000 + i++)).empty()) ++acc_oog;
+      }
+  }
+  if (n_in) std::fprintf(stderr, "sentence accuracy %.2f %% (%zu errors of %zu)\n", 100.0 * (1.0 - static_cast<double>(err_in) / n_in), err_in, n_in);
+  if (n_oog) std::fprintf(stderr, "out of grammar rejected %.1f %% (%zu of %zu taken)\n", 100.0 * (1.0 - static_cast<double>(acc_oog) / n_oog), acc_oog, n_oog);
+}
