@@ -98,6 +98,34 @@ bool wait_for(P pred, double seconds) {
   return pred();
 }
 
+// Wait for lfd-server's "listening on" line in its output file; its port and access token.
+inline void wait_listening(const std::string& out, unsigned short& port, std::string& token, double seconds = 30) {
+  std::string line;
+  if (!wait_for([&] {
+        line = read_text(out);
+        return line.find("listening on") != std::string::npos && line.find('\n', line.find("listening on")) != std::string::npos;
+      }, seconds))
+    throw std::runtime_error("lfd-server did not come up: " + line);
+  const auto at = line.find("lfd-server listening on");
+  unsigned p = 0;
+  char tok[128] = {0};
+  if (std::sscanf(line.c_str() + at, "lfd-server listening on http://127.0.0.1:%u/?token=%127s", &p, tok) != 2)
+    throw std::runtime_error("unexpected line: " + line);
+  port = static_cast<unsigned short>(p);
+  token = tok;
+}
+
+// Start a child with ROS_MASTER_URI set to `uri` (the test process's own stays).
+inline Child child_with_master(const std::string& uri, const std::vector<std::string>& argv, const std::string& log) {
+  const char* old = std::getenv("ROS_MASTER_URI");
+  const std::string saved = old ? old : "";
+  setenv("ROS_MASTER_URI", uri.c_str(), 1);
+  Child c(argv, log);
+  if (old) setenv("ROS_MASTER_URI", saved.c_str(), 1);
+  else unsetenv("ROS_MASTER_URI");
+  return c;
+}
+
 struct RosStack {
   fs::path dir;
   unsigned short master_port = 0, port = 0;
@@ -135,19 +163,7 @@ struct RosStack {
     std::vector<std::string> argv = {LFD_SERVER_BINARY, "--backend", "ros", "--port", "0", "--data-dir", (dir / "data").string()};
     argv.insert(argv.end(), extra.begin(), extra.end());
     server = Child(argv, out);
-    std::string line;
-    if (!wait_for([&] {
-          line = read_text(out);
-          return line.find("listening on") != std::string::npos && line.find('\n', line.find("listening on")) != std::string::npos;
-        }, 30))
-      throw std::runtime_error("lfd-server did not come up: " + line);
-    const auto at = line.find("lfd-server listening on");
-    unsigned p = 0;
-    char tok[128] = {0};
-    if (std::sscanf(line.c_str() + at, "lfd-server listening on http://127.0.0.1:%u/?token=%127s", &p, tok) != 2)
-      throw std::runtime_error("unexpected line: " + line);
-    port = static_cast<unsigned short>(p);
-    token = tok;
+    wait_listening(out, port, token);
     if (!wait_for([&] { return get("/api/v1/state").j().value("healthy", false); }, 20)) throw std::runtime_error("the server never saw the robot");
   }
   Result get(const std::string& t) const { return request(port, http::verb::get, t); }

@@ -275,3 +275,39 @@ TEST_F(Ros, BlocksFromTheHeadCameraImage) {
   stack->server.stop(SIGINT);
   stack->start_server();
 }
+
+// No ROS master when the server starts: it serves the dashboard and says why the robot is not there,
+// keeps trying, and takes the robot when a master and the robot come up.
+TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {
+  const fs::path dir = fs::temp_directory_path() / ("lfd-ros-nomaster-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const unsigned short master = free_port();
+  const std::string uri = "http://127.0.0.1:" + std::to_string(master);
+  Child server = child_with_master(uri, {LFD_SERVER_BINARY, "--backend", "ros", "--port", "0", "--data-dir", (dir / "data").string()},
+                                   (dir / "server.out").string());
+  unsigned short port = 0;
+  std::string token;
+  wait_listening((dir / "server.out").string(), port, token);
+  const json st = request(port, http::verb::get, "/api/v1/state").j();
+  EXPECT_FALSE(st["healthy"].get<bool>());
+  EXPECT_NE(st["status"].get<std::string>().find("no ROS master at " + uri), std::string::npos) << st["status"];
+  const Result page = request(port, http::verb::get, "/");
+  EXPECT_EQ(page.status, 200);
+  EXPECT_NE(page.body.find("<html"), std::string::npos) << "the dashboard is served without a robot";
+  // Nothing learned and no robot: a command is answered, not crashed on, and nothing moves.
+  const Result r = request(port, http::verb::post, "/api/v1/commands", json{{"text", "imitate"}}.dump(), token);
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_FALSE(r.j()["accepted"].get<bool>()) << r.body;
+  EXPECT_EQ(request(port, http::verb::get, "/api/v1/state").j()["mode"], "idle");
+  // The master and the robot come up: the server finds them.
+  Child roscore = child_with_master(uri, {"roscore", "-p", std::to_string(master)}, (dir / "roscore.log").string());
+  Child sim = child_with_master(uri, {LFD_SIM_ROS_BINARY, "--truth-poses"}, (dir / "sim.log").string());
+  EXPECT_TRUE(wait_for([&] { return request(port, http::verb::get, "/api/v1/state").j()["healthy"].get<bool>(); }, 30.0))
+      << request(port, http::verb::get, "/api/v1/state").j()["status"];
+  server.stop(SIGINT);
+  sim.stop(SIGINT);
+  roscore.stop(SIGINT);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
