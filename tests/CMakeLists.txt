@@ -72,7 +72,7 @@ add_test(NAME bench_speech_smoke COMMAND lfd-bench-speech --quick)
 # processes (one stack for the suite: one ctest test). C++17: ROS1's message headers need it.
 add_executable(test_ros ros/test_ros.cpp)
 target_include_directories(test_ros PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_ros PRIVATE lfd_ros_messages Boost::headers nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_link_libraries(test_ros PRIVATE lfd_ros lfd_ros_messages Boost::headers nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 set_target_properties(test_ros PROPERTIES CXX_STANDARD 17)
 target_compile_definitions(test_ros PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd-server>" LFD_SIM_ROS_BINARY="$<TARGET_FILE:lfd-sim-ros>")
 add_dependencies(test_ros lfd-server lfd-sim-ros)

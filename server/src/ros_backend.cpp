@@ -583,21 +583,19 @@ RosConfig load_ros_config(const std::string& path) {
     num(m, "rate", c.camera_rate);
     num(m, "table_height", c.table_height);
     num(m, "block_size", c.block_size);
-    if (m.contains("tag_heights")) {
-      if (!m["tag_heights"].is_object()) throw Error("ROS config " + path + ": markers.tag_heights must be {\"name\": metres, ...}");
-      c.tag_heights.clear();
-      for (auto it = m["tag_heights"].begin(); it != m["tag_heights"].end(); ++it) {
-        if (!it.value().is_number()) throw Error("ROS config " + path + ": markers.tag_heights." + it.key() + " must be a number (m)");
-        c.tag_heights[it.key()] = it.value().get<double>();
+    // {"name": value, ...}, each value checked (integer ids, numbers in metres).
+    auto named = [&](const char* key, auto& out, bool integer, const char* unit) {
+      if (!m.contains(key)) return;
+      if (!m[key].is_object()) throw Error("ROS config " + path + ": markers." + key + " must be {\"name\": " + unit + ", ...}");
+      out.clear();
+      for (auto it = m[key].begin(); it != m[key].end(); ++it) {
+        if (!(integer ? it.value().is_number_integer() : it.value().is_number()))
+          throw Error("ROS config " + path + ": markers." + key + "." + it.key() + " must be " + unit);
+        out[it.key()] = it.value().template get<typename std::decay_t<decltype(out)>::mapped_type>();
       }
-    }
-    if (m.contains("ids")) {
-      c.marker_ids.clear();
-      for (auto it = m["ids"].begin(); it != m["ids"].end(); ++it) {
-        if (!it.value().is_number_integer()) throw Error("ROS config " + path + ": markers.ids." + it.key() + " must be an integer");
-        c.marker_ids[it.key()] = it.value().get<int>();
-      }
-    }
+    };
+    named("tag_heights", c.tag_heights, false, "a number (m)");
+    named("ids", c.marker_ids, true, "an integer");
   }
   str(j, "sound", c.sound);
   str(j, "voice", c.voice);

@@ -21,6 +21,8 @@
 #include <pr2_mechanism_msgs/SwitchController.h>
 #include <sound_play/SoundRequest.h>
 
+#include "lfd/error.hpp"
+#include "lfd/server/ros_config.hpp"
 #include "ros/ros_stack.hpp"
 
 using namespace lfd::test;
@@ -308,6 +310,43 @@ TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {
   server.stop(SIGINT);
   sim.stop(SIGINT);
   roscore.stop(SIGINT);
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
+
+// The one config file: the PR2 defaults, keys left out keep them, bad values are named.
+TEST(RosConfig, DefaultsOverridesAndErrors) {
+  const lfd::server::RosConfig d = lfd::server::load_ros_config();
+  EXPECT_EQ(d.arm_command(0), "/r_arm_controller/command");
+  EXPECT_EQ(d.marker_source, "ar_track_alvar");
+  EXPECT_EQ(d.camera_image, "/kinect_head/rgb/image_rect_color");
+  EXPECT_EQ(d.marker_ids.at("blue_block"), 5);
+  const fs::path dir = fs::temp_directory_path() / ("lfd-ros-config-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  auto load = [&](const std::string& text) {
+    std::ofstream((dir / "c.json").string()) << text;
+    return lfd::server::load_ros_config((dir / "c.json").string());
+  };
+  const auto c = load(R"({"markers": {"source": "camera", "image": "/wide_stereo/left/image_rect_color", "tag_heights": {"blue_block": 0.12}}})");
+  EXPECT_EQ(c.marker_source, "camera");
+  EXPECT_EQ(c.camera_image, "/wide_stereo/left/image_rect_color");
+  EXPECT_EQ(c.camera_info, d.camera_info) << "left out: the default";
+  EXPECT_DOUBLE_EQ(c.tag_heights.at("blue_block"), 0.12);
+  EXPECT_EQ(c.tag_heights.count("green_block"), 0u) << "a map given replaces the default one";
+  EXPECT_EQ(c.arm_command(1), "/l_arm_controller/command");
+  auto error_of = [&](const std::string& text) {
+    try {
+      (void)load(text);
+    } catch (const lfd::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of(R"({"markers": {"source": "kinect"}})").find("markers.source 'kinect' is not known"), std::string::npos);
+  EXPECT_NE(error_of(R"({"markers": {"ids": {"blue_block": "five"}}})").find("markers.ids.blue_block must be an integer"), std::string::npos);
+  EXPECT_NE(error_of(R"({"markers": {"tag_heights": [1]}})").find("markers.tag_heights must be"), std::string::npos);
+  EXPECT_NE(error_of(R"({"command_rate": -5})").find("command_rate"), std::string::npos);
+  EXPECT_NE(error_of("{not json").find("c.json"), std::string::npos);
   std::error_code ec;
   fs::remove_all(dir, ec);
 }
