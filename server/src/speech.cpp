@@ -13,6 +13,8 @@
 
 #include <espeak-ng/speak_lib.h>
 #include <pocketsphinx.h>
+#include <sphinxbase/cmn.h>
+#include <sphinxbase/feat.h>
 #include <samplerate.h>
 
 #include "lfd/error.hpp"
@@ -202,6 +204,16 @@ struct Decoder {
     cmd_ln_free_r(cfg);
     if (!ps) throw Error("PocketSphinx could not load its model from " + o.model_dir, "install pocketsphinx-en-us");
   }
+  // The live cepstral mean, carried from utterance to utterance: saved once, restored per stream.
+  std::vector<mfcc_t> mean;
+  void save_mean() {
+    cmn_t* c = ps_get_feat(ps)->cmn_struct;
+    mean.resize(static_cast<size_t>(c->veclen));
+    cmn_live_get(c, mean.data());
+  }
+  void restore_mean() {
+    if (!mean.empty()) cmn_live_set(ps_get_feat(ps)->cmn_struct, mean.data());
+  }
   void start(long at) {
     ps_start_utt(ps);
     utt_start = at;
@@ -352,6 +364,8 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
     w = add_noise(w, 30, 1);
     for (int i = 0; i < 2; ++i) (void)recognize(w);
   }
+  if (opt.fresh_mean_per_stream)
+    for (Decoder* d : {&impl_->grammar, &impl_->phones, &impl_->keyword}) d->save_mean();
   reset();
 }
 
@@ -365,6 +379,9 @@ void SphinxRecognizer::reset() {
   if (m.grammar.in_utt) m.grammar.end(s, a, b);
   if (m.phones.in_utt) m.phones.end(s, a, b);
   if (m.keyword.in_utt) m.keyword.end(s, a, b);
+  // Each stream starts from the same cepstral mean (the warmed-up one): a file's result does not
+  // depend on what was decoded before, nor a new speaker's first words on the last one's voice.
+  for (Decoder* d : {&m.grammar, &m.phones, &m.keyword}) d->restore_mean();
   m.samples = 0;
   m.speaking = false;
   m.keyword_fired = false;

@@ -82,8 +82,8 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   const double accuracy = 1.0 - static_cast<double>(errors.size()) / cases.size();
   std::printf("sentence accuracy %.2f %% (%zu errors of %zu utterances, %zu sentences)\n", 100 * accuracy, errors.size(), cases.size(), sentences.size());
   for (const auto& e : errors) std::printf("  %s\n", e.c_str());
-  // Measured 97.4 % (876 utterances; the thresholds were calibrated on other voices and sentences with
-  // build/lfd-tune-speech --calibration, where it is 99.0 %); the target is 98 %: en-us+f3's "turn ..."
+  // Measured 97.1 % (876 utterances; the thresholds were calibrated on other voices and sentences with
+  // build/lfd-tune-speech --calibration, where it is 99.1 %); the target is 98 %: en-us+f3's "turn ..."
   // commands and a few one-word commands ("no", "imitate") still score below the margin they need, and
   // "not like that" comes out as "not like this" for that voice. The floor guards against regressions;
   // the gap is an open defect.
@@ -112,7 +112,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
   const double rejected = 1.0 - static_cast<double>(accepted.size()) / cases.size();
   std::printf("out of grammar: %.1f %% rejected (%zu of %zu taken for a command)\n", 100 * rejected, accepted.size(), cases.size());
   for (const auto& a : accepted) std::printf("  %s\n", a.c_str());
-  EXPECT_GE(rejected, 0.90);  // measured 93.1 % (95.8 % on the calibration sentences)
+  EXPECT_GE(rejected, 0.90);  // measured 94.4 % (97.9 % on the calibration sentences)
 }
 
 TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
@@ -173,6 +173,20 @@ TEST(Speech, WavFilesInAnyCommonFormat) {
   EXPECT_THROW((void)parse_wav("RIFF....WAVEjunk"), Error);
   EXPECT_THROW((void)parse_wav("not a wav"), Error);
   EXPECT_THROW((void)parse_wav(std::string()), Error);
+  // A file's result does not depend on what was decoded before (each stream starts from the same
+  // cepstral mean): the same file, before and after another voice's, is heard the same, and its margin
+  // moves by less than 1 per frame (the detector's noise estimate still carries over: measured 0.02 to
+  // 0.6, depending on what came before).
+  const Audio probe = make_utterance("turn a step left", "en-us+f3", 150, 21).audio;
+  const auto first = rec.recognize(probe);
+  (void)rec.recognize(make_utterance("forget everything", "en-us+m3", 175, 22).audio);
+  const auto again = rec.recognize(probe);
+  ASSERT_EQ(first.size(), again.size());
+  for (size_t i = 0; i < first.size(); ++i) {
+    EXPECT_EQ(first[i].heard, again[i].heard);
+    EXPECT_EQ(first[i].rejected(), again[i].rejected());
+    EXPECT_NEAR(first[i].margin, again[i].margin, 1.0);
+  }
   // Silence and noise alone are no command.
   EXPECT_EQ(text_of(rec.recognize(add_noise({kSpeechRate, std::vector<int16_t>(3 * kSpeechRate, 0)}, 25, 3))), "");
 }

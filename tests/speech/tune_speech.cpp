@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
     else if (a == "--every") every = std::stoul(next());
     else if (a == "--calibration") calibration = true;
     else if (a == "--only") only = next();
+    else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "

@@ -89,6 +89,7 @@ struct SphinxOptions {
   }
   double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"
   bool warm_up = true;
+  bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
                                      // together with it (a pause inside a sentence split it at the detector);
                                      // its "Sorry" comes this much later (or at the end of the stream)
