@@ -278,6 +278,32 @@ TEST_F(Ros, BlocksFromTheHeadCameraImage) {
   stack->start_server();
 }
 
+// A controller switch the robot refuses (here: a loose controller it does not have, so that
+// load_controller fails too): the teacher is told, the arm stays held, nothing is lost.
+TEST_F(Ros, RefusedControllerSwitchIsReportedAndTheArmStaysHeld) {
+  const fs::path config = stack->dir / "no-loose.json";
+  std::ofstream(config) << R"({"loose_controllers": {"right": "r_arm_controller_mannequin", "left": "l_arm_controller_loose"}})";
+  stack->server.stop(SIGINT);
+  stack->start_server({"--ros-config", config.string()});
+  const size_t demos = stack->get("/api/v1/demonstrations").j().size();
+  ASSERT_EQ(stack->say("pay attention").status, 200);
+  ASSERT_EQ(stack->say("start demonstration").status, 200);
+  auto said = [](const std::string& what) {
+    for (const auto& e : stack->get("/api/v1/events?since=0").j())
+      if (e["type"] == "said" && e["text"].get<std::string>().find(what) != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_TRUE(wait_for([&] { return said("I could not relax my right arm"); }, 5.0));
+  EXPECT_TRUE(said("It stays held."));
+  const json st = stack->get("/api/v1/state").j();
+  EXPECT_FALSE(st["arm_relaxed"][0].get<bool>()) << "the right arm is held";
+  EXPECT_TRUE(st["healthy"].get<bool>());
+  (void)stack->say("stop demonstration");
+  EXPECT_GE(stack->get("/api/v1/demonstrations").j().size(), demos) << "nothing recorded before is lost";
+  stack->server.stop(SIGINT);
+  stack->start_server();
+}
+
 // No ROS master when the server starts: it serves the dashboard and says why the robot is not there,
 // keeps trying, and takes the robot when a master and the robot come up.
 TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {
