@@ -153,6 +153,12 @@ void RosBackend::fault(const std::string& text) {
   std::fprintf(stderr, "lfd-server (ros): %s\n", text.c_str());
 }
 
+void RosBackend::fault_once(const std::string& key, const std::string& text) {
+  if (counters_.contains(key)) return;  // under mu_
+  counters_[key] = text;
+  fault(text);
+}
+
 std::vector<std::string> RosBackend::take_faults() {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<std::string> out;
@@ -206,9 +212,8 @@ void RosBackend::connect_loop() {
               d.set_torso(snapshot_.torso);
               p = d.base_to_torso() * p;
             } else if (frame != model_.base_frame()) {
-              if (!counters_.contains("bad_frame")) fault("Marker poses come in frame '" + frame + "': set ar_track_alvar's output_frame to " +
-                                                          model_.base_frame() + " or torso_lift_link.");
-              counters_["bad_frame"] = frame;
+              fault_once("bad_frame", "Marker poses come in frame '" + frame + "': set ar_track_alvar's output_frame to " + model_.base_frame() +
+                                          " or torso_lift_link.");
               continue;
             }
             markers_[name] = {now, p};
@@ -263,9 +268,7 @@ void RosBackend::camera_image(const CameraInput& in) {
   }
   auto once = [this](const std::string& what, const std::string& text) {
     std::lock_guard<std::mutex> lock(mu_);
-    if (counters_.contains(what)) return;
-    counters_[what] = text;
-    fault(text);
+    fault_once(what, text);
   };
   if (!(k[0] > 0 && k[1] > 0)) return once("no_camera_info", "The camera image comes without a calibration: nothing on " + cfg_.camera_info + " yet.");
   std::string why;

@@ -84,6 +84,7 @@ class RosBackend final : public Backend {
   void command_loop();
   void switch_loop();
   void fault(const std::string& text);
+  void fault_once(const std::string& key, const std::string& text);  // said the first time only (key kept in counters)
   double clock() const;
 
   const RobotModel& model_;

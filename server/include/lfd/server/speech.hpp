@@ -19,7 +19,8 @@
 //     state at that time (thesis §7.3), and the robot halts without waiting for the end of the
 //     utterance and the grammar decode;
 //   - warm-up: the model's feat.params forces batch cepstral normalisation, which makes a cold first
-//     utterance unreliable; a synthesized utterance is decoded at construction.
+//     utterance unreliable; a synthesized utterance is decoded at construction, and every stream
+//     (reset()) starts from the cepstral mean it leaves.
 #include <algorithm>
 #include <cstdint>
 #include <memory>
@@ -74,7 +75,8 @@ struct SphinxOptions {
   double vad_threshold = 2.5;     // the detector's speech/noise ratio. At 2.0 (the default) a 20 dB noise floor
                                   // opened "speech" at the first frame and the noise spoilt the rejection score
                                   // (corpus accuracy 93.8 %); at 3.0 sentences broke at weak syllables (89.8 %);
-                                  // 2.5: 95.0 %, out-of-grammar rejection 91.7 %
+                                  // 2.5: 95.0 %, out-of-grammar rejection 91.7 % (measured with the earlier
+                                  // fixed margin, before the joining of split utterances)
   // Rejection: an utterance is accepted when its margin over the phone loop reaches a threshold that
   // rises with the words' length, from reject_margin_short (at 0.5 s and less) by reject_margin_slope
   // per frame up to reject_margin. A short command scores lower: the silence and noise around it,
