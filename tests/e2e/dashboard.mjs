@@ -25,6 +25,9 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
   check(true, "typing \"pay attention\" enters learning mode");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("You have my attention."));
+  // The scene canvas is where blocks are dragged: it must not move while the dashboard fills in.
+  await page.locator("#scene").scrollIntoViewIfNeeded();
+  const box0 = await page.locator("#scene").boundingBox();
   let box = null;
   const at = (c, r) => [box.x + 25 + (c - 0.5) * 50, box.y + 25 + (r - 0.5) * 50];
   const dragBlock = async (from, to) => {
@@ -34,7 +37,10 @@ await run(async () => {
     await page.mouse.down();
     await page.mouse.move(...at(...to), { steps: 5 });
     await page.mouse.up();
-    await page.waitForFunction((t) => document.querySelector("#transcript").textContent.includes(t), `moved to (${to[0]},${to[1]})`, { timeout: 10000 });
+    await page.waitForFunction((t) => { const s = document.querySelector("#transcript").textContent; return s.includes(t) || s.includes("cannot move"); },
+      `moved to (${to[0]},${to[1]})`, { timeout: 10000 });
+    const said = await page.textContent("#transcript");
+    if (!said.includes(`moved to (${to[0]},${to[1]})`)) throw new Error(`the drag to (${to}) was refused: ${said.slice(said.lastIndexOf("cannot move"))}`);
   };
   // Two demonstrations, the blue block on (2,3) and then on (4,1), as a person would vary the scene.
   await page.click("#teacher");
@@ -43,6 +49,10 @@ await run(async () => {
   await page.click("#teacher");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 2"), null, { timeout: 60000 });
   check(true, "the simulated teacher's two demonstrations are recorded");
+  await page.waitForSelector('#task-spaces tr[data-space="right_hand.position"]', { timeout: 20000 });
+  await page.locator("#scene").scrollIntoViewIfNeeded();
+  const box1 = await page.locator("#scene").boundingBox();
+  check(box1.x === box0.x && box1.width === box0.width, `the scene stays put while the task-space table fills (x ${box0.x} -> ${box1.x})`);
   // The task-space table: its button says the instruction for the right hand's position.
   await page.waitForSelector('#task-spaces tr[data-space="right_hand.position"] button.unimportant', { timeout: 20000 });
   await page.click('#task-spaces tr[data-space="right_hand.position"] button.unimportant');

@@ -202,8 +202,10 @@ function showPrecision(p: Precision) {
     const tr = document.createElement("tr");
     tr.dataset.space = name;
     const mean = ts.precision.reduce((a, b) => a + b, 0) / Math.max(1, ts.precision.length);
-    const cells = [name, ts.importance.replace("_", " "), mean.toFixed(1)];
-    for (const c of cells) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
+    const nameCell = document.createElement("td");  // long names break after a dot (<wbr>), the text stays the name
+    name.split(".").forEach((part, i) => { if (i) nameCell.append(".", document.createElement("wbr")); nameCell.append(part); });
+    tr.appendChild(nameCell);
+    for (const c of [ts.importance.replace("_", " "), mean.toFixed(1)]) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
     const td = document.createElement("td");
     for (const [level, label] of LEVELS) {
       const ins = ts.instructions?.[level];
