@@ -821,9 +821,9 @@ std::vector<json> App::Dictation::handle(const std::vector<Hypothesis>& hs) {
     out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
                    {"start", h.start}, {"end", h.end}, {"margin", h.margin}});
     const double audio_now = static_cast<double>(samples_) / kSpeechRate;
-    const bool duplicate = !h.keyword && h.text == "stop" && h.start <= keyword_stop_at_ + 1.0;
+    const bool duplicate = !h.keyword && h.text == "stop" && keyword_stop_ && same_utterance(h, *keyword_stop_);
     const json r = app_.apply_heard(h, audio_now - h.start, duplicate);
-    if (h.keyword && !r.is_null()) keyword_stop_at_ = h.start;
+    if (h.keyword && !r.is_null()) keyword_stop_ = h;
     if (!r.is_null()) out.push_back({{"type", "reply"}, {"status", 200}, {"result", r}});
   }
   return out;
@@ -838,7 +838,7 @@ std::vector<json> App::Dictation::finish() {
   auto out = handle(rec_.finish());
   rec_.reset();
   samples_ = 0;
-  keyword_stop_at_ = -10;
+  keyword_stop_.reset();
   return out;
 }
 

@@ -192,6 +192,11 @@ struct Decoder {
   }
   void init(const SphinxOptions& o, const std::vector<std::pair<std::string, std::string>>& extra) {
     std::vector<std::string> args = {"-hmm", o.model_dir + "/en-us", "-dict", o.model_dir + "/cmudict-en-us.dict", "-logfn", "/dev/null"};
+    if (o.warp != 1.0) {
+      char w[32];
+      std::snprintf(w, sizeof w, "%g", o.warp);
+      args.insert(args.end(), {"-warp_type", "inverse_linear", "-warp_params", w});
+    }
     for (const auto& [k, v] : extra) {
       args.push_back(k);
       args.push_back(v);

@@ -4,10 +4,11 @@
 //            real-time pace; from the end of each utterance's voice to the client's {"type": "reply"};
 //   stop:    during a reproduction the client says "stop": from the onset of the word to the state
 //            stream showing the robot stopped (mode "correcting", arms held).
-//   build/lfd-bench-speech [--quick]
+//   build/lfd-bench-speech [--quick]     (LFD_BENCH_TRACE=1: every message read while speaking, on stderr)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -38,9 +39,11 @@ namespace {
 template <class P>
 std::optional<std::pair<json, clk::time_point>> say_until(WsClient& c, const Audio& a, P pred) {
   const auto t0 = clk::now();
+  static const bool trace = std::getenv("LFD_BENCH_TRACE") != nullptr;
   auto check_available = [&]() -> std::optional<std::pair<json, clk::time_point>> {
     while (c.sock.available() > 0) {
       json m = c.read();
+      if (trace) std::fprintf(stderr, "  %s\n", m["type"] == "state" ? ("state " + m["state"]["mode"].dump()).c_str() : m.dump().substr(0, 300).c_str());
       if (pred(m)) return std::make_pair(std::move(m), clk::now());
     }
     return std::nullopt;

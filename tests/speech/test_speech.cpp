@@ -162,6 +162,38 @@ TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
               starts[1], keywords[0].known_at, utterances[1].known_at, ends[1]);
 }
 
+TEST(Speech, TwoStopsInARowAreTwoCommands) {
+  // "stop", half a second, "stop" again: the server skips the grammar's "stop" only when the spotter's
+  // hit is the same stretch of speech (same_utterance); the second word is a command of its own, also
+  // when the spotter misses it and little audio came between (a client may send none in silence).
+  SphinxRecognizer rec(grammar().jsgf());
+  const Utterance a = make_utterance("stop", "en-us+m3", 160, 31, 0.5, 0.5);
+  const Utterance b = make_utterance("stop", "en-us", 160, 32, 0.0, 1.0);
+  std::vector<int16_t> s = a.audio.samples;
+  s.insert(s.end(), b.audio.samples.begin(), b.audio.samples.end());
+  rec.reset();
+  std::vector<Hypothesis> grammar_stops, spotted;
+  for (size_t off = 0; off < s.size(); off += 320)
+    for (auto& h : rec.feed(s.data() + off, std::min<size_t>(320, s.size() - off))) (h.keyword ? spotted : grammar_stops).push_back(h);
+  for (auto& h : rec.finish()) (h.keyword ? spotted : grammar_stops).push_back(h);
+  ASSERT_EQ(grammar_stops.size(), 2u);
+  ASSERT_EQ(spotted.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(grammar_stops[i].text, "stop") << i;
+    EXPECT_TRUE(same_utterance(grammar_stops[i], spotted[i])) << i;
+    EXPECT_FALSE(same_utterance(grammar_stops[i], spotted[1 - i])) << i;
+  }
+  // The rule itself: overlapping times (within 0.1 s) are one stretch, others are not.
+  Hypothesis x, y;
+  x.start = 1.0, x.end = 1.4, y.start = 1.0, y.end = 1.5;
+  EXPECT_TRUE(same_utterance(x, y));
+  y.start = 1.45, y.end = 1.8;
+  EXPECT_TRUE(same_utterance(x, y));
+  y.start = 1.6;
+  EXPECT_FALSE(same_utterance(x, y));
+  EXPECT_FALSE(same_utterance(y, x));
+}
+
 TEST(Speech, WavFilesInAnyCommonFormat) {
   const Utterance u = make_utterance("pay attention", "en-us", 160, 9);
   // 16 kHz mono round trip, and 44.1 kHz as a browser or a recorder writes it.

@@ -4,6 +4,7 @@
 // were measured with it.
 //   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
+//                         [--voices V1,V2,...] [--warp W] [--carry-mean]
 // --calibration decodes two other voices and other out-of-grammar sentences than the tests do: the
 // thresholds are set on those, the tests then measure them.
 #include <cstdio>
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   // --calibration: voices and out-of-grammar sentences the tests do not use, to set thresholds on
   bool calibration = false;
   std::string only;  // decode this sentence only
+  std::string voices_given;  // comma-separated espeak-ng voices instead of the set's own
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -48,16 +50,26 @@ int main(int argc, char** argv) {
     else if (a == "--calibration") calibration = true;
     else if (a == "--only") only = next();
     else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
+    else if (a == "--warp") o.warp = std::stod(next());
+    else if (a == "--voices") voices_given = next();
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration\n",
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean\n",
                    a.c_str());
       return 2;
     }
   }
   const CommandGrammar g(load_config().objects);
-  const std::vector<std::string> voices = calibration ? std::vector<std::string>{"en-us+m1", "en-us+f2"} : us_voices();
+  std::vector<std::string> voices = calibration ? std::vector<std::string>{"en-us+m1", "en-us+f2"} : us_voices();
+  if (!voices_given.empty()) {
+    voices.clear();
+    for (size_t at = 0; at <= voices_given.size();) {
+      const size_t comma = std::min(voices_given.find(',', at), voices_given.size());
+      voices.push_back(voices_given.substr(at, comma - at));
+      at = comma + 1;
+    }
+  }
   const std::vector<std::string> oog = calibration ? std::vector<std::string>{
       "please pass the salt", "is it raining outside", "my phone is on the desk", "we need more paper",
       "turn off the radio", "where is the station", "I would like a sandwich", "the robot looks tired",

@@ -98,7 +98,7 @@ class App {
     App& app_;
     SphinxRecognizer rec_;
     long samples_ = 0;
-    double keyword_stop_at_ = -10;  // audio time of the last applied spotted "stop"
+    std::optional<Hypothesis> keyword_stop_;  // the last spotted "stop" that was applied
   };
   std::unique_ptr<Dictation> dictation() { return std::make_unique<Dictation>(*this); }
 

@@ -57,6 +57,13 @@ struct Hypothesis {
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
+/// Whether two results of one stream are the same stretch of speech (their times overlap, within 0.1 s):
+/// the grammar's "stop" after the spotter's for the same word is one command, a later "stop" is another
+/// (however little audio came between them: a client may send none during silence).
+[[nodiscard]] inline bool same_utterance(const Hypothesis& a, const Hypothesis& b) {
+  return a.start <= b.end + 0.1 && b.start <= a.end + 0.1;
+}
+
 /// Audio in, timed hypotheses out: the interface another offline engine would implement.
 class Recognizer {
  public:
@@ -90,6 +97,11 @@ struct SphinxOptions {
     return std::min(reject_margin, reject_margin_short + reject_margin_slope * std::max(0, frames - 50));
   }
   double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"
+  double warp = 1.0;                 // front-end frequency warp (-warp_type inverse_linear), 1: none. Measured with
+                                     // lfd-tune-speech --warp: 1.1 helps the tests' en-us+f3 (15 errors of 292 for 17)
+                                     // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
+                                     // out-of-grammar taken, for 32 and 5), nor does the best margin of 1.0/1.1/1.2
+                                     // per utterance (23 errors, 10 taken): left at 1
   bool warm_up = true;
   bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
