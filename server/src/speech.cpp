@@ -347,12 +347,16 @@ struct SphinxRecognizer::Impl {
 SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
   const IeeeFloats ieee;
   impl_->opt = opt;
-  impl_->grammar.init(opt, {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
-                            {"-vad_threshold", std::to_string(opt.vad_threshold)}});
+  auto with = [](std::vector<std::pair<std::string, std::string>> a, const std::vector<std::pair<std::string, std::string>>& more) {
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+  };
+  impl_->grammar.init(opt, with({{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                                 {"-vad_threshold", std::to_string(opt.vad_threshold)}}, opt.grammar_args));
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
-  impl_->phones.init(opt, {{"-allphone_ci", "yes"}, {"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
-                           {"-vad_threshold", std::to_string(opt.vad_threshold)}});  // context-dependent phones: 50x slower
+  impl_->phones.init(opt, with({{"-allphone_ci", "yes"}, {"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                                {"-vad_threshold", std::to_string(opt.vad_threshold)}}, opt.phone_loop_args));  // context-dependent phones: 50x slower
   if (ps_set_allphone_file(impl_->phones.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
     throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
   ps_set_search(impl_->phones.ps, "phones");

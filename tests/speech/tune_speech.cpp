@@ -5,6 +5,7 @@
 //   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean]
+//                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value]
 // --calibration decodes two other voices and other out-of-grammar sentences than the tests do: the
 // thresholds are set on those, the tests then measure them.
 #include <cstdio>
@@ -52,10 +53,21 @@ int main(int argc, char** argv) {
     else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
     else if (a == "--warp") o.warp = std::stod(next());
     else if (a == "--voices") voices_given = next();
+    else if (a == "--grammar-arg" || a == "--loop-arg" || a == "--arg") {  // -name=value
+      const std::string kv = next();
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos) {
+        std::fprintf(stderr, "%s takes -name=value\n", a.c_str());
+        return 2;
+      }
+      const std::pair<std::string, std::string> p{kv.substr(0, eq), kv.substr(eq + 1)};
+      if (a != "--loop-arg") o.grammar_args.push_back(p);
+      if (a != "--grammar-arg") o.phone_loop_args.push_back(p);
+    }
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean\n",
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --arg|--grammar-arg|--loop-arg -name=value\n",
                    a.c_str());
       return 2;
     }

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace lfd::server {
@@ -89,7 +90,12 @@ struct SphinxOptions {
   // per frame up to reject_margin. A short command scores lower: the silence and noise around it,
   // whose score difference the margin counts too, weigh more per frame of its words. Calibrated with
   // build/lfd-tune-speech --calibration (voices en-us+m1 and en-us+f2 and 24 out-of-grammar sentences
-  // the tests do not use): 6 errors in 584 utterances, 2 of 48 out-of-grammar taken.
+  // the tests do not use): 6 errors in 584 utterances, 2 of 48 out-of-grammar taken. The margin cannot
+  // meet both of the targets: on four calibration voices (+ en-us+f4, en-us+m7: 1168 utterances,
+  // 96 out-of-grammar) the best thresholds that still reject 92 % of their out-of-grammar speech
+  // (-15, 0.25, 4) reach 98.4 % on the test corpus but reject only 88.9 % of its out-of-grammar
+  // sentences; these reject about 95 % (the test corpus: 97.1 %, 94.4 %). Almost every error left is a
+  // correct sentence rejected, by the voices that score low throughout (en-us+f3, f4: margins 5 lower).
   double reject_margin_short = -10;
   double reject_margin_slope = 0.2;
   double reject_margin = 6;
@@ -102,6 +108,8 @@ struct SphinxOptions {
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
                                      // out-of-grammar taken, for 32 and 5), nor does the best margin of 1.0/1.1/1.2
                                      // per utterance (23 errors, 10 taken): left at 1
+  // More PocketSphinx options ("-name", "value") for the grammar decoder and for the phone loop (tuning).
+  std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args;
   bool warm_up = true;
   bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
