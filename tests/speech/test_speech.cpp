@@ -162,6 +162,29 @@ TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
               starts[1], keywords[0].known_at, utterances[1].known_at, ends[1]);
 }
 
+TEST(Speech, EveryVoiceSaysStopAndIsHeard) {
+  // "stop" alone by en-us and its 12 variants at three speeds: the grammar must hear every one (a
+  // missed stop is the worst error), the fast spotter most (measured 71 of 78 with two takes each).
+  SphinxRecognizer rec(grammar().jsgf());
+  std::vector<std::string> voices = {"en-us"};
+  for (int k = 1; k <= 7; ++k) voices.push_back("en-us+m" + std::to_string(k));
+  for (int k = 1; k <= 5; ++k) voices.push_back("en-us+f" + std::to_string(k));
+  int n = 0, spotted = 0;
+  unsigned seed = 7000;
+  for (const auto& v : voices)
+    for (int wpm : {120, 160, 200}) {
+      const auto hs = rec.recognize(make_utterance("stop", v, wpm, seed).audio);
+      seed += 2;
+      ++n;
+      bool kw = false, grammar_stop = false;
+      for (const auto& h : hs) (h.keyword ? kw : grammar_stop) |= h.text == "stop";
+      spotted += kw;
+      EXPECT_TRUE(grammar_stop) << v << " at " << wpm << " wpm";
+    }
+  std::printf("\"stop\": spotted %d of %d\n", spotted, n);
+  EXPECT_GE(spotted, n * 8 / 10);
+}
+
 TEST(Speech, TwoStopsInARowAreTwoCommands) {
   // "stop", half a second, "stop" again: the server skips the grammar's "stop" only when the spotter's
   // hit is the same stretch of speech (same_utterance); the second word is a command of its own, also

@@ -4,8 +4,11 @@
 // were measured with it.
 //   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
-//                         [--voices V1,V2,...] [--warp W] [--carry-mean]
+//                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value]
+// --set stop: the word "stop" alone, by 13 voices (en-us and its m1-m7, f1-f5 variants) at 120, 160 and 200
+// words/min, twice each: how often the spotter and the grammar hear it. With the in-grammar and
+// out-of-grammar sets the spotter's false alarms (a hit in an utterance without "stop") are counted.
 // --calibration decodes two other voices and other out-of-grammar sentences than the tests do: the
 // thresholds are set on those, the tests then measure them.
 #include <cstdio>
@@ -52,6 +55,7 @@ int main(int argc, char** argv) {
     else if (a == "--only") only = next();
     else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
     else if (a == "--warp") o.warp = std::stod(next());
+    else if (a == "--kws") o.keyword_threshold = std::stod(next());
     else if (a == "--voices") voices_given = next();
     else if (a == "--grammar-arg" || a == "--loop-arg" || a == "--arg") {  // -name=value
       const std::string kv = next();
@@ -67,7 +71,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --arg|--grammar-arg|--loop-arg -name=value\n",
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --kws T --arg|--grammar-arg|--loop-arg -name=value\n",
                    a.c_str());
       return 2;
     }
@@ -90,6 +94,7 @@ int main(int argc, char** argv) {
       "my name is peter", "let's go outside", "the book is on the shelf", "see you tomorrow",
       "the green light is on", "hand me the pen", "we are late again", "that is a nice picture"} : out_of_grammar();
   SphinxRecognizer rec(g.jsgf(), o);
+  nlohmann::json last;  // the last utterance's record
   auto run = [&](const std::string& which, const std::string& sentence, const std::string& voice, int wpm, unsigned seed) {
     const Utterance u = make_utterance(sentence, voice, wpm, seed);
     const auto hs = rec.recognize(u.audio);
@@ -103,11 +108,17 @@ int main(int argc, char** argv) {
     }
     if (which == "in" && sentence == "stop" && text.empty() && keyword) text = "stop";
     j["text"] = text;
+    last = j;
     std::printf("%s\n", j.dump().c_str());
     std::fflush(stdout);
     return text;
   };
-  size_t n_in = 0, err_in = 0, n_oog = 0, acc_oog = 0;
+  size_t n_in = 0, err_in = 0, n_oog = 0, acc_oog = 0, n_other = 0, false_alarms = 0;
+  auto spotted = [](const nlohmann::json& j) {
+    for (const auto& h : j.value("hyps", nlohmann::json::array()))
+      if (h["keyword"].get<bool>()) return true;
+    return false;
+  };
   if (set == "in" || set == "all") {
     size_t i = 0;
     for (const auto& s : g.sentences())
@@ -120,6 +131,10 @@ int main(int argc, char** argv) {
           const std::string t = run("in", s, v, wpm, static_cast<unsigned>(1000 + i++));
           ++n_in;
           if (CommandGrammar::normalise(t) != CommandGrammar::normalise(s)) ++err_in;
+          if (s.find("stop") == std::string::npos) {
+            ++n_other;
+            if (spotted(last)) ++false_alarms;
+          }
         }
   }
   if (set == "oog" || set == "all") {
@@ -132,8 +147,28 @@ int main(int argc, char** argv) {
         }
         ++n_oog;
         if (!run("oog", s, v, 150, static_cast<unsigned>(5000 + i++)).empty()) ++acc_oog;
+        ++n_other;
+        if (spotted(last)) ++false_alarms;
       }
   }
+  size_t n_stop = 0, by_spotter = 0, by_grammar = 0;
+  if (set == "stop") {
+    unsigned seed = 7000;
+    std::vector<std::string> stop_voices = {"en-us"};
+    for (int k = 1; k <= 7; ++k) stop_voices.push_back("en-us+m" + std::to_string(k));
+    for (int k = 1; k <= 5; ++k) stop_voices.push_back("en-us+f" + std::to_string(k));
+    if (!voices_given.empty()) stop_voices = voices;
+    for (const auto& v : stop_voices)
+      for (int wpm : {120, 160, 200})
+        for (int rep = 0; rep < 2; ++rep) {
+          const std::string t = run("stop", "stop", v, wpm, seed++);
+          ++n_stop;
+          if (spotted(last)) ++by_spotter;
+          if (t == "stop") ++by_grammar;
+        }
+    std::fprintf(stderr, "\"stop\" alone: the spotter heard %zu of %zu, the grammar %zu\n", by_spotter, n_stop, by_grammar);
+  }
+  if (n_other) std::fprintf(stderr, "spotter false alarms: %zu of %zu utterances without \"stop\"\n", false_alarms, n_other);
   if (n_in) std::fprintf(stderr, "sentence accuracy %.2f %% (%zu errors of %zu)\n", 100.0 * (1.0 - static_cast<double>(err_in) / n_in), err_in, n_in);
   if (n_oog) std::fprintf(stderr, "out of grammar rejected %.1f %% (%zu of %zu taken)\n", 100.0 * (1.0 - static_cast<double>(acc_oog) / n_oog), acc_oog, n_oog);
 }

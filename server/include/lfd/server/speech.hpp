@@ -102,7 +102,10 @@ struct SphinxOptions {
   [[nodiscard]] double required_margin(int frames) const {
     return std::min(reject_margin, reject_margin_short + reject_margin_slope * std::max(0, frames - 50));
   }
-  double keyword_threshold = 1e-10;  // 1e-20 took the "start" of "start demonstration" for "stop"
+  double keyword_threshold = 1e-12;  // "stop" alone by 13 voices x 3 speeds x 2 (lfd-tune-speech --set stop --kws T):
+                                     // 1e-10 spotted 67 of 78, 1e-12 71, 1e-15 75, 1e-20 77 (the grammar heard all 78);
+                                     // false alarms in the 924 corpus utterances without "stop": 0, 3, 7 (1e-12: m3's
+                                     // "start demonstration/recording", said where a spotted stop is not applied)
   double warp = 1.0;                 // front-end frequency warp (-warp_type inverse_linear), 1: none. Measured with
                                      // lfd-tune-speech --warp: 1.1 helps the tests' en-us+f3 (15 errors of 292 for 17)
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
