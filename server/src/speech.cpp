@@ -190,17 +190,19 @@ struct Decoder {
   ~Decoder() {
     if (ps) ps_free(ps);
   }
-  void init(const SphinxOptions& o, const std::vector<std::pair<std::string, std::string>>& extra) {
+  using Args = std::vector<std::pair<std::string, std::string>>;
+  void init(const SphinxOptions& o, const Args& extra, const Args& more = {}) {
     std::vector<std::string> args = {"-hmm", o.model_dir + "/en-us", "-dict", o.model_dir + "/cmudict-en-us.dict", "-logfn", "/dev/null"};
     if (o.warp != 1.0) {
       char w[32];
       std::snprintf(w, sizeof w, "%g", o.warp);
       args.insert(args.end(), {"-warp_type", "inverse_linear", "-warp_params", w});
     }
-    for (const auto& [k, v] : extra) {
-      args.push_back(k);
-      args.push_back(v);
-    }
+    for (const Args* list : {&extra, &more})
+      for (const auto& [k, v] : *list) {
+        args.push_back(k);
+        args.push_back(v);
+      }
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     cmd_ln_t* cfg = cmd_ln_parse_r(nullptr, ps_args(), static_cast<int32>(argv.size()), argv.data(), TRUE);
@@ -347,16 +349,15 @@ struct SphinxRecognizer::Impl {
 SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
   const IeeeFloats ieee;
   impl_->opt = opt;
-  auto with = [](std::vector<std::pair<std::string, std::string>> a, const std::vector<std::pair<std::string, std::string>>& more) {
-    a.insert(a.end(), more.begin(), more.end());
-    return a;
-  };
-  impl_->grammar.init(opt, with({{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
-                                 {"-vad_threshold", std::to_string(opt.vad_threshold)}}, opt.grammar_args));
+  // Both decoders hear the same frames: the same voice activity detection.
+  const Decoder::Args vad = {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                             {"-vad_threshold", std::to_string(opt.vad_threshold)}};
+  impl_->grammar.init(opt, vad, opt.grammar_args);
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
-  impl_->phones.init(opt, with({{"-allphone_ci", "yes"}, {"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
-                                {"-vad_threshold", std::to_string(opt.vad_threshold)}}, opt.phone_loop_args));  // context-dependent phones: 50x slower
+  Decoder::Args loop = {{"-allphone_ci", "yes"}};  // context-dependent phones: 50x slower
+  loop.insert(loop.end(), opt.phone_loop_args.begin(), opt.phone_loop_args.end());
+  impl_->phones.init(opt, vad, loop);
   if (ps_set_allphone_file(impl_->phones.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
     throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
   ps_set_search(impl_->phones.ps, "phones");
