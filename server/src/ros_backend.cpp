@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <mutex>
 
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
@@ -17,6 +19,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <trajectory_msgs/JointTrajectory.h>
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <ar_track_alvar_msgs/AlvarMarkers.h>
@@ -75,6 +78,14 @@ cv::Mat grey_image(const sensor_msgs::Image& m, std::string& why) {
   return grey;
 }
 
+// A sensor_msgs/CompressedImage (JPEG or PNG, as image_transport's compressed plugin publishes) as grey.
+cv::Mat grey_image(const sensor_msgs::CompressedImage& m, std::string& why) {
+  cv::Mat grey;
+  if (!m.data.empty()) grey = cv::imdecode(cv::Mat(1, static_cast<int>(m.data.size()), CV_8UC1, const_cast<uint8_t*>(m.data.data())), cv::IMREAD_GRAYSCALE);
+  if (grey.empty()) why = "a compressed camera image (format '" + m.format + "', " + std::to_string(m.data.size()) + " bytes) that is neither JPEG nor PNG";
+  return grey;
+}
+
 Eigen::Isometry3d to_eigen(const geometry_msgs::Transform& t) {
   Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
   p.linear() = Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
@@ -94,9 +105,11 @@ struct RosBackend::Node {
 };
 
 struct RosBackend::CameraInput {
-  const sensor_msgs::Image& image;
+  const std_msgs::Header& header;
+  std::function<cv::Mat(std::string& why)> grey;  // decoded only when a detection is due; empty with the reason
   const tf2_ros::Buffer& tf;
 };
+
 
 double RosBackend::ros_now() { return ros::WallTime::now().toSec(); }
 
@@ -229,10 +242,19 @@ void RosBackend::connect_loop() {
           camera_k_ = {m->K[0], m->K[4], m->K[2], m->K[5]};
         }));
     tf2_ros::Buffer* tf = node->tf.get();
-    node->image = nh.subscribe<sensor_msgs::Image>(
-        cfg_.camera_image, 1, boost::function<void(const sensor_msgs::Image::ConstPtr&)>([this, tf](const sensor_msgs::Image::ConstPtr& m) {
-          camera_image(CameraInput{*m, *tf});
-        }));
+    // A topic ending in /compressed carries sensor_msgs/CompressedImage (image_transport's naming).
+    const std::string suffix = "/compressed";
+    const std::string& topic = cfg_.camera_image;
+    if (topic.size() > suffix.size() && topic.compare(topic.size() - suffix.size(), suffix.size(), suffix) == 0)
+      node->image = nh.subscribe<sensor_msgs::CompressedImage>(
+          topic, 1, boost::function<void(const sensor_msgs::CompressedImage::ConstPtr&)>([this, tf](const sensor_msgs::CompressedImage::ConstPtr& m) {
+            camera_image(CameraInput{m->header, [&m](std::string& why) { return grey_image(*m, why); }, *tf});
+          }));
+    else
+      node->image = nh.subscribe<sensor_msgs::Image>(
+          topic, 1, boost::function<void(const sensor_msgs::Image::ConstPtr&)>([this, tf](const sensor_msgs::Image::ConstPtr& m) {
+            camera_image(CameraInput{m->header, [&m](std::string& why) { return grey_image(*m, why); }, *tf});
+          }));
   }
   node->drawing = nh.subscribe<std_msgs::String>(cfg_.sim_drawing, 2, boost::function<void(const std_msgs::String::ConstPtr&)>([this](const std_msgs::String::ConstPtr& m) {
     json j = json::parse(m->data, nullptr, false);
@@ -254,7 +276,7 @@ void RosBackend::connect_loop() {
 }
 
 void RosBackend::camera_image(const CameraInput& in) {
-  const sensor_msgs::Image& m = in.image;
+  const std_msgs::Header& header = in.header;
   const tf2_ros::Buffer& tf = in.tf;
   const double now = clock();
   std::array<double, 4> k;
@@ -272,13 +294,13 @@ void RosBackend::camera_image(const CameraInput& in) {
   };
   if (!(k[0] > 0 && k[1] > 0)) return once("no_camera_info", "The camera image comes without a calibration: nothing on " + cfg_.camera_info + " yet.");
   std::string why;
-  const cv::Mat grey = grey_image(m, why);
+  const cv::Mat grey = in.grey(why);
   if (grey.empty()) return once("bad_image", "I cannot read the camera: " + why + ".");
-  const std::string frame = strip_slash(m.header.frame_id);
+  const std::string frame = strip_slash(header.frame_id);
   Eigen::Isometry3d torso_camera;
   try {
     // At the image's time if tf has it, else the latest (a head that holds still).
-    const ros::Time at = tf.canTransform("torso_lift_link", frame, m.header.stamp) ? m.header.stamp : ros::Time(0);
+    const ros::Time at = tf.canTransform("torso_lift_link", frame, header.stamp) ? header.stamp : ros::Time(0);
     torso_camera = to_eigen(tf.lookupTransform("torso_lift_link", frame, at).transform);
   } catch (const tf2::TransformException& e) {
     return once("no_camera_tf", "I do not know where the camera is: no transform from '" + frame + "' to torso_lift_link (" + e.what() + ").");
@@ -286,8 +308,8 @@ void RosBackend::camera_image(const CameraInput& in) {
   ModelData d(model_);
   d.set_torso(torso);
   sim::CameraOptions opt;
-  opt.width = static_cast<int>(m.width);
-  opt.height = static_cast<int>(m.height);
+  opt.width = grey.cols;
+  opt.height = grey.rows;
   opt.fx = k[0];
   opt.fy = k[1];
   opt.cx = k[2];

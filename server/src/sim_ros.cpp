@@ -3,7 +3,7 @@
 //   publishes  /joint_states (100 Hz, every joint by name, torso_lift_joint included),
 //              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate),
 //              the head camera's image and camera_info (bgr8, 640x480, at the perception rate, while
-//              someone listens) and its optical frame on /tf_static (relative to torso_lift_link),
+//              someone listens; also JPEG on <image>/compressed) and its optical frame on /tf_static (relative to torso_lift_link),
 //              /lfd_sim/drawing (std_msgs/String, JSON: the pencil's strokes with their ROS start times
 //              and the cell below the blue block: the simulator's ground truth for the metrics);
 //   follows    <arm>_controller/command (JointTrajectory: stamp 0 = now, splined from the current
@@ -35,6 +35,7 @@
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
@@ -51,6 +52,7 @@
 #include <sound_play/SoundRequest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "lfd/error.hpp"
 #include "lfd/server/ros_config.hpp"
@@ -362,6 +364,8 @@ int main(int argc, char** argv) {
       static_tf.sendTransform(t);
     }
     ros::Publisher image_pub = nh.advertise<sensor_msgs::Image>(cfg.camera_image, 1);
+    // And JPEG-compressed, as image_transport's compressed plugin publishes it beside the raw image.
+    ros::Publisher compressed_pub = nh.advertise<sensor_msgs::CompressedImage>(cfg.camera_image + "/compressed", 1);
     ros::Publisher info_pub = nh.advertise<sensor_msgs::CameraInfo>(cfg.camera_info, 1);
     std::mutex cam_mu;
     std::condition_variable cam_cv;
@@ -398,7 +402,14 @@ int main(int argc, char** argv) {
         info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
         info.P = {bo.camera.fx, 0, bo.camera.cx, 0, 0, bo.camera.fy, bo.camera.cy, 0, 0, 0, 1, 0};
         info_pub.publish(info);
-        image_pub.publish(m);
+        if (image_pub.getNumSubscribers() > 0) image_pub.publish(m);
+        if (compressed_pub.getNumSubscribers() > 0) {
+          sensor_msgs::CompressedImage c;
+          c.header = m.header;
+          c.format = "bgr8; jpeg compressed bgr8";
+          cv::imencode(".jpg", img, c.data, {cv::IMWRITE_JPEG_QUALITY, 90});
+          compressed_pub.publish(c);
+        }
       }
     });
     ros::AsyncSpinner spinner(4);
@@ -484,7 +495,7 @@ int main(int argc, char** argv) {
           ms.markers.push_back(m);
         }
         marker_pub.publish(ms);
-        if (image_pub.getNumSubscribers() > 0) {
+        if (image_pub.getNumSubscribers() > 0 || compressed_pub.getNumSubscribers() > 0) {
           std::lock_guard<std::mutex> lock(cam_mu);
           cam_view = sim::camera_view(world);
           cam_cv.notify_one();

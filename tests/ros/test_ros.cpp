@@ -273,6 +273,20 @@ TEST_F(Ros, BlocksFromTheHeadCameraImage) {
   EXPECT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["scene"]["blue_block"] == json{4, 4}; }, 5.0));
   EXPECT_TRUE(wait_for([&] { return positions().count("blue_block") && distance(positions()["blue_block"], seen["blue_block"]) > 0.05; }, 5.0))
       << "the blue block seen where it was moved to";
+  // JPEG-compressed images (image_transport's <image>/compressed), as a PR2 on a thin link is read.
+  ASSERT_EQ(request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"blue_block": [3, 2]})", stack->token).status, 200);
+  std::ofstream(config) << R"({"markers": {"source": "camera", "image": "/kinect_head/rgb/image_rect_color/compressed"}})";
+  stack->server.stop(SIGINT);
+  stack->start_server({"--ros-config", config.string()});
+  ASSERT_TRUE(wait_for([&] {
+    seen = positions();
+    return seen.count("blue_block") && seen.count("green_block");
+  }, 5.0)) << "blocks from " << stack->get("/api/v1/state").body;
+  for (const char* b : {"blue_block", "green_block"}) {
+    const double err = distance(seen[b], truth[b]);
+    std::printf("compressed camera over ROS: %s %.1f mm from the truth\n", b, 1000 * err);
+    EXPECT_LT(err, 0.005) << b;
+  }
   // Back to the default configuration for whatever runs next.
   stack->server.stop(SIGINT);
   stack->start_server();
