@@ -255,19 +255,28 @@ TEST_F(Ros, BlocksFromTheHeadCameraImage) {
     return truth.count("blue_block") && truth.count("green_block") && stack->get("/api/v1/state").j()["scene"]["blue_block"] == json{3, 2};
   }, 5.0));
   const fs::path config = stack->dir / "camera.json";
-  std::ofstream(config) << R"({"markers": {"source": "camera"}})";
-  stack->server.stop(SIGINT);
-  stack->start_server({"--ros-config", config.string()});
   std::map<std::string, std::array<double, 3>> seen;
-  ASSERT_TRUE(wait_for([&] {
-    seen = positions();
-    return seen.count("blue_block") && seen.count("green_block");
-  }, 5.0)) << "blocks from " << stack->get("/api/v1/state").body;
-  for (const char* b : {"blue_block", "green_block"}) {
-    const double err = distance(seen[b], truth[b]);
-    std::printf("camera over ROS: %s %.1f mm from the truth\n", b, 1000 * err);
-    EXPECT_LT(err, 0.005) << b;
-  }
+  // The server restarted to read the blocks from the head camera as `markers` configures it: both
+  // seen, each within 5 mm of the truth.
+  auto through_camera = [&](const std::string& markers, const char* label) {
+    std::ofstream(config) << R"({"markers": )" << markers << "}";
+    stack->server.stop(SIGINT);
+    stack->start_server({"--ros-config", config.string()});
+    if (!wait_for([&] {
+          seen = positions();
+          return seen.count("blue_block") && seen.count("green_block");
+        }, 5.0)) {
+      ADD_FAILURE() << "no blocks from the " << label << ": " << stack->get("/api/v1/state").body;
+      return false;
+    }
+    for (const char* b : {"blue_block", "green_block"}) {
+      const double err = distance(seen[b], truth[b]);
+      std::printf("%s over ROS: %s %.1f mm from the truth\n", label, b, 1000 * err);
+      EXPECT_LT(err, 0.005) << label << ": " << b;
+    }
+    return true;
+  };
+  ASSERT_TRUE(through_camera(R"({"source": "camera"})", "camera"));
   // Moved: the camera follows.
   ASSERT_EQ(request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"blue_block": [4, 4]})", stack->token).status, 200);
   EXPECT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["scene"]["blue_block"] == json{4, 4}; }, 5.0));
@@ -275,18 +284,7 @@ TEST_F(Ros, BlocksFromTheHeadCameraImage) {
       << "the blue block seen where it was moved to";
   // JPEG-compressed images (image_transport's <image>/compressed), as a PR2 on a thin link is read.
   ASSERT_EQ(request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"blue_block": [3, 2]})", stack->token).status, 200);
-  std::ofstream(config) << R"({"markers": {"source": "camera", "image": "/kinect_head/rgb/image_rect_color/compressed"}})";
-  stack->server.stop(SIGINT);
-  stack->start_server({"--ros-config", config.string()});
-  ASSERT_TRUE(wait_for([&] {
-    seen = positions();
-    return seen.count("blue_block") && seen.count("green_block");
-  }, 5.0)) << "blocks from " << stack->get("/api/v1/state").body;
-  for (const char* b : {"blue_block", "green_block"}) {
-    const double err = distance(seen[b], truth[b]);
-    std::printf("compressed camera over ROS: %s %.1f mm from the truth\n", b, 1000 * err);
-    EXPECT_LT(err, 0.005) << b;
-  }
+  ASSERT_TRUE(through_camera(R"({"source": "camera", "image": "/kinect_head/rgb/image_rect_color/compressed"})", "compressed camera"));
   // Back to the default configuration for whatever runs next.
   stack->server.stop(SIGINT);
   stack->start_server();
