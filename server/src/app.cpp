@@ -819,7 +819,7 @@ std::vector<json> App::Dictation::handle(const std::vector<Hypothesis>& hs) {
   std::vector<json> out;
   for (const auto& h : hs) {
     out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
-                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}});
+                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}, {"phone_errors", h.phone_errors}});
     const double audio_now = static_cast<double>(samples_) / kSpeechRate;
     const bool duplicate = !h.keyword && h.text == "stop" && keyword_stop_ && same_utterance(h, *keyword_stop_);
     const json r = app_.apply_heard(h, audio_now - h.start, duplicate);

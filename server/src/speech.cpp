@@ -6,10 +6,12 @@
 #endif
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <optional>
 #include <random>
+#include <sstream>
 
 #include <espeak-ng/speak_lib.h>
 #include <pocketsphinx.h>
@@ -167,6 +169,22 @@ Audio synthesize(const std::string& text, const std::string& voice, int words_pe
 
 // ---- recognition ---------------------------------------------------------------------------------
 
+double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected) {
+  // Levenshtein distance, one row at a time.
+  std::vector<size_t> row(expected.size() + 1);
+  for (size_t j = 0; j < row.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= heard.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= expected.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({above + 1, row[j - 1] + 1, diagonal + (heard[i - 1] == expected[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return static_cast<double>(row.back()) / static_cast<double>(std::max<size_t>(1, expected.size()));
+}
+
 namespace {
 
 // PocketSphinx's front end and scores go wrong with denormals flushed to zero (a thread that stepped
@@ -227,8 +245,9 @@ struct Decoder {
     in_utt = true;
   }
   void process(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, FALSE); }
-  // End the utterance; the hypothesis, its score and the first/last word frames (-1 if none).
-  std::string end(int32& score, int& sf, int& ef) {
+  // End the utterance; the hypothesis, its score, the first/last word frames (-1 if none) and its
+  // words (silence and fillers left out).
+  std::string end(int32& score, int& sf, int& ef, std::vector<std::string>* words = nullptr) {
     ps_end_utt(ps);
     in_utt = false;
     score = 0;
@@ -236,13 +255,24 @@ struct Decoder {
     sf = ef = -1;
     for (ps_seg_t* seg = ps_seg_iter(ps); seg; seg = ps_seg_next(seg)) {
       const char* w = ps_seg_word(seg);
-      if (!w || w[0] == '<' || w[0] == '[' || std::strcmp(w, "SIL") == 0) continue;  // silence and fillers
+      if (!w || w[0] == '<' || w[0] == '[' || w[0] == '+' || std::strcmp(w, "SIL") == 0) continue;  // silence and fillers
       int s = 0, e = 0;
       ps_seg_frames(seg, &s, &e);
       if (sf < 0) sf = s;
       ef = e;
+      if (words) words->emplace_back(w);
     }
     return h ? h : "";
+  }
+  // The phones of a word of the dictionary ("the(2)": its second pronunciation).
+  std::vector<std::string> pronunciation(const std::string& word) {
+    std::vector<std::string> out;
+    char* p = ps_lookup_word(ps, word.c_str());
+    if (!p) return out;
+    std::istringstream phones(p);
+    std::free(p);
+    for (std::string ph; phones >> ph;) out.push_back(ph);
+    return out;
   }
 };
 
@@ -283,8 +313,9 @@ struct SphinxRecognizer::Impl {
   std::optional<Hypothesis> judge(long start, long end) {
     int32 gs = 0, ps = 0;
     int sf = 0, ef = 0, psf = 0, pef = 0;
-    const std::string heard = grammar.end(gs, sf, ef);
-    phones.end(ps, psf, pef);
+    std::vector<std::string> words, loop;
+    const std::string heard = grammar.end(gs, sf, ef, &words);
+    phones.end(ps, psf, pef, &loop);
     const int frames = ps_get_n_frames(grammar.ps);
     if (heard.empty() || sf < 0 || frames <= 0) return std::nullopt;
     Hypothesis h;
@@ -293,8 +324,12 @@ struct SphinxRecognizer::Impl {
     h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
     h.frames = ef - sf + 1;
     h.margin = static_cast<double>(gs - ps) / std::max(1, h.frames);
+    std::vector<std::string> expected;
+    for (const auto& w : words)
+      for (auto& p : grammar.pronunciation(w)) expected.push_back(std::move(p));
+    h.phone_errors = phone_error_rate(loop, expected);
     // "stop" is never rejected: a needless stop is safe, a missed one is not.
-    if (h.margin >= opt.required_margin(h.frames) || heard == "stop") h.text = heard;
+    if (opt.accepts(h.margin, h.frames, h.phone_errors) || heard == "stop") h.text = heard;
     return h;
   }
 

@@ -1,6 +1,7 @@
 // lfd-transcribe FILE.wav...: recognise each file with the command grammar; one JSON line per file:
 // {"file", "text", "command", "ms"} ("text" empty and "rejected" true for speech outside the grammar;
-// "heard" is what the grammar decoder made of it, "margin" its score against the phone loop).
+// "heard" is what the grammar decoder made of it, "margin" its score against the phone loop and
+// "phone_errors" the phone loop's phone error rate against it: the two measures of the rejection).
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -38,12 +39,13 @@ int main(int argc, char** argv) {
         const auto hyps = rec.recognize(a);
         const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         std::string text, heard, command;
-        double margin = 0;
+        double margin = 0, phone_errors = 0;
         for (const auto& h : hyps) {
           if (h.keyword) continue;
           text += (text.empty() ? "" : " ") + h.text;
           heard += (heard.empty() ? "" : " ") + h.heard;
           margin = h.margin;
+          phone_errors = h.phone_errors;
         }
         if (!text.empty()) {
           try {
@@ -56,6 +58,7 @@ int main(int argc, char** argv) {
         j["ms"] = ms;
         j["heard"] = heard;
         j["margin"] = margin;
+        j["phone_errors"] = phone_errors;
         j["rejected"] = text.empty();
         j["seconds"] = a.seconds();
       } catch (const std::exception& e) {

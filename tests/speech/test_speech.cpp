@@ -74,7 +74,7 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
     if (CommandGrammar::normalise(got) != CommandGrammar::normalise(cases[i].sentence)) {
       std::lock_guard<std::mutex> lock(mu);
       std::string heard;
-      for (const auto& h : hs) heard += "[" + h.heard + (h.rejected() ? " (rejected, margin " + std::to_string(h.margin) + ")" : "") + "]";
+      for (const auto& h : hs) heard += "[" + h.heard + (h.rejected() ? " (rejected, margin " + std::to_string(h.margin) + ", phone errors " + std::to_string(h.phone_errors) + ")" : "") + "]";
       errors.push_back("\"" + cases[i].sentence + "\" " + cases[i].voice + " " + std::to_string(cases[i].wpm) + " wpm, " +
                        std::to_string(u.snr_db).substr(0, 4) + " dB: got \"" + got + "\" " + heard);
     }
@@ -82,12 +82,10 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   const double accuracy = 1.0 - static_cast<double>(errors.size()) / cases.size();
   std::printf("sentence accuracy %.2f %% (%zu errors of %zu utterances, %zu sentences)\n", 100 * accuracy, errors.size(), cases.size(), sentences.size());
   for (const auto& e : errors) std::printf("  %s\n", e.c_str());
-  // Measured 97.1 % (876 utterances; the thresholds were calibrated on other voices and sentences with
-  // build/lfd-tune-speech --calibration, where it is 99.1 %); the target is 98 %: en-us+f3's "turn ..."
-  // commands and a few one-word commands ("no", "imitate") still score below the margin they need, and
-  // "not like that" comes out as "not like this" for that voice. The floor guards against regressions;
-  // the gap is an open defect.
-  EXPECT_GE(accuracy, 0.965);
+  // The target. Measured 98.7 % (11 errors of 876; the thresholds were calibrated on other
+  // voices and sentences with build/lfd-tune-speech --calibration, where it is 98.1 %): en-us+f3's
+  // "turn ..." commands and one-word commands ("no", "imitate", "yes") are still rejected now and then.
+  EXPECT_GE(accuracy, 0.98);
 }
 
 TEST(Speech, OutOfGrammarSpeechIsRejected) {
@@ -112,7 +110,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
   const double rejected = 1.0 - static_cast<double>(accepted.size()) / cases.size();
   std::printf("out of grammar: %.1f %% rejected (%zu of %zu taken for a command)\n", 100 * rejected, accepted.size(), cases.size());
   for (const auto& a : accepted) std::printf("  %s\n", a.c_str());
-  EXPECT_GE(rejected, 0.90);  // measured 94.4 % (97.9 % on the calibration sentences)
+  EXPECT_GE(rejected, 0.90);  // measured 93.1 % (97.9 % on the calibration sentences)
 }
 
 TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
@@ -215,6 +213,19 @@ TEST(Speech, TwoStopsInARowAreTwoCommands) {
   y.start = 1.6;
   EXPECT_FALSE(same_utterance(x, y));
   EXPECT_FALSE(same_utterance(y, x));
+}
+
+TEST(Speech, PhoneErrorRateIsTheEditDistancePerExpectedPhone) {
+  using P = std::vector<std::string>;
+  const P stop = {"S", "T", "AA", "P"};
+  EXPECT_DOUBLE_EQ(phone_error_rate(stop, stop), 0.0);
+  EXPECT_DOUBLE_EQ(phone_error_rate({"S", "T", "AO", "P"}, stop), 0.25);             // one substitution
+  EXPECT_DOUBLE_EQ(phone_error_rate({"S", "AA", "P"}, stop), 0.25);                  // one deletion
+  EXPECT_DOUBLE_EQ(phone_error_rate({"S", "T", "AA", "P", "S"}, stop), 0.25);        // one insertion
+  EXPECT_DOUBLE_EQ(phone_error_rate({"T", "S", "AA", "P"}, stop), 0.5);              // a swap: two substitutions
+  EXPECT_DOUBLE_EQ(phone_error_rate({}, stop), 1.0);                                 // nothing heard
+  EXPECT_DOUBLE_EQ(phone_error_rate({"K", "AE", "T", "S", "IH", "T", "S"}, stop), 1.5);  // 7 heard, 2 kept in order
+  EXPECT_DOUBLE_EQ(phone_error_rate({"AA", "B"}, {}), 2.0);                          // nothing expected: the number heard
 }
 
 TEST(Speech, WavFilesInAnyCommonFormat) {

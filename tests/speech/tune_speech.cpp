@@ -5,6 +5,7 @@
 //   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T]
+//                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value]
 // --set stop: the word "stop" alone, by 13 voices (en-us and its m1-m7, f1-f5 variants) at 120, 160 and 200
 // words/min, twice each: how often the spotter and the grammar hear it. With the in-grammar and
@@ -56,6 +57,9 @@ int main(int argc, char** argv) {
     else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
     else if (a == "--warp") o.warp = std::stod(next());
     else if (a == "--kws") o.keyword_threshold = std::stod(next());
+    else if (a == "--phone-weight") o.phone_error_weight = std::stod(next());
+    else if (a == "--phone-ref") o.phone_error_ref = std::stod(next());
+    else if (a == "--max-phone-errors") o.max_phone_errors = std::stod(next());
     else if (a == "--voices") voices_given = next();
     else if (a == "--grammar-arg" || a == "--loop-arg" || a == "--arg") {  // -name=value
       const std::string kv = next();
@@ -71,7 +75,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --kws T --arg|--grammar-arg|--loop-arg -name=value\n",
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --kws T --phone-weight W --phone-ref R --max-phone-errors E --arg|--grammar-arg|--loop-arg -name=value\n",
                    a.c_str());
       return 2;
     }
@@ -102,7 +106,7 @@ int main(int argc, char** argv) {
     std::string text;
     bool keyword = false;
     for (const auto& h : hs) {
-      j["hyps"].push_back({{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames}, {"start", h.start}, {"end", h.end}});
+      j["hyps"].push_back({{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames}, {"phone_errors", h.phone_errors}, {"start", h.start}, {"end", h.end}});
       if (h.keyword) keyword = true;
       else if (!h.rejected()) text += (text.empty() ? "" : " ") + h.text;
     }

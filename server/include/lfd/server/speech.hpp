@@ -9,9 +9,10 @@
 //   - out-of-grammar rejection: a phone-loop decoder (allphone search, the model's phone language
 //     model, the same voice activity detection, so both hear the same frames) hears the same utterance
 //     unconstrained; a sentence of the grammar scores nearly as well per frame as the phone loop, while
-//     speech outside the grammar, forced onto the nearest command, scores far worse. Below the
-//     length-dependent required_margin() the result is rejected — except "stop": a needless stop is
-//     safe, a missed one is not;
+//     speech outside the grammar, forced onto the nearest command, scores far worse. A second measure
+//     does not depend on how well the voice fits the model: the phone loop's phones against the
+//     hypothesis' pronunciation (phone_error_rate). SphinxOptions::accepts() weighs both; a result it
+//     does not accept is rejected — except "stop": a needless stop is safe, a missed one is not;
 //   - a rejected utterance waits join_window: if speech resumes, the two are decoded again as one
 //     (a pause inside "the left ... hand is important" closed the first half at the detector);
 //   - "stop" is heard fast: a keyword-spotting decoder ("stop") runs beside them on every chunk and
@@ -55,8 +56,13 @@ struct Hypothesis {
   bool keyword = false;     // the fast "stop" path
   double margin = 0;        // per-frame score of the grammar path relative to the phone loop (higher: surer)
   int frames = 0;           // frames (10 ms) from the first word's start to the last word's end
+  double phone_errors = 0;  // phone_error_rate of the phone loop's decode against the hypothesis' pronunciation
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
+
+/// Edit distance (substitutions, insertions, deletions: 1 each) from the phones `heard` to the phones
+/// `expected`, divided by the number expected (0: the same; an empty `expected`: the number heard).
+[[nodiscard]] double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected);
 
 /// Whether two results of one stream are the same stretch of speech (their times overlap, within 0.1 s):
 /// the grammar's "stop" after the spotter's for the same word is one command, a later "stop" is another
@@ -85,22 +91,30 @@ struct SphinxOptions {
                                   // (corpus accuracy 93.8 %); at 3.0 sentences broke at weak syllables (89.8 %);
                                   // 2.5: 95.0 %, out-of-grammar rejection 91.7 % (measured with the earlier
                                   // fixed margin, before the joining of split utterances)
-  // Rejection: an utterance is accepted when its margin over the phone loop reaches a threshold that
-  // rises with the words' length, from reject_margin_short (at 0.5 s and less) by reject_margin_slope
-  // per frame up to reject_margin. A short command scores lower: the silence and noise around it,
-  // whose score difference the margin counts too, weigh more per frame of its words. Calibrated with
-  // build/lfd-tune-speech --calibration (voices en-us+m1 and en-us+f2 and 24 out-of-grammar sentences
-  // the tests do not use): 6 errors in 584 utterances, 2 of 48 out-of-grammar taken. The margin cannot
-  // meet both of the targets: on four calibration voices (+ en-us+f4, en-us+m7: 1168 utterances,
-  // 96 out-of-grammar) the best thresholds that still reject 92 % of their out-of-grammar speech
-  // (-15, 0.25, 4) reach 98.4 % on the test corpus but reject only 88.9 % of its out-of-grammar
-  // sentences; these reject about 95 % (the test corpus: 97.1 %, 94.4 %). Almost every error left is a
-  // correct sentence rejected, by the voices that score low throughout (en-us+f3, f4: margins 5 lower).
-  double reject_margin_short = -10;
+  // Rejection: an utterance is accepted when its margin over the phone loop, plus phone_error_weight
+  // times (phone_error_ref - its phone error rate), reaches a threshold that rises with the words'
+  // length, from reject_margin_short (at 0.5 s and less) by reject_margin_slope per frame up to
+  // reject_margin, and its phone error rate is at most max_phone_errors. A short command scores lower:
+  // the silence and noise around it, whose score difference the margin counts too, weigh more per
+  // frame of its words. The margin alone could not meet both of the targets: the voices that
+  // fit the model worse score lower throughout (en-us+f3, f4: margins 5 lower), and thresholds low
+  // enough for them let out-of-grammar speech through (on the calibration voices, the best margin-only
+  // thresholds that reject 92 % of their out-of-grammar speech took 11 of the test's 72). The phone
+  // error rate is the same for every voice (correct sentences: median 0.67 for en-us, m3 and f3 alike;
+  // out-of-grammar speech forced onto a command: median 1.0). Calibrated with build/lfd-tune-speech
+  // --calibration --voices en-us+m1,en-us+f2,en-us+f4,en-us+m7 (1168 utterances, 96 out-of-grammar,
+  // none of them the tests'): the thresholds with the fewest errors that take at most 1 of the 96.
+  double reject_margin_short = -15;
   double reject_margin_slope = 0.2;
-  double reject_margin = 6;
+  double reject_margin = 0;
+  double phone_error_weight = 20;
+  double phone_error_ref = 0.7;
+  double max_phone_errors = 1.0;
   [[nodiscard]] double required_margin(int frames) const {
     return std::min(reject_margin, reject_margin_short + reject_margin_slope * std::max(0, frames - 50));
+  }
+  [[nodiscard]] bool accepts(double margin, int frames, double phone_errors) const {
+    return phone_errors <= max_phone_errors && margin + phone_error_weight * (phone_error_ref - phone_errors) >= required_margin(frames);
   }
   double keyword_threshold = 1e-12;  // "stop" alone by 13 voices x 3 speeds x 2 (lfd-tune-speech --set stop --kws T):
                                      // 1e-10 spotted 67 of 78, 1e-12 71, 1e-15 75, 1e-20 77 (the grammar heard all 78);
