@@ -99,8 +99,8 @@ struct SphinxOptions {
   // frame of its words. The margin alone could not meet both of the targets: the voices that
   // fit the model worse score lower throughout (en-us+f3, f4: margins 5 lower), and thresholds low
   // enough for them let out-of-grammar speech through (on the calibration voices, the best margin-only
-  // thresholds that reject 92 % of their out-of-grammar speech took 11 of the test's 72). The phone
-  // error rate is the same for every voice (correct sentences: median 0.67 for en-us, m3 and f3 alike;
+  // thresholds that reject 92 % of their out-of-grammar speech took 8 of the test's 72). The phone
+  // error rate hardly depends on the voice (correct sentences: median 0.67 for en-us, m3 and f3 alike;
   // out-of-grammar speech forced onto a command: median 1.0). Calibrated with build/lfd-tune-speech
   // --calibration --voices en-us+m1,en-us+f2,en-us+f4,en-us+m7 (1168 utterances, 96 out-of-grammar,
   // none of them the tests'): the thresholds with the fewest errors that take at most 1 of the 96.
