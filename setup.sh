@@ -17,7 +17,7 @@ PACKAGES=(
   pocketsphinx pocketsphinx-en-us libpocketsphinx-dev libsphinxbase-dev espeak-ng libespeak-ng-dev libsamplerate0-dev
   # ros backend and lfd-sim-ros: roscpp and the standard messages (Noetic era), tf2 for the camera frame, gencpp for the PR2 types
   # Debian does not package; roscore, rostopic, rosservice and the Python messages for the ROS tests
-  ros-core-dev libroscpp-dev libsensor-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-srvs-dev libtf2-ros-dev
+  ros-core-dev libroscpp-dev libsensor-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-srvs-dev libtf2-ros-dev libnav-msgs-dev
   python3-gencpp python3-genmsg python3-sensor-msgs python3-geometry-msgs python3-trajectory-msgs python3-std-srvs
   python3-std-msgs python3-rostopic python3-rosservice
   # browser end-to-end tests (driven by playwright-core from web/)

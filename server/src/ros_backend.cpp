@@ -9,6 +9,7 @@
 
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
@@ -97,7 +98,7 @@ Eigen::Isometry3d to_eigen(const geometry_msgs::Transform& t) {
 
 struct RosBackend::Node {
   ros::NodeHandle nh;
-  ros::Subscriber joint_states, markers, drawing, image, camera_info;
+  ros::Subscriber joint_states, odometry, markers, drawing, image, camera_info;
   std::unique_ptr<tf2_ros::Buffer> tf;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener;
   ros::Publisher arm[2], gripper[2], base, sound;
@@ -203,6 +204,15 @@ void RosBackend::connect_loop() {
           if (i < m->effort.size()) snapshot_.effort[k] = m->effort[i];
         }
         last_joint_state_ = clock();
+      }));
+  node->odometry = nh.subscribe<nav_msgs::Odometry>(
+      cfg_.base_odometry, 10, boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([this](const nav_msgs::Odometry::ConstPtr& m) {
+        const auto& p = m->pose.pose;
+        const Eigen::Quaterniond r(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
+        if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !(r.norm() > 0.5)) return;  // not a pose
+        const Eigen::Vector3d heading = r.normalized() * Eigen::Vector3d::UnitX();
+        std::lock_guard<std::mutex> lock(mu_);
+        snapshot_.base_pose = {p.position.x, p.position.y, std::atan2(heading.y(), heading.x())};
       }));
   if (cfg_.marker_source == "ar_track_alvar")
     node->markers = nh.subscribe<ar_track_alvar_msgs::AlvarMarkers>(
@@ -597,6 +607,7 @@ RosConfig load_ros_config(const std::string& path) {
   str(j, "base_command", c.base_command);
   num(j, "base_timeout", c.base_timeout);
   num(j, "base_resend_rate", c.base_resend_rate);
+  str(j, "base_odometry", c.base_odometry);
   if (j.contains("markers")) {
     const json& m = j["markers"];
     str(m, "source", c.marker_source);

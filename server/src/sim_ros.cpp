@@ -1,6 +1,8 @@
 // lfd-sim-ros: the simulated PR2 (the ODE world of lfd_sim) as a ROS node that behaves like a PR2
 // toward the ros backend (PR2_FACTS.md §2), with the names of server/ros/pr2.json:
 //   publishes  /joint_states (100 Hz, every joint by name, torso_lift_joint included),
+//              /base_odometry/odom (nav_msgs/Odometry, 100 Hz: the base's pose in "odom_combined" and its
+//              velocity in base_footprint, as the PR2's Pr2Odometry controller),
 //              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate),
 //              the head camera's image and camera_info (bgr8, 640x480, at the perception rate, while
 //              someone listens; also JPEG on <image>/compressed) and its optical frame on /tf_static (relative to torso_lift_link),
@@ -34,6 +36,7 @@
 
 #include <ros/ros.h>
 #include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
@@ -340,6 +343,9 @@ int main(int argc, char** argv) {
         }));
 
     ros::Publisher joint_pub = nh.advertise<sensor_msgs::JointState>(cfg.joint_states, 10);
+    ros::Publisher odom_pub = nh.advertise<nav_msgs::Odometry>(cfg.base_odometry, 10);
+    Eigen::Vector3d last_base(0, 0, 0);  // x, y, yaw at the last odometry message
+    double last_base_time = -1;
     ros::Publisher marker_pub = nh.advertise<ar_track_alvar_msgs::AlvarMarkers>(cfg.marker_topic, 10);
     ros::Publisher drawing_pub = nh.advertise<std_msgs::String>(cfg.sim_drawing, 2, true);
     // The head camera: its frame on /tf_static (the head holds still), its images rendered on a thread
@@ -469,6 +475,26 @@ int main(int argc, char** argv) {
         js.velocity.push_back(0);
         js.effort.push_back(0);
         joint_pub.publish(js);
+        // Odometry: the pose in the odometry frame, the velocity (differenced) in the base frame.
+        nav_msgs::Odometry od;
+        od.header.stamp = js.header.stamp;
+        od.header.frame_id = "odom_combined";
+        od.child_frame_id = "base_footprint";
+        const Eigen::Vector3d& b = s.base_pose;
+        od.pose.pose.position.x = b.x();
+        od.pose.pose.position.y = b.y();
+        od.pose.pose.orientation.w = std::cos(b.z() / 2);
+        od.pose.pose.orientation.z = std::sin(b.z() / 2);
+        if (last_base_time >= 0 && now > last_base_time) {
+          const double h = now - last_base_time;
+          const Eigen::Vector2d v = Eigen::Rotation2Dd(-b.z()) * Eigen::Vector2d(b.x() - last_base.x(), b.y() - last_base.y()) / h;
+          od.twist.twist.linear.x = v.x();
+          od.twist.twist.linear.y = v.y();
+          od.twist.twist.angular.z = std::remainder(b.z() - last_base.z(), 2 * M_PI) / h;
+        }
+        odom_pub.publish(od);
+        last_base = b;
+        last_base_time = now;
         next_joint_state = now + 0.01 - 1e-9;
       }
       if (now >= next_marker) {

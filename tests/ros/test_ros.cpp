@@ -144,9 +144,10 @@ TEST_F(Ros, TopicsTypesAndRatesSeenWithRostopic) {
   const std::string types = RosStack::shell(
       "rostopic type /r_arm_controller/command; rostopic type /l_arm_controller/command; rostopic type /base_controller/command; "
       "rostopic type /r_gripper_controller/command; rostopic type /robotsound; rostopic type /ar_pose_marker; rostopic type /joint_states; "
+      "rostopic type /base_odometry/odom; "
       "rosservice type /pr2_controller_manager/switch_controller");
   for (const char* t : {"trajectory_msgs/JointTrajectory", "geometry_msgs/Twist", "pr2_controllers_msgs/Pr2GripperCommand", "sound_play/SoundRequest",
-                        "ar_track_alvar_msgs/AlvarMarkers", "sensor_msgs/JointState", "pr2_mechanism_msgs/SwitchController"})
+                        "ar_track_alvar_msgs/AlvarMarkers", "sensor_msgs/JointState", "nav_msgs/Odometry", "pr2_mechanism_msgs/SwitchController"})
     EXPECT_NE(types.find(t), std::string::npos) << t << " in\n" << types;
   // The server is among the publishers of the arm command and a subscriber of the joint states.
   const std::string info = RosStack::shell("rostopic info /r_arm_controller/command");
@@ -194,6 +195,34 @@ TEST_F(Ros, BaseCommandIsZeroWithin300msOfStopOrADroppedDashboard) {
   EXPECT_LE(after_drop, 0.3);
   EXPECT_EQ(stack->mode(), "idle");
   std::printf("base zero %.0f ms after \"stop\", %.0f ms after the dashboard dropped\n", 1000 * after_stop, 1000 * after_drop);
+}
+
+// The base's pose in the server's state is the robot's odometry: a step forward (2 s, sine profile,
+// 0.3 m/s at full speed: 0.3 m) and a step turned left (0.6 rad/s: 0.6 rad), then back again.
+TEST_F(Ros, BasePoseFollowsTheOdometryOfSteps) {
+  auto base_pose = [] { return stack->get("/api/v1/state").j()["base_pose"].get<std::vector<double>>(); };
+  auto step = [&](const std::string& command) {
+    const std::vector<double> before = base_pose();
+    const json r = stack->say(command).j();
+    EXPECT_TRUE(r["accepted"].get<bool>()) << r.dump();
+    EXPECT_TRUE(wait_for([] { return stack->mode() == "idle"; }, 5.0)) << command << " never ended";
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the last odometry message
+    const std::vector<double> after = base_pose();
+    return std::vector<double>{after[0] - before[0], after[1] - before[1], std::remainder(after[2] - before[2], 2 * M_PI)};
+  };
+  ASSERT_TRUE(stack->say("full speed").j()["accepted"].get<bool>());
+  const auto forward = step("move a step forward");
+  EXPECT_NEAR(forward[0], 0.30, 0.02);
+  EXPECT_NEAR(forward[1], 0.0, 0.005);
+  EXPECT_NEAR(forward[2], 0.0, 0.005);
+  const auto back = step("move a step backward");
+  EXPECT_NEAR(back[0], -0.30, 0.02);
+  const auto left = step("turn a step left");
+  EXPECT_NEAR(left[2], 0.6, 0.04);
+  EXPECT_NEAR(left[0], 0.0, 0.005);
+  const auto right = step("turn a step right");
+  EXPECT_NEAR(right[2], -0.6, 0.04);
+  std::printf("steps seen in the state: forward %.3f m, backward %.3f m, left %.3f rad, right %.3f rad\n", forward[0], back[0], left[2], right[2]);
 }
 
 // The robot killed mid-reproduction: the server says it lost the robot, stops commanding, and recovers
@@ -357,6 +386,7 @@ TEST(RosConfig, DefaultsOverridesAndErrors) {
   const lfd::server::RosConfig d = lfd::server::load_ros_config();
   EXPECT_EQ(d.arm_command(0), "/r_arm_controller/command");
   EXPECT_EQ(d.marker_source, "ar_track_alvar");
+  EXPECT_EQ(d.base_odometry, "/base_odometry/odom");
   EXPECT_EQ(d.camera_image, "/kinect_head/rgb/image_rect_color");
   EXPECT_EQ(d.marker_ids.at("blue_block"), 5);
   const fs::path dir = fs::temp_directory_path() / ("lfd-ros-config-" + std::to_string(getpid()));

@@ -11,6 +11,8 @@
 //            is reported and the arm stays held.
 //   base:    geometry_msgs/Twist on /base_controller/command, re-sent at base_resend_rate while the
 //            dead-man time runs, zero on stop, on the dead-man timeout, on a lost robot and on shutdown.
+//            Its pose in the state (x, y, yaw) is the base controller's odometry (nav_msgs/Odometry on
+//            /base_odometry/odom).
 //   say:     sound_play/SoundRequest (SAY, PLAY_ONCE, volume 1) on /robotsound.
 // Faults: no master at start: state() is unhealthy with the reason and the backend retries every
 // second (the server goes on serving); joint states older than stale_after: unhealthy (the session

@@ -17,6 +17,7 @@ struct RosConfig {
   std::string base_command = "/base_controller/command";
   double base_timeout = 0.2;      // s: the PR2 base controller zeroes its command after this
   double base_resend_rate = 20;   // Hz while the base moves (faster than 1 / base_timeout)
+  std::string base_odometry = "/base_odometry/odom";  // nav_msgs/Odometry: the base's x, y, yaw in the state
   std::string marker_source = "ar_track_alvar";  // or "camera" (the project's ArUco detector) or "none"
   std::string marker_topic = "/ar_pose_marker";
   std::map<std::string, int> marker_ids = {{"green_block", 1}, {"blue_block", 5}};
