@@ -94,7 +94,9 @@ TEST(Persistence, KillNineLosesAtMostTheDemonstrationBeingRecorded) {
     EXPECT_GE(demos.size(), acknowledged) << "round " << round;
     EXPECT_LE(demos.size(), acknowledged + 1) << "round " << round;
     acknowledged = demos.size();
-    if (acknowledged > 0) EXPECT_EQ(s.get("/api/v1/state").j()["skill_learned"], true);
+    if (acknowledged > 0) {
+      EXPECT_EQ(s.get("/api/v1/state").j()["skill_learned"], true);
+    }
     ASSERT_EQ(s.post("/api/v1/commands", R"({"text": "pay attention"})").status, 200);
     // Kill at a random moment: during a demonstration, while it is stored, while the skill is learned...
     const auto kill_after = std::chrono::milliseconds(std::uniform_int_distribution<int>(300, 2500)(rng));
