@@ -131,7 +131,10 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
       const Eigen::MatrixXd& P = r.precision[k];
       const Axes a{cv::Rect(70, k * h + 40, w - 20, h - 100), 0.0, r.skill_duration, 0.0, std::max(1.0, pmax)};
       axes(img, a, "t [s]", "precision", 6, 4);
-      text(img, "(" + std::string(1, static_cast<char>('a' + k)) + ") " + r.precision_labels[k], {a.r.x + 120, a.r.y - 10});
+      std::string label = "(";  // built by appending: GCC 12 warns (-Wrestrict, a false positive) on "(" + std::string
+      label += static_cast<char>('a' + k);
+      label += ") " + r.precision_labels[k];
+      text(img, label, {a.r.x + 120, a.r.y - 10});
       int legend = 0;
       for (const auto& [name, colour] : spaces) {
         const auto it = std::find(r.task_spaces.begin(), r.task_spaces.end(), name);

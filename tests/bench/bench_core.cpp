@@ -121,7 +121,7 @@ void BM_WorldStepUnderControl(benchmark::State& state) {
     w.place_block("blue_block", cells[k][0], cells[k][1]);
     std::mt19937 rng(k + 1);
     const auto samples = lfd::sim::teacher_demonstration(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng, w.objects());
-    taught.push_back(make_demonstration("d" + std::to_string(k), model(), pool, samples, 1000));
+    taught.push_back(make_demonstration(std::string("d").append(std::to_string(k)), model(), pool, samples, 1000));
   }
   const Skill skill = learn_skill(pool, taught, cfg.learn);
   w.place_block("blue_block", 2, 2);

@@ -37,7 +37,9 @@ TEST(Camera, MarkerPosesAgreeWithTheSimulatorOnEveryCell) {
       // Next to the green block the blue block's board hides the green tag (as a real one would):
       // then the green block is simply not seen.
       const bool near_green = (truth.at("blue_block").translation() - truth.at("green_block").translation()).norm() < 0.08;
-      if (!near_green) ASSERT_EQ(seen.count("green_block"), 1u) << col << "," << row;
+      if (!near_green) {
+        ASSERT_EQ(seen.count("green_block"), 1u) << col << "," << row;
+      }
       for (const char* b : {"blue_block", "green_block"}) {
         if (!seen.count(b)) continue;
         worst = std::max(worst, (seen.at(b).translation() - truth.at(b).translation()).norm());

@@ -57,7 +57,7 @@ TEST_F(ControllerFixture, DrivesOneTaskSpaceToItsTargetAndIgnoresAZeroPrecisionO
 
 TEST_F(ControllerFixture, NeverExceedsAJointLimitWhateverTheTargetAsks) {
   // Unreachable targets: straight out (elbow and wrist at their 0 limits) and far above and behind.
-  for (const Eigen::Vector3d goal : {Eigen::Vector3d(1.2, -0.188, 0.79), Eigen::Vector3d(-0.3, -0.9, 1.6)}) {
+  for (const Eigen::Vector3d& goal : {Eigen::Vector3d(1.2, -0.188, 0.79), Eigen::Vector3d(-0.3, -0.9, 1.6)}) {
     ControllerConfig cfg;
     cfg.kp = 400;
     const ControlTargets tg = targets(goal, left0 + Eigen::Vector3d(0.6, 0.6, 0.6), 100.0, 100.0);
@@ -73,7 +73,9 @@ TEST_F(ControllerFixture, NeverExceedsAJointLimitWhateverTheTargetAsks) {
     const Eigen::MatrixXd v = (r.q.bottomRows(r.q.rows() - 1) - r.q.topRows(r.q.rows() - 1)) / cfg.dt;
     for (int i = 0; i < RobotModel::kNq; ++i) EXPECT_LE(v.col(i).cwiseAbs().maxCoeff(), m.limits()[i].velocity * (1 + 1e-4)) << "ratio-1 " << v.col(i).cwiseAbs().maxCoeff() / m.limits()[i].velocity - 1;
     // The elbow reached its bound region rather than stopping far away: the limit is what held it.
-    if (goal.x() > 1.0) EXPECT_GT(r.q.col(3).maxCoeff(), -0.05);
+    if (goal.x() > 1.0) {
+      EXPECT_GT(r.q.col(3).maxCoeff(), -0.05);
+    }
   }
 }
 

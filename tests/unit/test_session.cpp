@@ -155,7 +155,9 @@ TEST_F(SessionFixture, TeleoperationWithStopAndASineStep) {
   while (now < t0 + 2.5) {
     session.tick(now);
     peak = std::max(peak, robot.twists.back().vy);
-    if (std::abs(now - (t0 + 0.1)) < 5e-4) EXPECT_LT(robot.twists.back().vy, 0.02);  // a smooth start
+    if (std::abs(now - (t0 + 0.1)) < 5e-4) {
+      EXPECT_LT(robot.twists.back().vy, 0.02);  // a smooth start
+    }
     now += 0.001;
   }
   EXPECT_NEAR(peak, 0.15, 1e-3);

@@ -108,6 +108,8 @@ TEST(TaskSpace, MissingObjectMarksItsTaskSpacesUnavailable) {
   for (int i = 0; i < pool.size(); ++i) {
     const bool green = pool.spaces()[i].object == "green_block";
     EXPECT_EQ(pv.available[i], green ? 0 : 1) << pool.spaces()[i].name;
-    if (green) EXPECT_TRUE(pv.J.middleRows(pool.spaces()[i].offset, pool.spaces()[i].dim).isZero());
+    if (green) {
+      EXPECT_TRUE(pv.J.middleRows(pool.spaces()[i].offset, pool.spaces()[i].dim).isZero());
+    }
   }
 }
