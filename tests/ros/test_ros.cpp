@@ -1,6 +1,7 @@
 // The ros backend against a real roscore on loopback: lfd-server --backend ros drives lfd-sim-ros over
 // ROS topics and services. One stack for the whole suite (in this order): the teaching session, the
 // topics and types seen with the real ROS tools, the base stopping, and the robot killed and back.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
 #include <std_msgs/Header.h>
 #include <trajectory_msgs/JointTrajectory.h>
 
@@ -37,7 +39,8 @@ struct Listener {
   std::vector<double> arm_times;         // steady s of each /r_arm_controller/command with points
   std::vector<size_t> arm_points;        // points per message
   std::vector<std::pair<double, double>> twists;  // (steady s, |v|)
-  ros::Subscriber arm, base;
+  double odom_vx = 0, odom_wz = 0;                 // the largest forward and turning speeds on /base_odometry/odom
+  ros::Subscriber arm, base, odom;
   static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
   Listener() {
     ros::NodeHandle nh;
@@ -50,6 +53,11 @@ struct Listener {
     base = nh.subscribe<geometry_msgs::Twist>("/base_controller/command", 100, boost::function<void(const geometry_msgs::Twist::ConstPtr&)>([this](const auto& m) {
       std::lock_guard<std::mutex> lock(mu);
       twists.emplace_back(now(), std::abs(m->linear.x) + std::abs(m->linear.y) + std::abs(m->angular.z));
+    }));
+    odom = nh.subscribe<nav_msgs::Odometry>("/base_odometry/odom", 100, boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([this](const auto& m) {
+      std::lock_guard<std::mutex> lock(mu);
+      odom_vx = std::max(odom_vx, m->twist.twist.linear.x);
+      odom_wz = std::max(odom_wz, m->twist.twist.angular.z);
     }));
   }
   size_t arm_count() {
@@ -211,6 +219,10 @@ TEST_F(Ros, BasePoseFollowsTheOdometryOfSteps) {
     return std::vector<double>{after[0] - before[0], after[1] - before[1], std::remainder(after[2] - before[2], 2 * M_PI)};
   };
   ASSERT_TRUE(stack->say("full speed").j()["accepted"].get<bool>());
+  {
+    std::lock_guard<std::mutex> lock(listener->mu);
+    listener->odom_vx = listener->odom_wz = 0;
+  }
   const auto forward = step("move a step forward");
   EXPECT_NEAR(forward[0], 0.30, 0.02);
   EXPECT_NEAR(forward[1], 0.0, 0.005);
@@ -222,6 +234,12 @@ TEST_F(Ros, BasePoseFollowsTheOdometryOfSteps) {
   EXPECT_NEAR(left[0], 0.0, 0.005);
   const auto right = step("turn a step right");
   EXPECT_NEAR(right[2], -0.6, 0.04);
+  {
+    // The odometry's velocity (base frame): the sine profile's peaks, 0.3 m/s and 0.6 rad/s.
+    std::lock_guard<std::mutex> lock(listener->mu);
+    EXPECT_NEAR(listener->odom_vx, 0.3, 0.02);
+    EXPECT_NEAR(listener->odom_wz, 0.6, 0.04);
+  }
   std::printf("steps seen in the state: forward %.3f m, backward %.3f m, left %.3f rad, right %.3f rad\n", forward[0], back[0], left[2], right[2]);
 }
 
