@@ -12,7 +12,9 @@ endforeach()
 
 add_library(lfd_server
   src/app.cpp
+  src/guard.cpp
   src/http.cpp
+  src/storage.cpp
   src/stream.cpp
   src/speech.cpp
 )

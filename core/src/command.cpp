@@ -184,6 +184,8 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
 }
 
 Command CommandGrammar::parse(const std::string& text) const {
+  if (text.size() > kMaxLength)
+    throw Error("a command of " + std::to_string(text.size()) + " characters is not one I know", "at most " + std::to_string(kMaxLength) + " characters");
   const std::string key = normalise(text);
   auto it = table_.find(key);
   if (it != table_.end()) return it->second;
@@ -193,7 +195,8 @@ Command CommandGrammar::parse(const std::string& text) const {
 }
 
 std::vector<std::string> CommandGrammar::suggestions(const std::string& text, size_t n) const {
-  const auto w = words(normalise(text));
+  // The edit distance costs the product of the lengths: a text far longer than any sentence is cut.
+  const auto w = words(normalise(text.substr(0, kMaxLength)));
   std::vector<std::pair<size_t, const std::string*>> scored;
   for (const auto& s : sentences_) scored.push_back({edit_distance(w, words(normalise(s))), &s});
   std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

@@ -11,4 +11,6 @@ bool keep_heap_resident() {
   return a && b;
 }
 
+void release_free_memory() { malloc_trim(0); }
+
 }  // namespace lfd

@@ -1,6 +1,7 @@
 #include "lfd/session.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 
 #include "lfd/error.hpp"
@@ -19,11 +20,19 @@ TeachingSession::TeachingSession(const RobotModel& model, Backend& backend, Task
   skill_ = empty_skill(pool_, learn_);
 }
 
-void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos) {
+void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration) {
   if (skill.pool.names() != pool_.names()) throw Error("the stored skill was learned with another task-space pool");
   skill_ = std::move(skill);
   demos_ = std::move(demos);
   dirty_ = false;
+  next_demo_ = std::max(next_demo_, next_demonstration);
+  for (const auto& d : demos_) next_demo_ = std::max(next_demo_, demonstration_number(d.id) + 1);
+}
+
+int demonstration_number(const std::string& id) {
+  int n = 0;
+  char tail = 0;
+  return std::sscanf(id.c_str(), "demo-%d%c", &n, &tail) == 1 && n > 0 ? n : 0;
 }
 
 std::vector<std::string> TeachingSession::take_events() {
@@ -169,14 +178,24 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
     case CommandType::stop_demonstration: {
       if (mode_ != Mode::recording) return reply(false, "I am not recording.");
       mode_ = Mode::learning;
-      const int n = static_cast<int>(demos_.size()) + 1;
+      const int n = next_demo_;
       try {
         demos_.push_back(make_demonstration("demo-" + std::to_string(n), model_, pool_, samples_, opt_.n_points));
       } catch (const Error& e) {
         return reply(false, std::string("I could not use that demonstration: ") + e.what());
       }
+      // Stored before it counts: a demonstration that cannot be stored changes nothing in memory.
+      if (on_demonstration) {
+        try {
+          on_demonstration(demos_.back());
+        } catch (const std::exception& e) {
+          demos_.pop_back();
+          may_start_ = true;
+          return reply(false, std::string("I could not store that demonstration, so I did not keep it: ") + e.what());
+        }
+      }
+      ++next_demo_;  // ids are never reused, not even after "forget everything"
       dirty_ = true;
-      if (on_demonstration) on_demonstration(demos_.back());
       relearn();  // the skill (and its precision) follows every demonstration at once
       return reply(true, "I have recorded demonstration " + std::to_string(n) + ".");
     }

@@ -1,5 +1,13 @@
 #include "lfd/skill.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -146,15 +154,21 @@ Skill skill_from_json(const json& j) {
   Skill s;
   s.robot = text(j, "robot", "skill");
   const json& b = need(j, "basis", "skill");
-  s.basis.num_basis = static_cast<int>(number(b, "num_basis", "basis"));
+  // Counts are range-checked as numbers before they become ints (a cast of 1e300 is undefined, and a
+  // count of 2e9 would allocate without bound).
+  auto count = [](double v, double lo, double hi, const char* what) {
+    if (!(v >= lo && v <= hi) || v != std::floor(v))
+      throw Error(std::string("skill: ") + what + " must be an integer " + std::to_string(static_cast<long>(lo)) + " .. " +
+                  std::to_string(static_cast<long>(hi)));
+    return static_cast<int>(v);
+  };
+  s.basis.num_basis = count(number(b, "num_basis", "basis"), 1, 1000, "basis.num_basis");
   s.basis.width = number(b, "width", "basis");
   s.basis.ridge = number(b, "ridge", "basis");
-  if (s.basis.num_basis < 1 || s.basis.num_basis > 1000) throw Error("skill: basis.num_basis must be 1 .. 1000");
   s.precision_config = precision_config_from_json(need(j, "precision_config", "skill"));
-  s.n_points = static_cast<int>(number(j, "n_points", "skill"));
-  if (s.n_points < 2) throw Error("skill: n_points must be >= 2");
+  s.n_points = count(number(j, "n_points", "skill"), 2, Skill::kMaxPoints, "n_points");
   s.duration = number(j, "duration", "skill");
-  if (s.duration < 0) throw Error("skill: duration must be >= 0");
+  if (!(s.duration >= 0 && std::isfinite(s.duration))) throw Error("skill: duration must be a finite number >= 0");
   const json& spaces = need(j, "task_spaces", "skill");
   if (!spaces.is_array() || spaces.empty()) throw Error("skill: 'task_spaces' must be a non-empty array");
   std::vector<std::string> names;
@@ -212,15 +226,42 @@ Skill load_skill_file(const std::string& path) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
+  // Created 0600 (never readable by others, not even for a moment), written whole, fsync'd, renamed
+  // over the old file, and the directory fsync'd: the new content survives a power cut, and a crash at
+  // any point leaves the old file or the new one, never a mix.
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot write '" + tmp + "'");
-    out << content;
-    out.flush();
-    if (!out) throw Error("writing '" + tmp + "' failed");
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  if (fd < 0) throw Error("cannot write '" + tmp + "': " + std::strerror(errno));
+  (void)::fchmod(fd, 0600);  // a stale temporary file of another mode
+  size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const std::string why = std::strerror(n < 0 ? errno : EIO);
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw Error("writing '" + tmp + "' failed: " + why);
+    }
+    done += static_cast<size_t>(n);
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error("cannot rename '" + tmp + "' to '" + path + "'");
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw Error("writing '" + tmp + "' failed: " + why);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw Error("cannot rename '" + tmp + "' to '" + path + "': " + why);
+  }
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    (void)::fsync(dfd);
+    ::close(dfd);
+  }
 }
 
 void save_skill_file(const Skill& s, const std::string& path) { write_file_atomic(path, skill_to_json(s).dump()); }

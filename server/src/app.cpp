@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "lfd/error.hpp"
+#include "lfd/server/guard.hpp"
 
 namespace lfd::server {
 
@@ -20,7 +21,7 @@ using nlohmann::json;
 
 namespace {
 
-HttpResponse json_response(int status, const json& j) { return {status, "application/json", j.dump()}; }
+HttpResponse json_response(int status, const json& j) { return {status, "application/json", safe_dump(j)}; }
 
 HttpResponse error(int status, const std::string& what, const json& detail = nullptr) {
   json j = {{"error", what}};
@@ -35,32 +36,11 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-std::string new_token() {
-  std::random_device rd;
-  std::string t;
-  const char* hex = "0123456789abcdef";
-  for (int i = 0; i < 32; ++i) t += hex[rd() % 16];
-  return t;
-}
-
-std::string query_value(const std::string& query, const std::string& key) {
-  std::stringstream ss(query);
-  for (std::string kv; std::getline(ss, kv, '&');) {
-    const auto eq = kv.find('=');
-    if (eq != std::string::npos && kv.substr(0, eq) == key) {
-      std::string v = kv.substr(eq + 1), out;
-      for (size_t i = 0; i < v.size(); ++i) {
-        if (v[i] == '%' && i + 2 < v.size()) {
-          out += static_cast<char>(std::stoi(v.substr(i + 1, 2), nullptr, 16));
-          i += 2;
-        } else {
-          out += v[i] == '+' ? ' ' : v[i];
-        }
-      }
-      return out;
-    }
-  }
-  return "";
+// A cell index from a request: an integer (no fraction, no truncation of 4294967298) in 1 .. 99.
+int cell_index(const json& v, const std::string& what) {
+  if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 99 || (v.is_number_unsigned() && v.get<unsigned long long>() > 99))
+    throw Error(what + " must be [column, row] with integers 1 .. 99", "{\"blue_block\": [2, 5]}");
+  return static_cast<int>(v.get<long long>());
 }
 
 // The robot model: for a ROS robot its own /robot_description unless told otherwise; the project's
@@ -93,16 +73,8 @@ struct App::ExperimentRun {
 
 App::App(AppOptions opt)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), ros_cfg_(ros_config_for(opt_)), model_(load_model(opt_, ros_cfg_)),
-      grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), data_(model_) {
-  fs::create_directories(fs::path(opt_.data_dir) / "demonstrations");
-  const fs::path tp = fs::path(opt_.data_dir) / "token";
-  if (fs::exists(tp)) token_ = read_file(tp);
-  token_.erase(std::remove_if(token_.begin(), token_.end(), [](char c) { return !std::isxdigit(static_cast<unsigned char>(c)); }), token_.end());
-  if (token_.size() < 16) {
-    token_ = new_token();
-    write_file_atomic(tp.string(), token_ + "\n");
-  }
-  ::chmod(tp.c_str(), 0600);
+      grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), storage_(opt_.data_dir), data_(model_) {
+  token_ = storage_.token();
   if (opt_.backend == "ros") {
     auto ros = std::make_unique<RosBackend>(model_, ros_cfg_);
     ros_ = ros.get();
@@ -127,18 +99,26 @@ App::App(AppOptions opt)
   }
   restore();
   session_->on_demonstration = [this](const Demonstration& d) {
-    persist_demonstration(d);
+    storage_.save_demonstration(d);  // throws when it cannot be stored: the session then does not keep it
     event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}});
   };
   session_->on_skill = [this](const Skill& s) {
-    persist_skill(s);
+    // The skill follows from the demonstrations (relearned at start-up); what only it holds, importance
+    // labels and corrections, is lost at a restart if it cannot be stored: said, and in the state.
+    try {
+      storage_.save_skill(s);
+    } catch (const Error& e) {
+      event({{"type", "said"}, {"text", std::string("I could not store the skill: ") + e.what()}});
+    }
     ++skill_version_;
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
   session_->on_forget = [this] {
-    std::error_code ec;
-    fs::remove(fs::path(opt_.data_dir) / "skill.json", ec);
-    for (const auto& e : fs::directory_iterator(fs::path(opt_.data_dir) / "demonstrations", ec)) fs::remove(e.path(), ec);
+    try {
+      storage_.forget();
+    } catch (const Error& e) {
+      event({{"type", "said"}, {"text", std::string("I could not remove the stored files: ") + e.what()}});
+    }
     ++skill_version_;
     event({{"type", "forgotten"}});
   };
@@ -147,45 +127,27 @@ App::App(AppOptions opt)
 App::~App() { stop(); }
 
 void App::restore() {
-  const fs::path dir(opt_.data_dir);
-  std::optional<Skill> stored;
-  if (fs::exists(dir / "skill.json")) {
-    try {
-      stored = load_skill_file((dir / "skill.json").string());
-    } catch (const Error& e) {
-      // Never lose data: keep the unreadable file under another name and say why.
-      std::fprintf(stderr, "lfd-server: %s; kept as skill.json.unreadable\n", e.what());
-      std::error_code ec;
-      fs::rename(dir / "skill.json", dir / "skill.json.unreadable", ec);
-    }
+  SessionOptions so;
+  Restored r = storage_.restore(pool_, cfg_.learn, so.n_points);
+  for (const auto& k : r.kept_aside) event({{"type", "said"}, {"text", "I did not use the stored file " + k + "."}});
+  if (r.demonstrations.empty()) {
+    session_->restore(empty_skill(pool_, cfg_.learn), {}, r.next_demonstration);
+    return;
   }
-  std::vector<std::pair<int, Demonstration>> found;
-  for (const auto& e : fs::directory_iterator(dir / "demonstrations")) {
-    if (e.path().extension() != ".json") continue;
-    try {
-      Demonstration d = demonstration_from_json(json::parse(read_file(e.path())));
-      if (d.task_spaces != pool_.names()) throw Error("recorded with another task-space pool");
-      int n = 0;
-      std::sscanf(d.id.c_str(), "demo-%d", &n);
-      found.emplace_back(n, std::move(d));
-    } catch (const std::exception& ex) {
-      std::fprintf(stderr, "lfd-server: skipping %s: %s\n", e.path().c_str(), ex.what());
+  const Skill* previous = r.skill ? &*r.skill : nullptr;
+  Skill skill = empty_skill(pool_, cfg_.learn);
+  try {
+    skill = learn_skill(pool_, r.demonstrations, cfg_.learn, previous);
+  } catch (const std::exception& e) {
+    try {  // the stored labels and corrections may be what does not fit: learn without them
+      skill = learn_skill(pool_, r.demonstrations, cfg_.learn, nullptr);
+    } catch (const std::exception& e2) {
+      std::fprintf(stderr, "lfd-server: the stored demonstrations do not learn together (%s): starting without a skill\n", e2.what());
     }
+    std::fprintf(stderr, "lfd-server: the stored skill's labels do not apply (%s)\n", e.what());
   }
-  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<Demonstration> demos;
-  for (auto& [n, d] : found) demos.push_back(std::move(d));
-  if (demos.empty()) return;
-  const Skill* previous = stored && stored->pool.names() == pool_.names() ? &*stored : nullptr;
-  Skill skill = learn_skill(pool_, demos, cfg_.learn, previous);
-  session_->restore(std::move(skill), std::move(demos));
+  session_->restore(std::move(skill), std::move(r.demonstrations), r.next_demonstration);
 }
-
-void App::persist_demonstration(const Demonstration& d) {
-  write_file_atomic((fs::path(opt_.data_dir) / "demonstrations" / (d.id + ".json")).string(), to_json(d).dump());
-}
-
-void App::persist_skill(const Skill& s) { save_skill_file(s, (fs::path(opt_.data_dir) / "skill.json").string()); }
 
 void App::start() {
   if (running_.exchange(true)) return;
@@ -442,7 +404,8 @@ json App::state_json() {
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy},
-          {"status", s.status}};
+          {"status", s.status},
+          {"storage", storage_.status()}};
 }
 
 
@@ -874,42 +837,85 @@ HttpResponse App::recognize_wav(const std::string& body) {
 
 HttpResponse App::handle(const HttpRequest& req) {
   try {
-    return route(req);
+    HttpRequest r = req;
+    if (r.method == "HEAD") r.method = "GET";  // the transport sends the headers only
+    return route(r);
   } catch (const Error& e) {
     return error(400, e.what(), e.accepted().empty() ? json(nullptr) : json(e.accepted()));
+  } catch (const json::exception& e) {  // a value of the wrong type or range that a check missed
+    return error(400, std::string("bad value: ") + e.what());
   } catch (const std::exception& e) {
     return error(500, std::string("internal error: ") + e.what());
   }
 }
 
+std::optional<HttpResponse> App::refuse(const HttpRequest& req, bool needs_token) const {
+  if (!host_allowed(req.host, opt_.allow_hosts))
+    return error(403, "Host '" + req.host + "' is not served", "an IP address, localhost, or a name given with --allow-host");
+  if (!needs_token) return std::nullopt;
+  const std::string bearer = "Bearer ";
+  std::string given;
+  if (req.authorization.rfind(bearer, 0) == 0) given = req.authorization.substr(bearer.size());
+  else if (const auto q = query_param(req.query, "token")) given = *q;
+  if (!token_equal(given, token_))
+    return error(401, given.empty() ? "missing access token" : "wrong access token",
+                 "Authorization: Bearer <token from the server's URL or <data-dir>/token>, or ?token=<token>");
+  return std::nullopt;
+}
+
+std::optional<HttpResponse> App::authorize_stream(const HttpRequest& req) const {
+  if (req.path != "/api/v1/stream") return error(404, "no WebSocket here", "/api/v1/stream");
+  if (!origin_allowed(req.origin, opt_.allow_hosts))
+    return error(403, "Origin '" + req.origin + "' may not open the stream", "a page served from an IP address, localhost or an --allow-host name");
+  try {
+    return refuse(req, true);
+  } catch (const Error& e) {
+    return error(400, e.what());
+  }
+}
+
+HttpResponse App::command(const json& t) {
+  if (!t.is_string()) return error(400, "the body needs a string \"text\"", {{"example", {{"text", "pay attention"}}}});
+  const std::string text = t.get<std::string>();
+  if (!valid_utf8(text)) return error(400, "the text is not valid UTF-8", "a sentence such as \"pay attention\"");
+  Command c;
+  try {
+    c = grammar_.parse(text);
+  } catch (const Error& e) {
+    json j = {{"error", e.what()}, {"detail", "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
+    return json_response(422, j);
+  }
+  const Reply r = on_loop([&] { return session_->apply(c, robot_time()); });
+  const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
+  event({{"type", "command"}, {"text", text}, {"result", out}});
+  return json_response(200, out);
+}
+
 HttpResponse App::route(const HttpRequest& req) {
   const std::string api = "/api/v1";
-  if (req.path.rfind(api, 0) != 0) {
-    if (req.method != "GET" && req.method != "HEAD") return error(405, "only GET is served outside /api/v1");
+  const bool in_api = req.path.rfind(api, 0) == 0;
+  const std::string p = in_api ? req.path.substr(api.size()) : "";
+  // /health alone is public (a liveness probe); the dashboard's files carry no data.
+  if (const auto refused = refuse(req, in_api && !(req.method == "GET" && p == "/health"))) return *refused;
+  if (!in_api) {
+    if (req.method != "GET") return error(405, "only GET is served outside /api/v1");
     return static_file(req.path);
-  }
-  const std::string p = req.path.substr(api.size());
-  const bool mutating = req.method != "GET" && req.method != "HEAD";
-  if (mutating) {
-    const std::string bearer = "Bearer ";
-    const std::string given = req.authorization.rfind(bearer, 0) == 0 ? req.authorization.substr(bearer.size())
-                                                                       : query_value(req.query, "token");
-    if (given != token_) return error(401, given.empty() ? "missing access token" : "wrong access token",
-                                      "Authorization: Bearer <token from the server's URL or <data-dir>/token>");
   }
   auto body_json = [&]() -> json {
     try {
       return json::parse(req.body);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse errors and out-of-range numbers (1e400)
       throw Error(std::string("malformed JSON: ") + e.what(), "a JSON object");
     }
   };
-  if (req.method == "GET" && p == "/health") return json_response(200, {{"ok", true}, {"backend", "sim"}});
+  if (req.method == "GET" && p == "/health") return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
   if (req.method == "GET" && p == "/events") {
-    const std::string since = query_value(req.query, "since");
+    const std::string since = query_param(req.query, "since").value_or("");
     long n = 0;
     try {
-      n = since.empty() ? 0 : std::stol(since);
+      size_t used = 0;
+      n = since.empty() ? 0 : std::stol(since, &used);
+      if (used != since.size()) throw std::invalid_argument(since);
     } catch (const std::exception&) {
       return error(400, "since must be a number", "/events?since=SEQ");
     }
@@ -919,29 +925,19 @@ HttpResponse App::route(const HttpRequest& req) {
   if (req.method == "GET" && p == "/state") return json_response(200, on_loop([this] { return state_json(); }));
   if (req.method == "POST" && p == "/commands") {
     const json b = body_json();
-    if (!b.is_object() || !b.contains("text") || !b["text"].is_string()) return error(400, "the body needs a string \"text\"", {{"example", {{"text", "pay attention"}}}});
-    const std::string text = b["text"].get<std::string>();
-    Command c;
-    try {
-      c = grammar_.parse(text);
-    } catch (const Error& e) {
-      json j = {{"error", e.what()}, {"detail", "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
-      return json_response(422, j);
-    }
-    const Reply r = on_loop([&] { return session_->apply(c, robot_time()); });
-    const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
-    event({{"type", "command"}, {"text", text}, {"result", out}});
-    return json_response(200, out);
+    return command(b.is_object() && b.contains("text") ? b["text"] : json());
   }
   if (req.method == "GET" && p == "/skill") return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
   if (req.method == "GET" && p == "/skill/precision") return json_response(200, precision_json());
   if (req.method == "GET" && p == "/skill/trajectories") {
-    const std::string name = query_value(req.query, "task_space"), pts = query_value(req.query, "points");
+    const std::string name = query_param(req.query, "task_space").value_or(""), pts = query_param(req.query, "points").value_or("");
     int points = 0;
     try {
-      points = pts.empty() ? 0 : std::stoi(pts);
+      size_t used = 0;
+      points = pts.empty() ? 0 : std::stoi(pts, &used);
+      if (used != pts.size() || points < 0) throw std::invalid_argument(pts);
     } catch (const std::exception&) {
-      return error(400, "points must be a number", "/skill/trajectories?task_space=NAME&points=200");
+      return error(400, "points must be a whole number >= 0", "/skill/trajectories?task_space=NAME&points=200");
     }
     if (pool_.index(name) < 0) return error(404, "no task space '" + name + "'", pool_.names());
     json all = trajectories_json({name}, points);
@@ -968,15 +964,16 @@ HttpResponse App::route(const HttpRequest& req) {
     return json_response(200, on_loop([this] { return state_json()["scene"]; }));
   if (p == "/sim/scene" && req.method == "PUT") {
     const json b = body_json();
-    if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
+    if (!b.is_object() || b.empty()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
+    std::vector<std::pair<std::string, std::array<int, 2>>> moves;
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      const json& v = it.value();
+      if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
+      moves.push_back({it.key(), {cell_index(v[0], "cell of '" + it.key() + "'"), cell_index(v[1], "cell of '" + it.key() + "'")}});
+    }
     return on_loop([&]() -> HttpResponse {
-      for (auto it = b.begin(); it != b.end(); ++it) {
-        const json& v = it.value();
-        if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
-          return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-        sim_->world().place_block(it.key(), v[0].get<int>(), v[1].get<int>());
-      }
-      sim_->refresh_perception();  // the next command sees the new scene
+      sim_->world().place_blocks(moves);  // all or nothing; a bad name or cell is a 400 naming it
+      sim_->refresh_perception();         // the next command sees the new scene
       return json_response(200, state_json()["scene"]);
     });
   }
@@ -1016,7 +1013,10 @@ HttpResponse App::route(const HttpRequest& req) {
     if (started.contains("error")) return error(409, started["error"].get<std::string>());
     if (!running_) return error(503, "the control loop is not running");
     if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
-    return json_response(200, fut.get());
+    const json result = fut.get();
+    if (!result["accepted"].get<bool>())  // 507: it could not be stored (nothing was kept)
+      return error(storage_.status() == "ok" ? 409 : 507, result["reply"].get<std::string>(), result);
+    return json_response(200, result);
   }
   if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());
   if (p == "/speech/recognize" && req.method == "POST") return recognize_wav(req.body);
@@ -1056,10 +1056,12 @@ HttpResponse App::sim_over_ros(const HttpRequest& req) {
     if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
     for (auto it = b.begin(); it != b.end(); ++it) {
       const json& v = it.value();
-      if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
-        return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-      if (const auto err = ros_->sim_place_block(it.key(), v[0].get<int>(), v[1].get<int>())) return error(409, *err);
+      if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
+      (void)cell_index(v[0], "cell of '" + it.key() + "'");
+      (void)cell_index(v[1], "cell of '" + it.key() + "'");
     }
+    for (auto it = b.begin(); it != b.end(); ++it)
+      if (const auto err = ros_->sim_place_block(it.key(), it.value()[0].get<int>(), it.value()[1].get<int>())) return error(409, *err);
     // The next command must see the new scene: wait for markers and a report made after the move.
     for (int i = 0; i < 40; ++i) {
       const auto d = ros_->sim_drawing();
@@ -1110,13 +1112,12 @@ HttpResponse App::static_file(const std::string& path) const {
   if (opt_.web_root.empty()) return error(404, "no dashboard is served (start with --web-root DIR)");
   std::string rel = path == "/" ? "/index.html" : path;
   // No way out of the web root: reject dot segments and anything that resolves outside it.
-  if (rel.find("..") != std::string::npos || rel.find('\\') != std::string::npos || rel.find('\0') != std::string::npos)
+  if (rel.empty() || rel[0] != '/' || rel.find("..") != std::string::npos || rel.find('\\') != std::string::npos || rel.find('\0') != std::string::npos)
     return error(404, "not found");
   std::error_code ec;
   const fs::path root = fs::weakly_canonical(opt_.web_root, ec);
   const fs::path file = fs::weakly_canonical(root / rel.substr(1), ec);
-  const auto rs = root.string(), fsn = file.string();
-  if (ec || fsn.compare(0, rs.size(), rs) != 0 || !fs::is_regular_file(file)) return error(404, "not found");
+  if (ec || !contained(root, file) || !fs::is_regular_file(file, ec)) return error(404, "not found");
   const std::string ext = file.extension().string();
   const std::string type = ext == ".html" ? "text/html" : ext == ".js" ? "text/javascript" : ext == ".css" ? "text/css"
                            : ext == ".png" ? "image/png" : ext == ".svg" ? "image/svg+xml" : ext == ".json" ? "application/json"

@@ -1,196 +1,459 @@
 #include "lfd/server/http.hpp"
 
-#include <chrono>
-#include <map>
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <deque>
 #include <mutex>
-#include <set>
 #include <thread>
+#include <vector>
 
+#include <boost/asio/dispatch.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <nlohmann/json.hpp>
 
 #include "lfd/error.hpp"
+#include "lfd/realtime.hpp"
+#include "lfd/server/guard.hpp"
 
 namespace lfd::server {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
+namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+using nlohmann::json;
+
+json ServerLimits::to_json() const {
+  auto ms = [](std::chrono::milliseconds d) { return d.count(); };
+  return {{"io_threads", io_threads}, {"handler_threads", handler_threads}, {"stream_threads", stream_threads},
+          {"max_connections", max_connections}, {"max_pending", max_pending}, {"max_header", max_header},
+          {"max_body", max_body}, {"read_timeout_ms", ms(read_timeout)}, {"write_timeout_ms", ms(write_timeout)},
+          {"linger_timeout_ms", ms(linger_timeout)}, {"linger_max", linger_max}, {"ws_max_message", ws_max_message},
+          {"ws_idle_timeout_ms", ms(ws_idle_timeout)}, {"ws_max_pending", ws_max_pending}};
+}
+
+namespace {
+
+// Runs f and logs what it throws: no exception leaves a handler of the server (a thread's top-level guard).
+template <class F>
+void guarded(const char* where, F&& f) noexcept {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lfd-server: %s: %s (still serving)\n", where, e.what());
+  } catch (...) {
+    std::fprintf(stderr, "lfd-server: %s: unknown exception (still serving)\n", where);
+  }
+}
+
+HttpRequest to_request(const http::request<http::string_body>& req) {
+  HttpRequest r;
+  r.method = std::string(req.method_string());
+  const std::string target(req.target());
+  const auto q = target.find('?');
+  r.path = target.substr(0, q);
+  r.query = q == std::string::npos ? "" : target.substr(q + 1);
+  r.authorization = std::string(req[http::field::authorization]);
+  r.host = std::string(req[http::field::host]);
+  r.origin = std::string(req[http::field::origin]);
+  r.body = req.body();
+  return r;
+}
+
+}  // namespace
 
 struct HttpServer::Impl {
   App& app;
+  const ServerLimits lim;
+  std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0};
+  std::atomic<uint64_t> refused_cap{0}, refused_busy{0}, accepted{0};
+  std::atomic<bool> stopping{false};
+
   net::io_context ioc;
-  tcp::acceptor acceptor{ioc};
-  std::thread accept_thread;
-  std::mutex mu;
-  std::set<std::shared_ptr<tcp::socket>> sockets;
-  std::vector<std::thread> workers;
-  bool stopping = false;
-  // Idle HTTP connections (no complete request for idle_timeout) are shut down by the reaper, so a
-  // client that stops sending cannot hold its thread for ever; streams are exempt.
-  std::map<const tcp::socket*, std::chrono::steady_clock::time_point> activity;
-  std::thread reaper;
-  std::chrono::milliseconds idle_timeout{30000};
+  tcp::acceptor acceptor{net::make_strand(ioc)};
+  net::steady_timer accept_retry{acceptor.get_executor()};
+  net::thread_pool handlers, stream_work;
+  std::vector<std::thread> io;
+  std::mutex mu;  // guards stopped
+  bool stopped = false;
 
-  void touch(const tcp::socket* s, bool exempt = false) {
-    std::lock_guard<std::mutex> lock(mu);
-    if (exempt) activity.erase(s);
-    else activity[s] = std::chrono::steady_clock::now();
-  }
+  Impl(App& a, ServerLimits l)
+      : app(a), lim(l), ioc(std::max(1, l.io_threads)), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)) {}
 
-  explicit Impl(App& a) : app(a) {}
+  void do_accept();
+  void on_accept(beast::error_code ec, tcp::socket sock);
+};
 
-  // GET /api/v1/stream (WebSocket, token required): the messages of App::subscribe (state at 50 Hz,
-  // events, precision, trajectories, drawing); the client may send {"type": "command", "text": "..."}
-  // and gets {"type": "reply", ...}. One thread per client does both (a Beast stream must not be read
-  // and written from two threads).
-  void stream(const std::shared_ptr<tcp::socket>& sock, http::request<http::string_body> req) {
-    const std::string target(req.target());
-    const auto q = target.find('?');
-    const std::string path = target.substr(0, q), query = q == std::string::npos ? "" : target.substr(q + 1);
-    const std::string token = "token=" + app.token();
-    const std::string auth(req[http::field::authorization]);
-    const bool authorised = auth == "Bearer " + app.token() || ("&" + query + "&").find("&" + token + "&") != std::string::npos;
-    beast::error_code ec;
-    if (path != "/api/v1/stream" || !authorised) {
-      http::response<http::string_body> res{path != "/api/v1/stream" ? http::status::not_found : http::status::unauthorized, req.version()};
-      res.set(http::field::content_type, "application/json");
-      res.body() = path != "/api/v1/stream" ? R"({"error":"no WebSocket here","detail":"/api/v1/stream"})"
-                                            : R"({"error":"missing or wrong access token","detail":"?token=<token>"})";
-      res.prepare_payload();
-      http::write(*sock, res, ec);
-      return;
-    }
-    beast::websocket::stream<tcp::socket&> ws(*sock);
-    ws.accept(req, ec);
-    if (ec) return;
-    ws.text(true);
-    // The hub queues this client's messages (bounded); this thread alone reads and writes the socket,
-    // so a slow client slows nobody but itself.
-    const std::shared_ptr<Subscription> sub = app.subscribe();
-    std::unique_ptr<App::Dictation> dictation;  // made on the first audio_start (loads the recogniser)
-    bool commanded = false;                      // this client sent commands (typed or dictated)
-    beast::flat_buffer in;
-    for (;;) {
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        if (stopping) break;
-      }
-      if (sub->closed()) break;  // too slow for its queue, or the server stops
-      if (sock->available(ec) > 0) {
-        in.clear();
-        ws.read(in, ec);
-        if (ec) break;
-        std::vector<nlohmann::json> replies;
-        if (ws.got_binary()) {
-          // Dictation audio: 16 kHz mono s16le between {"type": "audio_start"} and {"type": "audio_end"}.
-          const std::string bytes = beast::buffers_to_string(in.data());
-          if (!dictation) {
-            replies.push_back({{"type", "error"}, {"error", "audio before {\"type\": \"audio_start\"}"}});
-          } else {
-            std::vector<int16_t> pcm(bytes.size() / 2);
-            for (size_t i = 0; i < pcm.size(); ++i)
-              pcm[i] = static_cast<int16_t>(static_cast<uint8_t>(bytes[2 * i]) | static_cast<uint8_t>(bytes[2 * i + 1]) << 8);
-            replies = dictation->feed(pcm.data(), pcm.size());
-          }
-        } else {
-          nlohmann::json reply = {{"type", "reply"}};
-          try {
-            const auto msg = nlohmann::json::parse(beast::buffers_to_string(in.data()));
-            const std::string type = msg.is_object() ? msg.value("type", "") : "";
-            if (type == "audio_start") {
-              commanded = true;
-              if (!dictation) dictation = app.dictation();
-              replies.push_back({{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}});
-            } else if (type == "audio_end") {
-              if (dictation) replies = dictation->finish();
-            } else {
-              if (type != "command" || !msg.contains("text") || !msg["text"].is_string())
-                throw std::runtime_error("expected {\"type\": \"command\", \"text\": \"...\"}, audio_start or audio_end");
-              commanded = true;
-              const HttpResponse r = app.handle({"POST", "/api/v1/commands", "", "Bearer " + app.token(), nlohmann::json{{"text", msg["text"]}}.dump()});
-              reply["status"] = r.status;
-              reply["result"] = nlohmann::json::parse(r.body);
-              replies.push_back(reply);
-            }
-          } catch (const std::exception& e) {
-            reply["status"] = 400;
-            reply["result"] = {{"error", e.what()}};
-            replies.push_back(reply);
-          }
-        }
-        for (const auto& r : replies) {
-          ws.write(net::buffer(r.dump()), ec);
-          if (ec) break;
-        }
-        if (ec) break;
-      }
-      if (const Message m = sub->pop(std::chrono::milliseconds(2))) {
-        ws.write(net::buffer(*m), ec);
-        if (ec) break;
-      }
-    }
-    ws.close(beast::websocket::close_code::going_away, ec);
-    if (commanded) app.commanding_client_gone();  // a dropped dashboard must not leave the base driving
-  }
+namespace {
 
-  void serve(std::shared_ptr<tcp::socket> sock) {
-    beast::flat_buffer buffer;
-    beast::error_code ec;
-    for (;;) {
-      http::request_parser<http::string_body> parser;
-      parser.body_limit(app.options().max_body);
-      http::read(*sock, buffer, parser, ec);
-      if (ec == http::error::body_limit) {
-        http::response<http::string_body> res{http::status::payload_too_large, 11};
-        res.set(http::field::content_type, "application/json");
-        res.body() = R"({"error":"request body too large","detail":"at most )" + std::to_string(app.options().max_body) + R"( bytes"})";
-        res.keep_alive(false);
-        res.prepare_payload();
-        http::write(*sock, res, ec);
-        break;
-      }
-      if (ec) break;
-      if (beast::websocket::is_upgrade(parser.get())) {
-        touch(sock.get(), true);
-        stream(sock, parser.release());
-        break;
-      }
-      touch(sock.get(), true);  // a request being handled (a demonstration may take a while) is not idle
-      const auto& req = parser.get();
-      HttpRequest r;
-      r.method = std::string(req.method_string());
-      const std::string target(req.target());
-      const auto q = target.find('?');
-      r.path = target.substr(0, q);
-      r.query = q == std::string::npos ? "" : target.substr(q + 1);
-      r.authorization = std::string(req[http::field::authorization]);
-      r.body = req.body();
-      const HttpResponse out = app.handle(r);
-      http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
-      res.set(http::field::content_type, out.content_type);
-      res.set(http::field::cache_control, "no-store");
-      res.keep_alive(req.keep_alive());
-      res.body() = r.method == "HEAD" ? std::string() : out.body;
-      res.prepare_payload();
-      http::write(*sock, res, ec);
-      if (ec || !req.keep_alive()) break;
-      touch(sock.get());
-    }
-    sock->shutdown(tcp::socket::shutdown_both, ec);
-    std::lock_guard<std::mutex> lock(mu);
-    activity.erase(sock.get());
-    sockets.erase(sock);
+// One open connection counted against the cap for as long as it lives.
+struct Slot {
+  std::atomic<size_t>* counter;
+  explicit Slot(std::atomic<size_t>& c) : counter(&c) { ++c; }
+  Slot(Slot&& o) noexcept : counter(std::exchange(o.counter, nullptr)) {}
+  Slot(const Slot&) = delete;
+  ~Slot() {
+    if (counter) --*counter;
   }
 };
 
-HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, std::chrono::milliseconds idle_timeout)
-    : impl_(std::make_unique<Impl>(app)) {
-  impl_->idle_timeout = idle_timeout;
+http::response<http::string_body> make_response(const HttpResponse& out, unsigned version, bool keep_alive, bool head) {
+  http::response<http::string_body> res{static_cast<http::status>(out.status), version};
+  res.set(http::field::server, "lfd-server");
+  res.set(http::field::content_type, out.content_type);
+  res.set(http::field::cache_control, "no-store");
+  res.set("X-Content-Type-Options", "nosniff");
+  res.keep_alive(keep_alive);
+  if (head) {
+    res.content_length(out.body.size());  // what GET would send, without the body
+  } else {
+    res.body() = out.body;
+    res.prepare_payload();
+  }
+  return res;
+}
+
+HttpResponse error_response(int status, const std::string& what, const json& detail = nullptr) {
+  json j = {{"error", what}};
+  if (!detail.is_null()) j["detail"] = detail;
+  return {status, "application/json", safe_dump(j)};
+}
+
+// A connection beyond the cap: one 503 and close (it never reads the request).
+class Refusal : public std::enable_shared_from_this<Refusal> {
+ public:
+  Refusal(HttpServer::Impl& srv, tcp::socket sock) : slot_(srv.refusing), stream_(std::move(sock)) {
+    res_ = make_response(error_response(503, "the server has too many connections", "try again later"), 11, false, false);
+  }
+  void run() {
+    stream_.expires_after(std::chrono::seconds(1));
+    http::async_write(stream_, res_, [self = shared_from_this()](beast::error_code, size_t) {
+      beast::error_code ec;
+      self->stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+    });
+  }
+
+ private:
+  Slot slot_;
+  beast::tcp_stream stream_;
+  http::response<http::string_body> res_;
+};
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(HttpServer::Impl& srv, Slot slot, tcp::socket sock)
+      : srv_(srv), slot_(std::move(slot)), stream_slot_(srv.streams), ws_(std::move(sock)), write_timer_(ws_.get_executor()),
+        work_(net::make_strand(srv.stream_work)) {}
+
+  ~WsSession() {
+    if (sub_) {
+      sub_->set_notify(nullptr);
+      sub_->close();
+    }
+    if (dictation_) {
+      dictation_.reset();
+      release_free_memory();  // a recogniser's ~90 MB go back to the system
+    }
+  }
+
+  void run(http::request<http::string_body> req) {
+    websocket::stream_base::timeout t{};
+    t.handshake_timeout = std::chrono::seconds(10);
+    t.idle_timeout = srv_.lim.ws_idle_timeout;
+    t.keep_alive_pings = true;
+    ws_.set_option(t);
+    ws_.read_message_max(srv_.lim.ws_max_message);
+    ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) { res.set(http::field::server, "lfd-server"); }));
+    beast::get_lowest_layer(ws_).expires_never();  // the WebSocket's own timeouts apply from here
+    ws_.async_accept(req, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
+  }
+
+ private:
+  void on_accept(beast::error_code ec) {
+    if (ec) return;
+    ws_.text(true);
+    sub_ = srv_.app.subscribe();
+    std::weak_ptr<WsSession> weak = weak_from_this();
+    auto ex = ws_.get_executor();
+    sub_->set_notify([weak, ex] {
+      net::post(ex, [weak] {
+        if (auto s = weak.lock()) s->pump();
+      });
+    });
+    pump();
+    read();
+  }
+
+  void read() {
+    if (closing_ || reading_) return;
+    reading_ = true;
+    ws_.async_read(in_, beast::bind_front_handler(&WsSession::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, size_t) {
+    reading_ = false;
+    if (ec) return finish();
+    std::string msg = beast::buffers_to_string(in_.data());
+    in_.consume(in_.size());
+    const bool binary = ws_.got_binary();
+    ++in_flight_;
+    // Commands and audio are processed in order, off the I/O threads (decoding takes milliseconds,
+    // a command waits for the control loop); the reply comes back to this connection's strand.
+    net::post(work_, [self = shared_from_this(), msg = std::move(msg), binary] {
+      std::vector<json> out;
+      guarded("stream message", [&] { out = self->process(msg, binary); });
+      net::post(self->ws_.get_executor(), [self, out = std::move(out)] {
+        --self->in_flight_;
+        for (const auto& r : out) self->replies_.push_back(make_message(safe_dump(r)));
+        self->pump();
+        if (self->in_flight_ < self->srv_.lim.ws_max_pending) self->read();
+      });
+    });
+    if (in_flight_ < srv_.lim.ws_max_pending) read();  // else: read again once processing caught up
+  }
+
+  // Runs on the work strand (one message at a time, in order).
+  std::vector<json> process(const std::string& msg, bool binary) {
+    std::vector<json> replies;
+    if (binary) {
+      // Dictation audio: 16 kHz mono s16le between {"type": "audio_start"} and {"type": "audio_end"}.
+      if (!dictation_) return {{{"type", "error"}, {"error", "audio before {\"type\": \"audio_start\"}"}}};
+      std::vector<int16_t> pcm(msg.size() / 2);
+      for (size_t i = 0; i < pcm.size(); ++i)
+        pcm[i] = static_cast<int16_t>(static_cast<uint8_t>(msg[2 * i]) | static_cast<uint8_t>(msg[2 * i + 1]) << 8);
+      return dictation_->feed(pcm.data(), pcm.size());
+    }
+    json reply = {{"type", "reply"}};
+    const json m = json::parse(msg, nullptr, false);
+    const std::string type = m.is_object() && m.contains("type") && m["type"].is_string() ? m["type"].get<std::string>() : "";
+    if (type == "audio_start") {
+      commanded_ = true;
+      if (!dictation_) {
+        try {
+          dictation_ = srv_.app.dictation();
+        } catch (const std::exception& e) {
+          return {{{"type", "error"}, {"error", std::string("dictation is not available: ") + e.what()}}};
+        }
+      }
+      return {{{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}}};
+    }
+    if (type == "audio_end") return dictation_ ? dictation_->finish() : std::vector<json>{};
+    if (type == "command" && m.contains("text")) {
+      commanded_ = true;
+      const HttpResponse r = srv_.app.command(m["text"]);
+      reply["status"] = r.status;
+      reply["result"] = json::parse(r.body, nullptr, false);
+      return {reply};
+    }
+    reply["status"] = 400;
+    reply["result"] = {{"error", m.is_discarded() ? "malformed JSON message" : "unknown message"},
+                       {"detail", "{\"type\": \"command\", \"text\": \"...\"}, {\"type\": \"audio_start\"} or {\"type\": \"audio_end\"}"}};
+    return {reply};
+  }
+
+  // Write the next message: this client's own replies first, then what the hub queued for it.
+  void pump() {
+    if (writing_ || closing_ || !sub_) return;
+    Message m;
+    if (!replies_.empty()) {
+      m = std::move(replies_.front());
+      replies_.pop_front();
+    } else {
+      m = sub_->try_pop();
+    }
+    if (!m) {
+      if (sub_->closed()) {  // too slow for its queue, or the server stops: close, the client reconnects
+        closing_ = true;
+        ws_.async_close(websocket::close_code::going_away, [self = shared_from_this()](beast::error_code) { self->finish(); });
+      }
+      return;
+    }
+    writing_ = true;
+    // A client that stops taking what it is sent is dropped after write_timeout.
+    write_timer_.expires_after(srv_.lim.write_timeout);
+    write_timer_.async_wait([weak = weak_from_this()](beast::error_code ec) {
+      if (ec) return;
+      if (auto s = weak.lock()) {
+        beast::error_code ignored;
+        beast::get_lowest_layer(s->ws_).socket().close(ignored);
+      }
+    });
+    ws_.async_write(net::buffer(*m), [self = shared_from_this(), m](beast::error_code ec, size_t) {
+      self->writing_ = false;
+      self->write_timer_.cancel();
+      if (ec) return self->finish();
+      self->pump();
+    });
+  }
+
+  void finish() {
+    if (finished_) return;
+    finished_ = true;
+    closing_ = true;
+    if (sub_) {
+      sub_->set_notify(nullptr);
+      sub_->close();
+    }
+    write_timer_.cancel();
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().close(ignored);
+    // A dropped dashboard must not leave the base driving.
+    if (commanded_) net::post(srv_.handlers, [&app = srv_.app] { guarded("client gone", [&] { app.commanding_client_gone(); }); });
+  }
+
+  HttpServer::Impl& srv_;
+  Slot slot_, stream_slot_;
+  websocket::stream<beast::tcp_stream> ws_;
+  net::steady_timer write_timer_;
+  net::strand<net::thread_pool::executor_type> work_;
+  beast::flat_buffer in_;
+  std::shared_ptr<Subscription> sub_;
+  std::deque<Message> replies_;
+  size_t in_flight_ = 0;
+  bool reading_ = false, writing_ = false, closing_ = false, finished_ = false;
+  std::atomic<bool> commanded_{false};          // this client sent commands (typed or dictated)
+  std::unique_ptr<App::Dictation> dictation_;  // made on the first audio_start; used on work_ only
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(HttpServer::Impl& srv, tcp::socket sock) : srv_(srv), slot_(srv.connections), stream_(std::move(sock)) {}
+
+  void run() {
+    net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->read(); });
+  }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->header_limit(static_cast<std::uint32_t>(srv_.lim.max_header));
+    parser_->body_limit(srv_.lim.max_body);
+    stream_.expires_after(srv_.lim.read_timeout);
+    http::async_read(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+  }
+
+  void on_read(beast::error_code ec, size_t) {
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::operation_aborted ||
+        ec == http::error::partial_message || ec == net::error::connection_reset || ec == net::error::eof)
+      return close();
+    if (ec == http::error::body_limit)
+      return respond(error_response(413, "request body too large", "at most " + std::to_string(srv_.lim.max_body) + " bytes"), 11, false, false, true);
+    if (ec == http::error::header_limit)
+      return respond(error_response(431, "request header too large", "at most " + std::to_string(srv_.lim.max_header) + " bytes"), 11, false, false, false);
+    if (ec) {
+      if (ec.category() != make_error_code(http::error::bad_method).category()) return close();  // a socket error: nobody to answer
+      return respond(error_response(400, "malformed HTTP request: " + ec.message(), "HTTP/1.1, RFC 9112"), 11, false, false, true);
+    }
+    http::request<http::string_body> req = parser_->release();
+    if (websocket::is_upgrade(req)) {
+      const HttpRequest r = to_request(req);
+      if (const auto refused = srv_.app.authorize_stream(r)) return respond(*refused, req.version(), false, false, false);
+      std::make_shared<WsSession>(srv_, std::move(slot_), stream_.release_socket())->run(std::move(req));
+      return;
+    }
+    const unsigned version = req.version();
+    const bool keep_alive = req.keep_alive(), head = req.method() == http::verb::head;
+    if (srv_.pending.load() >= srv_.lim.max_pending) {
+      ++srv_.refused_busy;
+      return respond(error_response(503, "the server is busy", "try again later"), version, keep_alive, head, false);
+    }
+    ++srv_.pending;
+    net::post(srv_.handlers, [self = shared_from_this(), r = to_request(req), version, keep_alive, head] {
+      HttpResponse out = error_response(500, "internal error");
+      guarded("request", [&] { out = self->srv_.app.handle(r); });
+      --self->srv_.pending;
+      net::post(self->stream_.get_executor(), [self, out = std::move(out), version, keep_alive, head] {
+        self->respond(out, version, keep_alive, head, false);
+      });
+    });
+  }
+
+  // linger: after an early error the client may still be sending its body; read and drop it (bounded)
+  // so that the client reads the answer instead of a reset.
+  void respond(const HttpResponse& out, unsigned version, bool keep_alive, bool head, bool linger) {
+    res_ = std::make_shared<http::response<http::string_body>>(make_response(out, version, keep_alive, head));
+    stream_.expires_after(srv_.lim.write_timeout);
+    http::async_write(stream_, *res_, [self = shared_from_this(), keep_alive, linger](beast::error_code ec, size_t) {
+      self->res_.reset();
+      if (ec) return self->close();
+      if (keep_alive) return self->read();
+      if (linger) return self->linger();
+      self->close();
+    });
+  }
+
+  void linger() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    buf_.consume(buf_.size());
+    stream_.expires_after(srv_.lim.linger_timeout);
+    drain();
+  }
+
+  void drain() {
+    stream_.async_read_some(net::buffer(sink_), [self = shared_from_this()](beast::error_code ec, size_t n) {
+      self->lingered_ += n;
+      if (ec || self->lingered_ > self->srv_.lim.linger_max) return self->close();
+      self->drain();
+    });
+  }
+
+  void close() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
+    stream_.socket().close(ec);
+  }
+
+  HttpServer::Impl& srv_;
+  Slot slot_;
+  beast::tcp_stream stream_;
+  beast::flat_buffer buf_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<http::response<http::string_body>> res_;
+  std::array<char, 16384> sink_{};
+  size_t lingered_ = 0;
+};
+
+}  // namespace
+
+void HttpServer::Impl::do_accept() {
+  acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket sock) { on_accept(ec, std::move(sock)); });
+}
+
+void HttpServer::Impl::on_accept(beast::error_code ec, tcp::socket sock) {
+  if (stopping) return;
+  if (ec) {
+    if (ec == net::error::operation_aborted) return;
+    // Out of file descriptors (or another transient failure): try again shortly instead of spinning.
+    accept_retry.expires_after(std::chrono::milliseconds(50));
+    accept_retry.async_wait([this](beast::error_code e) {
+      if (!e && !stopping) do_accept();
+    });
+    return;
+  }
+  ++accepted;
+  beast::error_code ignored;
+  sock.set_option(tcp::no_delay(true), ignored);  // small frames go out at once
+  if (connections.load() >= lim.max_connections) {
+    ++refused_cap;
+    if (refusing.load() < 256) std::make_shared<Refusal>(*this, std::move(sock))->run();
+    // else: the socket closes here, unanswered (a flood)
+  } else {
+    guarded("accept", [&] { std::make_shared<HttpSession>(*this, std::move(sock))->run(); });
+  }
+  do_accept();
+}
+
+HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits)
+    : impl_(std::make_shared<Impl>(app, limits)) {
   beast::error_code ec;
   const auto addr = net::ip::make_address(bind, ec);
   if (ec) throw Error("cannot use the address '" + bind + "': " + ec.message(), "an IPv4 or IPv6 address such as 127.0.0.1");
@@ -204,68 +467,55 @@ HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, s
 
 HttpServer::~HttpServer() { stop(); }
 
-unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }
+unsigned short HttpServer::port() const {
+  beast::error_code ec;
+  return impl_->acceptor.local_endpoint(ec).port();
+}
+
+const ServerLimits& HttpServer::limits() const { return impl_->lim; }
+
+json HttpServer::stats() const {
+  return {{"connections", impl_->connections.load()}, {"streams", impl_->streams.load()}, {"pending", impl_->pending.load()},
+          {"refused_at_cap", impl_->refused_cap.load()}, {"refused_busy", impl_->refused_busy.load()}, {"accepted", impl_->accepted.load()}};
+}
 
 void HttpServer::start() {
-  impl_->reaper = std::thread([this] {
-    for (;;) {
-      std::this_thread::sleep_for(std::min<std::chrono::milliseconds>(std::chrono::milliseconds(500), impl_->idle_timeout / 4));
-      std::lock_guard<std::mutex> lock(impl_->mu);
-      if (impl_->stopping) return;
-      const auto now = std::chrono::steady_clock::now();
-      for (const auto& s : impl_->sockets) {
-        auto it = impl_->activity.find(s.get());
-        if (it != impl_->activity.end() && now - it->second > impl_->idle_timeout) {
-          beast::error_code ec;
-          s->shutdown(tcp::socket::shutdown_both, ec);
-          impl_->activity.erase(it);
+  Impl& s = *impl_;
+  net::dispatch(s.acceptor.get_executor(), [&s] { s.do_accept(); });
+  for (int i = 0; i < std::max(1, s.lim.io_threads); ++i)
+    s.io.emplace_back([&s] {
+      for (;;) {
+        try {
+          s.ioc.run();
+          return;
+        } catch (const std::exception& e) {  // a handler's escape: log it and go on serving
+          std::fprintf(stderr, "lfd-server: I/O thread: %s (still serving)\n", e.what());
         }
       }
-    }
-  });
-  impl_->accept_thread = std::thread([this] {
-    for (;;) {
-      auto sock = std::make_shared<tcp::socket>(impl_->ioc);
-      beast::error_code ec;
-      impl_->acceptor.accept(*sock, ec);
-      std::lock_guard<std::mutex> lock(impl_->mu);
-      if (impl_->stopping) break;
-      if (ec) continue;
-      // Small frames go out at once (Nagle would hold a frame until the previous one is acknowledged).
-      sock->set_option(tcp::no_delay(true), ec);
-      impl_->sockets.insert(sock);
-      impl_->activity[sock.get()] = std::chrono::steady_clock::now();
-      impl_->workers.emplace_back([this, sock] { impl_->serve(sock); });
-    }
-  });
+    });
 }
 
 void HttpServer::stop() {
+  Impl& s = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(s.mu);
+    if (s.stopped) return;
+    s.stopped = true;
+  }
+  s.stopping = true;
+  net::post(s.acceptor.get_executor(), [&s] {
+    beast::error_code ec;
+    s.acceptor.close(ec);
+    s.accept_retry.cancel();
+  });
+  s.ioc.stop();
+  for (auto& t : s.io)
+    if (t.joinable()) t.join();
+  // Handlers still running finish (they answer into the stopped context, which drops the answers).
+  s.handlers.join();
+  s.stream_work.join();
   beast::error_code ec;
-  tcp::endpoint self;
-  {
-    std::lock_guard<std::mutex> lock(impl_->mu);
-    if (impl_->stopping) return;
-    impl_->stopping = true;
-    self = impl_->acceptor.local_endpoint(ec);
-    for (const auto& s : impl_->sockets) s->shutdown(tcp::socket::shutdown_both, ec);
-  }
-  // A blocking accept() is not woken by closing the acceptor on Linux: connect once to release it.
-  if (impl_->reaper.joinable()) impl_->reaper.join();
-  if (impl_->accept_thread.joinable()) {
-    if (self.address().is_unspecified()) self.address(self.address().is_v6() ? net::ip::address(net::ip::address_v6::loopback())
-                                                                             : net::ip::address(net::ip::address_v4::loopback()));
-    tcp::socket wake(impl_->ioc);
-    wake.connect(self, ec);
-    impl_->accept_thread.join();
-  }
-  impl_->acceptor.close(ec);
-  std::vector<std::thread> workers;
-  {
-    std::lock_guard<std::mutex> lock(impl_->mu);
-    workers.swap(impl_->workers);
-  }
-  for (auto& t : workers) t.join();
+  s.acceptor.close(ec);
 }
 
 }  // namespace lfd::server

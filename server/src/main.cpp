@@ -1,5 +1,8 @@
 // lfd-server: the operator server (DESIGN §5). Serves the REST API (and the dashboard from --web-root)
 // over the simulated PR2 until SIGINT or SIGTERM.
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <cstdio>
@@ -9,12 +12,16 @@
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
 
+#include <boost/asio/ip/address.hpp>
+
 using namespace lfd;
 using namespace lfd::server;
 
 namespace {
 void usage() {
   std::fprintf(stderr, "usage: lfd-server [--backend sim|ros] [--port N] [--bind ADDR] [--data-dir DIR] [--web-root DIR]\n"
+                       "                  [--allow-host NAME]...                    (Host names served besides addresses and localhost)\n"
+                       "                  [--max-connections N]                     (open connections; beyond: 503)\n"
                        "                  [--sim-speed X] [--truth-poses]           (sim)\n"
                        "                  [--ros-config FILE] [--project-urdf]      (ros: names of server/ros/pr2.json; the\n"
                        "                   project's URDF instead of /robot_description; ROS_MASTER_URI from the environment)\n");
@@ -24,6 +31,7 @@ void usage() {
 int main(int argc, char** argv) {
   keep_heap_resident();
   AppOptions opt;
+  ServerLimits limits;
   std::string bind = "127.0.0.1";
   int port = 8080;
   try {
@@ -42,6 +50,12 @@ int main(int argc, char** argv) {
       else if (a == "--web-root") opt.web_root = value();
       else if (a == "--sim-speed") opt.sim_speed = std::stod(value());
       else if (a == "--truth-poses") opt.truth_poses = true;
+      else if (a == "--allow-host") opt.allow_hosts.push_back(value());
+      else if (a == "--max-connections") {
+        const int n = std::stoi(value());
+        if (n < 1) throw Error("--max-connections must be at least 1");
+        limits.max_connections = static_cast<size_t>(n);
+      }
       else if (a == "--help" || a == "-h") {
         usage();
         return 0;
@@ -57,13 +71,33 @@ int main(int argc, char** argv) {
     sigaddset(&set, SIGINT);
     sigaddset(&set, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    // Every connection is a file descriptor: the soft limit (often 1024) would refuse connections long
+    // before the server's own cap; raise it toward the hard limit.
+    rlimit fds{};
+    if (getrlimit(RLIMIT_NOFILE, &fds) == 0) {
+      const rlim_t want = static_cast<rlim_t>(limits.max_connections) + 1024;
+      if (fds.rlim_cur < want) {
+        fds.rlim_cur = fds.rlim_max == RLIM_INFINITY ? want : std::min(want, fds.rlim_max);
+        (void)setrlimit(RLIMIT_NOFILE, &fds);
+      }
+    }
     App app(opt);
-    HttpServer http(app, bind, static_cast<unsigned short>(port));
+    HttpServer http(app, bind, static_cast<unsigned short>(port), limits);
     app.start();
     http.start();
     const std::string host = bind.find(':') != std::string::npos ? "[" + bind + "]" : bind;
     std::printf("lfd-server listening on http://%s:%u/?token=%s\n", host.c_str(), http.port(), app.token().c_str());
     std::fflush(stdout);
+    {
+      boost::system::error_code ec;
+      const auto addr = boost::asio::ip::make_address(bind, ec);
+      if (!ec && !addr.is_loopback())
+        std::fprintf(stderr,
+                     "lfd-server: WARNING: listening on %s, not on loopback: anyone who can reach this machine and has the token can\n"
+                     "  drive the robot, read the skill and the demonstrations, and run experiments. The token is in the URL above\n"
+                     "  and in %s/token; traffic is not encrypted (plain HTTP). Prefer --bind 127.0.0.1 with an SSH tunnel.\n",
+                     bind.c_str(), opt.data_dir.c_str());
+    }
     int sig = 0;
     sigwait(&set, &sig);
     std::fprintf(stderr, "lfd-server: stopping (signal %d)\n", sig);

@@ -47,7 +47,9 @@ Audio parse_wav(const std::string& b) {
   uint32_t rate = 0;
   size_t at = 12;
   while (at + 8 <= b.size()) {
-    const std::string id = b.substr(at, 4);
+    std::string id = b.substr(at, 4);
+    for (char& c : id)  // named in errors: printable only
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
     const uint32_t size = u32(b, at + 4);
     const size_t body = at + 8;
     if (body + size > b.size() && id != "data") throw Error("WAV chunk '" + id + "' runs past the end of the file", accepted);
@@ -197,6 +199,13 @@ struct IeeeFloats {
 #endif
 };
 
+// PocketSphinx's model loading and freeing are not thread-safe (ten recognisers made at once corrupted
+// the heap in ps_init -> dict_init -> fclose): they run under this lock; decoding does not need it.
+std::mutex& sphinx_mu() {
+  static std::mutex mu;
+  return mu;
+}
+
 // One PocketSphinx decoder with one search, in its own utterance over the stream.
 struct Decoder {
   ps_decoder_t* ps = nullptr;
@@ -206,6 +215,7 @@ struct Decoder {
   Decoder(const Decoder&) = delete;
   Decoder& operator=(const Decoder&) = delete;
   ~Decoder() {
+    std::lock_guard<std::mutex> lock(sphinx_mu());
     if (ps) ps_free(ps);
   }
   using Args = std::vector<std::pair<std::string, std::string>>;
@@ -387,6 +397,7 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
   // Both decoders hear the same frames: the same voice activity detection.
   const Decoder::Args vad = {{"-vad_postspeech", std::to_string(opt.vad_postspeech)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
                              {"-vad_threshold", std::to_string(opt.vad_threshold)}};
+  std::unique_lock<std::mutex> loading(sphinx_mu());
   impl_->grammar.init(opt, vad, opt.grammar_args);
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
@@ -401,6 +412,7 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
   impl_->keyword.init(opt, {{"-kws_threshold", threshold}});
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
+  loading.unlock();
   if (opt.warm_up) {
     // Two warm-up utterances with a noise floor: the first one after ps_init is unreliable.
     Audio w = resample(synthesize("pay attention", "en-us", 160), kSpeechRate);

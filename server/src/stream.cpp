@@ -1,6 +1,7 @@
 #include "lfd/server/stream.hpp"
 
 #include <algorithm>
+#include <utility>
 
 namespace lfd::server {
 
@@ -12,10 +13,34 @@ Message Subscription::pop(std::chrono::milliseconds timeout) {
   return m;
 }
 
+Message Subscription::try_pop() {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (closed_ || q_.empty()) {
+    armed_ = true;
+    return nullptr;
+  }
+  Message m = std::move(q_.front().first);
+  q_.pop_front();
+  return m;
+}
+
+void Subscription::set_notify(std::function<void()> f) {
+  std::lock_guard<std::mutex> lock(notify_mu_);
+  notify_ = std::move(f);
+}
+
+void Subscription::wake(bool was_armed) {
+  if (!was_armed) return;
+  std::lock_guard<std::mutex> lock(notify_mu_);
+  if (notify_) notify_();
+}
+
 void Subscription::push(Message m, bool replaceable) {
+  bool was_armed = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (closed_) return;
+    was_armed = std::exchange(armed_, false);
     if (q_.size() >= capacity_) {
       const auto old = std::find_if(q_.begin(), q_.end(), [](const auto& e) { return e.second; });
       if (old != q_.end()) {
@@ -23,23 +48,28 @@ void Subscription::push(Message m, bool replaceable) {
         ++dropped_;
       } else if (replaceable) {
         ++dropped_;
-        return;
+        m = nullptr;  // the queue is full of messages that must arrive: this frame goes
       } else {
         closed_ = true;  // too slow for messages that must arrive: the client reconnects
         q_.clear();
         cv_.notify_all();
-        return;
+        was_armed = true;  // the writer must see that it is closed
       }
     }
-    q_.emplace_back(std::move(m), replaceable);
+    if (!closed_ && m) q_.emplace_back(std::move(m), replaceable);
   }
   cv_.notify_one();
+  wake(was_armed);
 }
 
 void Subscription::close() {
-  std::lock_guard<std::mutex> lock(mu_);
-  closed_ = true;
-  cv_.notify_all();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (closed_) return;
+    closed_ = true;
+    cv_.notify_all();
+  }
+  wake(true);
 }
 
 bool Subscription::closed() const {

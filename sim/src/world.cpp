@@ -262,15 +262,23 @@ void World::update_scene_geoms() {
   }
 }
 
-void World::place_block(const std::string& name, int col, int row) {
-  if (!blocks_.count(name)) throw Error("unknown block '" + name + "'", "blue_block or green_block");
-  if (!paper_.valid(col, row))
-    throw Error("cell (" + std::to_string(col) + "," + std::to_string(row) + ") is not on the paper",
-                "columns 1..5 and rows 1..6");
-  for (const auto& [other, cell] : blocks_)
-    if (other != name && cell[0] == col && cell[1] == row)
-      throw Error("cell (" + std::to_string(col) + "," + std::to_string(row) + ") is taken by " + other, "a free cell");
-  blocks_[name] = {col, row};
+void World::place_block(const std::string& name, int col, int row) { place_blocks({{name, {col, row}}}); }
+
+void World::place_blocks(const std::vector<std::pair<std::string, std::array<int, 2>>>& moves) {
+  // All or nothing: the whole new arrangement is checked before any block moves.
+  std::map<std::string, std::array<int, 2>> next = blocks_;
+  for (const auto& [name, cell] : moves) {
+    if (!blocks_.count(name)) throw Error("unknown block '" + name + "'", "blue_block or green_block");
+    if (!paper_.valid(cell[0], cell[1]))
+      throw Error("cell (" + std::to_string(cell[0]) + "," + std::to_string(cell[1]) + ") is not on the paper",
+                  "columns 1.." + std::to_string(paper_.cols) + " and rows 1.." + std::to_string(paper_.rows));
+    next[name] = cell;
+  }
+  for (const auto& [name, cell] : next)
+    for (const auto& [other, c] : next)
+      if (other < name && c == cell)
+        throw Error("cell (" + std::to_string(cell[0]) + "," + std::to_string(cell[1]) + ") would hold both " + other + " and " + name, "a free cell");
+  blocks_ = std::move(next);
   update_scene_geoms();
 }
 

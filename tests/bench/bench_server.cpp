@@ -54,7 +54,7 @@ struct Running {
   }
   unsigned short port() const { return http->port(); }
   Result say(const std::string& t) { return request(port(), http::verb::post, "/api/v1/commands", json{{"text", t}}.dump(), app->token()); }
-  std::string mode() { return request(port(), http::verb::get, "/api/v1/state").j()["mode"]; }
+  std::string mode() { return request(port(), http::verb::get, "/api/v1/state", "", app->token()).j()["mode"]; }
 };
 
 void check(bool ok, const std::string& what) {
@@ -121,6 +121,7 @@ json state_benchmark(Running& s, double rate, double seconds, int connections) {
   const auto t0 = clk::now() + std::chrono::milliseconds(50);
   const auto period = std::chrono::duration<double>(connections / rate);
   std::vector<std::thread> threads;
+  const std::string token = s.app->token();
   for (int c = 0; c < connections; ++c)
     threads.emplace_back([&, c] {
       net::io_context ioc;
@@ -135,6 +136,7 @@ json state_benchmark(Running& s, double rate, double seconds, int connections) {
         std::this_thread::sleep_until(due);
         http::request<http::empty_body> req{http::verb::get, "/api/v1/state", 11};
         req.set(http::field::host, "127.0.0.1");
+        req.set(http::field::authorization, "Bearer " + token);
         req.keep_alive(true);
         beast::error_code ec;
         http::write(sock, req, ec);

@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
         stop_ms.push_back(std::chrono::duration<double, std::milli>(halted->second - onset).count());
       // Back to idle for the next round: continue, wait for the end.
       (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
-      for (int i = 0; i < 400 && request(http.port(), http::verb::get, "/api/v1/state").j()["mode"] == "reproducing"; ++i)
+      for (int i = 0; i < 400 && request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"] == "reproducing"; ++i)
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     c.ws.text(true);

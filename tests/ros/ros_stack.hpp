@@ -166,7 +166,7 @@ struct RosStack {
     wait_listening(out, port, token);
     if (!wait_for([&] { return get("/api/v1/state").j().value("healthy", false); }, 20)) throw std::runtime_error("the server never saw the robot");
   }
-  Result get(const std::string& t) const { return request(port, http::verb::get, t); }
+  Result get(const std::string& t) const { return request(port, http::verb::get, t, "", token); }
   Result post(const std::string& t, const std::string& body) const { return request(port, http::verb::post, t, body, token); }
   Result say(const std::string& text) const { return post("/api/v1/commands", json{{"text", text}}.dump()); }
   std::string mode() const { return get("/api/v1/state").j()["mode"].get<std::string>(); }

@@ -376,7 +376,7 @@ TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {
   unsigned short port = 0;
   std::string token;
   wait_listening((dir / "server.out").string(), port, token);
-  const json st = request(port, http::verb::get, "/api/v1/state").j();
+  const json st = request(port, http::verb::get, "/api/v1/state", "", token).j();
   EXPECT_FALSE(st["healthy"].get<bool>());
   EXPECT_NE(st["status"].get<std::string>().find("no ROS master at " + uri), std::string::npos) << st["status"];
   const Result page = request(port, http::verb::get, "/");
@@ -386,12 +386,12 @@ TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {
   const Result r = request(port, http::verb::post, "/api/v1/commands", json{{"text", "imitate"}}.dump(), token);
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_FALSE(r.j()["accepted"].get<bool>()) << r.body;
-  EXPECT_EQ(request(port, http::verb::get, "/api/v1/state").j()["mode"], "idle");
+  EXPECT_EQ(request(port, http::verb::get, "/api/v1/state", "", token).j()["mode"], "idle");
   // The master and the robot come up: the server finds them.
   Child roscore = child_with_master(uri, {"roscore", "-p", std::to_string(master)}, (dir / "roscore.log").string());
   Child sim = child_with_master(uri, {LFD_SIM_ROS_BINARY, "--truth-poses"}, (dir / "sim.log").string());
-  EXPECT_TRUE(wait_for([&] { return request(port, http::verb::get, "/api/v1/state").j()["healthy"].get<bool>(); }, 30.0))
-      << request(port, http::verb::get, "/api/v1/state").j()["status"];
+  EXPECT_TRUE(wait_for([&] { return request(port, http::verb::get, "/api/v1/state", "", token).j()["healthy"].get<bool>(); }, 30.0))
+      << request(port, http::verb::get, "/api/v1/state", "", token).j()["status"];
   server.stop(SIGINT);
   sim.stop(SIGINT);
   roscore.stop(SIGINT);

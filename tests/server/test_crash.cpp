@@ -63,7 +63,7 @@ struct ServerProcess {
     pid = -1;
   }
   ~ServerProcess() { kill9(); }
-  Result get(const std::string& t) { return request(port, http::verb::get, t); }
+  Result get(const std::string& t) { return request(port, http::verb::get, t, "", token); }
   Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, token); }
 };
 

@@ -42,7 +42,7 @@ struct Server {
     http->stop();
     app->stop();
   }
-  Result get(const std::string& t) { return request(port, http::verb::get, t); }
+  Result get(const std::string& t) { return request(port, http::verb::get, t, "", app->token()); }
   Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, app->token()); }
   Result put(const std::string& t, const std::string& body) { return request(port, http::verb::put, t, body, app->token()); }
   Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
@@ -96,9 +96,14 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
   std::ofstream(fs::path(opt.data_dir + "-secret.txt")) << "secret";
   opt.web_root = web.string();
   Server s(opt);
-  EXPECT_EQ(s.get("/api/v1/health").j()["ok"], true);
+  EXPECT_EQ(request(s.port, http::verb::get, "/api/v1/health").j()["ok"], true);  // the only public route
+  EXPECT_EQ(s.get("/api/v1/health").j()["backend"], "sim");
   EXPECT_EQ(s.get("/api/v1/state").j()["mode"], "idle");
-  // The token: the file in the data dir, mode 0600; mutating routes need it.
+  EXPECT_EQ(s.get("/api/v1/state").j()["storage"], "ok");
+  // The token: the file in the data dir, mode 0600; every route but /health needs it.
+  for (const char* r : {"/api/v1/state", "/api/v1/skill", "/api/v1/skill/precision", "/api/v1/demonstrations", "/api/v1/events",
+                        "/api/v1/grammar", "/api/v1/experiments", "/api/v1/reproductions/last", "/api/v1/sim/scene"})
+    EXPECT_EQ(request(s.port, http::verb::get, r).status, 401) << r;
   EXPECT_EQ((fs::status(fs::path(opt.data_dir) / "token").permissions() & fs::perms::all), fs::perms::owner_read | fs::perms::owner_write);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/commands", R"({"text":"pay attention"})").status, 401);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/commands", R"({"text":"pay attention"})", "wrong").status, 401);
@@ -360,7 +365,9 @@ TEST(Server, ExperimentRunner) {
 
 TEST(Server, IdleConnectionsAreClosed) {
   App app(options("idle"));
-  HttpServer http(app, "127.0.0.1", 0, std::chrono::milliseconds(800));
+  ServerLimits lim;
+  lim.read_timeout = std::chrono::milliseconds(800);
+  HttpServer http(app, "127.0.0.1", 0, lim);
   app.start();
   http.start();
   net::io_context ioc;

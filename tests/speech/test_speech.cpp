@@ -276,7 +276,7 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
                              wav_bytes(make_utterance("bring me a cup of coffee", "en-us", 150, 12).audio), app.token());
   EXPECT_EQ(oog.j()["rejected"], true) << oog.body;
   EXPECT_EQ(request(http.port(), http::verb::post, "/api/v1/speech/recognize", "not audio", app.token()).status, 400);
-  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state").j()["mode"], "idle");  // nothing applied
+  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "idle");  // nothing applied
   // Dictation over the stream: the recognised text comes first, then the reply; the command is applied.
   WsClient c(http.port(), app.token());
   c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
@@ -320,7 +320,7 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   const auto sorry = c.until([](const json& m) { return m["type"] == "reply" || (m["type"] == "event" && m["event"]["type"] == "said"); });
   ASSERT_TRUE(sorry);
   EXPECT_NE(sorry->dump().find("Sorry, I did not understand that."), std::string::npos) << sorry->dump();
-  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state").j()["mode"], "learning");
+  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "learning");
   http.stop();
   app.stop();
 }

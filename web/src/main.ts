@@ -44,8 +44,12 @@ function note(text: string, cls = "") {
   t.scrollTop = t.scrollHeight;  // the list scrolls, never the page
 }
 
+// Every /api/v1 route but /health needs the token (the page got it in its URL).
+const authorized = { Authorization: `Bearer ${token}` };
+function get(path: string): Promise<Response> { return fetch(api(path), { headers: authorized }); }
+
 async function post(path: string, body: unknown, method = "POST"): Promise<{ status: number; json: any }> {
-  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", Authorization: `Bearer ${token}` }, body: body === undefined ? undefined : JSON.stringify(body) });
+  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", ...authorized }, body: body === undefined ? undefined : JSON.stringify(body) });
   let json: any = null;
   try { json = await r.json(); } catch { json = { error: "no JSON in the answer" }; }
   return { status: r.status, json };
@@ -85,7 +89,7 @@ $("teacher").addEventListener("click", async () => {
   note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
 });
 
-fetch(api("/grammar")).then((r) => r.json()).then((g) => {
+get("/grammar").then((r) => r.json()).then((g) => {
   const list = $("sentences");
   for (const s of g.sentences as string[]) {
     const o = document.createElement("option");
@@ -173,7 +177,7 @@ function applyDrawing(msg: any) {
 // ---- results ----------------------------------------------------------------------------------
 async function refreshResult() {
   try {
-    const r = await fetch(api("/reproductions/last"));
+    const r = await get("/reproductions/last");
     if (r.status !== 200) return;
     last = (await r.json()) as Reproduction;
     $("result").textContent = last.drawn
@@ -299,7 +303,7 @@ $("experiment-form").addEventListener("submit", async (e) => {
 $("experiment-cancel").addEventListener("click", () => { if (experimentId) void post(`/experiments/${experimentId}`, undefined, "DELETE"); });
 
 async function refreshExperiment(id: string) {
-  const r = await fetch(api(`/experiments/${id}`));
+  const r = await get(`/experiments/${id}`);
   if (r.status !== 200) return;
   const e = await r.json();
   experimentId = id;
@@ -444,4 +448,4 @@ function connect() {
 }
 connect();
 drawScene();
-fetch(api("/experiments")).then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});
+get("/experiments").then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});

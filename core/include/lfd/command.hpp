@@ -43,6 +43,8 @@ struct Instruction {
 
 class CommandGrammar {
  public:
+  static constexpr size_t kMaxLength = 500;  // characters of a text parse() considers
+
   /// objects: internal name -> spoken names ("the blue block", "the blue block's"); a name ending in
   /// "'s" is a possessive form (Table 5.2).
   explicit CommandGrammar(const std::map<std::string, std::vector<std::string>>& objects);

@@ -5,4 +5,7 @@
 namespace lfd {
 /// Call once at start-up, before threads start. Returns false where the C library refuses.
 bool keep_heap_resident();
+/// Give the heap's free memory back to the system (glibc malloc_trim): after a large, rare release
+/// (a recogniser of ~90 MB, a burst of connections) that keep_heap_resident would otherwise keep.
+void release_free_memory();
 }  // namespace lfd

@@ -19,6 +19,8 @@ namespace lfd {
 
 enum class Mode { idle, learning, recording, reproducing, correcting, teleoperation };
 [[nodiscard]] const char* mode_name(Mode m);
+/// N of a demonstration id "demo-N" (0 for any other id).
+[[nodiscard]] int demonstration_number(const std::string& id);
 
 struct SessionOptions {
   int n_points = 1000;
@@ -64,10 +66,12 @@ class TeachingSession {
   /// Replies the robot said on its own (a reproduction finished, a confirmation expired), oldest first.
   std::vector<std::string> take_events();
 
-  /// Restore persisted data (at start-up): the skill and the demonstrations it was learned from.
-  void restore(Skill skill, std::vector<Demonstration> demos);
+  /// Restore persisted data (at start-up): the skill and the demonstrations it was learned from; new
+  /// demonstrations are numbered from next_demonstration on (and above every restored id).
+  void restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration = 1);
 
-  // Persistence hooks: called when a demonstration stops and whenever the skill changes.
+  // Persistence hooks: called when a demonstration stops and whenever the skill changes. A
+  // demonstration whose hook throws is not kept (the reply says why): it counts only once stored.
   std::function<void(const Demonstration&)> on_demonstration;
   std::function<void(const Skill&)> on_skill;
   std::function<void()> on_forget;
@@ -91,6 +95,7 @@ class TeachingSession {
   Skill skill_;
   std::vector<Demonstration> demos_;
   bool dirty_ = false;              // demonstrations not yet learned
+  int next_demo_ = 1;               // the number of the next demonstration's id ("demo-N")
   bool may_start_ = false;          // "start demonstration" allowed (first, or after "new demonstration")
   std::optional<double> forget_deadline_;
   // recording

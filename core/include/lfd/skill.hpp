@@ -17,6 +17,7 @@ namespace lfd {
 
 struct Skill {
   static constexpr int kFormatVersion = 1;
+  static constexpr int kMaxPoints = 100000;  // n_points accepted from a file
   std::string robot = "pr2";
   TaskSpacePool pool;
   BasisOptions basis;
@@ -42,7 +43,8 @@ struct Skill {
 [[nodiscard]] Skill load_skill_file(const std::string& path);
 /// Write to path atomically (temporary file in the same directory, then rename).
 void save_skill_file(const Skill& s, const std::string& path);
-/// Atomic replace of a file's whole content (shared by the skill and demonstration writers).
+/// Atomic, durable replace of a file's whole content (shared by the skill, demonstration and token
+/// writers): created 0600, fsync of the file before the rename and of its directory after it.
 void write_file_atomic(const std::string& path, const std::string& content);
 
 nlohmann::json precision_config_to_json(const PrecisionConfig& c);

@@ -23,6 +23,7 @@
 #include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/speech.hpp"
+#include "lfd/server/storage.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
@@ -43,12 +44,13 @@ struct AppOptions {
   bool truth_poses = false;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::string urdf_path = LFD_DEFAULT_URDF;
-  size_t max_body = 1 << 20;       // bytes; larger requests get 413
   double stream_rate = 50;         // Hz of state frames on the stream
+  std::vector<std::string> allow_hosts;  // Host names served besides IP literals and localhost (--allow-host)
 };
 
 struct HttpRequest {
   std::string method, path, query, authorization, body;
+  std::string host, origin;  // the Host and Origin headers ("" when absent)
 };
 
 struct HttpResponse {
@@ -71,7 +73,13 @@ class App {
   [[nodiscard]] const AppOptions& options() const { return opt_; }
 
   /// Route a request (thread-safe). Never throws: errors become 4xx/5xx with {"error", "detail"}.
+  /// Every /api/v1 route but GET /health needs the token; every request needs an allowed Host.
   HttpResponse handle(const HttpRequest& req);
+  /// A WebSocket upgrade: nullopt when it may open the stream, else the refusal (404 elsewhere than
+  /// /api/v1/stream, 403 for a Host or Origin not allowed, 401 without the token).
+  std::optional<HttpResponse> authorize_stream(const HttpRequest& req) const;
+  /// A typed command from an authorised client (the body of POST /commands: its "text").
+  HttpResponse command(const nlohmann::json& text);
 
   /// Events after sequence number `since` (what the robot said, commands and their replies, recorded
   /// demonstrations, skill changes, finished reproductions), oldest first; each has "seq" and "type".
@@ -133,8 +141,8 @@ class App {
   HttpResponse sim_over_ros(const HttpRequest& req);
   nlohmann::json state_json();
   void restore();
-  void persist_demonstration(const Demonstration& d);
-  void persist_skill(const Skill& s);
+  /// 403 when the request's Host is not allowed, 401 when the token is missing or wrong (nullopt: ok).
+  std::optional<HttpResponse> refuse(const HttpRequest& req, bool needs_token) const;
   void finish_reproduction_result();
   /// The robot's clock (sim: simulated time; ros: steady time since start).
   double robot_time() const;
@@ -154,6 +162,7 @@ class App {
   sim::SimBackend* sim_ = nullptr;  // the embedded world (backend "sim"), or
   RosBackend* ros_ = nullptr;       // the robot over ROS (backend "ros")
   std::unique_ptr<TeachingSession> session_;
+  Storage storage_;
   std::string token_;
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
 

@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -22,6 +23,12 @@ class Subscription {
   explicit Subscription(size_t capacity) : capacity_(capacity) {}
   /// The next message, waiting up to `timeout`; null on timeout or once closed.
   Message pop(std::chrono::milliseconds timeout);
+  /// The next message if one is queued (never waits); null otherwise or once closed.
+  Message try_pop();
+  /// Called (from the pushing thread, outside the queue's lock) when a message is queued or the
+  /// subscription closes, once per wake-up: it is armed again by the next try_pop() that finds the
+  /// queue empty. An asynchronous writer drains the queue from it; null: no callback.
+  void set_notify(std::function<void()> f);
   /// Queue a message (never blocks). replaceable: may be dropped when the queue is full.
   void push(Message m, bool replaceable);
   void close();
@@ -37,6 +44,10 @@ class Subscription {
   size_t capacity_;
   bool closed_ = false;
   uint64_t dropped_ = 0;
+  bool armed_ = true;           // under mu_: the next push notifies
+  std::mutex notify_mu_;        // held while notifying, so set_notify(nullptr) waits for a running call
+  std::function<void()> notify_;
+  void wake(bool was_armed);
 };
 
 class Hub {

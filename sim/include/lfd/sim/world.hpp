@@ -72,6 +72,9 @@ class World {
   void reset(const Eigen::VectorXd& q);
   /// Place a block ("blue_block", "green_block") on a cell; throws lfd::Error for a bad name or cell.
   void place_block(const std::string& name, int col, int row);
+  /// Place several blocks at once, all or nothing (blocks may swap cells); throws lfd::Error naming the
+  /// first bad name, cell or collision, and then nothing has moved.
+  void place_blocks(const std::vector<std::pair<std::string, std::array<int, 2>>>& moves);
   [[nodiscard]] std::array<int, 2> block_cell(const std::string& name) const;
 
   /// Joint torques (kNq) applied during the next step (the counterbalance is added by the world).

@@ -1,0 +1,59 @@
+#pragma once
+// The server's data directory: the access token, one JSON file per demonstration, the skill. Writes
+// are atomic and durable (lfd::write_file_atomic: created 0600, fsync'd, renamed, directory fsync'd).
+// A write that fails is reported to the caller (and the directory's state becomes "read-only: why"
+// until a write succeeds again). At start-up every file that cannot be used (unparseable, wrong sizes,
+// another task-space pool, not learnable) is kept aside as NAME.rejected with NAME.rejected.why, never
+// fatal and never deleted. Thread-safe.
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lfd/demonstration.hpp"
+#include "lfd/learn.hpp"
+#include "lfd/skill.hpp"
+
+namespace lfd::server {
+
+struct Restored {
+  std::vector<Demonstration> demonstrations;  // in id order, each learnable on its own
+  std::optional<Skill> skill;                 // the stored skill (importance labels, corrections), if usable
+  int next_demonstration = 1;                 // above every id ever used in the directory
+  std::vector<std::string> kept_aside;        // "file: why" for every file put aside
+};
+
+class Storage {
+ public:
+  /// Creates the directory and demonstrations/ (0700) if needed; throws lfd::Error when it cannot.
+  explicit Storage(std::filesystem::path dir);
+
+  /// The access token: read from <dir>/token, or made (128 random bits, hex) and written 0600.
+  std::string token();
+
+  /// Store a demonstration as demonstrations/<id>.json; throws lfd::Error saying why it failed.
+  void save_demonstration(const Demonstration& d);
+  /// Store the skill as skill.json; throws lfd::Error saying why it failed.
+  void save_skill(const Skill& s);
+  /// Remove the skill and every demonstration (after "forget everything"); the rejected files stay.
+  void forget();
+
+  /// Read what is stored. n_points: the resampled length the session records.
+  Restored restore(const TaskSpacePool& pool, const LearnOptions& learn, int n_points);
+
+  /// "ok", or "read-only: <why the last write failed>".
+  [[nodiscard]] std::string status() const;
+  [[nodiscard]] const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  void keep_aside(const std::filesystem::path& p, const std::string& why, Restored& r);
+  template <class F>
+  void write(F&& f);
+
+  std::filesystem::path dir_;
+  mutable std::mutex mu_;
+  std::string failure_;  // empty: the last write succeeded
+};
+
+}  // namespace lfd::server

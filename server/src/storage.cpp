@@ -1,0 +1,172 @@
+#include "lfd/server/storage.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "lfd/error.hpp"
+#include "lfd/session.hpp"
+
+namespace lfd::server {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string read_text(const fs::path& p, uintmax_t max_bytes) {
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
+  if (ec) throw Error("cannot read: " + ec.message());
+  if (size > max_bytes) throw Error("too large (" + std::to_string(size) + " bytes)", "at most " + std::to_string(max_bytes) + " bytes");
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw Error("cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+constexpr uintmax_t kMaxFile = 256u << 20;  // a demonstration of 10 minutes at 100 Hz is ~30 MB
+
+}  // namespace
+
+Storage::Storage(fs::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  fs::create_directories(dir_ / "demonstrations", ec);
+  if (ec) throw Error("cannot create the data directory '" + (dir_ / "demonstrations").string() + "': " + ec.message(), "a writable --data-dir");
+  for (const fs::path& p : {dir_, dir_ / "demonstrations"}) ::chmod(p.c_str(), 0700);
+}
+
+std::string Storage::token() {
+  const fs::path tp = dir_ / "token";
+  std::string t;
+  std::error_code ec;
+  if (fs::exists(tp, ec)) {
+    try {
+      t = read_text(tp, 4096);
+    } catch (const Error&) {
+      t.clear();
+    }
+    ::chmod(tp.c_str(), 0600);  // a token file left readable by an older version
+  }
+  t.erase(std::remove_if(t.begin(), t.end(), [](char c) { return !std::isxdigit(static_cast<unsigned char>(c)); }), t.end());
+  if (t.size() >= 16) return t;
+  std::random_device rd;  // getrandom(2)
+  t.clear();
+  const char* hex = "0123456789abcdef";
+  for (int i = 0; i < 8; ++i) {
+    const uint32_t r = rd();
+    for (int k = 0; k < 4; ++k) t += hex[r >> (4 * k) & 15];
+  }
+  write_file_atomic(tp.string(), t + "\n");
+  return t;
+}
+
+template <class F>
+void Storage::write(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    std::lock_guard<std::mutex> lock(mu_);
+    failure_ = e.what();
+    throw Error(std::string("the data directory cannot be written: ") + e.what(), "free space and write permission in " + dir_.string());
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  failure_.clear();
+}
+
+void Storage::save_demonstration(const Demonstration& d) {
+  write([&] { write_file_atomic((dir_ / "demonstrations" / (d.id + ".json")).string(), to_json(d).dump()); });
+}
+
+void Storage::save_skill(const Skill& s) {
+  write([&] { save_skill_file(s, (dir_ / "skill.json").string()); });
+}
+
+void Storage::forget() {
+  write([&] {
+    std::error_code ec;
+    fs::remove(dir_ / "skill.json", ec);
+    if (ec) throw Error("cannot remove skill.json: " + ec.message());
+    for (const auto& e : fs::directory_iterator(dir_ / "demonstrations")) {
+      if (e.path().extension() != ".json") continue;
+      fs::remove(e.path(), ec);
+      if (ec) throw Error("cannot remove " + e.path().string() + ": " + ec.message());
+    }
+  });
+}
+
+std::string Storage::status() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return failure_.empty() ? "ok" : "read-only: " + failure_;
+}
+
+void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r) {
+  fs::path to = p;
+  to += ".rejected";
+  std::error_code ec;
+  for (int k = 2; fs::exists(to, ec); ++k) {
+    to = p;
+    to += ".rejected." + std::to_string(k);
+  }
+  fs::rename(p, to, ec);
+  const std::string what = p.filename().string() + ": " + why;
+  if (ec) {
+    std::fprintf(stderr, "lfd-server: not using %s (could not move it aside: %s)\n", what.c_str(), ec.message().c_str());
+  } else {
+    std::fprintf(stderr, "lfd-server: not using %s; kept as %s\n", what.c_str(), to.filename().c_str());
+    try {
+      write_file_atomic(to.string() + ".why", why + "\n");
+    } catch (const std::exception&) {
+    }
+  }
+  r.kept_aside.push_back(what);
+}
+
+Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, int n_points) {
+  Restored r;
+  const fs::path sp = dir_ / "skill.json";
+  std::error_code ec;
+  if (fs::exists(sp, ec)) {
+    try {
+      Skill s = skill_from_text(read_text(sp, kMaxFile));
+      if (s.pool.names() != pool.names()) throw Error("learned with another task-space pool");
+      if (s.learned() && s.n_points != n_points) throw Error("has " + std::to_string(s.n_points) + " points", std::to_string(n_points));
+      r.skill = std::move(s);
+    } catch (const std::exception& e) {  // std::bad_alloc included: never fatal
+      keep_aside(sp, e.what(), r);
+    }
+  }
+  std::vector<std::pair<int, Demonstration>> found;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir_ / "demonstrations", ec)) {
+    const std::string name = e.path().filename().string();
+    // Every id ever used counts, also of files kept aside: a new demonstration never takes its name.
+    if (name.rfind("demo-", 0) == 0) r.next_demonstration = std::max(r.next_demonstration, demonstration_number(name.substr(0, name.find('.'))) + 1);
+    if (e.path().extension() == ".json") files.push_back(e.path());
+  }
+  for (const auto& p : files) {
+    try {
+      Demonstration d = demonstration_from_json(json::parse(read_text(p, kMaxFile)));
+      if (d.id != p.stem().string()) throw Error("its id '" + d.id + "' is not its file name");
+      if (demonstration_number(d.id) <= 0) throw Error("its id '" + d.id + "' is not demo-N");
+      if (d.task_spaces != pool.names()) throw Error("recorded with another task-space pool");
+      if (d.values.rows() != n_points) throw Error("has " + std::to_string(d.values.rows()) + " points", std::to_string(n_points));
+      if (!std::isfinite(d.duration) || d.duration <= 0) throw Error("its duration is not a positive number");
+      (void)learn_skill(pool, {d}, learn);  // learnable on its own (finite, enough points)
+      found.emplace_back(demonstration_number(d.id), std::move(d));
+    } catch (const std::exception& e) {
+      keep_aside(p, e.what(), r);
+    }
+  }
+  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [n, d] : found) r.demonstrations.push_back(std::move(d));
+  return r;
+}
+
+}  // namespace lfd::server
