@@ -34,6 +34,11 @@ add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dash
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
 set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240)
 
+add_executable(test_attacks server/test_attacks.cpp)
+target_include_directories(test_attacks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_attacks PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_attacks DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "server")
+
 add_executable(test_server_crash server/test_crash.cpp)
 target_include_directories(test_server_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_server_crash PRIVATE lfd_core Boost::headers GTest::gtest GTest::gtest_main)
@@ -46,6 +51,14 @@ add_executable(lfd-bench-server bench/bench_server.cpp)
 target_include_directories(lfd-bench-server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-bench-server PRIVATE lfd_server)
 add_test(NAME bench_server_smoke COMMAND lfd-bench-server --quick)
+
+# The server under load and abuse (issue 12): connections, slow clients, streams, dictations while a
+# reproduction runs; tick lateness, legitimate latency, threads and RSS before/after. JSON on stdout.
+add_executable(lfd-bench-soak bench/bench_soak.cpp)
+target_include_directories(lfd-bench-soak PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lfd-bench-soak PRIVATE lfd_server)
+add_test(NAME bench_soak_smoke COMMAND lfd-bench-soak --quick)
+set_tests_properties(bench_soak_smoke PROPERTIES TIMEOUT 180 LABELS "server")
 
 # Speech: a corpus synthesized at test time with espeak-ng (nothing recorded is committed).
 add_executable(test_speech speech/test_speech.cpp)

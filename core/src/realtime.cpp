@@ -1,6 +1,8 @@
 #include "lfd/realtime.hpp"
 
 #include <malloc.h>
+#include <pthread.h>
+#include <sched.h>
 
 namespace lfd {
 
@@ -12,5 +14,11 @@ bool keep_heap_resident() {
 }
 
 void release_free_memory() { malloc_trim(0); }
+
+bool make_this_thread_realtime(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
 
 }  // namespace lfd

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -12,6 +13,7 @@
 #include <sstream>
 
 #include "lfd/error.hpp"
+#include "lfd/realtime.hpp"
 #include "lfd/server/guard.hpp"
 
 namespace lfd::server {
@@ -155,7 +157,12 @@ void App::start() {
     std::lock_guard<std::mutex> lock(jobs_mu_);
     loop_alive_ = true;
   }
-  thread_ = std::thread([this] { loop(); });
+  thread_ = std::thread([this] {
+    // A paced loop (real time, a real robot) must wake on time whatever else loads the cores: it runs
+    // under SCHED_FIFO where that is permitted. Never as fast as possible (it would take a core whole).
+    if (opt_.sim_speed > 0 || ros_) realtime_ = make_this_thread_realtime(40);
+    loop();
+  });
   publisher_ = std::thread([this] { publish_loop(); });
   speaker_ = std::thread([this] { speech_loop(); });
 }
@@ -216,7 +223,18 @@ void App::loop() {
       std::unique_lock<std::mutex> lock(jobs_mu_);
       if (jobs_cv_.wait_until(lock, due, [&] { return !jobs_.empty() || !running_; })) continue;
     }
-    tick_once();
+    const auto started = clock::now();
+    try {
+      tick_once();
+    } catch (const std::exception& e) {
+      tick_failed(e.what());
+    }
+    {
+      const auto ended = clock::now();
+      std::lock_guard<std::mutex> lock(loop_stats_mu_);
+      if (opt_.sim_speed > 0 || ros_) tick_late_.add(std::chrono::duration<double, std::milli>(ended - due).count());
+      tick_duration_.add(std::chrono::duration<double, std::milli>(ended - started).count());
+    }
     if (ros_) {  // a real robot: 1 kHz on the wall clock
       due += std::chrono::milliseconds(1);
       if (clock::now() - due > std::chrono::milliseconds(100)) due = clock::now();
@@ -298,6 +316,30 @@ void App::event(json e) {
   e["seq"] = next_seq_++;
   events_.push_back(std::move(e));
   if (events_.size() > 500) events_.pop_front();
+}
+
+void App::tick_failed(const std::string& what) {
+  // The loop's top-level guard: say it, stop what moves, keep ticking (the arms stay held).
+  if (tick_failures_++ < 5 || tick_failures_ % 1000 == 0)
+    std::fprintf(stderr, "lfd-server: control tick failed (%ld times): %s\n", tick_failures_, what.c_str());
+  const Mode m = session_->mode();
+  if (m == Mode::reproducing || m == Mode::teleoperation || m == Mode::correcting) {
+    try {
+      session_->command("stop", robot_time());
+    } catch (const std::exception&) {
+    }
+    event({{"type", "said"}, {"text", "Something went wrong in my control loop (" + what + "), so I stopped."}});
+  }
+}
+
+json App::loop_stats(bool reset) {
+  std::lock_guard<std::mutex> lock(loop_stats_mu_);
+  json j = {{"late", tick_late_.to_json()}, {"duration", tick_duration_.to_json()}};
+  if (reset) {
+    tick_late_.reset();
+    tick_duration_.reset();
+  }
+  return j;
 }
 
 void App::commanding_client_gone() {
@@ -513,10 +555,10 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
 
 // ---- the stream ----------------------------------------------------------------------------------
 
-std::shared_ptr<Subscription> App::subscribe() {
+std::shared_ptr<Subscription> App::subscribe(bool speech_audio) {
   std::lock_guard<std::mutex> lock(published_mu_);
-  const Message drawing = make_message(json{{"type", "drawing"}, {"reset", true}, {"strokes", drawing_all_}}.dump());
-  return hub_.subscribe({last_precision_, last_trajectories_, drawing});
+  const Message drawing = make_message(safe_dump(json{{"type", "drawing"}, {"reset", true}, {"strokes", drawing_all_}}));
+  return hub_.subscribe({last_precision_, last_trajectories_, drawing}, speech_audio ? kSpeechAudio : kViews);
 }
 
 void App::publish_loop() {
@@ -528,61 +570,65 @@ void App::publish_loop() {
   long skill_seen = -1, recording_seen = -1;
   DrawingCursor cursor;
   while (running_) {
-    struct Frame {
-      json state, drawing;
-    };
-    const Frame f = on_loop([&] {
-      Frame f{state_json(), nullptr};
-      const std::vector<sim::Stroke> strokes = current_strokes();
-      const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
-                         (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
-      const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
-      json changed = json::array();
-      for (size_t i = first; i < strokes.size(); ++i) {
-        const size_t from = !reset && i + 1 == cursor.strokes ? cursor.points : 0;
-        if (from >= strokes[i].points.size()) continue;
-        json pts = json::array();
-        for (size_t k = from; k < strokes[i].points.size(); ++k)
-          pts.push_back({rounded(100 * strokes[i].points[k].x()), rounded(100 * strokes[i].points[k].y())});
-        changed.push_back({{"index", i}, {"points", pts}});
+    try {
+      struct Frame {
+        json state, drawing;
+      };
+      const Frame f = on_loop([&] {
+        Frame f{state_json(), nullptr};
+        const std::vector<sim::Stroke> strokes = current_strokes();
+        const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
+                           (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
+        const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
+        json changed = json::array();
+        for (size_t i = first; i < strokes.size(); ++i) {
+          const size_t from = !reset && i + 1 == cursor.strokes ? cursor.points : 0;
+          if (from >= strokes[i].points.size()) continue;
+          json pts = json::array();
+          for (size_t k = from; k < strokes[i].points.size(); ++k)
+            pts.push_back({rounded(100 * strokes[i].points[k].x()), rounded(100 * strokes[i].points[k].y())});
+          changed.push_back({{"index", i}, {"points", pts}});
+        }
+        cursor = {drawing_epoch_, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
+        if (reset || !changed.empty()) f.drawing = {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
+        return f;
+      });
+      const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+      hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + safe_dump(f.state) + "}"), true);
+      if (!f.drawing.is_null()) {
+        // Under the lock with the update, so that a client subscribing now gets these points once: in its
+        // whole drawing or in this frame, not both (publishing never blocks).
+        std::lock_guard<std::mutex> lock(published_mu_);
+        if (f.drawing["reset"].get<bool>()) drawing_all_ = json::array();
+        for (const auto& st : f.drawing["strokes"]) {
+          const size_t i = st["index"].get<size_t>();
+          while (drawing_all_.size() <= i) drawing_all_.push_back(json::array());
+          for (const auto& p : st["points"]) drawing_all_[i].push_back(p);
+        }
+        hub_.publish(make_message(safe_dump(f.drawing)));
       }
-      cursor = {drawing_epoch_, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
-      if (reset || !changed.empty()) f.drawing = {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
-      return f;
-    });
-    const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-    hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + f.state.dump() + "}"), true);
-    if (!f.drawing.is_null()) {
-      // Under the lock with the update, so that a client subscribing now gets these points once: in its
-      // whole drawing or in this frame, not both (publishing never blocks).
-      std::lock_guard<std::mutex> lock(published_mu_);
-      if (f.drawing["reset"].get<bool>()) drawing_all_ = json::array();
-      for (const auto& st : f.drawing["strokes"]) {
-        const size_t i = st["index"].get<size_t>();
-        while (drawing_all_.size() <= i) drawing_all_.push_back(json::array());
-        for (const auto& p : st["points"]) drawing_all_[i].push_back(p);
+      for (auto& e : events_since(seq)) {
+        seq = e["seq"].get<long>();
+        hub_.publish(make_message(safe_dump(json{{"type", "event"}, {"event", e}})));
       }
-      hub_.publish(make_message(f.drawing.dump()));
-    }
-    for (auto& e : events_since(seq)) {
-      seq = e["seq"].get<long>();
-      hub_.publish(make_message(json{{"type", "event"}, {"event", e}}.dump()));
-    }
-    const long sv = skill_version_.load(), rv = recording_version_.load();
-    if (sv != skill_seen || rv != recording_seen) {
-      const bool skill_changed = sv != skill_seen;
-      skill_seen = sv;
-      recording_seen = rv;
-      Message prec, traj;
-      if (skill_changed) prec = make_message(json{{"type", "precision"}, {"precision", precision_json()}}.dump());
-      traj = make_message(json{{"type", "trajectories"}, {"task_spaces", trajectories_json(pool_.names(), 100)}}.dump());
-      std::lock_guard<std::mutex> lock(published_mu_);  // as for the drawing: each client gets each view once
-      if (prec) {
-        last_precision_ = prec;
-        hub_.publish(prec);
+      const long sv = skill_version_.load(), rv = recording_version_.load();
+      if (sv != skill_seen || rv != recording_seen) {
+        const bool skill_changed = sv != skill_seen;
+        skill_seen = sv;
+        recording_seen = rv;
+        Message prec, traj;
+        if (skill_changed) prec = make_message(safe_dump(json{{"type", "precision"}, {"precision", precision_json()}}));
+        traj = make_message(safe_dump(json{{"type", "trajectories"}, {"task_spaces", trajectories_json(pool_.names(), 100)}}));
+        std::lock_guard<std::mutex> lock(published_mu_);  // as for the drawing: each client gets each view once
+        if (prec) {
+          last_precision_ = prec;
+          hub_.publish(prec);
+        }
+        last_trajectories_ = traj;
+        hub_.publish(traj);
       }
-      last_trajectories_ = traj;
-      hub_.publish(traj);
+    } catch (const std::exception& e) {  // the publisher's top-level guard: log, and publish the next frame
+      std::fprintf(stderr, "lfd-server: publishing failed: %s (still serving)\n", e.what());
     }
     next += period;
     const auto now = clock::now();
@@ -741,10 +787,11 @@ void App::speech_loop() {
       text = std::move(to_speak_.front());
       to_speak_.pop_front();
     }
-    if (hub_.clients() == 0) continue;  // nobody to hear it
+    if (hub_.clients(kSpeechAudio) == 0) continue;  // nobody to hear it
     try {
       const Audio a = synthesize(text, "en-us", 165);
-      hub_.publish(make_message(json{{"type", "speech"}, {"text", text}, {"seconds", a.seconds()}, {"wav_base64", base64(wav_bytes(a))}}.dump()));
+      hub_.publish(make_message(safe_dump(json{{"type", "speech"}, {"text", text}, {"seconds", a.seconds()}, {"wav_base64", base64(wav_bytes(a))}})), false, kSpeechAudio);
+
     } catch (const std::exception& e) {
       std::fprintf(stderr, "lfd-server: cannot speak: %s\n", e.what());
     }
@@ -882,7 +929,8 @@ HttpResponse App::command(const json& t) {
   try {
     c = grammar_.parse(text);
   } catch (const Error& e) {
-    json j = {{"error", e.what()}, {"detail", "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
+    const bool too_long = text.size() > CommandGrammar::kMaxLength;
+    json j = {{"error", e.what()}, {"detail", too_long ? e.accepted() : "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
     return json_response(422, j);
   }
   const Reply r = on_loop([&] { return session_->apply(c, robot_time()); });
@@ -920,6 +968,14 @@ HttpResponse App::route(const HttpRequest& req) {
       return error(400, "since must be a number", "/events?since=SEQ");
     }
     return json_response(200, events_since(n));
+  }
+  if (req.method == "GET" && p == "/diagnostics") {
+    json proc = json::object();
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+      for (const char* key : {"Threads", "VmRSS", "VmHWM"})
+        if (line.rfind(std::string(key) + ":", 0) == 0) proc[key] = std::stol(line.substr(std::strlen(key) + 1));
+    return json_response(200, {{"loop", loop_stats()}, {"realtime", realtime_.load()}, {"process", proc}, {"storage", storage_.status()}});
   }
   if (req.method == "GET" && p == "/grammar") return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
   if (req.method == "GET" && p == "/state") return json_response(200, on_loop([this] { return state_json(); }));

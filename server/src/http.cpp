@@ -76,10 +76,15 @@ struct HttpServer::Impl {
   std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0};
   std::atomic<uint64_t> refused_cap{0}, refused_busy{0}, accepted{0};
   std::atomic<bool> stopping{false};
+  // Memory goes back to the system after a burst: connections fell by 64 from their peak, or a
+  // recogniser was freed (checked every 2 s; keep_heap_resident keeps freed memory otherwise).
+  std::atomic<size_t> peak_since_trim{0};
+  std::atomic<bool> trim_wanted{false};
 
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   net::steady_timer accept_retry{acceptor.get_executor()};
+  net::steady_timer trim_timer{acceptor.get_executor()};
   net::thread_pool handlers, stream_work;
   std::vector<std::thread> io;
   std::mutex mu;  // guards stopped
@@ -90,6 +95,7 @@ struct HttpServer::Impl {
 
   void do_accept();
   void on_accept(beast::error_code ec, tcp::socket sock);
+  void trim_later();
 };
 
 namespace {
@@ -160,11 +166,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     if (dictation_) {
       dictation_.reset();
-      release_free_memory();  // a recogniser's ~90 MB go back to the system
+      srv_.trim_wanted = true;  // a recogniser's ~90 MB go back to the system
     }
   }
 
-  void run(http::request<http::string_body> req) {
+  void run(http::request<http::string_body> req, bool speech_audio) {
+    speech_audio_ = speech_audio;
     websocket::stream_base::timeout t{};
     t.handshake_timeout = std::chrono::seconds(10);
     t.idle_timeout = srv_.lim.ws_idle_timeout;
@@ -180,7 +187,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void on_accept(beast::error_code ec) {
     if (ec) return;
     ws_.text(true);
-    sub_ = srv_.app.subscribe();
+    sub_ = srv_.app.subscribe(speech_audio_);
     std::weak_ptr<WsSession> weak = weak_from_this();
     auto ex = ws_.get_executor();
     sub_->set_notify([weak, ex] {
@@ -318,6 +325,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::shared_ptr<Subscription> sub_;
   std::deque<Message> replies_;
   size_t in_flight_ = 0;
+  bool speech_audio_ = false;  // ?speech=1: the robot's replies as audio too
   bool reading_ = false, writing_ = false, closing_ = false, finished_ = false;
   std::atomic<bool> commanded_{false};          // this client sent commands (typed or dictated)
   std::unique_ptr<App::Dictation> dictation_;  // made on the first audio_start; used on work_ only
@@ -353,10 +361,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return respond(error_response(400, "malformed HTTP request: " + ec.message(), "HTTP/1.1, RFC 9112"), 11, false, false, true);
     }
     http::request<http::string_body> req = parser_->release();
+    if (req.version() != 10 && req.version() != 11)
+      return respond(error_response(505, "HTTP version not supported", "HTTP/1.0 or HTTP/1.1"), 11, false, false, true);
     if (websocket::is_upgrade(req)) {
       const HttpRequest r = to_request(req);
       if (const auto refused = srv_.app.authorize_stream(r)) return respond(*refused, req.version(), false, false, false);
-      std::make_shared<WsSession>(srv_, std::move(slot_), stream_.release_socket())->run(std::move(req));
+      bool speech = false;
+      try {
+        speech = query_param(r.query, "speech").value_or("0") == "1";
+      } catch (const Error&) {
+      }
+      std::make_shared<WsSession>(srv_, std::move(slot_), stream_.release_socket())->run(std::move(req), speech);
       return;
     }
     const unsigned version = req.version();
@@ -440,6 +455,7 @@ void HttpServer::Impl::on_accept(beast::error_code ec, tcp::socket sock) {
     return;
   }
   ++accepted;
+  peak_since_trim = std::max(peak_since_trim.load(), connections.load() + 1);
   beast::error_code ignored;
   sock.set_option(tcp::no_delay(true), ignored);  // small frames go out at once
   if (connections.load() >= lim.max_connections) {
@@ -450,6 +466,21 @@ void HttpServer::Impl::on_accept(beast::error_code ec, tcp::socket sock) {
     guarded("accept", [&] { std::make_shared<HttpSession>(*this, std::move(sock))->run(); });
   }
   do_accept();
+}
+
+void HttpServer::Impl::trim_later() {
+  trim_timer.expires_after(std::chrono::seconds(2));
+  trim_timer.async_wait([this](beast::error_code ec) {
+    if (ec || stopping) return;
+    const size_t now = connections.load();
+    const bool burst_over = peak_since_trim.load() >= now + 64;
+    if (trim_wanted.exchange(false) || burst_over) {
+      peak_since_trim = now;
+      net::post(handlers, [] { release_free_memory(); });
+      if (burst_over) trim_wanted = true;  // once more in 2 s: what the closing connections still held
+    }
+    trim_later();
+  });
 }
 
 HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits)
@@ -481,7 +512,10 @@ json HttpServer::stats() const {
 
 void HttpServer::start() {
   Impl& s = *impl_;
-  net::dispatch(s.acceptor.get_executor(), [&s] { s.do_accept(); });
+  net::dispatch(s.acceptor.get_executor(), [&s] {
+    s.do_accept();
+    s.trim_later();
+  });
   for (int i = 0; i < std::max(1, s.lim.io_threads); ++i)
     s.io.emplace_back([&s] {
       for (;;) {
@@ -507,6 +541,7 @@ void HttpServer::stop() {
     beast::error_code ec;
     s.acceptor.close(ec);
     s.accept_retry.cancel();
+    s.trim_timer.cancel();
   });
   s.ioc.stop();
   for (auto& t : s.io)

@@ -87,8 +87,8 @@ size_t Subscription::queued() const {
   return q_.size();
 }
 
-std::shared_ptr<Subscription> Hub::subscribe(const std::vector<Message>& initial) {
-  auto s = std::make_shared<Subscription>(capacity_);
+std::shared_ptr<Subscription> Hub::subscribe(const std::vector<Message>& initial, unsigned topics) {
+  auto s = std::make_shared<Subscription>(capacity_, topics | kViews);
   for (const auto& m : initial)
     if (m) s->push(m, false);
   std::lock_guard<std::mutex> lock(mu_);
@@ -96,14 +96,14 @@ std::shared_ptr<Subscription> Hub::subscribe(const std::vector<Message>& initial
   return s;
 }
 
-void Hub::publish(const Message& m, bool replaceable) {
+void Hub::publish(const Message& m, bool replaceable, unsigned topic) {
   std::vector<std::shared_ptr<Subscription>> live;
   {
     std::lock_guard<std::mutex> lock(mu_);
     std::erase_if(subs_, [&](const std::weak_ptr<Subscription>& w) {
       auto s = w.lock();
       if (!s || s->closed()) return true;
-      live.push_back(std::move(s));
+      if (s->wants(topic)) live.push_back(std::move(s));
       return false;
     });
   }
@@ -117,10 +117,13 @@ void Hub::close_all() {
   subs_.clear();
 }
 
-size_t Hub::clients() {
+size_t Hub::clients(unsigned topic) {
   std::lock_guard<std::mutex> lock(mu_);
   std::erase_if(subs_, [](const std::weak_ptr<Subscription>& w) { return w.expired(); });
-  return subs_.size();
+  return static_cast<size_t>(std::count_if(subs_.begin(), subs_.end(), [&](const std::weak_ptr<Subscription>& w) {
+    const auto s = w.lock();
+    return s && s->wants(topic);
+  }));
 }
 
 }  // namespace lfd::server

@@ -52,13 +52,13 @@ struct WsClient {
   net::ip::tcp::socket sock{ioc};
   beast::websocket::stream<net::ip::tcp::socket&> ws{sock};
   beast::flat_buffer buf;
-  WsClient(unsigned short port, const std::string& token, int rcvbuf = 0) {
+  WsClient(unsigned short port, const std::string& token, int rcvbuf = 0, const std::string& query = "") {
     if (rcvbuf > 0) {  // a small receive buffer: a client that does not read fills it at once
       sock.open(net::ip::tcp::v4());
       sock.set_option(net::socket_base::receive_buffer_size(rcvbuf));
     }
     sock.connect({net::ip::make_address("127.0.0.1"), port});
-    ws.handshake("127.0.0.1", "/api/v1/stream?token=" + token);
+    ws.handshake("127.0.0.1", "/api/v1/stream?token=" + token + query);
   }
   json read() {
     buf.clear();

@@ -278,23 +278,28 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   EXPECT_EQ(request(http.port(), http::verb::post, "/api/v1/speech/recognize", "not audio", app.token()).status, 400);
   EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "idle");  // nothing applied
   // Dictation over the stream: the recognised text comes first, then the reply; the command is applied.
-  WsClient c(http.port(), app.token());
+  WsClient c(http.port(), app.token(), 0, "&speech=1");  // the robot's replies as audio too
   c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
   ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }, 200));
   c.ws.binary(true);
   for (size_t off = 0; off < u.audio.samples.size(); off += 320)
     c.ws.write(net::buffer(u.audio.samples.data() + off, std::min<size_t>(320, u.audio.samples.size() - off) * 2));
-  const auto heard = c.until([](const json& m) { return m["type"] == "recognized"; });
-  ASSERT_TRUE(heard);
+  // What was heard comes before the reply; the reply is spoken too: synthesized audio on the stream
+  // (published as soon as it is synthesized, so it may come before or after the two).
+  std::optional<json> heard, reply, speech;
+  ASSERT_TRUE(c.until([&](const json& m) {
+    if (m["type"] == "recognized" && !heard) heard = m;
+    if (m["type"] == "reply") {
+      EXPECT_TRUE(heard) << "recognized before the reply";
+      reply = m;
+    }
+    if (m["type"] == "speech") speech = m;
+    return heard && reply && speech;
+  }));
   EXPECT_EQ((*heard)["text"], "pay attention");
   EXPECT_NEAR((*heard)["start"].get<double>(), u.speech_start, 0.15);
-  const auto reply = c.until([](const json& m) { return m["type"] == "reply"; });
-  ASSERT_TRUE(reply);
   EXPECT_EQ((*reply)["result"]["reply"], "You have my attention.");
   EXPECT_EQ((*reply)["result"]["spoken"], true);
-  // The reply is spoken: synthesized audio on the stream.
-  const auto speech = c.until([](const json& m) { return m["type"] == "speech"; });
-  ASSERT_TRUE(speech);
   const Audio spoken = parse_wav([&] {
     const std::string b64 = (*speech)["wav_base64"];
     std::string out;

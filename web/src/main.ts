@@ -395,7 +395,7 @@ function playReply(wavBase64: string) {
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
 let lastMode = "", lastDemos = -1, retry = 500;
 function connect() {
-  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}`);
+  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
   ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; refreshResult(); };
   ws.onclose = () => {

@@ -8,4 +8,8 @@ bool keep_heap_resident();
 /// Give the heap's free memory back to the system (glibc malloc_trim): after a large, rare release
 /// (a recogniser of ~90 MB, a burst of connections) that keep_heap_resident would otherwise keep.
 void release_free_memory();
+/// Run the calling thread under SCHED_FIFO at `priority` (1..99) so that a paced control loop wakes on
+/// time while other threads load every core. Returns false (and changes nothing) where not permitted
+/// (no CAP_SYS_NICE, no RLIMIT_RTPRIO): the thread then keeps the normal scheduler.
+bool make_this_thread_realtime(int priority);
 }  // namespace lfd

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/histogram.hpp"
 #include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/speech.hpp"
@@ -88,8 +89,9 @@ class App {
   /// A stream client: state frames at stream_rate ({"type": "state", "stamp_us", "state"}), events
   /// ({"type": "event"}), the precision and trajectories whenever the skill changes or a reproduction
   /// ends ({"type": "precision"}, {"type": "trajectories"}), drawn points as they appear
-  /// ({"type": "drawing"}). The current precision, trajectories and drawing come first.
-  std::shared_ptr<Subscription> subscribe();
+  /// ({"type": "drawing"}). The current precision, trajectories and drawing come first. With
+  /// speech_audio, also the robot's replies synthesized ({"type": "speech", "wav_base64"}).
+  std::shared_ptr<Subscription> subscribe(bool speech_audio = false);
 
   /// Dictation on one stream: 16 kHz mono audio in, messages for the client out ({"type": "recognized"}
   /// for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). Recognised
@@ -113,6 +115,12 @@ class App {
   /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
   void commanding_client_gone();
 
+  /// The control loop's timing since start (or the last reset), ms: "late", how long after its due time
+  /// on the wall clock each tick was done (paced loops only: sim_speed > 0, ros), and "duration".
+  nlohmann::json loop_stats(bool reset = false);
+  /// Whether the control loop runs under SCHED_FIFO (paced loops, where permitted).
+  [[nodiscard]] bool realtime() const { return realtime_; }
+
  private:
   struct ExperimentRun;
   struct DrawingCursor {
@@ -134,6 +142,8 @@ class App {
   nlohmann::json experiment_json(const ExperimentRun& run, bool full);
   void loop();
   void tick_once();
+  void tick_failed(const std::string& what);
+  long tick_failures_ = 0;  // loop thread
   template <class F>
   auto on_loop(F f) -> decltype(f());
   HttpResponse route(const HttpRequest& req);
@@ -168,11 +178,14 @@ class App {
 
   std::thread thread_;
   std::atomic<bool> running_{false};
+  std::atomic<bool> realtime_{false};  // the loop thread runs under SCHED_FIFO
   bool loop_alive_ = false;       // under jobs_mu_: the loop thread takes jobs
   std::mutex inline_mu_;          // jobs run outside the loop thread run one at a time
   std::mutex jobs_mu_;
   std::condition_variable jobs_cv_;
   std::deque<std::function<void()>> jobs_;
+  std::mutex loop_stats_mu_;
+  Histogram tick_late_, tick_duration_;
 
   // Loop-thread state.
   std::optional<sim::SimulatedTeacher> teacher_;

@@ -18,9 +18,14 @@ namespace lfd::server {
 
 using Message = std::shared_ptr<const std::string>;
 
+/// What a message is about; a client subscribes to some (views and events always, the robot's
+/// synthesized voice only when it asks: ~90 kB per sentence to every dashboard otherwise).
+enum Topic : unsigned { kViews = 1, kSpeechAudio = 2 };
+
 class Subscription {
  public:
-  explicit Subscription(size_t capacity) : capacity_(capacity) {}
+  explicit Subscription(size_t capacity, unsigned topics = kViews) : capacity_(capacity), topics_(topics) {}
+  [[nodiscard]] bool wants(unsigned topic) const { return (topics_ & topic) != 0; }
   /// The next message, waiting up to `timeout`; null on timeout or once closed.
   Message pop(std::chrono::milliseconds timeout);
   /// The next message if one is queued (never waits); null otherwise or once closed.
@@ -42,6 +47,7 @@ class Subscription {
   std::condition_variable cv_;
   std::deque<std::pair<Message, bool>> q_;
   size_t capacity_;
+  unsigned topics_;
   bool closed_ = false;
   uint64_t dropped_ = 0;
   bool armed_ = true;           // under mu_: the next push notifies
@@ -54,11 +60,13 @@ class Hub {
  public:
   explicit Hub(size_t capacity = 64) : capacity_(capacity) {}
   /// A new client; `initial` is queued first (the current precision, trajectories, drawing).
-  std::shared_ptr<Subscription> subscribe(const std::vector<Message>& initial = {});
-  /// Send to every client (subscriptions that are gone are forgotten).
-  void publish(const Message& m, bool replaceable = false);
+  std::shared_ptr<Subscription> subscribe(const std::vector<Message>& initial = {}, unsigned topics = kViews);
+  /// Send to every client subscribed to `topic` (subscriptions that are gone are forgotten).
+  void publish(const Message& m, bool replaceable = false, unsigned topic = kViews);
+  /// Clients subscribed to `topic`.
+  [[nodiscard]] size_t clients(unsigned topic);
   void close_all();
-  [[nodiscard]] size_t clients();
+  [[nodiscard]] size_t clients() { return clients(kViews); }
 
  private:
   std::mutex mu_;

@@ -1,0 +1,528 @@
+// The server against clients it did not make: floods of connections, bytes that are not UTF-8, malformed
+// HTTP, slow and silent clients, half-sent frames, huge messages, foreign Hosts and Origins, a data
+// directory that cannot be written or holds bad files. Each test is one defect that was seen (issue 12),
+// over real loopback sockets.
+#include <sys/resource.h>
+#include <time.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "lfd/server/guard.hpp"
+#include "lfd/server/http.hpp"
+#include "server/client.hpp"
+
+using namespace lfd;
+using namespace lfd::server;
+using namespace lfd::test;
+using nlohmann::json;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+namespace fs = std::filesystem;
+using tcp = net::ip::tcp;
+
+namespace {
+
+long proc_status(const char* key) {  // "Threads", "VmRSS" (kB) of this process
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind(std::string(key) + ":", 0) == 0) return std::stol(line.substr(std::strlen(key) + 1));
+  return -1;
+}
+
+AppOptions options(const std::string& name) {
+  AppOptions o;
+  o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-attack-" + name + "-" + std::to_string(::getpid()))).string();
+  fs::remove_all(o.data_dir);
+  o.sim_speed = 0;
+  return o;
+}
+
+struct Server {
+  std::unique_ptr<App> app;
+  std::unique_ptr<HttpServer> http;
+  unsigned short port = 0;
+  explicit Server(const AppOptions& opt, ServerLimits lim = {}) {
+    app = std::make_unique<App>(opt);
+    http = std::make_unique<HttpServer>(*app, "127.0.0.1", 0, lim);
+    app->start();
+    http->start();
+    port = http->port();
+  }
+  ~Server() {
+    http->stop();
+    app->stop();
+  }
+  Result get(const std::string& t) { return request(port, http::verb::get, t, "", app->token()); }
+  Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, app->token()); }
+  Result put(const std::string& t, const std::string& body) { return request(port, http::verb::put, t, body, app->token()); }
+  Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
+  bool alive() { return request(port, http::verb::get, "/api/v1/health").status == 200; }
+};
+
+// Raw bytes in, the whole answer out (until the server closes or `max` bytes).
+std::string raw(unsigned short port, const std::string& bytes, size_t max = 1 << 20) {
+  net::io_context ioc;
+  tcp::socket s(ioc);
+  s.connect({net::ip::make_address("127.0.0.1"), port});
+  beast::error_code ec;
+  net::write(s, net::buffer(bytes), ec);
+  std::string out;
+  char buf[4096];
+  while (out.size() < max) {
+    const size_t n = s.read_some(net::buffer(buf), ec);
+    out.append(buf, n);
+    if (ec) break;
+  }
+  return out;
+}
+
+int status_of(const std::string& response) {
+  if (response.rfind("HTTP/1.1 ", 0) != 0) return 0;
+  return std::stoi(response.substr(9, 3));
+}
+
+// Wait (bounded) for a condition that the server reaches on its own (a close, a counter).
+template <class P>
+bool eventually(P pred, int tries = 400) {
+  for (int i = 0; i < tries; ++i) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  return pred();
+}
+
+}  // namespace
+
+// Each connection's thread was kept until shutdown: ~32,000 connections killed the process.
+TEST(Attack, ThousandsOfConnectionsKeepNoThreadsAndNoMemory) {
+  Server s(options("connections"));
+  ASSERT_TRUE(s.alive());
+  const long threads0 = proc_status("Threads");
+  for (int i = 0; i < 5000; ++i) {
+    const std::string r = raw(s.port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+    ASSERT_EQ(status_of(r), 200) << "connection " << i << ": " << r;
+  }
+  EXPECT_TRUE(eventually([&] { return s.http->stats()["connections"] == 0; }));
+  EXPECT_EQ(proc_status("Threads"), threads0) << "no thread per connection";
+  EXPECT_EQ(s.http->stats()["accepted"].get<long>(), 5000 + 1);
+  EXPECT_TRUE(s.alive());
+}
+
+TEST(Attack, ConnectionsBeyondTheCapGet503AndTheServerGoesOn) {
+  ServerLimits lim;
+  lim.max_connections = 20;
+  Server s(options("cap"), lim);
+  net::io_context ioc;
+  std::vector<std::unique_ptr<tcp::socket>> held;
+  for (int i = 0; i < 20; ++i) {
+    held.push_back(std::make_unique<tcp::socket>(ioc));
+    held.back()->connect({net::ip::make_address("127.0.0.1"), s.port});
+  }
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["connections"] == 20; }));
+  const std::string r = raw(s.port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  EXPECT_EQ(status_of(r), 503) << r;
+  EXPECT_NE(r.find("too many connections"), std::string::npos);
+  held.clear();
+  EXPECT_TRUE(eventually([&] { return s.http->stats()["connections"] == 0; }));
+  EXPECT_TRUE(s.alive());
+}
+
+// One byte of invalid UTF-8 made the error reply's json::dump() throw inside the catch block.
+TEST(Attack, InvalidUtf8AnywhereIsA4xxNeverACrash) {
+  Server s(options("utf8"));
+  const std::string bad = "\xff\xfe stop \xc3";
+  const Result cmd = s.post("/api/v1/commands", "{\"text\": \"" + bad + "\"}");
+  EXPECT_EQ(cmd.status, 400) << cmd.body;
+  EXPECT_NO_THROW((void)cmd.j());
+  const Result key = s.put("/api/v1/sim/scene", "{\"" + bad + "\": [1, 1]}");
+  EXPECT_EQ(key.status, 400) << key.body;
+  // A WAV whose chunk id is not text.
+  std::string wav = "RIFF\x24\x00\x00\x00WAVE\xff\xfe\xfd\xfc\x10\x00\x00\x00";
+  wav += std::string(16, '\0');
+  const Result w = s.post("/api/v1/speech/recognize", wav);
+  EXPECT_EQ(w.status, 400) << w.body;
+  EXPECT_NO_THROW((void)w.j());
+  // Over the stream: a command frame with bad bytes (Beast refuses invalid UTF-8 in text frames and
+  // closes; a binary frame holding JSON is parsed and answered).
+  WsClient c(s.port, s.app->token());
+  c.ws.binary(false);
+  beast::error_code ec;
+  c.ws.write(net::buffer("{\"type\": \"command\", \"text\": \"" + bad + "\"}"), ec);
+  EXPECT_TRUE(s.alive());
+  // Suggestions for a text that is not UTF-8 are still written.
+  const Result unknown = s.post("/api/v1/commands", "{\"text\": \"pay attentio\xe9n\"}");
+  EXPECT_TRUE(unknown.status == 400 || unknown.status == 422) << unknown.body;
+  EXPECT_TRUE(s.alive());
+  EXPECT_EQ(s.say("pay attention").status, 200);
+}
+
+TEST(Attack, ClientErrorsAre4xxNot500) {
+  Server s(options("client-errors"));
+  EXPECT_EQ(s.get("/api/v1/events?since=%zz").status, 400);
+  EXPECT_EQ(s.get("/api/v1/events?since=%4").status, 400);
+  EXPECT_EQ(s.get("/api/v1/events?since=12abc").status, 400);
+  EXPECT_EQ(s.get("/api/v1/skill/trajectories?task_space=%G0").status, 400);
+  EXPECT_EQ(s.post("/api/v1/commands", R"({"text": 1e400})").status, 400);
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"demos": 1e400})").status, 400);
+  // No truncation: 4294967298 is not 2.
+  const json before = s.get("/api/v1/sim/scene").j();
+  EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [4294967298, 2]})").status, 400);
+  EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [2.5, 2]})").status, 400);
+  EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [-1, 2]})").status, 400);
+  // All or nothing: a valid move and a bad one move nothing.
+  EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [3, 3], "red_block": [1, 1]})").status, 400);
+  EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [3, 3], "green_block": [9, 1]})").status, 400);
+  EXPECT_EQ(s.get("/api/v1/sim/scene").j(), before);
+  // Two blocks on one cell is refused; a swap is one consistent move.
+  const auto blue = before["blue_block"], green = before["green_block"];
+  EXPECT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", green}}.dump()).status, 400);
+  EXPECT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", green}, {"green_block", blue}}.dump()).status, 200);
+  EXPECT_EQ(s.get("/api/v1/sim/scene").j()["blue_block"], green);
+  // Malformed HTTP gets a status, not silence.
+  EXPECT_EQ(status_of(raw(s.port, "GARBAGE\r\n\r\n")), 400);
+  const int v99 = status_of(raw(s.port, "GET / HTTP/9.9\r\nHost: 127.0.0.1\r\n\r\n"));
+  EXPECT_TRUE(v99 == 400 || v99 == 505) << v99;
+  EXPECT_EQ(status_of(raw(s.port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: x\r\n\r\n")), 400);
+  EXPECT_EQ(status_of(raw(s.port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX: " + std::string(64 << 10, 'a') + "\r\n\r\n")), 431);
+  // HEAD: the headers GET would send, no body.
+  const std::string get = raw(s.port, "GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  const std::string head = raw(s.port, "HEAD /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(status_of(head), 200) << head;
+  const std::string body = get.substr(get.find("\r\n\r\n") + 4);
+  EXPECT_NE(head.find("Content-Length: " + std::to_string(body.size())), std::string::npos) << head;
+  EXPECT_EQ(head.substr(head.find("\r\n\r\n") + 4), "") << "no body after HEAD";
+  EXPECT_TRUE(s.alive());
+}
+
+// A client that sends its whole body before reading (Python's urllib) got a reset instead of the 413.
+TEST(Attack, AClientThatSendsAWholeLargeBodyFirstReadsThe413) {
+  Server s(options("413"));
+  const std::string body(8 << 20, 'x');
+  const std::string req = "POST /api/v1/commands HTTP/1.1\r\nHost: 127.0.0.1\r\nAuthorization: Bearer " + s.app->token() +
+                          "\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+  const std::string r = raw(s.port, req);
+  EXPECT_EQ(status_of(r), 413) << r.substr(0, 200);
+  EXPECT_NE(r.find("at most"), std::string::npos);
+  EXPECT_TRUE(s.alive());
+}
+
+// The containment check compared string prefixes: /x/lfd-data starts with /x/lfd.
+TEST(Attack, NoFileOutsideTheWebRoot) {
+  const fs::path base = fs::path(::testing::TempDir()) / ("lfd-contain-" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  fs::create_directories(base / "lfd");
+  std::ofstream(base / "lfd" / "index.html") << "<html>dashboard</html>";
+  AppOptions o = options("contain");
+  o.data_dir = (base / "lfd-data").string();
+  o.web_root = (base / "lfd").string();
+  Server s(o);
+  EXPECT_EQ(s.get("/").status, 200);
+  const std::string token_path = fs::weakly_canonical(base / "lfd-data" / "token").string();
+  EXPECT_EQ(s.get("/" + token_path).status, 404);
+  EXPECT_EQ(status_of(raw(s.port, "GET /" + token_path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")), 404);
+  EXPECT_EQ(s.get("/../lfd-data/token").status, 404);
+  EXPECT_EQ(s.get("/%2e%2e/lfd-data/token").status, 404);
+  EXPECT_FALSE(contained(base / "lfd", base / "lfd-data" / "token"));
+  EXPECT_TRUE(contained(base / "lfd", base / "lfd" / "index.html"));
+  EXPECT_TRUE(contained(base / "lfd/", base / "lfd" / "a" / "b"));
+  EXPECT_FALSE(contained(base / "lfd", base / "lfd" / ".." / "lfd-data"));
+}
+
+// The GET routes answered anyone with any Host and Origin: a page the operator visits could read them
+// by DNS rebinding, and open the stream.
+TEST(Attack, TokenHostAndOriginAreChecked) {
+  AppOptions o = options("host");
+  o.allow_hosts = {"lab-pc.example.org"};
+  Server s(o);
+  const std::string tok = s.app->token();
+  auto get_with = [&](const std::string& host, const std::string& auth) {
+    return status_of(raw(s.port, "GET /api/v1/state HTTP/1.1\r\nHost: " + host + "\r\n" + auth + "Connection: close\r\n\r\n"));
+  };
+  const std::string bearer = "Authorization: Bearer " + tok + "\r\n";
+  EXPECT_EQ(get_with("127.0.0.1:" + std::to_string(s.port), ""), 401);
+  EXPECT_EQ(get_with("127.0.0.1:" + std::to_string(s.port), "Authorization: Bearer " + tok.substr(1) + "0\r\n"), 401);
+  EXPECT_EQ(get_with("127.0.0.1:" + std::to_string(s.port), bearer), 200);
+  EXPECT_EQ(get_with("localhost:" + std::to_string(s.port), bearer), 200);
+  EXPECT_EQ(get_with("[::1]:" + std::to_string(s.port), bearer), 200);
+  EXPECT_EQ(get_with("LAB-PC.example.org:" + std::to_string(s.port), bearer), 200);
+  EXPECT_EQ(get_with("attacker.example:" + std::to_string(s.port), bearer), 403);
+  EXPECT_EQ(get_with("attacker.example", ""), 403);
+  // The dashboard's files need the right Host too (a rebinding page gets nothing).
+  EXPECT_EQ(status_of(raw(s.port, "GET / HTTP/1.1\r\nHost: attacker.example\r\n\r\n")), 403);
+  // /health is public (a liveness probe).
+  EXPECT_EQ(request(s.port, http::verb::get, "/api/v1/health").status, 200);
+  // WebSocket: Origin checked, token needed.
+  auto handshake = [&](const std::string& origin, const std::string& target) {
+    net::io_context ioc;
+    tcp::socket sock(ioc);
+    sock.connect({net::ip::make_address("127.0.0.1"), s.port});
+    websocket::stream<tcp::socket&> ws(sock);
+    ws.set_option(websocket::stream_base::decorator([&](websocket::request_type& r) {
+      if (!origin.empty()) r.set(http::field::origin, origin);
+    }));
+    beast::error_code ec;
+    ws.handshake("127.0.0.1:" + std::to_string(s.port), target, ec);
+    return !ec;
+  };
+  EXPECT_TRUE(handshake("", "/api/v1/stream?token=" + tok));
+  EXPECT_TRUE(handshake("http://127.0.0.1:" + std::to_string(s.port), "/api/v1/stream?token=" + tok));
+  EXPECT_TRUE(handshake("http://localhost:" + std::to_string(s.port), "/api/v1/stream?token=" + tok));
+  EXPECT_FALSE(handshake("http://attacker.example", "/api/v1/stream?token=" + tok));
+  EXPECT_FALSE(handshake("null", "/api/v1/stream?token=" + tok));
+  EXPECT_FALSE(handshake("", "/api/v1/stream"));
+  EXPECT_FALSE(handshake("", "/api/v1/stream?token=" + tok + "x"));
+  EXPECT_FALSE(handshake("", "/api/v1/other?token=" + tok));
+  // Constant-time comparison, and the header parsing behind the rules.
+  EXPECT_TRUE(token_equal("abc", "abc"));
+  EXPECT_FALSE(token_equal("abc", "abd"));
+  EXPECT_FALSE(token_equal("abc", "abcd"));
+  EXPECT_EQ(host_name("[::1]:80"), "::1");
+  EXPECT_EQ(host_name("Example.ORG:8080"), "example.org");
+  EXPECT_EQ(host_name("a b"), "");
+  EXPECT_TRUE(host_allowed("10.1.2.3:80", {}));
+  EXPECT_FALSE(host_allowed("10.1.2.3.attacker.example", {}));
+  EXPECT_FALSE(origin_allowed("http://127.0.0.1/path", {}));
+}
+
+// A WebSocket ping froze the client's stream (the synchronous read kept blocking after answering it).
+TEST(Attack, APingIsAnsweredAndTheStreamFlowsOn) {
+  Server s(options("ping"));
+  WsClient c(s.port, s.app->token());
+  bool pong = false;
+  c.ws.control_callback([&](websocket::frame_type kind, beast::string_view) {
+    if (kind == websocket::frame_type::pong) pong = true;
+  });
+  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "state"; }));
+  c.ws.ping({});
+  int states = 0;
+  for (int i = 0; i < 400 && states < 25; ++i)
+    if (c.read()["type"] == "state") ++states;
+  EXPECT_TRUE(pong);
+  EXPECT_EQ(states, 25) << "state frames keep coming after a ping";
+}
+
+// A half-sent frame held a thread forever; a client that stops reading was never dropped.
+TEST(Attack, HalfSentFramesAndClientsThatStopReadingAreDropped) {
+  ServerLimits lim;
+  lim.ws_idle_timeout = std::chrono::milliseconds(1000);
+  lim.write_timeout = std::chrono::milliseconds(1000);
+  AppOptions o = options("half");
+  o.sim_speed = 1;
+  Server s(o, lim);
+  const long threads0 = proc_status("Threads");
+  {
+    WsClient half(s.port, s.app->token());
+    // The first two bytes of a masked text frame of 100 bytes, then nothing.
+    const unsigned char header[2] = {0x81, 0x80 | 100};
+    net::write(half.sock, net::buffer(header, 2));
+    ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 1; }));
+    // The server closes it: reads end.
+    beast::error_code ec;
+    for (int i = 0; i < 2000 && !ec; ++i) {
+      half.buf.clear();
+      half.ws.read(half.buf, ec);
+    }
+    EXPECT_TRUE(ec) << "the half-sent frame's connection was closed";
+    EXPECT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; }));
+  }
+  {
+    WsClient sleeper(s.port, s.app->token(), 2048);  // never reads; its socket fills at once
+    ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 1; }));
+    EXPECT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; })) << "a client that takes nothing is dropped";
+  }
+  EXPECT_EQ(proc_status("Threads"), threads0);
+  EXPECT_TRUE(s.alive());
+}
+
+// A 16 MiB command frame ran for over 120 s; a 1 MiB command text for long too.
+TEST(Attack, HugeMessagesAndCommandsAreRefusedAtOnce) {
+  Server s(options("huge"));
+  {
+    WsClient c(s.port, s.app->token());
+    beast::error_code ec;
+    c.ws.write(net::buffer(std::string(2 << 20, 'a')), ec);  // above read_message_max: the server closes
+    for (int i = 0; i < 2000 && !ec; ++i) {
+      c.buf.clear();
+      c.ws.read(c.buf, ec);
+    }
+    EXPECT_TRUE(ec);
+  }
+  const Result r = s.post("/api/v1/commands", json{{"text", std::string(900 << 10, 'a')}}.dump());
+  EXPECT_EQ(r.status, 422) << r.body.substr(0, 200);
+  EXPECT_NE(r.body.find("at most"), std::string::npos);
+  WsClient c(s.port, s.app->token());
+  c.ws.write(net::buffer(json{{"type", "command"}, {"text", std::string(500 << 10, 'b')}}.dump()));
+  const auto reply = c.until([](const json& m) { return m["type"] == "reply"; });
+  ASSERT_TRUE(reply);
+  EXPECT_EQ((*reply)["status"], 422);
+  EXPECT_TRUE(s.alive());
+}
+
+// Stream clients used a polling thread each (2 ms): 200 of them cost a core.
+TEST(Attack, TwoHundredStreamClientsCostLittle) {
+  AppOptions o = options("idle-streams");
+  o.sim_speed = 1;  // real time: the simulation takes a few per cent of a core
+  Server s(o);
+  std::vector<std::unique_ptr<WsClient>> clients;
+  for (int i = 0; i < 200; ++i) clients.push_back(std::make_unique<WsClient>(s.port, s.app->token()));
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 200; }));
+  std::atomic<bool> go{true};
+  std::atomic<double> reader_cpu{0};
+  std::thread drain([&] {  // every client reads what it gets (one reader for all: they are idle dashboards)
+    while (go) {
+      for (auto& c : clients) {
+        beast::error_code ec;
+        while (c->sock.available(ec) > 0) {
+          c->buf.clear();
+          c->ws.read(c->buf, ec);
+          if (ec) break;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      timespec ts{};
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+      reader_cpu = ts.tv_sec + 1e-9 * ts.tv_nsec;
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  rusage r0{}, r1{};
+  getrusage(RUSAGE_SELF, &r0);
+  const double reader0 = reader_cpu;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  getrusage(RUSAGE_SELF, &r1);
+  const double reader1 = reader_cpu;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  go = false;
+  drain.join();
+  auto cpu = [](const rusage& r) { return r.ru_utime.tv_sec + r.ru_stime.tv_sec + 1e-6 * (r.ru_utime.tv_usec + r.ru_stime.tv_usec); };
+  const double cores = (cpu(r1) - cpu(r0) - (reader1 - reader0)) / wall;  // the server's share
+  std::printf("200 stream clients at 50 Hz: the server takes %.2f cores (real-time simulation included); the clients' reader %.2f\n", cores,
+              (reader1 - reader0) / wall);
+  EXPECT_LT(cores, 0.5);
+  EXPECT_TRUE(s.alive());
+}
+
+// Ten dictations started at once corrupted the heap (recognisers made without a lock); each kept
+// ~92 MB after it ended.
+TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
+  Server s(options("dictations"));
+  const long rss0 = proc_status("VmRSS");
+  {
+    std::vector<std::unique_ptr<WsClient>> clients;
+    for (int i = 0; i < 6; ++i) clients.push_back(std::make_unique<WsClient>(s.port, s.app->token()));
+    for (auto& c : clients) c->ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    for (auto& c : clients) {
+      const auto ready = c->until([](const json& m) { return m["type"] == "audio_ready" || m["type"] == "error"; });
+      ASSERT_TRUE(ready);
+      EXPECT_EQ((*ready)["type"], "audio_ready") << ready->dump();
+    }
+    const std::vector<int16_t> silence(1600, 0);
+    for (auto& c : clients) {
+      c->ws.binary(true);
+      c->ws.write(net::buffer(silence.data(), silence.size() * 2));
+      c->ws.binary(false);
+      c->ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+    }
+    EXPECT_TRUE(s.alive());
+    EXPECT_GT(proc_status("VmRSS"), rss0 + 100 * 1024) << "six recognisers were made";
+  }
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; }));
+  EXPECT_TRUE(eventually([&] { return proc_status("VmRSS") < rss0 + 60 * 1024; }))
+      << "RSS " << proc_status("VmRSS") << " kB after, " << rss0 << " kB before";
+  EXPECT_TRUE(s.alive());
+}
+
+// A write error on the control loop's thread aborted the server; over REST the count still rose.
+TEST(Attack, AnUnwritableDataDirIsSaidAndChangesNothing) {
+  const AppOptions o = options("readonly");
+  Server s(o);
+  ASSERT_EQ(s.say("pay attention").status, 200);
+  ASSERT_EQ(s.post("/api/v1/sim/teacher/demonstrate", "{}").status, 200);
+  ASSERT_EQ(s.get("/api/v1/demonstrations").j().size(), 1u);
+  // The demonstrations directory becomes a file: every write there fails (whoever runs the test, root too).
+  const fs::path demos = fs::path(o.data_dir) / "demonstrations";
+  fs::rename(demos, fs::path(o.data_dir) / "demonstrations.moved");
+  std::ofstream(demos) << "not a directory";
+  const Result d = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+  EXPECT_EQ(d.status, 507) << d.body;
+  EXPECT_NE(d.body.find("could not store"), std::string::npos) << d.body;
+  EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 1u) << "nothing changed in memory";
+  const json st = s.get("/api/v1/state").j();
+  EXPECT_EQ(st["storage"].get<std::string>().rfind("read-only: ", 0), 0u) << st["storage"];
+  EXPECT_EQ(st["mode"], "learning");
+  // Repaired: the next demonstration is stored, and counted.
+  fs::remove(demos);
+  fs::rename(fs::path(o.data_dir) / "demonstrations.moved", demos);
+  const Result again = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+  EXPECT_EQ(again.status, 200) << again.body;
+  EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 2u);
+  EXPECT_EQ(s.get("/api/v1/state").j()["storage"], "ok");
+  // Files are 0600.
+  for (const auto& e : fs::directory_iterator(demos))
+    EXPECT_EQ(fs::status(e.path()).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write) << e.path();
+}
+
+// A new id was demos.size() + 1: after a skipped file the next demonstration overwrote a valid one; a
+// parseable-but-wrong demonstration or a skill.json with n_points 2e9 stopped the server from starting.
+TEST(Attack, BadFilesAreKeptAsideAndIdsAreNeverReused) {
+  const AppOptions o = options("files");
+  {
+    Server s(o);
+    ASSERT_EQ(s.say("pay attention").status, 200);
+    for (int i = 0; i < 3; ++i) {
+      const Result d = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+      ASSERT_EQ(d.status, 200) << d.body;
+      s.say("new demonstration");
+    }
+  }
+  const fs::path demos = fs::path(o.data_dir) / "demonstrations";
+  // demo-2: parseable, with the wrong number of points; demo-3's content is what must survive.
+  json two = json::parse(std::ifstream(demos / "demo-2.json"));
+  two["values"].erase(two["values"].begin(), two["values"].begin() + 10);
+  std::ofstream(demos / "demo-2.json") << two.dump();
+  std::ofstream(demos / "demo-9.json") << "{ not json";
+  const std::string three = [&] { std::stringstream ss; ss << std::ifstream(demos / "demo-3.json").rdbuf(); return ss.str(); }();
+  json skill = json::parse(std::ifstream(fs::path(o.data_dir) / "skill.json"));
+  skill["n_points"] = 2e9;
+  std::ofstream(fs::path(o.data_dir) / "skill.json") << skill.dump();
+  Server s(o);
+  const json list = s.get("/api/v1/demonstrations").j();
+  ASSERT_EQ(list.size(), 2u) << list.dump();
+  EXPECT_EQ(list[0]["id"], "demo-1");
+  EXPECT_EQ(list[1]["id"], "demo-3");
+  EXPECT_TRUE(fs::exists(demos / "demo-2.json.rejected"));
+  EXPECT_TRUE(fs::exists(demos / "demo-9.json.rejected"));
+  EXPECT_TRUE(fs::exists(fs::path(o.data_dir) / "skill.json.rejected"));
+  std::stringstream why;
+  why << std::ifstream(demos / "demo-2.json.rejected.why").rdbuf();
+  EXPECT_NE(why.str().find("points"), std::string::npos) << why.str();
+  EXPECT_EQ(s.get("/api/v1/state").j()["skill_learned"], true) << "learned again from the two good ones";
+  // The said events name what was put aside.
+  bool said = false;
+  for (const auto& e : s.get("/api/v1/events?since=0").j())
+    if (e["type"] == "said" && e["text"].get<std::string>().find("demo-2.json") != std::string::npos) said = true;
+  EXPECT_TRUE(said);
+  // The next demonstration is demo-10 (above every id in the directory, kept-aside ones too).
+  ASSERT_EQ(s.say("pay attention").status, 200);
+  s.say("new demonstration");
+  const Result d = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+  ASSERT_EQ(d.status, 200) << d.body;
+  EXPECT_EQ(s.get("/api/v1/demonstrations").j().back()["id"], "demo-10");
+  const std::string now3 = [&] { std::stringstream ss; ss << std::ifstream(demos / "demo-3.json").rdbuf(); return ss.str(); }();
+  EXPECT_EQ(now3, three) << "demo-3 was not overwritten";
+}
