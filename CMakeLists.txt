@@ -10,6 +10,23 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Sanitizer and fuzzing builds (CMakePresets.json: "asan"). LFD_SANITIZE builds everything with
+# AddressSanitizer and UndefinedBehaviorSanitizer and registers only the core, server and fuzz tests;
+# LFD_FUZZ (clang only) adds libFuzzer targets under tests/fuzz.
+option(LFD_SANITIZE "build with -fsanitize=address,undefined" OFF)
+option(LFD_FUZZ "build the libFuzzer targets (clang)" OFF)
+option(LFD_WEB "build the dashboard with npm (web/dist)" ON)
+if(LFD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(LFD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LFD_FUZZ needs clang++ (libFuzzer): cmake --preset asan")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # Binaries land directly in build/ (DESIGN §5 contract: build/lfd-server, build/lfd-bench, ...).
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -43,6 +43,7 @@ target_link_libraries(lfd-server PRIVATE lfd_server)
 target_compile_definitions(lfd-server PRIVATE LFD_WEB_DIST="${LFD_SOURCE_DIR}/web/dist")
 
 # The dashboard: npm packages from the lock file, then Vite builds web/dist (served by lfd-server).
+if(LFD_WEB)
 find_program(NPM npm REQUIRED)
 file(GLOB LFD_WEB_SOURCES ${LFD_SOURCE_DIR}/web/src/*)
 add_custom_command(
@@ -53,3 +54,4 @@ add_custom_command(
   DEPENDS ${LFD_SOURCE_DIR}/web/package-lock.json ${LFD_SOURCE_DIR}/web/index.html ${LFD_SOURCE_DIR}/web/vite.config.ts ${LFD_WEB_SOURCES}
   COMMENT "Building the dashboard (web/dist)")
 add_custom_target(web ALL DEPENDS ${LFD_SOURCE_DIR}/web/dist/index.html)
+endif()

@@ -7,8 +7,26 @@ foreach(t ${LFD_UNIT_TESTS})
   add_executable(test_${t} unit/test_${t}.cpp)
   target_include_directories(test_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_${t} PRIVATE lfd_core GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(test_${t} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "core")
 endforeach()
+
+# The server's own tests (also run under the sanitizers).
+add_executable(test_server server/test_server.cpp)
+target_include_directories(test_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "server")
+
+add_executable(test_attacks server/test_attacks.cpp)
+target_include_directories(test_attacks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_attacks PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+gtest_discover_tests(test_attacks DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "server")
+
+if(LFD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(LFD_SANITIZE)
+  return()  # the sanitizer build runs the core, server and fuzz tests only
+endif()
 
 add_executable(lfd-bench bench/bench_core.cpp)
 target_link_libraries(lfd-bench PRIVATE lfd_sim benchmark::benchmark)
@@ -24,20 +42,10 @@ foreach(t world teacher experiment camera backend session_sim)
 endforeach()
 add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --demos 1 --test-cells "2,2" --trials 1)
 
-add_executable(test_server server/test_server.cpp)
-target_include_directories(test_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
-gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60)
-
 find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
 set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240)
-
-add_executable(test_attacks server/test_attacks.cpp)
-target_include_directories(test_attacks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_attacks PRIVATE lfd_server GTest::gtest GTest::gtest_main)
-gtest_discover_tests(test_attacks DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "server")
 
 add_executable(test_server_crash server/test_crash.cpp)
 target_include_directories(test_server_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -211,10 +211,14 @@ Skill skill_from_text(const std::string& t) {
   json j;
   try {
     j = json::parse(t);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors and numbers out of range (1e400)
     throw Error(std::string("skill: malformed JSON: ") + e.what(), "an lfd-skill JSON document");
   }
-  return skill_from_json(j);
+  try {
+    return skill_from_json(j);
+  } catch (const json::exception& e) {  // a value of a type or range the checks did not expect
+    throw Error(std::string("skill: bad value: ") + e.what(), "an lfd-skill JSON document");
+  }
 }
 
 Skill load_skill_file(const std::string& path) {

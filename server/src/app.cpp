@@ -574,7 +574,9 @@ void App::publish_loop() {
       struct Frame {
         json state, drawing;
       };
+      long mutations_seen = 0;
       const Frame f = on_loop([&] {
+        mutations_seen = mutations_.load();
         Frame f{state_json(), nullptr};
         const std::vector<sim::Stroke> strokes = current_strokes();
         const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
@@ -594,7 +596,12 @@ void App::publish_loop() {
         return f;
       });
       const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-      hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + safe_dump(f.state) + "}"), true);
+      std::string state_text = safe_dump(f.state);
+      hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + state_text + "}"), true);
+      {
+        std::lock_guard<std::mutex> lock(state_cache_mu_);
+        state_cache_ = {std::make_shared<const std::string>(std::move(state_text)), mutations_seen, clock::now()};
+      }
       if (!f.drawing.is_null()) {
         // Under the lock with the update, so that a client subscribing now gets these points once: in its
         // whole drawing or in this frame, not both (publishing never blocks).
@@ -651,19 +658,20 @@ json App::experiment_json(const ExperimentRun& run, bool full) {
   return j;
 }
 
-HttpResponse App::post_experiment(const json& b) {
+sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) {
   const json example = {{"conditions", "auto,spoken"}, {"demos", 3}, {"trials", 1}, {"test_cells", "1,1;2,2"}, {"seed", 1}};
-  if (!b.is_object()) return error(400, "the body must be a JSON object", example);
+  if (!b.is_object()) throw Error("the body must be a JSON object", example.dump());
   static const std::set<std::string> known = {"conditions", "demos", "trials", "test_cells", "seed", "truth_poses", "threads"};
   for (auto it = b.begin(); it != b.end(); ++it)
-    if (!known.count(it.key())) return error(400, "unknown field '" + it.key() + "'", example);
+    if (!known.count(it.key())) throw Error("unknown field '" + it.key() + "'", example.dump());
   sim::ExperimentOptions o;
-  o.config_path = opt_.config_path;
+  o.config_path = app.config_path;
   o.threads = 1;  // one core for the experiment; the control loop keeps the other
-  o.truth_poses = opt_.truth_poses;
+  o.truth_poses = app.truth_poses;
   auto integer = [&](const char* key, int lo, int hi, int fallback) {
     if (!b.contains(key)) return fallback;
-    if (!b[key].is_number_integer() || b[key].get<long>() < lo || b[key].get<long>() > hi)
+    if (!b[key].is_number_integer() || (b[key].is_number_unsigned() && b[key].get<unsigned long long>() > static_cast<unsigned long long>(hi)) ||
+        b[key].get<long long>() < lo || b[key].get<long long>() > hi)
       throw Error(std::string("\"") + key + "\" must be an integer " + std::to_string(lo) + ".." + std::to_string(hi), example.dump());
     return b[key].get<int>();
   };
@@ -691,7 +699,7 @@ HttpResponse App::post_experiment(const json& b) {
       for (const auto& x : c) {
         if (!x.is_array() || x.size() != 2 || !x[0].is_number_integer() || !x[1].is_number_integer())
           throw Error("each test cell must be [column, row]", "[[1,1],[2,2]] or \"1,1;2,2\"");
-        text += std::to_string(x[0].get<int>()) + "," + std::to_string(x[1].get<int>()) + ";";
+        text += std::to_string(cell_index(x[0], "a test cell")) + "," + std::to_string(cell_index(x[1], "a test cell")) + ";";
       }
     else throw Error("\"test_cells\" must be a string or a list of cells", "[[1,1],[2,2]] or \"1,1;2,2\"");
     o.test_cells = sim::parse_cells(text);
@@ -702,6 +710,11 @@ HttpResponse App::post_experiment(const json& b) {
     if (!b["truth_poses"].is_boolean()) throw Error("\"truth_poses\" must be true or false");
     o.truth_poses = b["truth_poses"].get<bool>();
   }
+  return o;
+}
+
+HttpResponse App::post_experiment(const json& b) {
+  sim::ExperimentOptions o = experiment_options(b, opt_);
   std::shared_ptr<ExperimentRun> run;
   {
     std::lock_guard<std::mutex> lock(exp_mu_);
@@ -799,6 +812,11 @@ void App::speech_loop() {
 }
 
 json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop) {
+  ++mutations_;
+  struct After {
+    std::atomic<long>& m;
+    ~After() { ++m; }
+  } after{mutations_};
   event({{"type", "heard"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
          {"start", h.start}, {"end", h.end}});
   if (h.rejected()) {
@@ -882,7 +900,34 @@ HttpResponse App::recognize_wav(const std::string& body) {
                              {"stop_spotted", keyword}, {"seconds", a.seconds()}});
 }
 
+std::optional<HttpResponse> App::handle_now(const HttpRequest& req) {
+  // Only what needs no wait: /health, and GET /state from the publisher's last frame when that frame
+  // is younger than two stream periods and no request that changes anything came since it was made.
+  const bool get = req.method == "GET" || req.method == "HEAD";
+  if (!get || (req.path != "/api/v1/health" && req.path != "/api/v1/state")) return std::nullopt;
+  try {
+    if (const auto refused = refuse(req, req.path != "/api/v1/health")) return *refused;
+  } catch (const Error& e) {
+    return error(400, e.what());
+  }
+  if (req.path == "/api/v1/health") return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
+  std::lock_guard<std::mutex> lock(state_cache_mu_);
+  const auto max_age = std::chrono::duration<double>(2.0 / std::max(1.0, opt_.stream_rate));
+  if (!state_cache_.text || state_cache_.mutations != mutations_.load() || std::chrono::steady_clock::now() - state_cache_.made > max_age)
+    return std::nullopt;
+  return HttpResponse{200, "application/json", *state_cache_.text};
+}
+
 HttpResponse App::handle(const HttpRequest& req) {
+  // A request that may change something makes the cached state stale before and after it runs.
+  const bool mutating = req.method != "GET" && req.method != "HEAD";
+  if (mutating) ++mutations_;
+  struct After {
+    std::atomic<long>* m;
+    ~After() {
+      if (m) ++*m;
+    }
+  } after{mutating ? &mutations_ : nullptr};
   try {
     HttpRequest r = req;
     if (r.method == "HEAD") r.method = "GET";  // the transport sends the headers only
@@ -922,6 +967,11 @@ std::optional<HttpResponse> App::authorize_stream(const HttpRequest& req) const 
 }
 
 HttpResponse App::command(const json& t) {
+  ++mutations_;  // a stream command changes what GET /state shows
+  struct After {
+    std::atomic<long>& m;
+    ~After() { ++m; }
+  } after{mutations_};
   if (!t.is_string()) return error(400, "the body needs a string \"text\"", {{"example", {{"text", "pay attention"}}}});
   const std::string text = t.get<std::string>();
   if (!valid_utf8(text)) return error(400, "the text is not valid UTF-8", "a sentence such as \"pay attention\"");

@@ -81,17 +81,19 @@ struct HttpServer::Impl {
   std::atomic<size_t> peak_since_trim{0};
   std::atomic<bool> trim_wanted{false};
 
+  // The pools outlive the I/O context: destroying the context destroys the sessions left in it, and a
+  // session holds a strand of stream_work (found by UBSan: the strand service was already gone).
+  net::thread_pool handlers, stream_work;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   net::steady_timer accept_retry{acceptor.get_executor()};
   net::steady_timer trim_timer{acceptor.get_executor()};
-  net::thread_pool handlers, stream_work;
   std::vector<std::thread> io;
   std::mutex mu;  // guards stopped
   bool stopped = false;
 
   Impl(App& a, ServerLimits l)
-      : app(a), lim(l), ioc(std::max(1, l.io_threads)), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)) {}
+      : app(a), lim(l), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)), ioc(std::max(1, l.io_threads)) {}
 
   void do_accept();
   void on_accept(beast::error_code ec, tcp::socket sock);
@@ -376,6 +378,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     const unsigned version = req.version();
     const bool keep_alive = req.keep_alive(), head = req.method() == http::verb::head;
+    {
+      std::optional<HttpResponse> now;
+      guarded("request", [&] { now = srv_.app.handle_now(to_request(req)); });
+      if (now) return respond(*now, version, keep_alive, head, false);  // nothing to wait for: no handler thread
+    }
     if (srv_.pending.load() >= srv_.lim.max_pending) {
       ++srv_.refused_busy;
       return respond(error_response(503, "the server is busy", "try again later"), version, keep_alive, head, false);

@@ -498,7 +498,8 @@ void RosBackend::switch_loop() {
       switches_.pop_front();
       if ((arm_[req.first] == Arm::relaxed) == req.second) continue;  // already so
     }
-    const auto [a, relax] = req;
+    const int a = req.first;  // not a structured binding: C++17 lambdas cannot capture those (clang)
+    const bool relax = req.second;
     const std::string stiff = cfg_.arm_controller[a], loose = cfg_.loose_controller[a];
     auto call_switch = [&](std::string& why) {
       pr2_mechanism_msgs::SwitchController s;

@@ -62,6 +62,8 @@ Audio parse_wav(const std::string& b) {
       if (format == 0xFFFE && size >= 26) format = u16(b, body + 24);  // WAVE_FORMAT_EXTENSIBLE: the sub-format
     } else if (id == "data") {
       if (!channels || !rate) throw Error("WAV data before its fmt chunk", accepted);
+      if (channels > 32) throw Error("WAV with " + std::to_string(channels) + " channels", "1 to 32 channels");
+      if (rate < 1000 || rate > 384000) throw Error("WAV sample rate " + std::to_string(rate) + " Hz", "1000 to 384000 Hz");
       if (!((format == 1 && (bits == 16 || bits == 8)) || (format == 3 && bits == 32)))
         throw Error("unsupported WAV sample format " + std::to_string(format) + " with " + std::to_string(bits) + " bits", accepted);
       const size_t n = std::min<size_t>(size, b.size() - body);
@@ -79,7 +81,7 @@ Audio parse_wav(const std::string& b) {
             float v;
             const uint32_t raw = u32(b, p);
             std::memcpy(&v, &raw, 4);
-            sum += v * 32767.0;
+            if (std::isfinite(v)) sum += v * 32767.0;  // NaN and infinities (a broken file) are silence
           }
         }
         a.samples.push_back(static_cast<int16_t>(std::clamp(sum / channels, -32768.0, 32767.0)));
@@ -109,6 +111,7 @@ std::string wav_bytes(const Audio& a) {
 }
 
 Audio resample(const Audio& a, int rate) {
+  if (a.rate <= 0 || rate <= 0) throw Error("cannot resample from " + std::to_string(a.rate) + " Hz to " + std::to_string(rate) + " Hz", "positive rates");
   if (a.rate == rate || a.samples.empty()) return {rate, a.samples};
   std::vector<float> in(a.samples.size()), out(static_cast<size_t>(std::ceil(a.samples.size() * static_cast<double>(rate) / a.rate)) + 64);
   src_short_to_float_array(a.samples.data(), in.data(), static_cast<int>(in.size()));

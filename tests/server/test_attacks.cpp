@@ -21,6 +21,7 @@
 
 #include "lfd/server/guard.hpp"
 #include "lfd/server/http.hpp"
+#include "sanitized.hpp"
 #include "server/client.hpp"
 
 using namespace lfd;
@@ -413,7 +414,10 @@ TEST(Attack, TwoHundredStreamClientsCostLittle) {
   const double cores = (cpu(r1) - cpu(r0) - (reader1 - reader0)) / wall;  // the server's share
   std::printf("200 stream clients at 50 Hz: the server takes %.2f cores (real-time simulation included); the clients' reader %.2f\n", cores,
               (reader1 - reader0) / wall);
-  EXPECT_LT(cores, 0.5);
+  if (!kSanitized) {
+    EXPECT_LT(cores, 0.5);
+  }
+  EXPECT_EQ(s.http->stats()["streams"], 200);
   EXPECT_TRUE(s.alive());
 }
 
@@ -442,8 +446,10 @@ TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
     EXPECT_GT(proc_status("VmRSS"), rss0 + 100 * 1024) << "six recognisers were made";
   }
   ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; }));
-  EXPECT_TRUE(eventually([&] { return proc_status("VmRSS") < rss0 + 60 * 1024; }))
-      << "RSS " << proc_status("VmRSS") << " kB after, " << rss0 << " kB before";
+  if (!kSanitized) {  // ASan keeps freed memory in its quarantine
+    EXPECT_TRUE(eventually([&] { return proc_status("VmRSS") < rss0 + 60 * 1024; }))
+        << "RSS " << proc_status("VmRSS") << " kB after, " << rss0 << " kB before";
+  }
   EXPECT_TRUE(s.alive());
 }
 

@@ -60,6 +60,10 @@ struct HttpResponse {
   std::string body;
 };
 
+/// The options of POST /experiments from its body, validated (lfd::Error names what is wrong and
+/// what is accepted); the rest comes from the server's options.
+[[nodiscard]] sim::ExperimentOptions experiment_options(const nlohmann::json& body, const AppOptions& app);
+
 class App {
  public:
   explicit App(AppOptions opt);
@@ -76,6 +80,10 @@ class App {
   /// Route a request (thread-safe). Never throws: errors become 4xx/5xx with {"error", "detail"}.
   /// Every /api/v1 route but GET /health needs the token; every request needs an allowed Host.
   HttpResponse handle(const HttpRequest& req);
+  /// The answer when it needs no waiting (GET /health; GET /state from the last stream frame, at most
+  /// two frames old and made after every command so far), for the transport to send at once; nullopt:
+  /// call handle() on a handler thread.
+  std::optional<HttpResponse> handle_now(const HttpRequest& req);
   /// A WebSocket upgrade: nullopt when it may open the stream, else the refusal (404 elsewhere than
   /// /api/v1/stream, 403 for a Host or Origin not allowed, 401 without the token).
   std::optional<HttpResponse> authorize_stream(const HttpRequest& req) const;
@@ -184,6 +192,14 @@ class App {
   std::mutex jobs_mu_;
   std::condition_variable jobs_cv_;
   std::deque<std::function<void()>> jobs_;
+  struct StateCache {
+    std::shared_ptr<const std::string> text;
+    long mutations = -1;
+    std::chrono::steady_clock::time_point made;
+  };
+  std::mutex state_cache_mu_;
+  StateCache state_cache_;
+  std::atomic<long> mutations_{0};  // requests that may change the state, counted at start and end
   std::mutex loop_stats_mu_;
   Histogram tick_late_, tick_duration_;
 
