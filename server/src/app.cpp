@@ -379,9 +379,8 @@ json App::scene_json() {
   if (sim_) {
     const sim::World& w = sim_->world();
     for (const char* b : {"blue_block", "green_block"}) j["cells"][b] = w.block_cell(b);
-    const auto cell = w.block_cell("blue_block");
-    if (w.paper().valid(cell[0], cell[1] + 1)) {
-      const Eigen::Vector2d t = w.paper().cell_center_paper(cell[0], cell[1] + 1);
+    if (const auto target = w.target_cell()) {
+      const Eigen::Vector2d t = w.paper().cell_center_paper((*target)[0], (*target)[1]);
       j["target_cm"] = {100 * t.x(), 100 * t.y()};
     }
     const Eigen::Vector2d p = w.paper().to_paper(w.pencil_tip());
@@ -1104,10 +1103,10 @@ HttpResponse App::route(const HttpRequest& req) {
         r = session_->command("start demonstration", now);
       }
       if (!r.accepted) return {{"error", r.text}};
-      const auto cell = w.block_cell("blue_block");
-      if (!w.paper().valid(cell[0], cell[1] + 1)) return {{"error", "the blue block is on the last row: no cell below it"}};
+      const auto target = w.target_cell();
+      if (!target) return {{"error", "the blue block is on the last row: no cell below it"}};
       static std::mt19937 rng(1);
-      teacher_.emplace(w, w.paper().cell_center(cell[0], cell[1] + 1), rng);
+      teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
       teacher_start_ = now;
       teacher_done_ = [this, done] {
         const Reply stop = session_->command("stop demonstration", robot_time());

@@ -323,12 +323,12 @@ int main(int argc, char** argv) {
           std::string refused;
           run_on_physics([&] {
             std::lock_guard<std::mutex> lock(mu);
-            const auto cell = world.block_cell("blue_block");
+            const auto target = world.target_cell();
             if (teacher) refused = "the teacher is already demonstrating";
             else if (running.count(cfg.arm_controller[0])) refused = "the right arm is held by " + cfg.arm_controller[0] + ": relax it first (" + cfg.loose_controller[0] + ")";
-            else if (!world.paper().valid(cell[0], cell[1] + 1)) refused = "the blue block is on the last row: no cell below it";
+            else if (!target) refused = "the blue block is on the last row: no cell below it";
             if (!refused.empty()) return;
-            teacher.emplace(world, world.paper().cell_center(cell[0], cell[1] + 1), rng);
+            teacher.emplace(world, world.paper().cell_center((*target)[0], (*target)[1]), rng);
             teacher_start = world.time();
             teacher_done = &done;
           });
@@ -548,9 +548,8 @@ int main(int argc, char** argv) {
         const Eigen::Vector2d tip = world.paper().to_paper(world.pencil_tip());
         report["pencil_cm"] = {100 * tip.x(), 100 * tip.y()};
         report["time"] = wall;
-        const auto cell = world.block_cell("blue_block");
-        if (world.paper().valid(cell[0], cell[1] + 1)) {
-          const Eigen::Vector2d t = world.paper().cell_center_paper(cell[0], cell[1] + 1);
+        if (const auto target = world.target_cell()) {
+          const Eigen::Vector2d t = world.paper().cell_center_paper((*target)[0], (*target)[1]);
           report["target_cm"] = {100 * t.x(), 100 * t.y()};
         }
         std_msgs::String msg;

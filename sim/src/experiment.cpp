@@ -123,7 +123,11 @@ struct Job {
   int trial;
 };
 
-Eigen::Vector3d target_of(const World& w, const Cell& c) { return w.paper().cell_center(c[0], c[1] + 1); }
+Eigen::Vector3d target_of(const World& w, const Cell& blue) {
+  const auto t = target_cell(w.paper(), blue);
+  if (!t) throw Error("the blue block on (" + std::to_string(blue[0]) + "," + std::to_string(blue[1]) + ") has no cell below it");
+  return w.paper().cell_center((*t)[0], (*t)[1]);
+}
 
 // §6.1: the teacher's three instructions, as text through the command language.
 const char* const kSpokenSelection[] = {"the position of the right hand is unimportant", "the green block is unimportant",
@@ -310,7 +314,9 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       r.cell = job.cell;
       r.trial = job.trial;
       r.strokes = w.strokes();
-      r.metrics = drawing_metrics(w.strokes(), w.paper().cell_center_paper(job.cell[0], job.cell[1] + 1));
+      const auto t = target_cell(w.paper(), job.cell);
+      if (!t) throw Error("the blue block on (" + std::to_string(job.cell[0]) + "," + std::to_string(job.cell[1]) + ") has no cell below it");
+      r.metrics = drawing_metrics(w.strokes(), w.paper().cell_center_paper((*t)[0], (*t)[1]));
       std::lock_guard<std::mutex> lock(mu);
       sim += w.time();
       phys += w.physics_seconds();

@@ -35,8 +35,7 @@ void paper_panel(cv::Mat& img, cv::Rect area, const Paper& paper, const Cell& bl
   cv::rectangle(img, cell_rect(1, 6), kBlockGreen, cv::FILLED);
   for (int r = 0; r <= paper.rows; ++r) cv::line(img, P({r * paper.cell, 0}), P({r * paper.cell, paper.cols * paper.cell}), kGrid);
   for (int c = 0; c <= paper.cols; ++c) cv::line(img, P({0, c * paper.cell}), P({paper.rows * paper.cell, c * paper.cell}), kGrid);
-  const cv::Point t = P(paper.cell_center_paper(blue[0], blue[1] + 1));
-  cv::drawMarker(img, t, kBlack, cv::MARKER_CROSS, 10, 1);
+  if (const auto target = target_cell(paper, blue)) cv::drawMarker(img, P(paper.cell_center_paper((*target)[0], (*target)[1])), kBlack, cv::MARKER_CROSS, 10, 1);
   for (const auto& [tr, colour] : lines)
     for (const auto& s : tr->strokes) {
       for (size_t i = 1; i < s.points.size(); ++i) cv::line(img, P(s.points[i - 1]), P(s.points[i]), colour, 2, cv::LINE_AA);

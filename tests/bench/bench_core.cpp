@@ -120,7 +120,8 @@ void BM_WorldStepUnderControl(benchmark::State& state) {
   for (int k = 0; k < 3; ++k) {
     w.place_block("blue_block", cells[k][0], cells[k][1]);
     std::mt19937 rng(k + 1);
-    const auto samples = lfd::sim::teacher_demonstration(w, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng, w.objects());
+    const auto target = w.target_cell().value();
+    const auto samples = lfd::sim::teacher_demonstration(w, w.paper().cell_center(target[0], target[1]), rng, w.objects());
     taught.push_back(make_demonstration(std::string("d").append(std::to_string(k)), model(), pool, samples, 1000));
   }
   const Skill skill = learn_skill(pool, taught, cfg.learn);

@@ -42,7 +42,8 @@ TEST_P(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
     w.place_block("blue_block", cells[k][0], cells[k][1]);
     w.reset(posture_for_tip(w, teacher_start_tip(w)));
     run(0.3);
-    demonstrate_through_session(robot, session, w.paper().cell_center(cells[k][0], cells[k][1] + 1), rng, k == 0);
+    const auto target = w.target_cell().value();
+    demonstrate_through_session(robot, session, w.paper().cell_center(target[0], target[1]), rng, k == 0);
   }
   ASSERT_EQ(session.demonstrations().size(), 3u);
   for (const char* s : {"the position of the right hand is unimportant", "the green block is unimportant",

@@ -112,6 +112,19 @@ TEST(World, BlocksStandOnCellsAndBadCellsAreRejected) {
   EXPECT_THROW(w.place_block("blue_block", 0, 1), Error);
   EXPECT_THROW(w.place_block("blue_block", 1, 6), Error);  // the green block is there
   EXPECT_THROW(w.place_block("red_block", 1, 1), Error);
+  // Several at once: all or nothing; a swap is one move.
+  EXPECT_THROW(w.place_blocks({{"blue_block", {3, 3}}, {"green_block", {9, 9}}}), Error);
+  EXPECT_EQ(w.block_cell("blue_block"), (std::array<int, 2>{2, 5}));
+  EXPECT_THROW(w.place_blocks({{"blue_block", {1, 6}}}), Error);
+  w.place_blocks({{"blue_block", {1, 6}}, {"green_block", {2, 5}}});
+  EXPECT_EQ(w.block_cell("blue_block"), (std::array<int, 2>{1, 6}));
+  EXPECT_EQ(w.block_cell("green_block"), (std::array<int, 2>{2, 5}));
+  EXPECT_FALSE(w.target_cell()) << "no cell below the last row";
+  w.place_blocks({{"blue_block", {2, 5}}, {"green_block", {1, 6}}});
+  // The target is the cell below the blue block.
+  EXPECT_EQ(w.target_cell(), (std::array<int, 2>{2, 6}));
+  EXPECT_EQ(target_cell(w.paper(), {5, 1}), (std::array<int, 2>{5, 2}));
+  EXPECT_FALSE(target_cell(w.paper(), {3, 6}));
   // Driving the base forward 10 cm brings the scene 10 cm closer.
   w.move_base(0.1, 0, 0);
   EXPECT_NEAR(w.objects().at("blue_block").translation().x(), expect.x() - 0.1, 1e-12);

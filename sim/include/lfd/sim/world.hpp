@@ -8,6 +8,7 @@
 // Frames: the robot's base_footprint is the world origin (x forward, y left, z up); driving the base
 // moves the table, paper and blocks instead (their pose relative to the robot is what matters).
 #include <array>
+#include <optional>
 #include <map>
 #include <memory>
 #include <random>
@@ -57,6 +58,14 @@ struct Stroke {
   std::vector<Eigen::Vector2d> points;  // m, paper coordinates
 };
 
+/// The drawing task's target (thesis §6): the cell below the blue block, one row nearer the robot;
+/// none when the blue block is on the last row. The one place of this rule.
+[[nodiscard]] inline std::optional<std::array<int, 2>> target_cell(const Paper& paper, const std::array<int, 2>& blue) {
+  const std::array<int, 2> t{blue[0], blue[1] + 1};
+  if (!paper.valid(t[0], t[1])) return std::nullopt;
+  return t;
+}
+
 class World {
  public:
   World(const RobotModel& model, const WorldOptions& opt = {});
@@ -76,6 +85,8 @@ class World {
   /// first bad name, cell or collision, and then nothing has moved.
   void place_blocks(const std::vector<std::pair<std::string, std::array<int, 2>>>& moves);
   [[nodiscard]] std::array<int, 2> block_cell(const std::string& name) const;
+  /// target_cell() of the blue block where it is now.
+  [[nodiscard]] std::optional<std::array<int, 2>> target_cell() const { return sim::target_cell(paper_, block_cell("blue_block")); }
 
   /// Joint torques (kNq) applied during the next step (the counterbalance is added by the world).
   void set_torques(const Eigen::VectorXd& tau);
