@@ -38,6 +38,20 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
+// A request that may change the state, counted when it starts and when it ends (GET /state's cached
+// frame is used only when the count is the one it was made at). Null: not counted.
+struct Mutation {
+  std::atomic<long>* count;
+  explicit Mutation(std::atomic<long>* c) : count(c) {
+    if (count) ++*count;
+  }
+  ~Mutation() {
+    if (count) ++*count;
+  }
+  Mutation(const Mutation&) = delete;
+  Mutation& operator=(const Mutation&) = delete;
+};
+
 // A cell index from a request: an integer (no fraction, no truncation of 4294967298) in 1 .. 99.
 int cell_index(const json& v, const std::string& what) {
   if (!v.is_number_integer() || v.get<long long>() < 1 || v.get<long long>() > 99 || (v.is_number_unsigned() && v.get<unsigned long long>() > 99))
@@ -811,11 +825,7 @@ void App::speech_loop() {
 }
 
 json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop) {
-  ++mutations_;
-  struct After {
-    std::atomic<long>& m;
-    ~After() { ++m; }
-  } after{mutations_};
+  const Mutation mutation(&mutations_);
   event({{"type", "heard"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
          {"start", h.start}, {"end", h.end}});
   if (h.rejected()) {
@@ -920,13 +930,7 @@ std::optional<HttpResponse> App::handle_now(const HttpRequest& req) {
 HttpResponse App::handle(const HttpRequest& req) {
   // A request that may change something makes the cached state stale before and after it runs.
   const bool mutating = req.method != "GET" && req.method != "HEAD";
-  if (mutating) ++mutations_;
-  struct After {
-    std::atomic<long>* m;
-    ~After() {
-      if (m) ++*m;
-    }
-  } after{mutating ? &mutations_ : nullptr};
+  const Mutation mutation(mutating ? &mutations_ : nullptr);
   try {
     HttpRequest r = req;
     if (r.method == "HEAD") r.method = "GET";  // the transport sends the headers only
@@ -966,11 +970,7 @@ std::optional<HttpResponse> App::authorize_stream(const HttpRequest& req) const 
 }
 
 HttpResponse App::command(const json& t) {
-  ++mutations_;  // a stream command changes what GET /state shows
-  struct After {
-    std::atomic<long>& m;
-    ~After() { ++m; }
-  } after{mutations_};
+  const Mutation mutation(&mutations_);  // a stream command changes what GET /state shows
   if (!t.is_string()) return error(400, "the body needs a string \"text\"", {{"example", {{"text", "pay attention"}}}});
   const std::string text = t.get<std::string>();
   if (!valid_utf8(text)) return error(400, "the text is not valid UTF-8", "a sentence such as \"pay attention\"");

@@ -365,8 +365,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     http::request<http::string_body> req = parser_->release();
     if (req.version() != 10 && req.version() != 11)
       return respond(error_response(505, "HTTP version not supported", "HTTP/1.0 or HTTP/1.1"), 11, false, false, true);
+    HttpRequest r = to_request(req);  // what App sees, made once
     if (websocket::is_upgrade(req)) {
-      const HttpRequest r = to_request(req);
       if (const auto refused = srv_.app.authorize_stream(r)) return respond(*refused, req.version(), false, false, false);
       bool speech = false;
       try {
@@ -380,7 +380,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const bool keep_alive = req.keep_alive(), head = req.method() == http::verb::head;
     {
       std::optional<HttpResponse> now;
-      guarded("request", [&] { now = srv_.app.handle_now(to_request(req)); });
+      guarded("request", [&] { now = srv_.app.handle_now(r); });
       if (now) return respond(*now, version, keep_alive, head, false);  // nothing to wait for: no handler thread
     }
     if (srv_.pending.load() >= srv_.lim.max_pending) {
@@ -388,7 +388,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return respond(error_response(503, "the server is busy", "try again later"), version, keep_alive, head, false);
     }
     ++srv_.pending;
-    net::post(srv_.handlers, [self = shared_from_this(), r = to_request(req), version, keep_alive, head] {
+    net::post(srv_.handlers, [self = shared_from_this(), r = std::move(r), version, keep_alive, head] {
       HttpResponse out = error_response(500, "internal error");
       guarded("request", [&] { out = self->srv_.app.handle(r); });
       --self->srv_.pending;

@@ -45,6 +45,7 @@
 #include "lfd/server/http.hpp"
 #include "lfd/server/speech.hpp"
 #include "server/client.hpp"
+#include "server/running.hpp"
 
 using namespace lfd;
 using namespace lfd::server;
@@ -57,29 +58,6 @@ using clk = std::chrono::steady_clock;
 using net::use_awaitable;
 
 namespace {
-
-long proc_status(const char* key) {
-  std::ifstream in("/proc/self/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind(std::string(key) + ":", 0) == 0) return std::stol(line.substr(std::strlen(key) + 1));
-  return -1;
-}
-
-struct Running {
-  std::unique_ptr<App> app;
-  std::unique_ptr<HttpServer> http;
-  explicit Running(const AppOptions& o) {
-    app = std::make_unique<App>(o);
-    http = std::make_unique<HttpServer>(*app, "127.0.0.1", 0);
-    app->start();
-    http->start();
-  }
-  ~Running() {
-    http->stop();
-    app->stop();
-  }
-  unsigned short port() const { return http->port(); }
-};
 
 struct Counters {
   std::atomic<long> flood_ok{0}, flood_503{0}, flood_errors{0};
@@ -293,16 +271,16 @@ int main(int argc, char** argv) {
     {
       AppOptions fast = o;
       fast.sim_speed = 0;
-      Running t(fast);
-      teach_skill(t.port(), t.app->token());
+      RunningServer t(fast);
+      teach_skill(t.port, t.app->token());
     }
     // Speech the grammar does not hold (it is answered "Sorry", nothing moves): 16 kHz with a noise floor.
     Audio speech = resample(synthesize("bring me a cup of coffee and the newspaper please", "en-us", 160), kSpeechRate);
     speech.samples.insert(speech.samples.end(), 8000, 0);
     speech = add_noise(speech, 25, 3);
 
-    Running s(o);  // real time, on the taught skill
-    const tcp::endpoint ep = server_ep(s.port());
+    RunningServer s(o);  // real time, on the taught skill
+    const tcp::endpoint ep = server_ep(s.port);
     const std::string token = s.app->token();
     Counters warm, c;
     // One warm-up round of every kind of client: what stays mapped after it (the recogniser's model
@@ -340,7 +318,7 @@ int main(int argc, char** argv) {
     (void)s.app->loop_stats(true);
     std::thread io([&] { ioc.run(); });
     Legit legit;
-    std::thread legit_thread([&] { legit = legit_client(s.port(), token, 20, go); });
+    std::thread legit_thread([&] { legit = legit_client(s.port, token, 20, go); });
     long peak_threads = 0, peak_rss = 0, peak_connections = 0;
     while (remaining > 0 || clk::now() - t0 < std::chrono::duration<double>(min_seconds)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(250));
@@ -362,7 +340,7 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::seconds(3));
     const long threads1 = proc_status("Threads"), rss1 = proc_status("VmRSS");
     const long connections_after = s.http->stats()["connections"].get<long>();
-    const bool alive = request(s.port(), boost::beast::http::verb::get, "/api/v1/health").status == 200;
+    const bool alive = request(s.port, boost::beast::http::verb::get, "/api/v1/health").status == 200;
     const json legit_lat = percentiles(legit.lat_ms, "ms");
     const double tick_p99 = loop["late"]["p99"].get<double>();
     const json out = {

@@ -23,6 +23,7 @@
 #include "lfd/server/http.hpp"
 #include "sanitized.hpp"
 #include "server/client.hpp"
+#include "server/running.hpp"
 
 using namespace lfd;
 using namespace lfd::server;
@@ -37,12 +38,7 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-long proc_status(const char* key) {  // "Threads", "VmRSS" (kB) of this process
-  std::ifstream in("/proc/self/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind(std::string(key) + ":", 0) == 0) return std::stol(line.substr(std::strlen(key) + 1));
-  return -1;
-}
+using Server = RunningServer;
 
 AppOptions options(const std::string& name) {
   AppOptions o;
@@ -51,28 +47,6 @@ AppOptions options(const std::string& name) {
   o.sim_speed = 0;
   return o;
 }
-
-struct Server {
-  std::unique_ptr<App> app;
-  std::unique_ptr<HttpServer> http;
-  unsigned short port = 0;
-  explicit Server(const AppOptions& opt, ServerLimits lim = {}) {
-    app = std::make_unique<App>(opt);
-    http = std::make_unique<HttpServer>(*app, "127.0.0.1", 0, lim);
-    app->start();
-    http->start();
-    port = http->port();
-  }
-  ~Server() {
-    http->stop();
-    app->stop();
-  }
-  Result get(const std::string& t) { return request(port, http::verb::get, t, "", app->token()); }
-  Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, app->token()); }
-  Result put(const std::string& t, const std::string& body) { return request(port, http::verb::put, t, body, app->token()); }
-  Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
-  bool alive() { return request(port, http::verb::get, "/api/v1/health").status == 200; }
-};
 
 // Raw bytes in, the whole answer out (until the server closes or `max` bytes).
 std::string raw(unsigned short port, const std::string& bytes, size_t max = 1 << 20) {

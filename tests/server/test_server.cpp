@@ -16,6 +16,7 @@
 #include "lfd/server/http.hpp"
 #include "sanitized.hpp"
 #include "server/client.hpp"
+#include "server/running.hpp"
 
 using namespace lfd;
 using namespace lfd::server;
@@ -28,26 +29,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Server {
-  std::unique_ptr<App> app;
-  std::unique_ptr<HttpServer> http;
-  unsigned short port = 0;
-  explicit Server(const AppOptions& opt) {
-    app = std::make_unique<App>(opt);
-    http = std::make_unique<HttpServer>(*app, "127.0.0.1", 0);
-    app->start();
-    http->start();
-    port = http->port();
-  }
-  ~Server() {
-    http->stop();
-    app->stop();
-  }
-  Result get(const std::string& t) { return request(port, http::verb::get, t, "", app->token()); }
-  Result post(const std::string& t, const std::string& body) { return request(port, http::verb::post, t, body, app->token()); }
-  Result put(const std::string& t, const std::string& body) { return request(port, http::verb::put, t, body, app->token()); }
-  Result say(const std::string& text) { return post("/api/v1/commands", json{{"text", text}}.dump()); }
-};
+using Server = RunningServer;
+
 
 // A dashboard: reads the stream in its own thread and keeps every message but the state frames.
 struct Watcher {
