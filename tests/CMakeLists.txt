@@ -88,6 +88,10 @@ add_executable(lfd-bench-speech bench/bench_speech.cpp)
 target_include_directories(lfd-bench-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-bench-speech PRIVATE lfd_server)
 add_test(NAME bench_speech_smoke COMMAND lfd-bench-speech --quick)
+# The real recordings in tests/data/speech-commands-dev (their README and LICENSE beside them).
+foreach(t test_speech lfd-tune-speech lfd-bench-speech make-speech-wav)
+  target_compile_definitions(${t} PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
+endforeach()
 
 # ROS: a real roscore on a free loopback port, lfd-sim-ros and lfd-server --backend ros as child
 # processes (one stack for the suite: one ctest test). C++17: ROS1's message headers need it.

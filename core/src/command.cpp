@@ -16,6 +16,25 @@ const char* command_name(CommandType t) {
   return names[static_cast<int>(t)];
 }
 
+Risk risk(CommandType t) {
+  switch (t) {
+    case CommandType::stop: return Risk::halts;
+    case CommandType::yes: return Risk::confirms;
+    case CommandType::imitate: case CommandType::continue_reproduction: case CommandType::choose_hand:
+    case CommandType::move: case CommandType::turn: case CommandType::set_speed: return Risk::moves;
+    case CommandType::select_task_space: case CommandType::like_this: case CommandType::not_like_this:
+    case CommandType::start_demonstration: case CommandType::stop_demonstration: case CommandType::new_demonstration:
+    case CommandType::forget_everything: return Risk::teaches;
+    case CommandType::no: case CommandType::enter_learning: case CommandType::leave_learning: return Risk::harmless;
+  }
+  return Risk::moves;  // unreachable; the strictest but one
+}
+
+const char* risk_name(Risk r) {
+  static constexpr const char* names[] = {"halts", "confirms", "moves", "teaches", "harmless"};
+  return names[static_cast<int>(r)];
+}
+
 std::string CommandGrammar::normalise(const std::string& text) {
   std::string out;
   bool space = false;

@@ -850,13 +850,14 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
   });
 }
 
-App::Dictation::Dictation(App& app) : app_(app), rec_(app.grammar_.jsgf()) {}
+App::Dictation::Dictation(App& app) : app_(app), rec_(app.grammar_) {}
 
 std::vector<json> App::Dictation::handle(const std::vector<Hypothesis>& hs) {
   std::vector<json> out;
   for (const auto& h : hs) {
     out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
-                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}, {"phone_errors", h.phone_errors}});
+                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}, {"phone_errors", h.phone_errors},
+                   {"risk", risk_name(h.risk)}, {"verified", h.verified}});
     const double audio_now = static_cast<double>(samples_) / kSpeechRate;
     const bool duplicate = !h.keyword && h.text == "stop" && keyword_stop_ && same_utterance(h, *keyword_stop_);
     const json r = app_.apply_heard(h, audio_now - h.start, duplicate);
@@ -883,7 +884,7 @@ HttpResponse App::recognize_wav(const std::string& body) {
   const Audio a = parse_wav(body);
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
-  if (!file_rec_) file_rec_ = std::make_unique<SphinxRecognizer>(grammar_.jsgf());
+  if (!file_rec_) file_rec_ = std::make_unique<SphinxRecognizer>(grammar_);
   const auto t0 = std::chrono::steady_clock::now();
   const auto hs = file_rec_->recognize(a);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -4,18 +4,24 @@
 #if defined(__SSE2__)
 #include <xmmintrin.h>
 #endif
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <random>
 #include <sstream>
+#include <system_error>
+#include <thread>
 
 #include <espeak-ng/speak_lib.h>
 #include <pocketsphinx.h>
 #include <sphinxbase/cmn.h>
+#include <sphinxbase/ngram_model.h>
 #include <sphinxbase/feat.h>
 #include <samplerate.h>
 
@@ -258,6 +264,8 @@ struct Decoder {
     in_utt = true;
   }
   void process(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, FALSE); }
+  // A whole utterance at once: the cepstral mean is the utterance's own (the model's batch CMN).
+  void process_whole(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, TRUE); }
   // End the utterance; the hypothesis, its score, the first/last word frames (-1 if none) and its
   // words (silence and fillers left out).
   std::string end(int32& score, int& sf, int& ef, std::vector<std::string>* words = nullptr) {
@@ -289,6 +297,35 @@ struct Decoder {
   }
 };
 
+// The n most frequent words of the model's language model (its unigrams), most frequent first; read
+// once per model directory.
+std::vector<std::string> frequent_words(const std::string& model_dir, size_t n) {
+  static std::mutex mu;
+  static std::map<std::string, std::vector<std::string>> cache;
+  std::lock_guard<std::mutex> lock(mu);
+  auto& words = cache[model_dir];
+  if (words.empty()) {
+    logmath_t* lmath = logmath_init(1.0001, 0, 0);
+    ngram_model_t* lm = ngram_model_read(nullptr, (model_dir + "/en-us.lm.bin").c_str(), NGRAM_AUTO, lmath);
+    if (!lm) {
+      logmath_free(lmath);
+      throw Error("PocketSphinx could not load the language model " + model_dir + "/en-us.lm.bin", "install pocketsphinx-en-us");
+    }
+    std::vector<std::pair<int32, std::string>> scored;
+    const int32 count = static_cast<int32>(ngram_model_get_counts(lm)[0]);
+    for (int32 wid = 0; wid < count; ++wid) {
+      const char* w = ngram_word(lm, wid);
+      if (!w || w[0] == '<' || !std::isalpha(static_cast<unsigned char>(w[0]))) continue;
+      scored.emplace_back(ngram_score(lm, w, nullptr), w);
+    }
+    ngram_model_free(lm);
+    logmath_free(lmath);
+    std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (auto& [score, w] : scored) words.push_back(std::move(w));
+  }
+  return {words.begin(), words.begin() + static_cast<long>(std::min(n, words.size()))};
+}
+
 }  // namespace
 
 // Frames of speech before the voice activity detector says "speech" (its -vad_startspeech).
@@ -296,7 +333,12 @@ constexpr int kStartSpeech = 10;
 
 struct SphinxRecognizer::Impl {
   SphinxOptions opt;
+  CommandGrammar commands;
+  explicit Impl(const CommandGrammar& g) : commands(g) {}
   Decoder grammar, phones, keyword;
+  Decoder verifier;       // the grammar with out-of-grammar words beside the commands (garbage_words > 0)
+  bool garbage = false;
+  std::set<std::string> garbage_words;  // the verifier's out-of-grammar words
   std::vector<int16_t> utterance;  // the audio of the grammar decoder's open utterance
   long samples = 0;          // fed so far in this stream
   bool speaking = false;     // the grammar decoder's VAD
@@ -329,6 +371,12 @@ struct SphinxRecognizer::Impl {
     std::vector<std::string> words, loop;
     const std::string heard = grammar.end(gs, sf, ef, &words);
     phones.end(ps, psf, pef, &loop);
+    int32 vs = 0;
+    std::vector<std::string> vwords;
+    std::string verified;
+    const bool verifying = verifier.in_utt;
+    int vsf = -1, vef = -1;
+    if (verifying) verified = verifier.end(vs, vsf, vef, &vwords);
     const int frames = ps_get_n_frames(grammar.ps);
     if (heard.empty() || sf < 0 || frames <= 0) return std::nullopt;
     Hypothesis h;
@@ -341,25 +389,82 @@ struct SphinxRecognizer::Impl {
     for (const auto& w : words)
       for (auto& p : grammar.pronunciation(w)) expected.push_back(std::move(p));
     h.phone_errors = phone_error_rate(loop, expected);
-    // "stop" is never rejected: a needless stop is safe, a missed one is not.
-    if (opt.accepts(h.margin, h.frames, h.phone_errors) || heard == "stop") h.text = heard;
+    if (verifying) {
+      h.verified = verified;
+      h.garbage_margin = static_cast<double>(vs - gs) / std::max(1, h.frames);
+      h.garbage = false;
+      // One out-of-grammar word that spans most of what the grammar heard as a command: a word said
+      // instead of a command. One that spans a part of it only ("left" in f3's weak "move left") is the
+      // larger search pruning the command, not a better explanation of the utterance.
+      const double coverage = vsf < 0 ? 0.0 : static_cast<double>(vef - vsf + 1) / std::max(1, h.frames);
+      h.garbage = vwords.size() == 1 && garbage_words.count(vwords[0].substr(0, vwords[0].find('('))) > 0 &&
+                  coverage >= opt.garbage_coverage;
+      h.garbage_coverage = coverage;
+    }
+    Risk r = Risk::moves;
+    try {
+      r = risk(commands.parse(heard).type);
+    } catch (const Error&) {
+      return h;  // not one command (the grammar decoder keeps to the grammar: not expected)
+    }
+    h.risk = r;
+    if (opt.accepts(r, h.margin, h.frames, h.phone_errors, h.garbage)) h.text = heard;
     return h;
   }
 
   // Decode a stretch of the stream again as one utterance (both decoders are between utterances).
   std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
-    for (Decoder* d : {&grammar, &phones}) {
-      d->start(start);
-      d->process(audio.data(), audio.size());
+    std::vector<Decoder*> decoders;
+    for (Decoder* d : {&grammar, &phones, &verifier})
+      if (d->ps) {
+        d->start(start);
+        decoders.push_back(d);
+      }
+    if (!opt.batch_cmn) {
+      for (Decoder* d : decoders) d->process(audio.data(), audio.size());
+      return judge(start, end);
     }
+    // The whole-utterance passes are independent (one decoder each): side by side, the reply comes
+    // sooner after the end of the voice. Without a thread to spare, one after the other.
+    std::vector<std::thread> helpers;
+    for (size_t i = 1; i < decoders.size(); ++i) {
+      try {
+        helpers.emplace_back([d = decoders[i], &audio] {
+          const IeeeFloats ieee;
+          d->process_whole(audio.data(), audio.size());
+        });
+      } catch (const std::system_error&) {
+        decoders[i]->process_whole(audio.data(), audio.size());
+      }
+    }
+    decoders[0]->process_whole(audio.data(), audio.size());
+    for (auto& t : helpers) t.join();
     return judge(start, end);
+  }
+
+  // The audio of the open utterance around its speech (batch_cmn_pad before and after): what the batch
+  // normalisation averages over.
+  std::vector<int16_t> speech_audio() const {
+    const long pad = static_cast<long>(opt.batch_cmn_pad * kSpeechRate);
+    const long from = std::clamp(speech_start - pad - grammar.utt_start, 0L, static_cast<long>(utterance.size()));
+    const long to = std::clamp(std::max(speech_start, speech_end) + pad - grammar.utt_start, from, static_cast<long>(utterance.size()));
+    return {utterance.begin() + from, utterance.begin() + to};
   }
 
   // The grammar decoder heard the end of speech (or the stream ended): judge the utterance, join it
   // to a waiting rejected one, or make it wait. Leaves both decoders between utterances.
   void close_utterance(std::vector<Hypothesis>& out) {
     const long start = speech_start, end = std::max(speech_start, speech_end);
-    std::optional<Hypothesis> h = judge(start, end);
+    std::optional<Hypothesis> h;
+    if (opt.batch_cmn) {
+      int32 score;
+      int sf, ef;
+      grammar.end(score, sf, ef);
+      phones.end(score, sf, ef);
+      h = decode(speech_audio(), start, end);
+    } else {
+      h = judge(start, end);
+    }
     if (pending && pending->joining) {
       std::vector<int16_t> both = pending->audio;
       both.insert(both.end(), utterance.begin(), utterance.end());
@@ -394,7 +499,9 @@ struct SphinxRecognizer::Impl {
   }
 };
 
-SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt) : impl_(std::make_unique<Impl>()) {
+SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const SphinxOptions& opt)
+    : impl_(std::make_unique<Impl>(command_grammar)) {
+  const std::string jsgf = command_grammar.jsgf();
   const IeeeFloats ieee;
   impl_->opt = opt;
   // Both decoders hear the same frames: the same voice activity detection.
@@ -404,6 +511,58 @@ SphinxRecognizer::SphinxRecognizer(const std::string& jsgf, const SphinxOptions&
   impl_->grammar.init(opt, vad, opt.grammar_args);
   if (ps_set_jsgf_string(impl_->grammar.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
   ps_set_search(impl_->grammar.ps, "grammar");
+  std::string full = jsgf;
+  if (opt.garbage_words > 0) {
+    // A word that is a command on its own (and what sounds like it) is not out of the grammar; any
+    // other word alone is, also a word of the grammar ("left" is not "move left").
+    std::set<std::string> vocabulary;
+    for (const auto& sentence : command_grammar.sentences())
+      if (sentence.find(' ') == std::string::npos) vocabulary.insert(sentence);
+    std::set<std::string> sounds;  // the grammar's words' pronunciations
+    for (const auto& w : vocabulary)
+      for (int k = 1; k <= 4; ++k) {
+        const auto p = impl_->grammar.pronunciation(k == 1 ? w : w + "(" + std::to_string(k) + ")");
+        if (p.empty()) break;
+        std::string joined;
+        for (const auto& ph : p) joined += ph + " ";
+        sounds.insert(joined);
+      }
+    // The grammar's own words first (alone, "left" or "hand" is not a command), then the most frequent.
+    std::vector<std::string> candidates;
+    for (const auto& sentence : command_grammar.sentences()) {
+      std::istringstream ws(sentence);
+      for (std::string w; ws >> w;) candidates.push_back(w);
+    }
+    const size_t own = candidates.size();
+    for (auto& w : frequent_words(opt.model_dir, static_cast<size_t>(opt.garbage_words) * 2)) candidates.push_back(std::move(w));
+    std::string alts;
+    size_t frequent = 0;
+    for (size_t i = 0; i < candidates.size() && frequent < static_cast<size_t>(opt.garbage_words); ++i) {
+      const std::string& w = candidates[i];
+      if (vocabulary.count(w) || impl_->garbage_words.count(w)) continue;
+      bool homophone = false, known = false;
+      for (int k = 1; k <= 4 && !homophone; ++k) {
+        const auto p = impl_->grammar.pronunciation(k == 1 ? w : w + "(" + std::to_string(k) + ")");
+        if (p.empty()) break;
+        known = true;
+        std::string joined;
+        for (const auto& ph : p) joined += ph + " ";
+        homophone = sounds.count(joined) > 0;
+      }
+      if (!known || homophone) continue;
+      alts += (alts.empty() ? "" : " | ") + w;
+      impl_->garbage_words.insert(w);
+      if (i >= own) ++frequent;
+    }
+    const size_t pub = full.find("public <command> =");
+    if (pub == std::string::npos || alts.empty()) throw Error("cannot add out-of-grammar words to the grammar", "a grammar from CommandGrammar::jsgf()");
+    full.replace(pub, 18, "<command> =");
+    full += "<garbage> = " + alts + ";\npublic <utterance> = <command> | <garbage>;\n";
+    impl_->verifier.init(opt, vad, opt.grammar_args);
+    if (ps_set_jsgf_string(impl_->verifier.ps, "verifier", full.c_str()) != 0) throw Error("PocketSphinx rejected the grammar with out-of-grammar words");
+    ps_set_search(impl_->verifier.ps, "verifier");
+    impl_->garbage = true;
+  }
   Decoder::Args loop = {{"-allphone_ci", "yes"}};  // context-dependent phones: 50x slower
   loop.insert(loop.end(), opt.phone_loop_args.begin(), opt.phone_loop_args.end());
   impl_->phones.init(opt, vad, loop);
@@ -437,6 +596,7 @@ void SphinxRecognizer::reset() {
   int32 s;
   int a, b;
   if (m.grammar.in_utt) m.grammar.end(s, a, b);
+  if (m.verifier.in_utt) m.verifier.end(s, a, b);
   if (m.phones.in_utt) m.phones.end(s, a, b);
   if (m.keyword.in_utt) m.keyword.end(s, a, b);
   // Each stream starts from the same cepstral mean (the warmed-up one): a file's result does not

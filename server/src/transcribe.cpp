@@ -1,7 +1,8 @@
 // lfd-transcribe FILE.wav...: recognise each file with the command grammar; one JSON line per file:
 // {"file", "text", "command", "ms"} ("text" empty and "rejected" true for speech outside the grammar;
 // "heard" is what the grammar decoder made of it, "margin" its score against the phone loop and
-// "phone_errors" the phone loop's phone error rate against it: the two measures of the rejection).
+// "phone_errors" the phone loop's phone error rate against it: measures of the rejection; "stop_spotted":
+// the keyword spotter heard "stop").
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -25,7 +26,7 @@ int main(int argc, char** argv) {
   try {
     const Config cfg = load_config(LFD_DEFAULT_CONFIG);
     const CommandGrammar grammar(cfg.objects);
-    SphinxRecognizer rec(grammar.jsgf());
+    SphinxRecognizer rec(grammar);
     int failed = 0;
     for (int i = 1; i < argc; ++i) {
       nlohmann::json j = {{"file", argv[i]}};
@@ -40,8 +41,12 @@ int main(int argc, char** argv) {
         const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         std::string text, heard, command;
         double margin = 0, phone_errors = 0;
+        bool spotted = false;
         for (const auto& h : hyps) {
-          if (h.keyword) continue;
+          if (h.keyword) {
+            spotted = true;
+            continue;
+          }
           text += (text.empty() ? "" : " ") + h.text;
           heard += (heard.empty() ? "" : " ") + h.heard;
           margin = h.margin;
@@ -60,6 +65,7 @@ int main(int argc, char** argv) {
         j["margin"] = margin;
         j["phone_errors"] = phone_errors;
         j["rejected"] = text.empty();
+        j["stop_spotted"] = spotted;  // the fast "stop" (it halts a moving robot whatever the grammar heard)
         j["seconds"] = a.seconds();
       } catch (const std::exception& e) {
         j["error"] = e.what();

@@ -3,7 +3,9 @@
 //   latency: a real-time server; a WebSocket client streams synthesized commands in 20 ms chunks at
 //            real-time pace; from the end of each utterance's voice to the client's {"type": "reply"};
 //   stop:    during a reproduction the client says "stop": from the onset of the word to the state
-//            stream showing the robot stopped (mode "correcting", arms held).
+//            stream showing the robot stopped (mode "correcting", arms held);
+//   real_stop: the same with every recording of a person saying "stop" in tests/data/speech-commands-dev
+//            (how many halted the robot, and onset -> halt of those that did).
 //   build/lfd-bench-speech [--quick]     (LFD_BENCH_TRACE=1: every message read while speaking, on stderr)
 #include <algorithm>
 #include <chrono>
@@ -71,7 +73,7 @@ int main(int argc, char** argv) {
                                           "the position of the right hand is unimportant", "show me what you've learned", "imitate",
                                           "move a step forward", "not like that", "forget everything"};
     if (quick) sentences.resize(2);
-    SphinxRecognizer rec(grammar.jsgf());
+    SphinxRecognizer rec(grammar);
     double audio = 0, busy = 0;
     for (size_t i = 0; i < sentences.size(); ++i) {
       const Utterance u = make_utterance(sentences[i], us_voices()[i % 3], 160, static_cast<unsigned>(i));
@@ -119,33 +121,54 @@ int main(int argc, char** argv) {
         else std::fprintf(stderr, "not recognised: %s\n", t.c_str());
       }
     std::fprintf(stderr, "end of utterance -> reply: %zu measured\n", latency.size());
-    // Stop: imitate, then "stop" 1.5 s into the reproduction.
-    std::vector<double> stop_ms;
-    for (int r = 0; r < (quick ? 1 : 3); ++r) {
+    // Stop: imitate, then "stop" 1.5 s into the reproduction; from the voice's onset to the state stream
+    // showing the robot halted (mode "correcting"). Returns whether it halted.
+    auto stop_round = [&](const Audio& a, double onset_s, const std::string& who, std::vector<double>& ms) {
       // Frames queued while nobody read are stale: wait for one made after "imitate".
       const auto since = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-      if (request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"imitate"})", app.token()).j()["mode"] != "reproducing")
-        throw std::runtime_error("imitate failed");
+      const json imitated = request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"imitate"})", app.token()).j();
+      if (imitated["mode"] != "reproducing") throw std::runtime_error("imitate failed: " + imitated.dump());
       if (!c.until([&](const json& m) { return m["type"] == "state" && m["stamp_us"].get<int64_t>() >= since && m["state"]["mode"] == "reproducing"; }))
         throw std::runtime_error("no reproduction");
       std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-      const Utterance u = make_utterance("stop", us_voices()[r % 3], 160, static_cast<unsigned>(200 + r), 0.3, 0.8);
-      const auto onset = clk::now() + std::chrono::microseconds(static_cast<long>(u.speech_start * 1e6));
-      const auto halted = say_until(c, u.audio, [](const json& m) { return m["type"] == "state" && m["state"]["mode"] != "reproducing"; });
-      if (halted) std::fprintf(stderr, "stop round %d (%s): %s\n", r, us_voices()[r % 3].c_str(), halted->first["state"]["mode"].get<std::string>().c_str());
-      if (halted && halted->first["state"]["mode"] == "correcting")
-        stop_ms.push_back(std::chrono::duration<double, std::milli>(halted->second - onset).count());
-      // Back to idle for the next round: continue, wait for the end.
-      (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
-      for (int i = 0; i < 400 && request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"] == "reproducing"; ++i)
+      const auto onset = clk::now() + std::chrono::microseconds(static_cast<long>(onset_s * 1e6));
+      const auto halted = say_until(c, a, [](const json& m) { return m["type"] == "state" && m["state"]["mode"] != "reproducing"; });
+      const bool ok = halted && halted->first["state"]["mode"] == "correcting";
+      std::fprintf(stderr, "stop (%s): %s\n", who.c_str(), halted ? halted->first["state"]["mode"].get<std::string>().c_str() : "not halted");
+      if (ok) ms.push_back(std::chrono::duration<double, std::milli>(halted->second - onset).count());
+      // Back to idle for the next round: continue (or stop, if it never halted), wait for the end.
+      (void)request(http.port(), http::verb::post, "/api/v1/commands", ok ? R"({"text":"continue"})" : R"({"text":"stop"})", app.token());
+      if (!ok) (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
+      for (int i = 0; i < 400; ++i) {
+        const json mode = request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"];
+        if (mode != "reproducing" && mode != "correcting") break;
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      return ok;
+    };
+    std::vector<double> stop_ms, real_stop_ms;
+    for (int r = 0; r < (quick ? 1 : 3); ++r) {
+      const Utterance u = make_utterance("stop", us_voices()[r % 3], 160, static_cast<unsigned>(200 + r), 0.3, 0.8);
+      (void)stop_round(u.audio, u.speech_start, us_voices()[r % 3], stop_ms);
+    }
+    // The real recordings of "stop" (tests/data/speech-commands-dev/stop), each with 0.3 s of its own
+    // noise floor before it and 0.8 s after; the onset is where its energy rises (voice_onset).
+    std::vector<Clip> stops;
+    for (auto& clip : real_clips())
+      if (clip.word == "stop") stops.push_back(std::move(clip));
+    if (quick) stops.resize(std::min<size_t>(stops.size(), 1));
+    int real_halted = 0;
+    for (size_t i = 0; i < stops.size(); ++i) {
+      const Audio a = pad_clip(resample(stops[i].audio, kSpeechRate), 0.3, 0.8, static_cast<unsigned>(300 + i));
+      if (stop_round(a, 0.3 + voice_onset(stops[i].audio), stops[i].file.substr(stops[i].file.find_last_of('/') + 1), real_stop_ms)) ++real_halted;
     }
     c.ws.text(true);
     c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
     const json out = {{"benchmark", "lfd-bench-speech"},
                       {"recognition", rtf},
                       {"end_of_utterance_to_reply", percentiles(latency, "ms")},
-                      {"stop_onset_to_halt", percentiles(stop_ms, "ms")}};
+                      {"stop_onset_to_halt", percentiles(stop_ms, "ms")},
+                      {"real_stop", {{"clips", stops.size()}, {"halted", real_halted}, {"onset_to_halt", percentiles(real_stop_ms, "ms")}}}};
     std::printf("%s\n", out.dump(2).c_str());
     http.stop();
     app.stop();

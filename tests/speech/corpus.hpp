@@ -2,6 +2,7 @@
 // The speech test corpus, made at test time with espeak-ng (nothing recorded is committed): each
 // sentence spoken by US voices at two speeds, resampled to 16 kHz, padded with silence and given a
 // noise floor at 20-30 dB SNR (pure digital silence hurts the recogniser).
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -53,5 +54,147 @@ inline const std::vector<std::string>& out_of_grammar() {
   };
   return v;
 }
+
+}  // namespace lfd::test
+
+// ---- real recordings (tests/data/speech-commands-dev: Speech Commands v0.02, CC BY 4.0) --------------
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "lfd/command.hpp"
+
+namespace lfd::test {
+
+struct Clip {
+  std::string word;     // the folder: stop, yes, no (commands), _unknown_, go, up, ... (not commands), _silence_
+  std::string speaker;  // the 8-hex-digit id in the file name ("" for _silence_)
+  std::string file;
+  server::Audio audio;
+};
+
+inline std::string real_speech_dir() { return LFD_SOURCE_DIR "/tests/data/speech-commands-dev"; }
+
+/// Every clip of the folder, sorted by class and file name (a stable order).
+inline std::vector<Clip> real_clips(const std::string& dir = real_speech_dir()) {
+  namespace fs = std::filesystem;
+  std::vector<Clip> out;
+  for (const auto& d : fs::directory_iterator(dir)) {
+    if (!d.is_directory()) continue;
+    for (const auto& f : fs::directory_iterator(d.path())) {
+      if (f.path().extension() != ".wav") continue;
+      std::ifstream in(f.path(), std::ios::binary);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      Clip c{d.path().filename().string(), "", f.path().string(), server::parse_wav(ss.str())};
+      const std::string name = f.path().stem().string();
+      const size_t hash = name.find("_nohash_");
+      if (hash != std::string::npos) {
+        const size_t from = name.rfind('_', hash - 1);
+        c.speaker = name.substr(from == std::string::npos ? 0 : from + 1, hash - (from == std::string::npos ? 0 : from + 1));
+      }
+      out.push_back(std::move(c));
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Clip& a, const Clip& b) { return a.file < b.file; });
+  return out;
+}
+
+/// A clip as a stream would carry it: `lead` s before and `tail` s after of noise at the clip's own floor
+/// (the RMS of its quietest 50 ms), seeded.
+inline server::Audio pad_clip(const server::Audio& a, double lead, double tail, unsigned seed) {
+  double floor = 1e9;
+  for (size_t i = 0; i + 800 <= a.samples.size(); i += 800) {
+    double e = 0;
+    for (size_t k = i; k < i + 800; ++k) e += static_cast<double>(a.samples[k]) * a.samples[k];
+    floor = std::min(floor, std::sqrt(e / 800));
+  }
+  floor = std::max(floor == 1e9 ? 0.0 : floor, 3.0);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, floor);
+  auto noise = [&](size_t k) {
+    std::vector<int16_t> v(k);
+    for (auto& x : v) x = static_cast<int16_t>(std::clamp(n(rng), -32768.0, 32767.0));
+    return v;
+  };
+  server::Audio out{a.rate, noise(static_cast<size_t>(lead * a.rate))};
+  out.samples.insert(out.samples.end(), a.samples.begin(), a.samples.end());
+  const auto t = noise(static_cast<size_t>(tail * a.rate));
+  out.samples.insert(out.samples.end(), t.begin(), t.end());
+  return out;
+}
+
+/// Where the voice starts in a clip (s): the first 10 ms whose RMS exceeds both 4 times the floor (the
+/// quietest 10 ms) and a tenth of the loudest 10 ms.
+inline double voice_onset(const server::Audio& a) {
+  std::vector<double> rms;
+  for (size_t i = 0; i + 160 <= a.samples.size(); i += 160) {
+    double e = 0;
+    for (size_t k = i; k < i + 160; ++k) e += static_cast<double>(a.samples[k]) * a.samples[k];
+    rms.push_back(std::sqrt(e / 160));
+  }
+  if (rms.empty()) return 0;
+  const double lo = *std::min_element(rms.begin(), rms.end()), hi = *std::max_element(rms.begin(), rms.end());
+  for (size_t i = 0; i < rms.size(); ++i)
+    if (rms[i] > 4 * lo && rms[i] > 0.1 * hi) return static_cast<double>(i * 160) / a.rate;
+  return 0;
+}
+
+/// What became of the real recordings: per word, how many clips; of the command words (stop, yes, no)
+/// how many were recalled (the grammar's result, or the spotter for "stop"); of the others how many
+/// became a command, by the worst risk among what was accepted.
+struct RealScore {
+  std::map<std::string, int> clips, recalled, taken;  // per word folder
+  std::map<std::string, int> taken_by_risk;            // non-command clips, by the worst risk accepted
+  int non_command = 0, any_command = 0, moving_or_confirming = 0;
+  std::vector<std::string> notes;  // every miss and every false accept, for the log
+  [[nodiscard]] double recall(const std::string& w) const {
+    const auto n = clips.find(w);
+    return n == clips.end() || n->second == 0 ? 0 : static_cast<double>(recalled.count(w) ? recalled.at(w) : 0) / n->second;
+  }
+  [[nodiscard]] static bool command_word(const std::string& w) { return w == "stop" || w == "yes" || w == "no"; }
+  void add(const Clip& c, const std::vector<server::Hypothesis>& hs, const CommandGrammar& g) {
+    std::vector<std::string> accepted;
+    std::string heard;
+    for (const auto& h : hs) {
+      heard += "[" + h.heard + (h.keyword ? " (spotted)" : h.rejected() ? " (rejected)" : "") + "]";
+      if (h.keyword || !h.rejected()) accepted.push_back(h.keyword ? "stop" : h.text);
+    }
+    ++clips[c.word];
+    const std::string name = c.file.substr(c.file.find_last_of('/') + 1);
+    if (command_word(c.word)) {
+      if (std::find(accepted.begin(), accepted.end(), c.word) != accepted.end()) ++recalled[c.word];
+      else notes.push_back("missed " + c.word + " " + name + ": " + heard);
+      return;
+    }
+    ++non_command;
+    if (accepted.empty()) return;
+    ++any_command;
+    ++taken[c.word];
+    int worst = static_cast<int>(Risk::harmless);
+    for (const auto& a : accepted) {
+      const Risk r = risk(g.parse(a).type);
+      if (r == Risk::moves || r == Risk::confirms) worst = std::min(worst, static_cast<int>(r));
+      else if (worst > static_cast<int>(Risk::moves)) worst = std::min(worst, static_cast<int>(r));
+    }
+    const Risk w = static_cast<Risk>(worst);
+    ++taken_by_risk[risk_name(w)];
+    if (w == Risk::moves || w == Risk::confirms) ++moving_or_confirming;
+    notes.push_back("took " + c.word + " " + name + ": " + heard);
+  }
+  [[nodiscard]] std::string summary() const {
+    char b[512];
+    std::snprintf(b, sizeof b, "stop %d/%d, yes %d/%d, no %d/%d recalled; of %d non-command clips %d became a command (%.1f %%), %d one that moves or confirms (%.1f %%)",
+                  get(recalled, "stop"), get(clips, "stop"), get(recalled, "yes"), get(clips, "yes"), get(recalled, "no"), get(clips, "no"),
+                  non_command, any_command, 100.0 * any_command / std::max(1, non_command), moving_or_confirming,
+                  100.0 * moving_or_confirming / std::max(1, non_command));
+    std::string out = b;
+    for (const auto& [k, v] : taken_by_risk) out += ", " + std::to_string(v) + " " + k;
+    return out;
+  }
+  static int get(const std::map<std::string, int>& m, const std::string& k) { return m.count(k) ? m.at(k) : 0; }
+};
 
 }  // namespace lfd::test

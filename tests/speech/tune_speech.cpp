@@ -7,6 +7,11 @@
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T]
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value]
+//                         [--real DIR|default] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
+//                         [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
+// --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
+// that folder) instead, one JSON line per clip with every hypothesis and its scores (summarised by
+// tests/speech/real_summary.py).
 // --set stop: the word "stop" alone, by 13 voices (en-us and its m1-m7, f1-f5 variants) at 120, 160 and 200
 // words/min, twice each: how often the spotter and the grammar hear it. With the in-grammar and
 // out-of-grammar sets the spotter's false alarms (a hit in an utterance without "stop") are counted.
@@ -27,6 +32,14 @@ using namespace lfd;
 using namespace lfd::server;
 using namespace lfd::test;
 
+namespace {
+nlohmann::json hypothesis_json(const Hypothesis& h) {
+  return {{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames},
+          {"phone_errors", h.phone_errors}, {"start", h.start}, {"end", h.end}, {"verified", h.verified}, {"garbage", h.garbage},
+          {"garbage_margin", h.garbage_margin}, {"garbage_coverage", h.garbage_coverage}};
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   SphinxOptions o;
   std::string set = "all";
@@ -35,6 +48,7 @@ int main(int argc, char** argv) {
   bool calibration = false;
   std::string only;  // decode this sentence only
   std::string voices_given;  // comma-separated espeak-ng voices instead of the set's own
+  std::string real;          // --real DIR: the recordings of people in DIR's class folders instead
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -61,6 +75,26 @@ int main(int argc, char** argv) {
     else if (a == "--phone-ref") o.phone_error_ref = std::stod(next());
     else if (a == "--max-phone-errors") o.max_phone_errors = std::stod(next());
     else if (a == "--voices") voices_given = next();
+    else if (a == "--real") real = next();
+    else if (a == "--no-batch-cmn") o.batch_cmn = false;
+    else if (a == "--model") o.model_dir = next();
+    else if (a == "--cmn-pad") o.batch_cmn_pad = std::stod(next());
+    else if (a == "--garbage") o.garbage_words = std::stoi(next());
+    else if (a == "--garbage-coverage") o.garbage_coverage = std::stod(next());
+    else if (a == "--risk") {  // NAME=veto,offset (NAME: halts, confirms, moves, teaches, harmless)
+      const std::string v = next();
+      const size_t eq = v.find('='), comma = v.find(',');
+      bool found = false;
+      for (int r = 0; r < 5 && eq != std::string::npos && comma != std::string::npos; ++r)
+        if (v.substr(0, eq) == risk_name(static_cast<Risk>(r))) {
+          o.by_risk[static_cast<size_t>(r)] = {v.substr(eq + 1, comma - eq - 1) == "1", std::stod(v.substr(comma + 1))};
+          found = true;
+        }
+      if (!found) {
+        std::fprintf(stderr, "--risk takes NAME=VETO,OFFSET with NAME halts|confirms|moves|teaches|harmless, VETO 0|1\n");
+        return 2;
+      }
+    }
     else if (a == "--grammar-arg" || a == "--loop-arg" || a == "--arg") {  // -name=value
       const std::string kv = next();
       const size_t eq = kv.find('=');
@@ -75,12 +109,33 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --warp W --carry-mean --kws T --phone-weight W --phone-ref R --max-phone-errors E --arg|--grammar-arg|--loop-arg -name=value\n",
+                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --real DIR|default --no-batch-cmn --cmn-pad S --model DIR --garbage N --risk NAME=VETO,OFFSET --warp W --carry-mean --kws T --phone-weight W --phone-ref R --max-phone-errors E --arg|--grammar-arg|--loop-arg -name=value\n",
                    a.c_str());
       return 2;
     }
   }
   const CommandGrammar g(load_config().objects);
+  if (!real.empty()) {
+    if (real == "default") real = real_speech_dir();
+    SphinxRecognizer rec(g, o);
+    RealScore score;
+    for (const Clip& c : real_clips(real)) {
+      const auto hs = rec.recognize(c.audio);
+      score.add(c, hs, g);
+      nlohmann::json j = {{"set", "real"}, {"word", c.word}, {"speaker", c.speaker}, {"file", c.file}, {"hyps", nlohmann::json::array()}};
+      std::string text;
+      for (const auto& h : hs) {
+        j["hyps"].push_back(hypothesis_json(h));
+        if (!h.keyword && !h.rejected()) text += (text.empty() ? "" : " ") + h.text;
+      }
+      j["text"] = text;
+      std::printf("%s\n", j.dump().c_str());
+      std::fflush(stdout);
+    }
+    for (const auto& n : score.notes) std::fprintf(stderr, "  %s\n", n.c_str());
+    std::fprintf(stderr, "%s\n", score.summary().c_str());
+    return 0;
+  }
   std::vector<std::string> voices = calibration ? std::vector<std::string>{"en-us+m1", "en-us+f2"} : us_voices();
   if (!voices_given.empty()) {
     voices.clear();
@@ -97,7 +152,7 @@ int main(int argc, char** argv) {
       "the train leaves at noon", "bring the red cup", "what did you say", "open the window",
       "my name is peter", "let's go outside", "the book is on the shelf", "see you tomorrow",
       "the green light is on", "hand me the pen", "we are late again", "that is a nice picture"} : out_of_grammar();
-  SphinxRecognizer rec(g.jsgf(), o);
+  SphinxRecognizer rec(g, o);
   nlohmann::json last;  // the last utterance's record
   auto run = [&](const std::string& which, const std::string& sentence, const std::string& voice, int wpm, unsigned seed) {
     const Utterance u = make_utterance(sentence, voice, wpm, seed);
@@ -106,7 +161,7 @@ int main(int argc, char** argv) {
     std::string text;
     bool keyword = false;
     for (const auto& h : hs) {
-      j["hyps"].push_back({{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames}, {"phone_errors", h.phone_errors}, {"start", h.start}, {"end", h.end}});
+      j["hyps"].push_back(hypothesis_json(h));
       if (h.keyword) keyword = true;
       else if (!h.rejected()) text += (text.empty() ? "" : " ") + h.text;
     }

@@ -1,3 +1,4 @@
+#include <map>
 #include <gtest/gtest.h>
 
 #include "lfd/command.hpp"
@@ -111,4 +112,22 @@ TEST(Command, AnInstructionForEveryTaskSpaceAndLevel) {
   EXPECT_EQ(pos->task_spaces, std::vector<std::string>{"right_hand.position"});
   // No sentence for the importance "none" (it is not something a teacher says).
   EXPECT_FALSE(grammar().instruction(pool, 0, Importance::none));
+}
+
+// What a wrongly heard command costs decides how strictly dictation accepts it: every sentence of the
+// grammar has one class, and the classes are the (a missed "stop"; a "yes", a movement, a
+// change to what is learned taken from words nobody said).
+TEST(Command, EverySentenceHasTheRiskOfItsCommand) {
+  std::map<std::string, int> by_class;
+  for (const auto& s : grammar().sentences()) ++by_class[risk_name(risk(grammar().parse(s).type))];
+  EXPECT_EQ(by_class.size(), 5u);
+  EXPECT_EQ(risk(grammar().parse("stop").type), Risk::halts);
+  EXPECT_EQ(risk(grammar().parse("yes").type), Risk::confirms);
+  EXPECT_EQ(risk(grammar().parse("no").type), Risk::harmless);
+  for (const char* moving : {"move left", "turn a step right", "show me what you've learned", "continue", "the left hand", "half speed"})
+    EXPECT_EQ(risk(grammar().parse(moving).type), Risk::moves) << moving;
+  for (const char* teaching : {"the blue block is very important", "like this", "not like that", "start demonstration", "forget everything"})
+    EXPECT_EQ(risk(grammar().parse(teaching).type), Risk::teaches) << teaching;
+  EXPECT_EQ(risk(grammar().parse("pay attention").type), Risk::harmless);
+  EXPECT_STREQ(risk_name(Risk::moves), "moves");
 }

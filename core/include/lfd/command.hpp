@@ -21,6 +21,20 @@ enum class CommandType {
 };
 [[nodiscard]] const char* command_name(CommandType t);
 
+/// What it costs when a command is heard that nobody said: dictation accepts a command the more
+/// strictly the more its mistake costs (one place for the classes; the recogniser's thresholds per
+/// class are in SphinxOptions).
+///   halts:    "stop" (a needless stop is cheap, a missed one is the expensive error: spotted at once)
+///   confirms: "yes" (answers "forget everything?" and "which hand?" questions)
+///   moves:    the robot moves: teleoperation (move, turn, speed), "show me what you've learned",
+///             "continue", the hand chosen in a correction
+///   teaches:  what is learned changes: importance levels, corrections ("like this", "not like this"),
+///             demonstrations started, stopped, added, forgotten
+///   harmless: "no", learning mode in and out (nothing moves, nothing learned changes)
+enum class Risk { halts, confirms, moves, teaches, harmless };
+[[nodiscard]] Risk risk(CommandType t);
+[[nodiscard]] const char* risk_name(Risk r);
+
 enum class Direction { forward, backward, left, right };
 enum class Speed { full, half, low };
 

@@ -23,11 +23,14 @@
 //     utterance unreliable; a synthesized utterance is decoded at construction, and every stream
 //     (reset()) starts from the cepstral mean it leaves.
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "lfd/command.hpp"
 
 namespace lfd::server {
 
@@ -56,6 +59,11 @@ struct Hypothesis {
   bool keyword = false;     // the fast "stop" path
   double margin = 0;        // per-frame score of the grammar path relative to the phone loop (higher: surer)
   int frames = 0;           // frames (10 ms) from the first word's start to the last word's end
+  std::string verified;     // the verifier's hypothesis: the grammar with out-of-grammar words beside it
+  bool garbage = false;     // ... made of out-of-grammar words
+  double garbage_coverage = 0;  // the verifier's word's frames / the grammar's words' frames
+  double garbage_margin = 0;  // per-frame score of the verifier's hypothesis over the grammar's (>= 0; 0: a command won)
+  Risk risk = Risk::moves;  // of the command heard (what accepting it wrongly would cost)
   double phone_errors = 0;  // phone_error_rate of the phone loop's decode against the hypothesis' pronunciation
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
@@ -113,8 +121,26 @@ struct SphinxOptions {
   [[nodiscard]] double required_margin(int frames) const {
     return std::min(reject_margin, reject_margin_short + reject_margin_slope * std::max(0, frames - 50));
   }
-  [[nodiscard]] bool accepts(double margin, int frames, double phone_errors) const {
-    return phone_errors <= max_phone_errors && margin + phone_error_weight * (phone_error_ref - phone_errors) >= required_margin(frames);
+  // Per class of risk (lfd::Risk, in its order: halts, confirms, moves, teaches, harmless): whether a
+  // result the verifier heard as an out-of-grammar word is rejected, and how much higher (or lower)
+  // than required_margin the score must be. Calibrated with build/lfd-tune-speech --real and the
+  // synthesized calibration voices (see the README's speech section).
+  struct RiskRule {
+    bool veto_out_of_grammar = true;
+    double offset = 0;
+  };
+  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
+  // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; 4 of 214
+  // non-command clips stop the robot, 31 of 35 "stop" heard with the spotter); "yes" 10 below the rule
+  // (28 of 41; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
+  // teaching commands exactly at the rule and never out of the grammar's words (none of the 214 moves
+  // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
+  std::array<RiskRule, 5> by_risk{{{false, 5}, {false, -10}, {true, 0}, {true, 0}, {true, -10}}};
+  [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar) const {
+    const RiskRule& rule = by_risk[static_cast<size_t>(r)];
+    if (rule.veto_out_of_grammar && out_of_grammar) return false;
+    return phone_errors <= max_phone_errors &&
+           margin + phone_error_weight * (phone_error_ref - phone_errors) >= required_margin(frames) + rule.offset;
   }
   double keyword_threshold = 1e-12;  // "stop" alone by 13 voices x 3 speeds x 2 (lfd-tune-speech --set stop --kws T):
                                      // 1e-10 spotted 67 of 78, 1e-12 71, 1e-15 75, 1e-20 77 (the grammar heard all 78);
@@ -125,6 +151,21 @@ struct SphinxOptions {
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
                                      // out-of-grammar taken, for 32 and 5), nor does the best margin of 1.0/1.1/1.2
                                      // per utterance (23 errors, 10 taken): left at 1
+  // Out-of-grammar words as competitors inside the grammar decoder: the garbage_words most frequent
+  // words of the model's language model (en-us.lm.bin's unigrams) that are not a one-word command nor
+  // sound like one (the same pronunciation).
+  // A verifier decoder hears the utterance with them beside the commands; whether a result it heard
+  // as one of them is rejected depends on the command's risk (by_risk). The grammar's own words are
+  // among them too: "left" alone is not "move left".
+  // Each utterance is decoded again as a whole once its end is heard, normalised by its own cepstral
+  // mean (the model's batch CMN), not by the running mean of the stream: real microphones differ from
+  // one another far more than the synthesized voices, and the running mean of a new stream is the
+  // warm-up's. On the real recordings (build/lfd-tune-speech --real default) "yes" heard 29 -> 32 of 41.
+  bool batch_cmn = true;
+  double batch_cmn_pad = 0.3;      // s of audio before and after the speech kept for it
+  int garbage_words = 300;
+  double garbage_coverage = 0.25;  // the out-of-grammar word must span this part of the command's frames (en-us+f3: "million"
+                                   // for a whole "the left hand's ... is important" spans 0.11-0.13; the vetoed real clips 0.3 and more)
   // More PocketSphinx options ("-name", "value") for the grammar decoder and for the phone loop (tuning).
   std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args;
   bool warm_up = true;
@@ -137,7 +178,7 @@ struct SphinxOptions {
 class SphinxRecognizer final : public Recognizer {
  public:
   /// Throws lfd::Error when the model or the grammar cannot be loaded (naming the file or the line).
-  SphinxRecognizer(const std::string& jsgf, const SphinxOptions& opt = {});
+  SphinxRecognizer(const CommandGrammar& grammar, const SphinxOptions& opt = {});
   ~SphinxRecognizer() override;
   void reset() override;
   std::vector<Hypothesis> feed(const int16_t* pcm, size_t n) override;
