@@ -136,12 +136,13 @@ int main(int argc, char** argv) {
       const bool ok = halted && halted->first["state"]["mode"] == "correcting";
       std::fprintf(stderr, "stop (%s): %s\n", who.c_str(), halted ? halted->first["state"]["mode"].get<std::string>().c_str() : "not halted");
       if (ok) ms.push_back(std::chrono::duration<double, std::milli>(halted->second - onset).count());
-      // Back to idle for the next round: continue (or stop, if it never halted), wait for the end.
-      (void)request(http.port(), http::verb::post, "/api/v1/commands", ok ? R"({"text":"continue"})" : R"({"text":"stop"})", app.token());
-      if (!ok) (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
-      for (int i = 0; i < 400; ++i) {
+      // Back to idle for the next round: continue after every halt (a late result of the same clip may
+      // halt the resumed reproduction again), wait for the end.
+      if (!ok) (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"stop"})", app.token());
+      for (int i = 0; i < 600; ++i) {
         const json mode = request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"];
-        if (mode != "reproducing" && mode != "correcting") break;
+        if (mode == "correcting") (void)request(http.port(), http::verb::post, "/api/v1/commands", R"({"text":"continue"})", app.token());
+        else if (mode != "reproducing") break;
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
       return ok;
