@@ -202,7 +202,9 @@ TEST_F(Ros, BaseCommandIsZeroWithin300msOfStopOrADroppedDashboard) {
   ASSERT_TRUE(wait_for([&] { return zero_after(dropped_at) >= 0; }, 2.0)) << "the base never stopped";
   const double after_drop = zero_after(dropped_at);
   EXPECT_LE(after_drop, 0.3);
-  EXPECT_EQ(stack->mode(), "idle");
+  // The base is zeroed first; the mode follows on the control loop (seen once as still "teleoperation"
+  // when read at once).
+  EXPECT_TRUE(wait_for([&] { return stack->mode() == "idle"; }, 2.0)) << stack->mode();
   std::printf("base zero %.0f ms after \"stop\", %.0f ms after the dashboard dropped\n", 1000 * after_stop, 1000 * after_drop);
 }
 
