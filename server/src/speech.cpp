@@ -285,6 +285,17 @@ struct Decoder {
     }
     return h ? h : "";
   }
+  // Every pronunciation of a word in the dictionary ("w", "w(2)", ...), each as its phones joined by spaces.
+  std::vector<std::string> pronunciations(const std::string& word) {
+    std::vector<std::string> out;
+    for (int k = 1;; ++k) {
+      const auto p = pronunciation(k == 1 ? word : word + "(" + std::to_string(k) + ")");
+      if (p.empty()) return out;
+      std::string joined;
+      for (const auto& ph : p) joined += ph + " ";
+      out.push_back(std::move(joined));
+    }
+  }
   // The phones of a word of the dictionary ("the(2)": its second pronunciation).
   std::vector<std::string> pronunciation(const std::string& word) {
     std::vector<std::string> out;
@@ -337,7 +348,6 @@ struct SphinxRecognizer::Impl {
   explicit Impl(const CommandGrammar& g) : commands(g) {}
   Decoder grammar, phones, keyword;
   Decoder verifier;       // the grammar with out-of-grammar words beside the commands (garbage_words > 0)
-  bool garbage = false;
   std::set<std::string> garbage_words;  // the verifier's out-of-grammar words
   std::vector<int16_t> utterance;  // the audio of the grammar decoder's open utterance
   long samples = 0;          // fed so far in this stream
@@ -371,7 +381,7 @@ struct SphinxRecognizer::Impl {
     std::vector<std::string> words, loop;
     const std::string heard = grammar.end(gs, sf, ef, &words);
     phones.end(ps, psf, pef, &loop);
-    int32 vs = 0;
+    int32 vs = 0;  // the verifier's score: not comparable with the grammar's (its grammar differs)
     std::vector<std::string> vwords;
     std::string verified;
     const bool verifying = verifier.in_utt;
@@ -391,8 +401,6 @@ struct SphinxRecognizer::Impl {
     h.phone_errors = phone_error_rate(loop, expected);
     if (verifying) {
       h.verified = verified;
-      h.garbage_margin = static_cast<double>(vs - gs) / std::max(1, h.frames);
-      h.garbage = false;
       // One out-of-grammar word that spans most of what the grammar heard as a command: a word said
       // instead of a command. One that spans a part of it only ("left" in f3's weak "move left") is the
       // larger search pruning the command, not a better explanation of the utterance.
@@ -412,7 +420,7 @@ struct SphinxRecognizer::Impl {
     return h;
   }
 
-  // Decode a stretch of the stream again as one utterance (both decoders are between utterances).
+  // Decode a stretch of the stream again as one utterance (the decoders are between utterances).
   std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
     std::vector<Decoder*> decoders;
     for (Decoder* d : {&grammar, &phones, &verifier})
@@ -518,15 +526,9 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     std::set<std::string> vocabulary;
     for (const auto& sentence : command_grammar.sentences())
       if (sentence.find(' ') == std::string::npos) vocabulary.insert(sentence);
-    std::set<std::string> sounds;  // the grammar's words' pronunciations
+    std::set<std::string> sounds;  // the one-word commands' pronunciations
     for (const auto& w : vocabulary)
-      for (int k = 1; k <= 4; ++k) {
-        const auto p = impl_->grammar.pronunciation(k == 1 ? w : w + "(" + std::to_string(k) + ")");
-        if (p.empty()) break;
-        std::string joined;
-        for (const auto& ph : p) joined += ph + " ";
-        sounds.insert(joined);
-      }
+      for (auto& p : impl_->grammar.pronunciations(w)) sounds.insert(std::move(p));
     // The grammar's own words first (alone, "left" or "hand" is not a command), then the most frequent.
     std::vector<std::string> candidates;
     for (const auto& sentence : command_grammar.sentences()) {
@@ -540,16 +542,9 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     for (size_t i = 0; i < candidates.size() && frequent < static_cast<size_t>(opt.garbage_words); ++i) {
       const std::string& w = candidates[i];
       if (vocabulary.count(w) || impl_->garbage_words.count(w)) continue;
-      bool homophone = false, known = false;
-      for (int k = 1; k <= 4 && !homophone; ++k) {
-        const auto p = impl_->grammar.pronunciation(k == 1 ? w : w + "(" + std::to_string(k) + ")");
-        if (p.empty()) break;
-        known = true;
-        std::string joined;
-        for (const auto& ph : p) joined += ph + " ";
-        homophone = sounds.count(joined) > 0;
-      }
-      if (!known || homophone) continue;
+      const auto said = impl_->grammar.pronunciations(w);
+      const bool homophone = std::any_of(said.begin(), said.end(), [&](const std::string& p) { return sounds.count(p) > 0; });
+      if (said.empty() || homophone) continue;
       alts += (alts.empty() ? "" : " | ") + w;
       impl_->garbage_words.insert(w);
       if (i >= own) ++frequent;
@@ -561,7 +556,6 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     impl_->verifier.init(opt, vad, opt.grammar_args);
     if (ps_set_jsgf_string(impl_->verifier.ps, "verifier", full.c_str()) != 0) throw Error("PocketSphinx rejected the grammar with out-of-grammar words");
     ps_set_search(impl_->verifier.ps, "verifier");
-    impl_->garbage = true;
   }
   Decoder::Args loop = {{"-allphone_ci", "yes"}};  // context-dependent phones: 50x slower
   loop.insert(loop.end(), opt.phone_loop_args.begin(), opt.phone_loop_args.end());
@@ -641,6 +635,7 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
         Hypothesis h;
         h.text = h.heard = "stop";
         h.keyword = true;
+        h.risk = Risk::halts;
         h.start = static_cast<double>(speaking || m.speaking ? m.speech_start : std::max(0L, m.samples - 8000L)) / kSpeechRate;
         h.end = static_cast<double>(m.samples) / kSpeechRate;
         out.push_back(h);

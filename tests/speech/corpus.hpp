@@ -2,11 +2,17 @@
 // The speech test corpus, made at test time with espeak-ng (nothing recorded is committed): each
 // sentence spoken by US voices at two speeds, resampled to 16 kHz, padded with silence and given a
 // noise floor at 20-30 dB SNR (pure digital silence hurts the recogniser).
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "lfd/command.hpp"
 #include "lfd/server/speech.hpp"
 
 namespace lfd::test {
@@ -55,18 +61,7 @@ inline const std::vector<std::string>& out_of_grammar() {
   return v;
 }
 
-}  // namespace lfd::test
-
 // ---- real recordings (tests/data/speech-commands-dev: Speech Commands v0.02, CC BY 4.0) --------------
-#include <algorithm>
-#include <filesystem>
-#include <fstream>
-#include <map>
-#include <sstream>
-
-#include "lfd/command.hpp"
-
-namespace lfd::test {
 
 struct Clip {
   std::string word;     // the folder: stop, yes, no (commands), _unknown_, go, up, ... (not commands), _silence_
@@ -173,15 +168,13 @@ struct RealScore {
     if (accepted.empty()) return;
     ++any_command;
     ++taken[c.word];
-    int worst = static_cast<int>(Risk::harmless);
-    for (const auto& a : accepted) {
-      const Risk r = risk(g.parse(a).type);
-      if (r == Risk::moves || r == Risk::confirms) worst = std::min(worst, static_cast<int>(r));
-      else if (worst > static_cast<int>(Risk::moves)) worst = std::min(worst, static_cast<int>(r));
-    }
-    const Risk w = static_cast<Risk>(worst);
+    // The worst of what was accepted: moving or confirming, then halting, teaching, harmless.
+    auto rank = [](Risk r) { return r == Risk::moves || r == Risk::confirms ? 0 : r == Risk::halts ? 1 : r == Risk::teaches ? 2 : 3; };
+    Risk w = Risk::harmless;
+    for (const auto& a : accepted)
+      if (const Risk r = risk(g.parse(a).type); rank(r) < rank(w)) w = r;
     ++taken_by_risk[risk_name(w)];
-    if (w == Risk::moves || w == Risk::confirms) ++moving_or_confirming;
+    if (rank(w) == 0) ++moving_or_confirming;
     notes.push_back("took " + c.word + " " + name + ": " + heard);
   }
   [[nodiscard]] std::string summary() const {

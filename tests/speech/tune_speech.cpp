@@ -36,7 +36,7 @@ namespace {
 nlohmann::json hypothesis_json(const Hypothesis& h) {
   return {{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames},
           {"phone_errors", h.phone_errors}, {"start", h.start}, {"end", h.end}, {"verified", h.verified}, {"garbage", h.garbage},
-          {"garbage_margin", h.garbage_margin}, {"garbage_coverage", h.garbage_coverage}};
+          {"garbage_coverage", h.garbage_coverage}, {"risk", risk_name(h.risk)}};
 }
 }  // namespace
 

@@ -62,8 +62,7 @@ struct Hypothesis {
   std::string verified;     // the verifier's hypothesis: the grammar with out-of-grammar words beside it
   bool garbage = false;     // ... made of out-of-grammar words
   double garbage_coverage = 0;  // the verifier's word's frames / the grammar's words' frames
-  double garbage_margin = 0;  // per-frame score of the verifier's hypothesis over the grammar's (>= 0; 0: a command won)
-  Risk risk = Risk::moves;  // of the command heard (what accepting it wrongly would cost)
+  Risk risk = Risk::moves;  // of the command heard (what accepting it wrongly would cost; halts for the spotter's)
   double phone_errors = 0;  // phone_error_rate of the phone loop's decode against the hypothesis' pronunciation
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
@@ -151,18 +150,17 @@ struct SphinxOptions {
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
                                      // out-of-grammar taken, for 32 and 5), nor does the best margin of 1.0/1.1/1.2
                                      // per utterance (23 errors, 10 taken): left at 1
-  // Out-of-grammar words as competitors inside the grammar decoder: the garbage_words most frequent
-  // words of the model's language model (en-us.lm.bin's unigrams) that are not a one-word command nor
-  // sound like one (the same pronunciation).
-  // A verifier decoder hears the utterance with them beside the commands; whether a result it heard
-  // as one of them is rejected depends on the command's risk (by_risk). The grammar's own words are
-  // among them too: "left" alone is not "move left".
   // Each utterance is decoded again as a whole once its end is heard, normalised by its own cepstral
   // mean (the model's batch CMN), not by the running mean of the stream: real microphones differ from
   // one another far more than the synthesized voices, and the running mean of a new stream is the
   // warm-up's. On the real recordings (build/lfd-tune-speech --real default) "yes" heard 29 -> 32 of 41.
   bool batch_cmn = true;
   double batch_cmn_pad = 0.3;      // s of audio before and after the speech kept for it
+  // Out-of-grammar words: a verifier decoder hears each whole utterance with garbage_words of them
+  // beside the commands: the most frequent words of the model's language model (en-us.lm.bin's
+  // unigrams) and the grammar's own words ("left" alone is not "move left"), but no one-word command
+  // nor a word that sounds like one (the same pronunciation). Whether a result it heard as one of them
+  // is rejected depends on the command's risk (by_risk).
   int garbage_words = 300;
   double garbage_coverage = 0.25;  // the out-of-grammar word must span this part of the command's frames (en-us+f3: "million"
                                    // for a whole "the left hand's ... is important" spans 0.11-0.13; the vetoed real clips 0.3 and more)
