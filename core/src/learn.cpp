@@ -119,6 +119,25 @@ Eigen::MatrixXd task_std(const Skill& s) {
   return out;
 }
 
+std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool, const std::vector<Demonstration>& motions,
+                                                      const LearnOptions& opt, double divisor) {
+  if (motions.size() < 2) throw Error("the calibration needs at least two random motions", "two or more (the thesis: six)");
+  if (!(divisor > 0)) throw Error("the calibration's divisor must be positive", "a divisor > 0 (the thesis: 5)");
+  LearnOptions o = opt;
+  o.align = false;
+  const Skill s = learn_skill(pool, motions, o);
+  const Eigen::MatrixXd sd = task_std(s);
+  std::array<double, kNumTaskKinds> out{};
+  std::array<bool, kNumTaskKinds> seen{};
+  for (int i = 0; i < pool.size(); ++i) {
+    const int k = static_cast<int>(pool.spaces()[i].kind);
+    out[k] = std::max(out[k], sd.col(i).maxCoeff());
+    seen[k] = true;
+  }
+  for (int k = 0; k < kNumTaskKinds; ++k) out[k] = seen[k] ? out[k] / divisor : opt.precision.kinds[k].sigma_max;
+  return out;
+}
+
 void update_precision(Skill& s) {
   if (!s.learned()) return;
   const Eigen::MatrixXd sd = task_std(s);

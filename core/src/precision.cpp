@@ -63,32 +63,4 @@ std::vector<int> select(const TaskSpacePool& pool, const Selection& sel) {
   return out;
 }
 
-std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool, const std::vector<Eigen::MatrixXd>& trajs,
-                                                      double divisor) {
-  if (trajs.size() < 2) throw Error("calibration needs at least two trajectories", "two or more random motions");
-  const Eigen::Index T = trajs[0].rows();
-  for (const auto& t : trajs)
-    if (t.rows() != T || t.cols() != pool.total_dim())
-      throw Error("calibration trajectories must all be T x pool.total_dim()", "equal-length aligned trajectories");
-  std::array<double, kNumTaskKinds> out{};
-  const double n = static_cast<double>(trajs.size());
-  for (const TaskSpace& ts : pool.spaces()) {
-    for (int d = 0; d < ts.dim; ++d) {
-      for (Eigen::Index t = 0; t < T; ++t) {
-        double s = 0, s2 = 0;
-        for (const auto& tr : trajs) {
-          const double v = tr(t, ts.offset + d);
-          s += v;
-          s2 += v * v;
-        }
-        const double var = std::max(0.0, (s2 - s * s / n) / (n - 1));
-        auto& o = out[static_cast<int>(ts.kind)];
-        o = std::max(o, std::sqrt(var));
-      }
-    }
-  }
-  for (auto& o : out) o /= divisor;
-  return out;
-}
-
 }  // namespace lfd

@@ -18,6 +18,69 @@ TeachingSession::TeachingSession(const RobotModel& model, Backend& backend, Task
     : model_(model), backend_(backend), pool_(std::move(pool)), learn_(std::move(learn)), grammar_(grammar), opt_(opt),
       controller_(model, pool_, controller), data_(model) {
   skill_ = empty_skill(pool_, learn_);
+  configured_ = learn_.precision;
+}
+
+void TeachingSession::apply_calibration(bool notify) {
+  learn_.precision = configured_;
+  if (calibrated()) {
+    const auto sm = calibrate_sigma_max(pool_, calibration_, learn_, opt_.calibration_divisor);
+    for (int k = 0; k < kNumTaskKinds; ++k) learn_.precision.kinds[k].sigma_max = sm[k];
+  }
+  skill_.precision_config = learn_.precision;
+  update_precision(skill_);
+  if (notify && on_skill && skill_.learned()) on_skill(skill_);
+}
+
+Reply TeachingSession::start_calibration(double now) {
+  if (mode_ != Mode::learning) return reply(false, "Say \"pay attention\" first: the calibration is recorded in learning mode.");
+  mode_ = Mode::recording;
+  calibrating_ = true;
+  samples_.clear();
+  record_start_ = now;
+  next_sample_ = now;
+  tick(now);
+  return reply(true, "Move my arm and hand around at random, as far as they go. Say \"stop demonstration\" when you are done.");
+}
+
+Reply TeachingSession::stop_calibration(double now) {
+  (void)now;
+  if (mode_ != Mode::recording || !calibrating_) return reply(false, "I am not recording a calibration motion.");
+  mode_ = Mode::learning;
+  calibrating_ = false;
+  try {
+    calibration_.push_back(make_demonstration("motion-" + std::to_string(calibration_.size() + 1), model_, pool_, samples_, opt_.n_points));
+  } catch (const Error& e) {
+    return reply(false, std::string("I could not use that motion: ") + e.what());
+  }
+  if (on_calibration) {
+    try {
+      on_calibration(calibration_);
+    } catch (const std::exception& e) {
+      calibration_.pop_back();
+      return reply(false, std::string("I could not store that motion, so I did not keep it: ") + e.what());
+    }
+  }
+  apply_calibration(true);
+  const int n = static_cast<int>(calibration_.size());
+  if (n < 2) return reply(true, "I have recorded calibration motion 1. I need at least one more.");
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "I have recorded calibration motion %d: positions now count as variable from %.1f cm on.", n,
+                100 * learn_.precision.of(TaskKind::position).sigma_max);
+  return reply(true, buf);
+}
+
+void TeachingSession::reset_calibration() {
+  calibration_.clear();
+  if (on_calibration) on_calibration(calibration_);
+  apply_calibration(true);
+}
+
+void TeachingSession::restore_calibration(std::vector<Demonstration> motions) {
+  for (const auto& m : motions)
+    if (m.task_spaces != pool_.names()) throw Error("calibration motion '" + m.id + "' was recorded with another task-space pool");
+  calibration_ = std::move(motions);
+  apply_calibration(false);
 }
 
 void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration) {
@@ -177,6 +240,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       return reply(true, "Recording.");
     case CommandType::stop_demonstration: {
       if (mode_ != Mode::recording) return reply(false, "I am not recording.");
+      if (calibrating_) return stop_calibration(now);
       mode_ = Mode::learning;
       const int n = next_demo_;
       try {

@@ -17,7 +17,9 @@ namespace {
 void usage() {
   std::fprintf(stderr,
                "usage: lfd-experiment --condition auto|spoken|correction[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
-               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--truth-poses] [--urdf FILE]\n");
+               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--truth-poses] [--urdf FILE]\n"
+               "                      [--teacher human|precise] [--teacher-variability X] [--sigma-max calibrated|config]\n"
+               "                      [--calibration-motions 6]\n");
 }
 }  // namespace
 
@@ -45,12 +47,21 @@ int main(int argc, char** argv) {
       else if (a == "--plots") plots = value();
       else if (a == "--urdf") urdf = value();
       else if (a == "--truth-poses") opt.truth_poses = true;
+      else if (a == "--teacher") opt.teacher = value();
+      else if (a == "--teacher-variability") opt.teacher_variability = std::stod(value());
+      else if (a == "--calibration-motions") opt.calibration_motions = std::stoi(value());
+      else if (a == "--sigma-max") {
+        const std::string v = value();
+        if (v != "calibrated" && v != "config") throw Error("unknown --sigma-max '" + v + "'", "calibrated (§6.1, the default) or config");
+        opt.calibrate = v == "calibrated";
+      }
       else if (a == "--help" || a == "-h") {
         usage();
         return 0;
       } else throw Error("unknown option '" + a + "'");
     }
     if (!have_condition) throw Error("--condition is required", "auto, spoken or correction");
+    (void)teacher_options(opt);  // a bad teacher is an error before anything runs
     std::mutex mu;
     opt.progress = [&](int done, int total) {
       std::lock_guard<std::mutex> lock(mu);

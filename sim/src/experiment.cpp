@@ -10,6 +10,7 @@
 
 #include "lfd/command.hpp"
 #include "lfd/error.hpp"
+#include "lfd/sim/thesis_results.hpp"
 
 namespace lfd::sim {
 
@@ -45,6 +46,14 @@ std::vector<Cell> parse_cells(const std::string& text) {
   return out;
 }
 
+TeacherOptions teacher_options(const ExperimentOptions& opt) {
+  if (!(opt.teacher_variability >= 0) || !std::isfinite(opt.teacher_variability))
+    throw Error("the teacher's variability must be a number >= 0", "--teacher-variability X with X >= 0 (1 = the defaults)");
+  if (opt.teacher == "human") return human_teacher(opt.teacher_variability);
+  if (opt.teacher == "precise") return precise_teacher();
+  throw Error("unknown teacher '" + opt.teacher + "'", "human (the default) or precise");
+}
+
 std::vector<Condition> parse_conditions(const std::string& text) {
   std::vector<Condition> out;
   std::stringstream ss(text);
@@ -74,13 +83,13 @@ std::vector<Sample> teacher_demonstration(World& w, const Eigen::Vector3d& targe
 }
 
 void demonstrate_through_session(SimBackend& robot, TeachingSession& session, const Eigen::Vector3d& target,
-                                 std::mt19937& rng, bool first) {
+                                 std::mt19937& rng, bool first, const TeacherOptions& topt) {
   World& w = robot.world();
   auto say = [&](const char* text) {
     const Reply r = session.command(text, w.time());
     if (!r.accepted) throw Error(std::string("the session refused \"") + text + "\": " + r.text);
   };
-  const SimulatedTeacher teacher(w, target, rng);
+  const SimulatedTeacher teacher(w, target, rng, topt);
   if (!first) say("new demonstration");
   say("start demonstration");
   const double t0 = w.time();
@@ -90,6 +99,26 @@ void demonstrate_through_session(SimBackend& robot, TeachingSession& session, co
     session.tick(w.time());
   }
   say("stop demonstration");
+}
+
+void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions) {
+  World& w = robot.world();
+  for (int k = 0; k < motions; ++k) {
+    w.reset(posture_for_tip(w, teacher_start_tip(w)));
+    std::mt19937 rng(seed * 6007u + static_cast<unsigned>(k));
+    const SimulatedTeacher teacher = SimulatedTeacher::random_motion(w, rng);
+    Reply r = session.start_calibration(w.time());
+    if (!r.accepted) throw Error("the session refused the calibration: " + r.text);
+    const double t0 = w.time();
+    while (w.time() - t0 < teacher.duration()) {
+      teacher.apply(w, w.time() - t0);
+      robot.step();
+      session.tick(w.time());
+    }
+    r = session.stop_calibration(w.time());
+    if (!r.accepted) throw Error("the session refused calibration motion " + std::to_string(k + 1) + ": " + r.text);
+  }
+  w.reset(posture_for_tip(w, teacher_start_tip(w)));
 }
 
 void reproduce(World& w, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg, const Scene& scene,
@@ -117,8 +146,8 @@ namespace {
 
 struct Job {
   Condition condition;
-  int n, corrections;
-  const Skill* skill;
+  int n, corrections;  // correction jobs: the number of corrections before the measured reproduction
+  const Skill* skill;  // correction jobs: the automatic skill before any correction
   Cell cell;
   int trial;
 };
@@ -147,55 +176,92 @@ Scene seen(const World& w, const ExperimentOptions& opt, unsigned seed) {
   return opt.truth_poses ? w.objects() : perceive_blocks(w, opt.camera, seed);
 }
 
-Skill corrected(const RobotModel& model, const TaskSpacePool& pool, const Skill& skill, const ControllerConfig& ccfg,
-                const Cell& cell, double t_cor, const ExperimentOptions& opt) {
-  World w(model);
-  w.place_block("blue_block", cell[0], cell[1]);
-  w.reset(posture_for_tip(w, teacher_start_tip(w)));
-  Eigen::VectorXd desired;
-  const Scene scene = seen(w, opt, 77);
-  reproduce(w, pool, skill, ccfg, scene, 0.0, [&](double t, const ReproductionPlan& plan) {
-    if (t < t_cor) return true;
-    ControlTargets tg;
-    targets_at(plan, t, tg);
-    desired = tg.y;
-    return false;
-  });
-  ModelData data(model);
-  data.set_torso(w.options().torso);
-  PoolValues pv;
-  evaluate(model, data, pool, w.q(), scene, &desired, pv, false);
-  Correction c;
-  c.t = t_cor;
-  c.hand = Hand::right;
-  c.desired = desired;
-  c.stopped = pv.y;
-  // Where the pencil should be at t_cor in this scene: the demonstrated relation to the blue block
-  // (the skill's mean relative position at t_cor), pressing slightly when that is on the paper.
-  const TaskSpace& rel = pool.spaces()[pool.index("right_hand.relative_position.blue_block")];
-  if (!scene.count("blue_block")) throw Error("the camera does not see the blue block for the correction");
-  const Eigen::Isometry3d block = scene.at("blue_block");
-  const Eigen::Vector3d tool = block * Eigen::Vector3d(desired.segment<3>(rel.offset));
-  Eigen::Vector3d tip = tool - Eigen::Vector3d(0, 0, w.options().pencil_length);
-  tip.z() = std::max(tip.z(), w.paper().pose.translation().z() - 0.003);
-  const SimulatedTeacher teacher = SimulatedTeacher::move_tip(w, tip, 1.5);
-  for (double t = 0; t < 2.0; t += w.options().dt) {
-    teacher.apply(w, t);
-    w.step();
-  }
-  evaluate(model, data, pool, w.q(), scene, &desired, pv, false);
-  c.examples.push_back({pv.y, true});
-  Skill out = skill;
-  (void)add_correction(out, c);
-  return out;
-}
-
 // The time of the lowest pencil point of the skill's mean (the tool frame's lowest point).
 double lowest_point_time(const Skill& s, const TaskSpacePool& pool) {
   const TrajectoryBand b = trajectory_band(s, pool.index("right_hand.position"));
   Eigen::Index i;
   b.mean.col(2).minCoeff(&i);
   return b.times[i];
+}
+
+// One trial of the correction protocol (§6.1) in the scene of `cell`, through the teaching session on
+// its own simulated robot: `corrections` times the arm at `start_q`, "imitate", "stop" at the
+// correction time (the pencil's lowest point, then about 2 s before it), "the right hand" (relaxed),
+// the teacher moves the pencil to where the demonstrated relation to the blue block puts it, "like
+// this", "continue" to the end; then the measured reproduction of the corrected skill from the start.
+struct CorrectionRun {
+  std::vector<Stroke> strokes;
+  Eigen::MatrixXd precision;
+  Scene scene;
+  double sim_seconds = 0, physics_seconds = 0;
+};
+
+CorrectionRun correction_trial(const RobotModel& model, const TaskSpacePool& pool, const Config& cfg, const LearnOptions& learn,
+                               const CommandGrammar& grammar, const Skill& base, const Cell& cell, int corrections,
+                               const Eigen::VectorXd& start_q, const ExperimentOptions& opt) {
+  SimBackendOptions bo;
+  bo.truth_poses = opt.truth_poses;
+  bo.camera = opt.camera;
+  SimBackend robot(model, bo);
+  TeachingSession session(model, robot, pool, learn, cfg.controller, grammar);
+  session.restore(base, {});
+  World& w = robot.world();
+  w.place_block("blue_block", cell[0], cell[1]);
+  auto say = [&](const char* text) {
+    const Reply r = session.command(text, w.time());
+    if (!r.accepted) throw Error(std::string("correction protocol: the session refused \"") + text + "\": " + r.text);
+  };
+  auto step = [&] {
+    robot.step();
+    session.tick(w.time());
+  };
+  auto from_start = [&] {
+    w.reset(start_q);
+    w.clear_drawing();
+    robot.refresh_perception();
+    step();
+  };
+  auto run_to_end = [&] {
+    for (const double end = w.time() + base.duration + 10.0; session.mode() == Mode::reproducing && w.time() < end;) step();
+  };
+  const double t_low = lowest_point_time(base, pool);
+  const int rel = pool.index("right_hand.relative_position.blue_block");
+  for (int k = 0; k < corrections; ++k) {
+    const double t_cor = k == 0 ? t_low : std::max(0.0, t_low - 2.0);
+    from_start();
+    say("imitate");
+    while (session.mode() == Mode::reproducing && *session.reproduction_time(w.time()) < t_cor) step();
+    if (session.mode() != Mode::reproducing) throw Error("correction protocol: the reproduction ended before the correction time");
+    ControlTargets tg;
+    targets_at(*session.plan(), t_cor, tg);
+    say("stop");
+    const Scene scene = robot.state().objects;
+    if (!scene.count("blue_block")) throw Error("correction protocol: the camera does not see the blue block");
+    // Where the pencil belongs now: the demonstrated relation to the blue block (the skill's mean
+    // relative position at t_cor) in this scene, the tip pressing slightly when that is on the paper.
+    const Eigen::Vector3d tool = scene.at("blue_block") * Eigen::Vector3d(tg.y.segment<3>(pool.spaces()[rel].offset));
+    Eigen::Vector3d tip = tool - Eigen::Vector3d(0, 0, w.options().pencil_length);
+    tip.z() = std::max(tip.z(), w.paper().pose.translation().z() - 0.003);
+    say("the right hand");
+    const SimulatedTeacher teacher = SimulatedTeacher::move_tip(w, tip, 1.5);
+    for (const double t0 = w.time(); w.time() - t0 < 2.0;) {
+      teacher.apply(w, w.time() - t0);
+      step();
+    }
+    say("like this");
+    say("continue");
+    run_to_end();
+  }
+  from_start();
+  say("imitate");
+  run_to_end();
+  CorrectionRun out;
+  out.strokes = w.strokes();
+  out.precision = session.skill().precision;
+  out.scene = robot.state().objects;
+  out.sim_seconds = w.time();
+  out.physics_seconds = w.physics_seconds();
+  return out;
 }
 
 }  // namespace
@@ -214,33 +280,47 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   ExperimentResult res;
   res.task_spaces = pool.names();
 
-  // Training: the teacher's demonstrations, blue block on the training cells in order, recorded through
-  // the teaching session exactly as a person's ("pay attention", "start demonstration", ...).
+  const TeacherOptions topt = teacher_options(opt);
+  // Calibration (§6.1) and training through the teaching session exactly as a person gives them ("pay
+  // attention", random motions, "start demonstration", ...), blue block on the training cells in order.
   std::vector<Demonstration> demos;
+  LearnOptions learn = cfg.learn;
   {
     SimBackendOptions bo;
     bo.truth_poses = opt.truth_poses;
     bo.camera = opt.camera;
     SimBackend robot(model, bo);
-    TeachingSession session(model, robot, pool, cfg.learn, cfg.controller, grammar);
+    SessionOptions so;
+    so.calibration_divisor = opt.calibration_divisor;
+    TeachingSession session(model, robot, pool, cfg.learn, cfg.controller, grammar, so);
     World& w = robot.world();
     if (!session.command("pay attention", w.time()).accepted) throw Error("the session did not enter learning mode");
+    if (opt.calibrate) {
+      if (opt.calibration_motions < 2) throw Error("the calibration needs at least two motions", "--calibration-motions 2 or more (the thesis: 6)");
+      calibrate_through_session(robot, session, opt.seed, opt.calibration_motions);
+    }
+    learn.precision = session.precision_config();
+    res.calibrated = session.calibrated();
     const auto cells = training_cells();
     for (int k = 0; k < opt.max_demos; ++k) {
       check_cancelled();
+      std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
       w.place_block("blue_block", cells[k][0], cells[k][1]);
-      w.reset(posture_for_tip(w, teacher_start_tip(w)));
+      w.reset(posture_for_tip(w, teacher_start_tip(w, rng, topt)));
       for (int i = 0; i < 300; ++i) robot.step();  // the camera sees the new scene
       for (const auto& o : pool.objects())
         if (!robot.state().objects.count(o))
           throw Error("the camera does not see the " + o + " for training demonstration " + std::to_string(k + 1));
-      std::mt19937 rng(opt.seed * 7919u + static_cast<unsigned>(k));
-      demonstrate_through_session(robot, session, target_of(w, cells[k]), rng, k == 0);
+      w.clear_drawing();
+      demonstrate_through_session(robot, session, target_of(w, cells[k]), rng, k == 0, topt);
+      const Cell tc = *target_cell(w.paper(), cells[k]);
+      res.training.push_back(drawing_metrics(w.strokes(), w.paper().cell_center_paper(tc[0], tc[1])));
     }
     demos = session.demonstrations();
     res.sim_seconds += w.time();
     res.physics_seconds += w.physics_seconds();
   }
+  for (int k = 0; k < kNumTaskKinds; ++k) res.sigma_max[k] = learn.precision.kinds[k].sigma_max;
   // Skills per condition and N.
   std::vector<std::unique_ptr<Skill>> skills;
   std::vector<Job> jobs;
@@ -250,29 +330,19 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   };
   for (Condition c : opt.conditions) {
     if (c == Condition::correction) {
-      auto base = std::make_unique<Skill>(learn_skill(pool, demos, cfg.learn));
-      const double t1 = lowest_point_time(*base, pool);
+      auto base = std::make_unique<Skill>(learn_skill(pool, demos, learn));
       if (res.precision.empty()) {
         res.precision.push_back(base->precision);
         res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
+        res.skill_duration = base->duration;
       }
-      auto c1 = std::make_unique<Skill>(corrected(model, pool, *base, cfg.controller, training_cells()[0], t1, opt));
-      auto c2 = std::make_unique<Skill>(corrected(model, pool, *c1, cfg.controller, training_cells()[0], std::max(0.0, t1 - 2.0), opt));
-      res.precision.push_back(c1->precision);
-      res.precision_labels.push_back("one correction");
-      res.precision.push_back(c2->precision);
-      res.precision_labels.push_back("two corrections");
-      res.skill_duration = base->duration;
-      add_jobs(c, opt.max_demos, 1, c1.get());
-      add_jobs(c, opt.max_demos, 2, c2.get());
+      add_jobs(c, opt.max_demos, 1, base.get());
+      add_jobs(c, opt.max_demos, 2, base.get());
       skills.push_back(std::move(base));
-      skills.push_back(std::move(c1));
-      skills.push_back(std::move(c2));
       continue;
     }
     for (int n = 1; n <= opt.max_demos; ++n) {
-      auto s = std::make_unique<Skill>(
-          learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), cfg.learn));
+      auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), learn));
       if (c == Condition::spoken) apply_spoken_selection(*s, grammar);
       if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
         res.precision.push_back(s->precision);
@@ -290,12 +360,14 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   std::atomic<int> done{0};
   std::mutex mu;
   double sim = 0, phys = 0;
+  std::exception_ptr failure;
   auto worker = [&] {
     for (size_t j; (j = next.fetch_add(1)) < jobs.size();) {
       if (opt.cancelled && opt.cancelled()) {
         next = jobs.size();
         break;
       }
+      try {
       const Job& job = jobs[j];
       World w(model);
       w.place_block("blue_block", job.cell[0], job.cell[1]);
@@ -303,9 +375,24 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       std::uniform_real_distribution<double> u(-opt.start_jitter, opt.start_jitter);
       const Eigen::Vector3d start = teacher_start_tip(w) + Eigen::Vector3d(u(rng), u(rng), u(rng));
       w.reset(posture_for_tip(w, start));
-      const Scene scene = seen(w, opt, opt.seed * 131u + static_cast<unsigned>(j));
-      reproduce(w, pool, *job.skill, cfg.controller, scene);
       TrialResult& r = res.trials[j];
+      Scene scene;
+      std::vector<Stroke> strokes;
+      double trial_sim = 0, trial_phys = 0;
+      if (job.condition == Condition::correction) {
+        CorrectionRun run = correction_trial(model, pool, cfg, learn, grammar, *job.skill, job.cell, job.corrections, w.q(), opt);
+        scene = std::move(run.scene);
+        strokes = std::move(run.strokes);
+        r.precision = std::move(run.precision);
+        trial_sim = run.sim_seconds;
+        trial_phys = run.physics_seconds;
+      } else {
+        scene = seen(w, opt, opt.seed * 131u + static_cast<unsigned>(j));
+        reproduce(w, pool, *job.skill, cfg.controller, scene);
+        strokes = w.strokes();
+        trial_sim = w.time();
+        trial_phys = w.physics_seconds();
+      }
       for (const auto& o : pool.objects())
         if (!scene.count(o)) r.undetected.push_back(o);
       r.condition = job.condition;
@@ -313,22 +400,36 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       r.corrections = job.corrections;
       r.cell = job.cell;
       r.trial = job.trial;
-      r.strokes = w.strokes();
+      r.strokes = std::move(strokes);
       const auto t = target_cell(w.paper(), job.cell);
       if (!t) throw Error("the blue block on (" + std::to_string(job.cell[0]) + "," + std::to_string(job.cell[1]) + ") has no cell below it");
-      r.metrics = drawing_metrics(w.strokes(), w.paper().cell_center_paper((*t)[0], (*t)[1]));
+      r.metrics = drawing_metrics(r.strokes, w.paper().cell_center_paper((*t)[0], (*t)[1]));
       std::lock_guard<std::mutex> lock(mu);
-      sim += w.time();
-      phys += w.physics_seconds();
+      sim += trial_sim;
+      phys += trial_phys;
       const int d = ++done;
       if (opt.progress) opt.progress(d, static_cast<int>(jobs.size()));
+      } catch (...) {  // the first failure ends the run; it is rethrown on the caller's thread
+        std::lock_guard<std::mutex> lock(mu);
+        if (!failure) failure = std::current_exception();
+        next = jobs.size();
+      }
     }
   };
   const int threads = opt.threads > 0 ? opt.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   std::vector<std::thread> pool_threads;
   for (int i = 0; i < threads; ++i) pool_threads.emplace_back(worker);
   for (auto& t : pool_threads) t.join();
+  if (failure) std::rethrow_exception(failure);
   check_cancelled();
+  // Fig. 6.6 (b, c): the precision after one and two corrections, of the first test cell's first trial.
+  for (int k = 1; k <= 2; ++k)
+    for (const auto& t : res.trials)
+      if (t.condition == Condition::correction && t.corrections == k && t.precision.size() > 0) {
+        res.precision.push_back(t.precision);
+        res.precision_labels.push_back(k == 1 ? "one correction" : "two corrections");
+        break;
+      }
   res.sim_seconds += sim;
   res.physics_seconds += phys;
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -382,6 +483,28 @@ Stat across_cells(const ExperimentResult& r, const ExperimentOptions& opt, Condi
   return stat(v, missing);
 }
 
+// The thesis's table of a condition and metric (nullptr for none), and a cell's row in it.
+const thesis::Table* thesis_table(Condition c, int which) {
+  static const thesis::Table* const kAuto[] = {&thesis::kAutoDmin, &thesis::kAutoDmax, &thesis::kAutoLength};
+  static const thesis::Table* const kSpoken[] = {&thesis::kSpokenDmin, &thesis::kSpokenDmax, &thesis::kSpokenLength};
+  if (c == Condition::automatic) return kAuto[which];
+  if (c == Condition::spoken) return kSpoken[which];
+  return nullptr;
+}
+const thesis::CorrectionTable& thesis_corrections(int which) {
+  static const thesis::CorrectionTable* const k[] = {&thesis::kCorrectionDmin, &thesis::kCorrectionDmax, &thesis::kCorrectionLength};
+  return *k[which];
+}
+int thesis_row(const Cell& cell) {
+  for (size_t i = 0; i < thesis::kCells.size(); ++i)
+    if (thesis::kCells[i] == cell) return static_cast<int>(i);
+  return -1;
+}
+bool thesis_cells(const ExperimentOptions& opt) {
+  return opt.test_cells.size() == thesis::kCells.size() &&
+         std::equal(opt.test_cells.begin(), opt.test_cells.end(), thesis::kCells.begin());
+}
+
 std::string fmt(const Stat& s) {
   char buf[32];
   if (s.n == 0) return "   none";
@@ -394,6 +517,25 @@ std::string fmt(const Stat& s) {
 std::string format_tables(const ExperimentResult& r, const ExperimentOptions& opt) {
   std::ostringstream o;
   char buf[64];
+  o << "Teacher " << opt.teacher;
+  if (opt.teacher == "human") o << " (variability " << opt.teacher_variability << ")";
+  o << "; sigma_max " << (r.calibrated ? "calibrated (§6.1: " + std::to_string(opt.calibration_motions) + " random motions, highest std / " : "from the config (");
+  if (r.calibrated) {
+    std::snprintf(buf, sizeof buf, "%g)", opt.calibration_divisor);
+    o << buf;
+  } else o << "no calibration)";
+  o << ":";
+  for (int k = 0; k < kNumTaskKinds; ++k) {
+    std::snprintf(buf, sizeof buf, " %s %.2f%s", kind_name(static_cast<TaskKind>(k)), k == 2 || k == 0 || k == 3 ? 100 * r.sigma_max[k] : r.sigma_max[k],
+                  k == 0 || k == 2 || k == 3 ? " cm" : "");
+    o << buf << (k + 1 < kNumTaskKinds ? "," : "\n");
+  }
+  o << "The teacher's own points (d_min / l, cm) in the training demonstrations:";
+  for (const auto& m : r.training) {
+    std::snprintf(buf, sizeof buf, " %.2f/%.2f", 100 * m.d_min, 100 * m.length);
+    o << (m.drawn ? buf : " none");
+  }
+  o << "\n";
   for (Condition c : opt.conditions) {
     if (c == Condition::correction) {
       o << "\nCondition correction (N = " << opt.max_demos << "), values in cm, mean over " << opt.trials << " trial(s)\n";
@@ -407,8 +549,22 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
         o << "\n        ";
         for (int corr = 1; corr <= 2; ++corr)
           for (const Cell& cell : opt.test_cells) o << "  " << fmt(cell_stat(r, c, opt.max_demos, corr, cell, which));
+        o << "\n  thesis";
+        for (int corr = 1; corr <= 2; ++corr)
+          for (const Cell& cell : opt.test_cells) {
+            const int row = thesis_row(cell);
+            if (row < 0 || opt.max_demos != 10) o << "        - ";
+            else {
+              std::snprintf(buf, sizeof buf, "  %7.2f ", thesis_corrections(which).cells[corr - 1][row]);
+              o << buf;
+            }
+          }
         o << "\n  mean  ";
         for (int corr = 1; corr <= 2; ++corr) o << "  " << corr << " correction(s): " << fmt(across_cells(r, opt, c, opt.max_demos, corr, which));
+        if (thesis_cells(opt) && opt.max_demos == 10) {
+          std::snprintf(buf, sizeof buf, "   (thesis: %.2f, %.2f)", thesis_corrections(which).mean[0], thesis_corrections(which).mean[1]);
+          o << buf;
+        }
         o << "\n";
       }
       continue;
@@ -422,11 +578,21 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
         o << buf;
       }
       o << "\n";
+      const thesis::Table* th = thesis_table(c, which);
+      auto thesis_line = [&](const char* label, const std::array<double, 10>& v) {
+        o << label;
+        for (int n = 1; n <= opt.max_demos; ++n) {
+          std::snprintf(buf, sizeof buf, "  %7.2f ", v[n - 1]);
+          o << buf;
+        }
+        o << "\n";
+      };
       for (const Cell& cell : opt.test_cells) {
         std::snprintf(buf, sizeof buf, "  (%d,%d)   ", cell[0], cell[1]);
         o << buf;
         for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(cell_stat(r, c, n, 0, cell, which));
         o << "\n";
+        if (th && thesis_row(cell) >= 0) thesis_line("   thesis  ", th->cells[thesis_row(cell)]);
       }
       o << "  mean    ";
       for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(across_cells(r, opt, c, n, 0, which));
@@ -437,6 +603,10 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
         o << (s.n > 1 ? std::string(buf) : std::string("        - "));
       }
       o << "\n";
+      if (th && thesis_cells(opt)) {
+        thesis_line("  thesis  ", th->mean);
+        thesis_line("  t.sigma ", th->sigma);
+      }
     }
   }
   int undetected = 0;
@@ -492,17 +662,58 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
             e[name + "_mean_cm"] = s.mean;
             e[name + "_sigma_cm"] = s.sd;
           }
+          if (thesis_cells(opt)) {
+            if (const thesis::Table* th = thesis_table(c, which)) {
+              e[name + "_thesis_mean_cm"] = th->mean[n - 1];
+              e[name + "_thesis_sigma_cm"] = th->sigma[n - 1];
+            } else if (corr && n == 10) {
+              e[name + "_thesis_mean_cm"] = thesis_corrections(which).mean[k - 1];
+            }
+          }
         }
         per.push_back(std::move(e));
       }
     summary[condition_name(c)] = per;
   }
+  // Per cell, as Appendix A and Table 6.3: this run's mean over trials beside the thesis's value.
+  json per_cell = json::array();
+  for (Condition c : opt.conditions) {
+    const bool corr = c == Condition::correction;
+    for (int n = corr ? opt.max_demos : 1; n <= opt.max_demos; ++n)
+      for (int k = corr ? 1 : 0; k <= (corr ? 2 : 0); ++k)
+        for (const Cell& cell : opt.test_cells) {
+          json e = {{"condition", condition_name(c)}, {"n", n}, {"corrections", k}, {"cell", {cell[0], cell[1]}}};
+          const int row = thesis_row(cell);
+          for (int which = 0; which < 3; ++which) {
+            const std::string name = metric_name(which);
+            const Stat s = cell_stat(r, c, n, k, cell, which);
+            if (s.n) e[name + "_cm"] = s.mean;
+            if (row >= 0) {
+              if (const thesis::Table* th = thesis_table(c, which)) e[name + "_thesis_cm"] = th->cells[row][n - 1];
+              else if (corr && n == 10) e[name + "_thesis_cm"] = thesis_corrections(which).cells[k - 1][row];
+            }
+          }
+          per_cell.push_back(std::move(e));
+        }
+  }
+  json sigma_max = json::object();
+  for (int k = 0; k < kNumTaskKinds; ++k) sigma_max[kind_name(static_cast<TaskKind>(k))] = r.sigma_max[k];
+  json training = json::array();
+  for (const auto& m : r.training)
+    training.push_back(m.drawn ? json{{"d_min_cm", 100 * m.d_min}, {"length_cm", 100 * m.length}} : json{{"drawn", false}});
   json cells = json::array();
   for (const Cell& c : opt.test_cells) cells.push_back({c[0], c[1]});
   return {{"options", {{"demos", opt.max_demos}, {"trials", opt.trials}, {"seed", opt.seed}, {"test_cells", cells},
-                       {"poses", opt.truth_poses ? "truth" : "aruco"}}},
+                       {"poses", opt.truth_poses ? "truth" : "aruco"}, {"teacher", opt.teacher},
+                       {"teacher_variability", opt.teacher_variability}, {"sigma_max", opt.calibrate ? "calibrated" : "config"},
+                       {"calibration_motions", opt.calibration_motions}, {"calibration_divisor", opt.calibration_divisor}}},
+          {"calibrated", r.calibrated},
+          {"sigma_max", sigma_max},
+          {"teacher_demonstrations", training},
           {"trials", trials},
           {"summary", summary},
+          {"per_cell", per_cell},
+          {"thesis_source", "thesis §6.2 Tables 6.1-6.3 and Appendix A (Tables A.1, A.2), sim/include/lfd/sim/thesis_results.hpp"},
           {"timing", {{"wall_s", r.wall_seconds}, {"simulated_s", r.sim_seconds}, {"physics_s", r.physics_seconds}}}};
 }
 

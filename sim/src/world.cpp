@@ -90,6 +90,7 @@ struct World::Impl {
   std::vector<dJointFeedback> feedback;
   std::vector<std::pair<dJointID, Eigen::Vector3d>> pencil_contacts;  // joint, contact position
   Eigen::VectorXd tau, damping;
+  Eigen::VectorXd applied;  // the motor torques of the last step
   Eigen::Vector3d hand_force[2], hand_torque[2];
   // Gravity torques of the whole tree (fingers and the pencil's gripper included): the counterbalance.
   KDL::Tree tree;  // a copy of the model's tree for this world's solvers (KDL joints cache poses)
@@ -214,6 +215,7 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
     }
   }
   m.tau = Eigen::VectorXd::Zero(RobotModel::kNq);
+  m.applied = m.tau;
   m.damping.resize(RobotModel::kNq);
   for (int i = 0; i < RobotModel::kNq; ++i) m.damping[i] = model.limits()[i].damping;
   for (int h = 0; h < 2; ++h) m.hand_force[h] = m.hand_torque[h] = Eigen::Vector3d::Zero();
@@ -489,6 +491,8 @@ void World::set_torques(const Eigen::VectorXd& tau) {
   impl_->tau = tau;
 }
 
+Eigen::VectorXd World::applied_torques() const { return impl_->applied; }
+
 void World::set_hand_wrench(Hand h, const Eigen::Vector3d& f, const Eigen::Vector3d& t) {
   impl_->hand_force[static_cast<int>(h)] = f;
   impl_->hand_torque[static_cast<int>(h)] = t;
@@ -632,6 +636,7 @@ void World::step() {
     j.unwrapped += wrap(raw - j.raw_prev);
     j.raw_prev = raw;
   }
+  m.applied.swap(m.tau);
   m.tau.setZero();
   for (int h = 0; h < 2; ++h) m.hand_force[h] = m.hand_torque[h] = Eigen::Vector3d::Zero();
   time_ += opt_.dt;

@@ -70,7 +70,7 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#result").textContent.includes("d_min"), null, { timeout: 10000 });
   const result = await page.textContent("#result");
   const dmin = parseFloat(result.match(/d_min ([0-9.]+)/)[1]);
-  check(dmin <= 1.5, `the drawn point is ${dmin} cm from the target (<= 1.5)`);
+  check(dmin <= 1.0, `the drawn point is ${dmin} cm from the target (<= 1.0, as the README measures spoken selection)`);
   check((await page.locator("#precision canvas").count()) > 0, "the precision plot is drawn");
   // The drawn line is on the scene canvas: some red pixels.
   const red = await page.evaluate(() => {

@@ -1,3 +1,4 @@
+#include <iterator>
 // The ros backend against a real roscore on loopback: lfd-server --backend ros drives lfd-sim-ros over
 // ROS topics and services. One stack for the whole suite (in this order): the teaching session, the
 // topics and types seen with the real ROS tools, the base stopping, and the robot killed and back.
@@ -130,15 +131,23 @@ TEST_F(Ros, TeachSelectAndImitateOverRos) {
   const json res = last.j();
   ASSERT_TRUE(res.value("drawn", false)) << res.dump();
   std::printf("over ROS: d_min %.2f cm, d_max %.2f cm\n", res["d_min_cm"].get<double>(), res["d_max_cm"].get<double>());
-  EXPECT_LE(res["d_min_cm"].get<double>(), 1.5);
+  EXPECT_LE(res["d_min_cm"].get<double>(), 1.0);  // README: spoken selection within 1 cm
 }
 
 // The real ROS tools see the expected types on the expected topics, at the expected rates, while a
 // reproduction runs; the controller services are there with their PR2 types.
 TEST_F(Ros, TopicsTypesAndRatesSeenWithRostopic) {
   ASSERT_TRUE(stack->say("imitate").j()["accepted"].get<bool>());
-  const std::string hz = RosStack::shell("timeout 4 rostopic hz -w 100 /r_arm_controller/command");
-  const std::string echo = RosStack::shell("timeout 5 rostopic echo -n 1 /r_arm_controller/command");
+  // The echo at the same time as the rate (one after the other they outlast a loaded machine's
+  // reproduction, and the echo then saw nothing).
+  const std::string echo_file = ::testing::TempDir() + "lfd-ros-echo.txt";
+  const std::string hz = RosStack::shell("timeout 5 rostopic echo -n 1 /r_arm_controller/command > " + echo_file +
+                                         " 2>&1 & timeout 4 rostopic hz -w 100 /r_arm_controller/command; wait");
+  std::string echo;
+  {
+    std::ifstream in(echo_file);
+    echo.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   const std::string js = RosStack::shell("timeout 4 rostopic hz -w 100 /joint_states");
   wait_reproduction_end(60);
   // rostopic hz prints "average rate: 99.987" lines; the last one is over the window.

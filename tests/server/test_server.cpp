@@ -149,7 +149,7 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
     const Result last = s.get("/api/v1/reproductions/last");
     ASSERT_EQ(last.status, 200) << last.body;
     ASSERT_EQ(last.j()["drawn"], true) << last.body;
-    EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.5) << last.body;
+    EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.0) << last.body;  // README: spoken selection within 1 cm
     const json prec = s.get("/api/v1/skill/precision").j();
     EXPECT_EQ(prec["task_spaces"]["right_hand.position"]["importance"], "unimportant");
     // Trajectories: mean and band, the three aligned demonstrations and the last reproduction.

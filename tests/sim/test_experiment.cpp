@@ -12,33 +12,68 @@ using namespace lfd;
 using namespace lfd::sim;
 using lfd::test::pr2;
 
-TEST(Experiment, SmallSpokenAndAutoRunAssertsTheirNumbers) {
+// The defaults: the human-like teacher and sigma_max calibrated as §6.1 does. On a few cells with N <= 2
+// the automatic selection is at least twice as far from the target as the spoken one (the thesis:
+// 10.44 / 8.27 cm against 0.71 / 0.90 cm), and the spoken one meets §6.2's 1 cm.
+TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   ExperimentOptions opt;
   opt.conditions = {Condition::automatic, Condition::spoken};
   opt.max_demos = 2;
-  opt.test_cells = {{2, 2}};
+  opt.test_cells = {{1, 1}, {2, 2}, {3, 4}};
   opt.trials = 1;
   const ExperimentResult r = run_experiment(pr2(), opt);
-  ASSERT_EQ(r.trials.size(), 4u);
+  ASSERT_EQ(r.trials.size(), 12u);
+  EXPECT_TRUE(r.calibrated);
+  EXPECT_GT(r.sigma_max[static_cast<int>(TaskKind::position)], 0.02) << "calibrated, not the config's 2 cm";
+  ASSERT_EQ(r.training.size(), 2u);
+  for (const auto& m : r.training) EXPECT_TRUE(m.drawn) << "the teacher drew its point";
+  double sum[2] = {0, 0};
   for (const auto& t : r.trials) {
     ASSERT_TRUE(t.metrics.drawn) << condition_name(t.condition) << " N=" << t.n;
     EXPECT_GE(t.metrics.d_max, t.metrics.d_min);
     EXPECT_GE(t.metrics.length, 0.0);
-    if (t.condition == Condition::spoken) {
-      EXPECT_LE(t.metrics.d_min, 0.01) << "spoken N=" << t.n;  // the §6.2 target: <= 1 cm
-      EXPECT_LE(t.metrics.length, 0.02) << "a point, not a line";
-    }
+    sum[t.condition == Condition::spoken] += t.metrics.d_min;
+    if (t.condition == Condition::spoken) EXPECT_LE(t.metrics.length, 0.02) << "a point, not a line";
   }
+  const double automatic = sum[0] / 6, spoken = sum[1] / 6;
+  std::printf("mean d_min: auto %.2f cm, spoken %.2f cm\n", 100 * automatic, 100 * spoken);
+  EXPECT_LE(spoken, 0.01) << "§6.2: spoken selection within 1 cm";
+  EXPECT_GE(automatic, 2 * spoken);
   // With one demonstration every task space is equally precise: the automatic selection alone cannot
   // tell the blue block from the rest and misses clearly (the thesis: 10.4 cm mean at N = 1).
-  const TrialResult& auto1 = r.trials[0];
-  ASSERT_EQ(auto1.condition, Condition::automatic);
-  ASSERT_EQ(auto1.n, 1);
-  EXPECT_GT(auto1.metrics.d_min, 0.02);
+  for (const auto& t : r.trials)
+    if (t.condition == Condition::automatic && t.n == 1) EXPECT_GT(t.metrics.d_min, 0.03) << t.cell[0] << "," << t.cell[1];
   const auto j = experiment_json(r, opt);
-  EXPECT_EQ(j["trials"].size(), 4u);
+  EXPECT_EQ(j["trials"].size(), 12u);
   EXPECT_TRUE(j["summary"]["spoken"][0].contains("d_min_mean_cm"));
-  EXPECT_NE(format_tables(r, opt).find("Condition spoken"), std::string::npos);
+  EXPECT_EQ(j["options"]["teacher"], "human");
+  EXPECT_TRUE(j["sigma_max"].contains("relative_position"));
+  // The thesis's values per cell beside this run's (Appendix A): (1,1) at N = 1, automatic: 15.05 cm.
+  bool found = false;
+  for (const auto& e : j["per_cell"])
+    if (e["condition"] == "auto" && e["n"] == 1 && e["cell"] == nlohmann::json{1, 1}) {
+      EXPECT_DOUBLE_EQ(e["d_min_thesis_cm"].get<double>(), 15.05);
+      found = true;
+    }
+  EXPECT_TRUE(found);
+  const std::string tables = format_tables(r, opt);
+  EXPECT_NE(tables.find("Condition spoken"), std::string::npos);
+  EXPECT_NE(tables.find("thesis"), std::string::npos);
+  EXPECT_NE(tables.find("sigma_max calibrated"), std::string::npos);
+}
+
+TEST(Experiment, UnknownTeacherIsAClearError) {
+  ExperimentOptions opt;
+  opt.teacher = "robotic";
+  try {
+    (void)teacher_options(opt);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.accepted()).find("precise"), std::string::npos);
+  }
+  opt.teacher = "human";
+  opt.teacher_variability = -1;
+  EXPECT_THROW((void)teacher_options(opt), Error);
 }
 
 TEST(Experiment, ResultsDoNotDependOnTheThreadCount) {
@@ -58,6 +93,16 @@ TEST(Experiment, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(a.trials[i].metrics.d_min, b.trials[i].metrics.d_min);
     EXPECT_EQ(a.trials[i].metrics.length, b.trials[i].metrics.length);
   }
+  // One seed repeats exactly; another gives other human-teacher demonstrations.
+  ASSERT_EQ(a.training.size(), 1u);
+  ASSERT_EQ(b.training.size(), 1u);
+  EXPECT_EQ(a.training[0].d_min, b.training[0].d_min);
+  opt.seed = 2;
+  opt.test_cells = {{1, 1}};
+  opt.trials = 1;
+  const ExperimentResult c = run_experiment(pr2(), opt);
+  EXPECT_NE(c.training[0].d_min, a.training[0].d_min);
+  EXPECT_NE(c.sigma_max[0], a.sigma_max[0]) << "the calibration's random motions follow the seed too";
   // Trials differ (the arm starts a little elsewhere each time).
   EXPECT_NE(a.trials[0].metrics.d_min, a.trials[1].metrics.d_min);
 }

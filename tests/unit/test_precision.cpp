@@ -1,6 +1,8 @@
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "lfd/error.hpp"
+#include "lfd/learn.hpp"
 #include "lfd/precision.hpp"
 
 using namespace lfd;
@@ -77,18 +79,42 @@ TEST(Selection, ScopesFollowTables51And52) {
   EXPECT_THROW((void)select(pool, {"blue_block", TaskKind::gripper}), Error);
 }
 
-TEST(Calibration, LargestStdOverRandomMotionDividedByFive) {
+TEST(Calibration, ReproducesAKnownStdFromSyntheticMotions) {
+  // Three "random motions" with a known spread: x = a_k sin(pi s), y = z = 0, gripper = b_k, s in [0, 1].
+  // The sample std of a = (0.1, 0.2, 0.3) is 0.1, largest at s = 1/2; eq. 4.1's sigma of the position
+  // task space averages the variance over its 3 dimensions: 0.1 / sqrt(3). The gripper's b = (0.1, 0.1,
+  // 0.4) has std sqrt(0.03) everywhere. Divided by five (§6.1).
   const TaskSpacePool pool = TaskSpacePool::from_names({"right_hand.position", "right_hand.gripper"});
-  // Three "random motions", 2 time steps, dims: position x y z, gripper.
-  std::vector<Eigen::MatrixXd> tr(3, Eigen::MatrixXd::Zero(2, 4));
-  tr[0](1, 0) = 1.0;
-  tr[1](1, 0) = 2.0;
-  tr[2](1, 0) = 3.0;  // std 1 at t = 1 in x
-  tr[0](0, 3) = 0.1;
-  tr[1](0, 3) = 0.1;
-  tr[2](0, 3) = 0.4;  // std 0.1732 in the gripper
-  const auto s = calibrate_sigma_max(pool, tr, 5.0);
-  EXPECT_NEAR(s[static_cast<int>(TaskKind::position)], 1.0 / 5.0, 1e-12);
-  EXPECT_NEAR(s[static_cast<int>(TaskKind::gripper)], std::sqrt(0.03) / 5.0, 1e-12);
-  EXPECT_THROW((void)calibrate_sigma_max(pool, {tr[0]}), Error);
+  LearnOptions opt;
+  opt.precision.of(TaskKind::position).prior_std = 1e-5;
+  opt.precision.of(TaskKind::gripper).prior_std = 1e-5;
+  opt.precision.of(TaskKind::orientation).sigma_max = 0.123;
+  const int n = 200;
+  std::vector<Demonstration> motions;
+  const double a[] = {0.1, 0.2, 0.3}, b[] = {0.1, 0.1, 0.4};
+  for (int k = 0; k < 3; ++k) {
+    Demonstration d;
+    d.id = "motion-" + std::to_string(k + 1);
+    d.duration = 5.0 + k;  // each resampled over its own duration
+    d.task_spaces = pool.names();
+    d.values = Eigen::MatrixXd::Zero(n, 4);
+    for (int t = 0; t < n; ++t) {
+      d.values(t, 0) = a[k] * std::sin(M_PI * t / (n - 1.0));
+      d.values(t, 3) = b[k];
+    }
+    motions.push_back(d);
+  }
+  const auto s = calibrate_sigma_max(pool, motions, opt, 5.0);
+  EXPECT_NEAR(s[static_cast<int>(TaskKind::position)], 0.1 / std::sqrt(3.0) / 5.0, 2e-4);
+  EXPECT_NEAR(s[static_cast<int>(TaskKind::gripper)], std::sqrt(0.03) / 5.0, 2e-4);
+  // A kind the pool lacks keeps the configured value.
+  EXPECT_EQ(s[static_cast<int>(TaskKind::orientation)], 0.123);
+  // It is the same sigma eq. 4.1 compares with: the skill learned from the motions (not time-warped)
+  // has, at its largest, five times the calibrated sigma_max.
+  LearnOptions plain = opt;
+  plain.align = false;
+  const Eigen::MatrixXd sd = task_std(learn_skill(pool, motions, plain));
+  EXPECT_NEAR(sd.col(0).maxCoeff() / 5.0, s[static_cast<int>(TaskKind::position)], 1e-12);
+  EXPECT_THROW((void)calibrate_sigma_max(pool, {motions[0]}, opt), Error);
+  EXPECT_THROW((void)calibrate_sigma_max(pool, motions, opt, 0.0), Error);
 }

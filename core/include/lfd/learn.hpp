@@ -6,6 +6,7 @@
 //   then the precision (eq. 4.1, 4.2, corrections with eq. 4.3).
 //   plan_reproduction: condition each task space's ProMP on the current state at t = 0 (eq. 5.3 with a
 //   small observation noise) and generate y*(t), yd*(t), ydd*(t) and the precision for the controller.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,17 @@ void update_precision(Skill& skill);
 
 /// Per-time standard deviation of each task space (n_points x pool.size()).
 [[nodiscard]] Eigen::MatrixXd task_std(const Skill& skill);
+
+/// The sigma_max calibration of §6.1: "the highest standard deviation when moving the arm and the hand
+/// six times randomly", reduced by `divisor` (5 in the thesis). The standard deviation is the one eq. 4.1
+/// compares with sigma_max: task_std() of a skill learned from the motions (each resampled over its own
+/// duration, not time-warped: random motions share no structure to align), i.e. per task space and time
+/// the square root of the ProMP's variance averaged over the task space's dimensions. Per kind, the
+/// largest over its task spaces and over time. A kind the pool lacks keeps opt's value.
+/// Throws lfd::Error for fewer than two motions.
+[[nodiscard]] std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool,
+                                                                    const std::vector<Demonstration>& motions,
+                                                                    const LearnOptions& opt, double divisor = 5.0);
 
 /// Label the task spaces a selection addresses; returns their names. Recomputes the precision.
 std::vector<std::string> set_importance(Skill& skill, const Selection& sel, Importance imp);

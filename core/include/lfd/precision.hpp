@@ -54,11 +54,4 @@ struct Selection {
 /// object's position and orientation maps). Throws lfd::Error when nothing matches, listing subjects.
 [[nodiscard]] std::vector<int> select(const TaskSpacePool& pool, const Selection& sel);
 
-/// sigma_max calibration of §6.1: for each kind, the largest standard deviation over time and dimension
-/// of task-space trajectories of random arm and hand motions, divided by `divisor` (5 in the thesis).
-/// \param trajectories each T x pool.total_dim(), aligned in time.
-[[nodiscard]] std::array<double, kNumTaskKinds> calibrate_sigma_max(const TaskSpacePool& pool,
-                                                                    const std::vector<Eigen::MatrixXd>& trajectories,
-                                                                    double divisor = 5.0);
-
 }  // namespace lfd

@@ -32,6 +32,7 @@ struct SessionOptions {
   double step_duration = 2.0;      // s of "move a step ..." (sine velocity profile, §3.4.4)
   double deadman = 0.3;            // s, the base stops unless commanded again within it
   double max_tracking_error = 0.35;  // rad between the reference and a position-controlled arm
+  double calibration_divisor = 5.0;  // §6.1: the highest standard deviation of the random motions / 5
 };
 
 struct Reply {
@@ -70,11 +71,30 @@ class TeachingSession {
   /// demonstrations are numbered from next_demonstration on (and above every restored id).
   void restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration = 1);
 
+  /// The sigma_max calibration of §6.1, in learning mode: record one random motion of the relaxed arms
+  /// as a demonstration is recorded (mode recording), kept apart from the demonstrations;
+  /// stop_calibration() or "stop demonstration" ends it. From two motions on (the thesis: six), every
+  /// kind's sigma_max is calibrate_sigma_max(motions) and the skill's precision follows at once; every
+  /// later learn uses it. "forget everything" forgets the skill, not the calibration.
+  Reply start_calibration(double now);
+  Reply stop_calibration(double now);
+  /// Forget the calibration motions and return to the configured sigma_max.
+  void reset_calibration();
+  /// Restore stored calibration motions (at start-up); fewer than two leave the configured sigma_max.
+  void restore_calibration(std::vector<Demonstration> motions);
+  [[nodiscard]] const std::vector<Demonstration>& calibration_motions() const { return calibration_; }
+  [[nodiscard]] bool calibrated() const { return calibration_.size() >= 2; }
+  /// The precision parameters every learn uses now (the configured ones, or calibrated).
+  [[nodiscard]] const PrecisionConfig& precision_config() const { return learn_.precision; }
+
   // Persistence hooks: called when a demonstration stops and whenever the skill changes. A
   // demonstration whose hook throws is not kept (the reply says why): it counts only once stored.
   std::function<void(const Demonstration&)> on_demonstration;
   std::function<void(const Skill&)> on_skill;
   std::function<void()> on_forget;
+  /// Called with every calibration motion so far when one is added or they are reset; a motion whose
+  /// hook throws is not kept.
+  std::function<void(const std::vector<Demonstration>&)> on_calibration;
 
  private:
   Reply reply(bool ok, const std::string& text);
@@ -82,6 +102,7 @@ class TeachingSession {
   bool relearn();
   void finish_reproduction(const std::string& why);
   Reply start_reproduction(double now);
+  void apply_calibration(bool notify);
 
   const RobotModel& model_;
   Backend& backend_;
@@ -94,6 +115,9 @@ class TeachingSession {
   Mode mode_ = Mode::idle, return_mode_ = Mode::idle;
   Skill skill_;
   std::vector<Demonstration> demos_;
+  std::vector<Demonstration> calibration_;  // random motions of the sigma_max calibration
+  PrecisionConfig configured_;              // the precision parameters before any calibration
+  bool calibrating_ = false;                // the recording is a calibration motion
   bool dirty_ = false;              // demonstrations not yet learned
   int next_demo_ = 1;               // the number of the next demonstration's id ("demo-N")
   bool may_start_ = false;          // "start demonstration" allowed (first, or after "new demonstration")

@@ -1,8 +1,18 @@
 #pragma once
-// The drawing experiment of thesis §6 in simulation: the simulated teacher gives 10 demonstrations of
-// "draw a point in the middle of the cell one row below the blue block" with the blue block on 10
-// training cells (the green block fixed on (1,6)); the skill learned from the first N demonstrations is
-// reproduced with the blue block on the test cells, 3 trials each; the drawn lines are measured.
+// The drawing experiment of thesis §6 in simulation, following §6.1's protocol:
+//  1. calibration: the teacher moves the relaxed arm and hand six times at random through the teaching
+//     session; sigma_max of every kind = the highest standard deviation / 5 (calibrate_sigma_max);
+//  2. training: 10 demonstrations of "draw a point in the middle of the cell one row below the blue
+//     block" with the blue block on 10 training cells (the green block fixed on (1,6)), by the
+//     simulated teacher (human-like by default, see teacher.hpp), recorded through the session;
+//  3. tests: the skill learned from the first N demonstrations (automatic selection, and with the
+//     spoken selection of §6.1) reproduced with the blue block on the test cells, 3 trials each;
+//  4. corrections (N = 10, automatic selection), per test cell and trial through the session: the
+//     reproduction is stopped at the pencil's lowest point, the teacher moves the relaxed right arm so
+//     the pencil is where the demonstrated relation to the blue block puts it, "like this",
+//     "continue"; for the second correction the same about 2 s before the lowest point. After each
+//     correction a new reproduction of the corrected skill from the start is measured.
+// The drawn lines are measured (§6.2) and set beside the thesis's values (thesis_results.hpp).
 #include <array>
 #include <functional>
 #include <string>
@@ -43,11 +53,19 @@ struct ExperimentOptions {
   int threads = 0;                    // 0: all cores
   double start_jitter = 0.01;         // m, per trial: the arm's start pose differs a little
   bool truth_poses = false;           // true: the simulator's block poses instead of the camera's
+  std::string teacher = "human";      // "human" or "precise" (teacher.hpp)
+  double teacher_variability = 1.0;   // the human teacher's spreads scaled (1 = the documented defaults)
+  bool calibrate = true;              // §6.1 calibration of sigma_max; false: the config's sigma_max
+  int calibration_motions = 6;        // random motions (§6.1: six)
+  double calibration_divisor = 5.0;   // §6.1: "reduced by a factor of five"
   CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
   std::function<bool()> cancelled;    // polled between demonstrations and reproductions; true: throw lfd::Error
 };
+
+/// The teacher of ExperimentOptions (throws lfd::Error for an unknown name or a negative variability).
+[[nodiscard]] TeacherOptions teacher_options(const ExperimentOptions& opt);
 
 /// One reproduction's result (metres; `drawn` false when the pencil never marked the paper).
 struct TrialResult {
@@ -59,6 +77,7 @@ struct TrialResult {
   DrawingMetrics metrics;
   std::vector<Stroke> strokes;
   std::vector<std::string> undetected;  // blocks the camera did not see: their task spaces were off
+  Eigen::MatrixXd precision;            // corrections: the corrected skill's precision (n_points x pool)
 };
 
 struct ExperimentResult {
@@ -67,6 +86,9 @@ struct ExperimentResult {
   std::vector<std::string> precision_labels;
   std::vector<std::string> task_spaces;
   double skill_duration = 0;
+  std::array<double, kNumTaskKinds> sigma_max{};  // what every skill used (calibrated or configured)
+  std::vector<DrawingMetrics> training;           // the teacher's own drawing in each demonstration
+  bool calibrated = false;
   double wall_seconds = 0, sim_seconds = 0, physics_seconds = 0;
 };
 
@@ -83,10 +105,14 @@ struct ExperimentResult {
                                                         const Scene& objects, const TeacherOptions& topt = {});
 /// One demonstration by the simulated teacher through the teaching session on the SimBackend, as a
 /// person gives it: ("new demonstration" unless it is the first), "start demonstration", the teacher
-/// moves the relaxed arm along its path, "stop demonstration". The session must be in learning mode.
-/// Throws lfd::Error when the session refuses a command.
+/// moves the relaxed arm along its path from where it is, "stop demonstration". The session must be
+/// in learning mode. Throws lfd::Error when the session refuses a command.
 void demonstrate_through_session(SimBackend& robot, TeachingSession& session, const Eigen::Vector3d& target,
-                                 std::mt19937& rng, bool first);
+                                 std::mt19937& rng, bool first, const TeacherOptions& topt = human_teacher());
+/// The §6.1 calibration through the session: `motions` random motions of the relaxed arm by the
+/// simulated teacher, each from the teacher's start pose, recorded with start_calibration(). The session
+/// must be in learning mode; afterwards it is calibrated (session.precision_config()).
+void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions = 6);
 /// Reproduce a skill in the world from its current state with the controller at 1 kHz, objects as
 /// perceived in `scene` (a missing object switches its task spaces off). `on_tick(t)` may return false
 /// to stop early (for corrections).

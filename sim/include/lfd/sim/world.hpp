@@ -90,6 +90,8 @@ class World {
 
   /// Joint torques (kNq) applied during the next step (the counterbalance is added by the world).
   void set_torques(const Eigen::VectorXd& tau);
+  /// The motor torques (kNq) the last step applied (without the counterbalance and joint damping).
+  [[nodiscard]] Eigen::VectorXd applied_torques() const;
   /// A force (N) and torque (Nm) on a hand's tool frame for the next step (the teacher's hand).
   void set_hand_wrench(Hand h, const Eigen::Vector3d& force, const Eigen::Vector3d& torque);
   void step();
