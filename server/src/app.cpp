@@ -129,6 +129,10 @@ App::App(AppOptions opt)
     ++skill_version_;
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
+  session_->on_calibration = [this](const std::vector<Demonstration>& motions) {
+    storage_.save_calibration(motions);  // throws when it cannot be stored: the session then does not keep the motion
+    event({{"type", "calibration"}, {"motions", motions.size()}});
+  };
   session_->on_forget = [this] {
     try {
       storage_.forget();
@@ -146,17 +150,21 @@ void App::restore() {
   SessionOptions so;
   Restored r = storage_.restore(pool_, cfg_.learn, so.n_points);
   for (const auto& k : r.kept_aside) event({{"type", "said"}, {"text", "I did not use the stored file " + k + "."}});
+  // The calibration first: every skill learned from here on uses its sigma_max.
+  session_->restore_calibration(std::move(r.calibration));
+  LearnOptions learn = cfg_.learn;
+  learn.precision = session_->precision_config();
   if (r.demonstrations.empty()) {
-    session_->restore(empty_skill(pool_, cfg_.learn), {}, r.next_demonstration);
+    session_->restore(empty_skill(pool_, learn), {}, r.next_demonstration);
     return;
   }
   const Skill* previous = r.skill ? &*r.skill : nullptr;
-  Skill skill = empty_skill(pool_, cfg_.learn);
+  Skill skill = empty_skill(pool_, learn);
   try {
-    skill = learn_skill(pool_, r.demonstrations, cfg_.learn, previous);
+    skill = learn_skill(pool_, r.demonstrations, learn, previous);
   } catch (const std::exception& e) {
     try {  // the stored labels and corrections may be what does not fit: learn without them
-      skill = learn_skill(pool_, r.demonstrations, cfg_.learn, nullptr);
+      skill = learn_skill(pool_, r.demonstrations, learn, nullptr);
     } catch (const std::exception& e2) {
       std::fprintf(stderr, "lfd-server: the stored demonstrations do not learn together (%s): starting without a skill\n", e2.what());
     }
@@ -460,7 +468,8 @@ json App::state_json() {
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy},
           {"status", s.status},
-          {"storage", storage_.status()}};
+          {"storage", storage_.status()},
+          {"calibration", calibration_json()}};
 }
 
 
@@ -493,6 +502,17 @@ std::vector<Eigen::Index> spread(Eigen::Index n, int points) {
 }
 
 }  // namespace
+
+json App::calibration_json() {
+  json sm = json::object(), configured = json::object();
+  for (int k = 0; k < kNumTaskKinds; ++k) {
+    sm[kind_name(static_cast<TaskKind>(k))] = session_->precision_config().kinds[k].sigma_max;
+    configured[kind_name(static_cast<TaskKind>(k))] = cfg_.learn.precision.kinds[k].sigma_max;
+  }
+  return {{"motions", session_->calibration_motions().size()}, {"calibrated", session_->calibrated()},
+          {"recording", session_->mode() == Mode::recording && session_->calibrating()},
+          {"sigma_max", sm}, {"configured", configured}, {"divisor", 5.0}};
+}
 
 json App::precision_json() {
   return on_loop([this] {
@@ -1060,6 +1080,33 @@ HttpResponse App::route(const HttpRequest& req) {
       return list;
     }));
   }
+  // The sigma_max calibration of §6.1: a person moves the relaxed arm at random between start and
+  // stop (in learning mode), six times; in sim, POST /sim/teacher/calibrate has the simulated teacher do it.
+  if (p == "/calibration" && req.method == "GET") return json_response(200, on_loop([this] { return calibration_json(); }));
+  if (p == "/calibration" && req.method == "DELETE") {
+    const json r = on_loop([this]() -> json {
+      if (session_->mode() == Mode::recording) return {{"error", "not while recording"}};
+      try {
+        session_->reset_calibration();
+      } catch (const std::exception& e) {
+        return {{"error", std::string("could not remove the stored calibration: ") + e.what()}};
+      }
+      return calibration_json();
+    });
+    if (r.contains("error")) return error(409, r["error"].get<std::string>());
+    return json_response(200, r);
+  }
+  if ((p == "/calibration/start" || p == "/calibration/stop") && req.method == "POST") {
+    const bool start = p == "/calibration/start";
+    const json r = on_loop([&]() -> json {
+      const double now = robot_time();
+      const Reply rep = start ? session_->start_calibration(now) : session_->stop_calibration(now);
+      event({{"type", "said"}, {"text", rep.text}});
+      return {{"accepted", rep.accepted}, {"reply", rep.text}, {"mode", mode_name(rep.mode)}, {"calibration", calibration_json()}};
+    });
+    if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
+    return json_response(200, r);
+  }
   if (req.method == "GET" && p == "/reproductions/last") {
     const json r = on_loop([this] { return last_reproduction_; });
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
@@ -1122,6 +1169,62 @@ HttpResponse App::route(const HttpRequest& req) {
     const json result = fut.get();
     if (!result["accepted"].get<bool>())  // 507: it could not be stored (nothing was kept)
       return error(storage_.status() == "ok" ? 409 : 507, result["reply"].get<std::string>(), result);
+    return json_response(200, result);
+  }
+  if (p == "/sim/teacher/calibrate" && req.method == "POST") {
+    int motions = 6;
+    if (!req.body.empty()) {
+      const json b = body_json();
+      if (!b.is_object() || (b.contains("motions") && (!b["motions"].is_number_integer() || b["motions"].get<long>() < 2 ||
+                                                       b["motions"].get<long>() > 20)))
+        return error(400, "motions must be a whole number 2..20", "{\"motions\": 6} or no body (six, as §6.1)");
+      motions = b.value("motions", 6);
+    }
+    auto done = std::make_shared<std::promise<json>>();
+    auto fut = done->get_future();
+    const json started = on_loop([&]() -> json {
+      if (teacher_) return {{"error", "the teacher is already moving the arm"}};
+      const Mode m = session_->mode();
+      if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+      if (m == Mode::idle) session_->command("pay attention", robot_time());
+      auto left = std::make_shared<int>(motions);
+      auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
+      // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
+      *next = [this, left, next, done] {
+        sim::World& w = sim_->world();
+        if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
+          w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+          ++drawing_epoch_;
+        }
+        const Reply r = session_->start_calibration(robot_time());
+        if (!r.accepted) {
+          done->set_value({{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}});
+          return false;
+        }
+        static std::mt19937 rng(6007);
+        teacher_.emplace(sim::SimulatedTeacher::random_motion(w, rng));
+        teacher_start_ = robot_time();
+        teacher_done_ = [this, left, next, done] {
+          const Reply stop = session_->stop_calibration(robot_time());
+          event({{"type", "said"}, {"text", stop.text}});
+          if (!stop.accepted || --*left == 0) {
+            done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())},
+                             {"calibration", calibration_json()}});
+            *next = nullptr;  // ends the cycle of shared pointers
+            return;
+          }
+          if (!(*next)()) *next = nullptr;
+        };
+        return true;
+      };
+      if (!(*next)()) *next = nullptr;
+      return {{"started", true}};
+    });
+    if (started.contains("error")) return error(409, started["error"].get<std::string>());
+    if (!running_) return error(503, "the control loop is not running");
+    if (fut.wait_for(std::chrono::seconds(300)) != std::future_status::ready) return error(504, "the calibration did not finish");
+    const json result = fut.get();
+    if (!result["accepted"].get<bool>()) return error(storage_.status() == "ok" ? 409 : 507, result["reply"].get<std::string>(), result);
     return json_response(200, result);
   }
   if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());

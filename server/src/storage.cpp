@@ -88,6 +88,24 @@ void Storage::save_skill(const Skill& s) {
   write([&] { save_skill_file(s, (dir_ / "skill.json").string()); });
 }
 
+void Storage::save_calibration(const std::vector<Demonstration>& motions) {
+  write([&] {
+    const fs::path cp = dir_ / "calibration.json";
+    if (motions.empty()) {
+      std::error_code ec;
+      fs::remove(cp, ec);
+      if (ec) throw Error("cannot remove calibration.json: " + ec.message());
+      return;
+    }
+    json list = json::array();
+    for (Demonstration m : motions) {
+      m.samples.clear();
+      list.push_back(to_json(m));
+    }
+    write_file_atomic(cp.string(), json{{"format_version", 1}, {"motions", list}}.dump());
+  });
+}
+
 void Storage::forget() {
   write([&] {
     std::error_code ec;
@@ -140,6 +158,26 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
       r.skill = std::move(s);
     } catch (const std::exception& e) {  // std::bad_alloc included: never fatal
       keep_aside(sp, e.what(), r);
+    }
+  }
+  const fs::path cp = dir_ / "calibration.json";
+  if (fs::exists(cp, ec)) {
+    try {
+      const json j = json::parse(read_text(cp, kMaxFile));
+      if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("motions") || !j["motions"].is_array())
+        throw Error("not a calibration file (format_version 1 with a motions array)");
+      std::vector<Demonstration> motions;
+      for (const auto& m : j["motions"]) {
+        Demonstration d = demonstration_from_json(m);
+        if (d.task_spaces != pool.names()) throw Error("motion '" + d.id + "' was recorded with another task-space pool");
+        if (d.values.rows() != n_points) throw Error("motion '" + d.id + "' has " + std::to_string(d.values.rows()) + " points", std::to_string(n_points));
+        if (!d.values.allFinite() || !std::isfinite(d.duration) || d.duration <= 0) throw Error("motion '" + d.id + "' is not finite");
+        motions.push_back(std::move(d));
+      }
+      if (motions.size() >= 2) (void)calibrate_sigma_max(pool, motions, learn);
+      r.calibration = std::move(motions);
+    } catch (const std::exception& e) {
+      keep_aside(cp, e.what(), r);
     }
   }
   std::vector<std::pair<int, Demonstration>> found;

@@ -42,6 +42,12 @@ await run(async () => {
     const said = await page.textContent("#transcript");
     if (!said.includes(`moved to (${to[0]},${to[1]})`)) throw new Error(`the drag to (${to}) was refused: ${said.slice(said.lastIndexOf("cannot move"))}`);
   };
+  // §6.1's calibration first: the simulated teacher's six random motions; the page shows sigma_max.
+  await page.click("#calibrate");
+  await page.waitForFunction(() => document.querySelector("#calibration").textContent.includes("calibrated from 6 motions"), null, { timeout: 90000 });
+  const calibration = await page.textContent("#calibration");
+  const smCm = parseFloat(calibration.match(/σ_max positions ([0-9.]+) cm/)[1]);
+  check(smCm > 2 && smCm < 15, `sigma_max is calibrated and shown: ${calibration}`);
   // Two demonstrations, the blue block on (2,3) and then on (4,1), as a person would vary the scene.
   await page.click("#teacher");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 1"), null, { timeout: 60000 });

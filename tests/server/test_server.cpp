@@ -86,7 +86,8 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
   EXPECT_EQ(s.get("/api/v1/state").j()["storage"], "ok");
   // The token: the file in the data dir, mode 0600; every route but /health needs it.
   for (const char* r : {"/api/v1/state", "/api/v1/skill", "/api/v1/skill/precision", "/api/v1/demonstrations", "/api/v1/events",
-                        "/api/v1/grammar", "/api/v1/experiments", "/api/v1/reproductions/last", "/api/v1/sim/scene"})
+                        "/api/v1/grammar", "/api/v1/experiments", "/api/v1/reproductions/last", "/api/v1/sim/scene",
+                        "/api/v1/calibration"})
     EXPECT_EQ(request(s.port, http::verb::get, r).status, 401) << r;
   EXPECT_EQ((fs::status(fs::path(opt.data_dir) / "token").permissions() & fs::perms::all), fs::perms::owner_read | fs::perms::owner_write);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/commands", R"({"text":"pay attention"})").status, 401);
@@ -207,6 +208,56 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
   const json st = again.get("/api/v1/state").j();
   EXPECT_EQ(st["skill_learned"], true);
   EXPECT_EQ(again.get("/api/v1/skill/precision").j()["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
+}
+
+// §6.1's calibration over REST: the simulated teacher's six random motions set sigma_max, which the
+// state shows, every later learn uses, and a restart restores from calibration.json; DELETE returns to
+// the config's values. Start and stop by hand (as a person does on the PR2) need learning mode.
+TEST(Server, CalibrationIsStoredUsedAndRestoredAfterARestart) {
+  const AppOptions opt = options("calibration");
+  double sm = 0;
+  {
+    Server s(opt);
+    json c = s.get("/api/v1/calibration").j();
+    EXPECT_EQ(c["calibrated"], false);
+    EXPECT_EQ(c["sigma_max"]["position"], c["configured"]["position"]);
+    EXPECT_EQ(s.post("/api/v1/calibration/start", "").status, 409) << "idle: not in learning mode";
+    EXPECT_EQ(s.post("/api/v1/sim/teacher/calibrate", R"({"motions": 1})").status, 400);
+    EXPECT_EQ(s.post("/api/v1/sim/teacher/calibrate", R"({"motions": "six"})").status, 400);
+    const Result r = s.post("/api/v1/sim/teacher/calibrate", "");
+    ASSERT_EQ(r.status, 200) << r.body;
+    c = r.j()["calibration"];
+    EXPECT_EQ(c["motions"], 6);
+    EXPECT_EQ(c["calibrated"], true);
+    sm = c["sigma_max"]["position"].get<double>();
+    EXPECT_GT(sm, 0.02);
+    EXPECT_LT(sm, 0.15);
+    EXPECT_EQ(s.get("/api/v1/state").j()["calibration"]["motions"], 6);
+    EXPECT_TRUE(fs::exists(fs::path(opt.data_dir) / "calibration.json"));
+    // By hand, a seventh motion (the arm barely moves: it still counts as a motion).
+    EXPECT_EQ(s.post("/api/v1/calibration/stop", "").status, 409) << "nothing is being recorded";
+    ASSERT_EQ(s.post("/api/v1/calibration/start", "").status, 200);
+    EXPECT_EQ(s.get("/api/v1/state").j()["mode"], "recording");
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const Result stop = s.post("/api/v1/calibration/stop", "");
+    ASSERT_EQ(stop.status, 200) << stop.body;
+    EXPECT_EQ(stop.j()["calibration"]["motions"], 7);
+    sm = stop.j()["calibration"]["sigma_max"]["position"].get<double>();
+    // A demonstration learned now uses it.
+    ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {4, 1}}}.dump()).status, 200);
+    ASSERT_EQ(s.post("/api/v1/sim/teacher/demonstrate", "{}").status, 200);
+    EXPECT_DOUBLE_EQ(s.get("/api/v1/skill").j()["precision_config"]["kinds"]["position"]["sigma_max"].get<double>(), sm);
+  }
+  Server again(opt);
+  const json c = again.get("/api/v1/calibration").j();
+  EXPECT_EQ(c["motions"], 7);
+  EXPECT_DOUBLE_EQ(c["sigma_max"]["position"].get<double>(), sm);
+  EXPECT_DOUBLE_EQ(again.get("/api/v1/skill").j()["precision_config"]["kinds"]["position"]["sigma_max"].get<double>(), sm);
+  const Result del = request(again.port, http::verb::delete_, "/api/v1/calibration", "", again.app->token());
+  ASSERT_EQ(del.status, 200) << del.body;
+  EXPECT_EQ(del.j()["calibrated"], false);
+  EXPECT_EQ(del.j()["sigma_max"]["position"], del.j()["configured"]["position"]);
+  EXPECT_FALSE(fs::exists(fs::path(opt.data_dir) / "calibration.json"));
 }
 
 TEST(Server, WebSocketStreamsStateAt50HzAndTakesCommands) {

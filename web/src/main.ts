@@ -15,7 +15,8 @@ const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as 
 type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
-  backend?: string; healthy?: boolean; status?: string; }
+  backend?: string; healthy?: boolean; status?: string;
+  calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> }; }
 interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
 interface Instruction { sentence: string; task_spaces: string[]; }
 interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
@@ -88,6 +89,18 @@ $("teacher").addEventListener("click", async () => {
   const { status, json } = await post("/sim/teacher/demonstrate", {});
   note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
 });
+
+// The sigma_max calibration of §6.1: by the simulated teacher, or motion by motion by a person.
+$("calibrate").addEventListener("click", async () => {
+  note("teacher: moving the arm and hand at random six times (calibration) ...");
+  const { status, json } = await post("/sim/teacher/calibrate", {});
+  note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
+});
+for (const [id, route] of [["calib-start", "/calibration/start"], ["calib-stop", "/calibration/stop"]] as const)
+  $(id).addEventListener("click", async () => {
+    const { status, json } = await post(route, {});
+    note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? json.reply ?? ""}`, status === 200 ? "robot" : "error");
+  });
 
 get("/grammar").then((r) => r.json()).then((g) => {
   const list = $("sentences");
@@ -439,6 +452,11 @@ function connect() {
     $("robot").textContent = `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`;
     $("robot").className = `badge ${healthy ? "on" : "off"}`;
     $("counts").textContent = `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`;
+    const cal = state!.calibration;
+    if (cal) {
+      const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));
+      $("calibration").textContent = `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`;
+    }
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;

@@ -84,6 +84,8 @@ class TeachingSession {
   void restore_calibration(std::vector<Demonstration> motions);
   [[nodiscard]] const std::vector<Demonstration>& calibration_motions() const { return calibration_; }
   [[nodiscard]] bool calibrated() const { return calibration_.size() >= 2; }
+  /// The running recording is a calibration motion.
+  [[nodiscard]] bool calibrating() const { return calibrating_; }
   /// The precision parameters every learn uses now (the configured ones, or calibrated).
   [[nodiscard]] const PrecisionConfig& precision_config() const { return learn_.precision; }
 

@@ -158,6 +158,7 @@ class App {
   HttpResponse static_file(const std::string& path) const;
   HttpResponse sim_over_ros(const HttpRequest& req);
   nlohmann::json state_json();
+  nlohmann::json calibration_json();  // loop thread
   void restore();
   /// 403 when the request's Host is not allowed, 401 when the token is missing or wrong (nullopt: ok).
   std::optional<HttpResponse> refuse(const HttpRequest& req, bool needs_token) const;

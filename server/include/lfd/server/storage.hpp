@@ -1,5 +1,6 @@
 #pragma once
-// The server's data directory: the access token, one JSON file per demonstration, the skill. Writes
+// The server's data directory: the access token, one JSON file per demonstration, the skill, the
+// sigma_max calibration (calibration.json; "forget everything" keeps it). Writes
 // are atomic and durable (lfd::write_file_atomic: created 0600, fsync'd, renamed, directory fsync'd).
 // A write that fails is reported to the caller (and the directory's state becomes "read-only: why"
 // until a write succeeds again). At start-up every file that cannot be used (unparseable, wrong sizes,
@@ -22,6 +23,7 @@ struct Restored {
   std::optional<Skill> skill;                 // the stored skill (importance labels, corrections), if usable
   int next_demonstration = 1;                 // above every id ever used in the directory
   std::vector<std::string> kept_aside;        // "file: why" for every file put aside
+  std::vector<Demonstration> calibration;     // the sigma_max calibration's random motions (§6.1), if usable
 };
 
 class Storage {
@@ -36,6 +38,9 @@ class Storage {
   void save_demonstration(const Demonstration& d);
   /// Store the skill as skill.json; throws lfd::Error saying why it failed.
   void save_skill(const Skill& s);
+  /// Store the sigma_max calibration's motions as calibration.json (their task-space values; the raw
+  /// samples are not needed to calibrate); an empty list removes the file. Throws lfd::Error saying why.
+  void save_calibration(const std::vector<Demonstration>& motions);
   /// Remove the skill and every demonstration (after "forget everything"); the rejected files stay.
   void forget();
 
