@@ -694,7 +694,8 @@ json App::experiment_json(const ExperimentRun& run, bool full) {
 sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) {
   const json example = {{"conditions", "auto,spoken"}, {"demos", 3}, {"trials", 1}, {"test_cells", "1,1;2,2"}, {"seed", 1}};
   if (!b.is_object()) throw Error("the body must be a JSON object", example.dump());
-  static const std::set<std::string> known = {"conditions", "demos", "trials", "test_cells", "seed", "truth_poses", "threads"};
+  static const std::set<std::string> known = {"conditions", "demos", "trials", "test_cells", "seed", "truth_poses", "threads",
+                                              "teacher", "teacher_variability", "sigma_max"};
   for (auto it = b.begin(); it != b.end(); ++it)
     if (!known.count(it.key())) throw Error("unknown field '" + it.key() + "'", example.dump());
   sim::ExperimentOptions o;
@@ -724,6 +725,21 @@ sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) 
   o.trials = integer("trials", 1, 10, 1);
   o.seed = static_cast<unsigned>(integer("seed", 0, 1 << 30, 1));
   o.threads = integer("threads", 1, 64, 1);
+  if (b.contains("teacher")) {
+    if (!b["teacher"].is_string()) throw Error("\"teacher\" must be a string", "\"human\" (the default) or \"precise\"");
+    o.teacher = b["teacher"].get<std::string>();
+  }
+  if (b.contains("teacher_variability")) {
+    if (!b["teacher_variability"].is_number() || !(b["teacher_variability"].get<double>() >= 0) || b["teacher_variability"].get<double>() > 10)
+      throw Error("\"teacher_variability\" must be a number 0..10", "1 (the documented defaults)");
+    o.teacher_variability = b["teacher_variability"].get<double>();
+  }
+  (void)sim::teacher_options(o);  // an unknown teacher is a 400 before anything runs
+  if (b.contains("sigma_max")) {
+    if (!b["sigma_max"].is_string() || (b["sigma_max"] != "calibrated" && b["sigma_max"] != "config"))
+      throw Error("\"sigma_max\" must be \"calibrated\" or \"config\"", "\"calibrated\" (§6.1, the default) or \"config\"");
+    o.calibrate = b["sigma_max"] == "calibrated";
+  }
   if (b.contains("test_cells")) {
     const json& c = b["test_cells"];
     std::string text;

@@ -158,7 +158,9 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
       double ymax = 1.0;
       for (const auto& [c, colour] : series)
         for (const auto& e : j["summary"][condition_name(c)])
-          if (e.contains("d_min_mean_cm")) ymax = std::max(ymax, e["d_min_mean_cm"].get<double>() + e["d_min_sigma_cm"].get<double>());
+          for (const char* k : {"d_min_mean_cm", "d_min_thesis_mean_cm"})
+            if (e.contains(k))
+              ymax = std::max(ymax, e[k].get<double>() + e.value(std::string(k) == "d_min_mean_cm" ? "d_min_sigma_cm" : "d_min_thesis_sigma_cm", 0.0));
       cv::Mat img(380, 560, CV_8UC3, kWhite);
       const Axes a{cv::Rect(70, 40, 460, 270), 0.0, opt.max_demos + 1.0, 0.0, std::ceil(ymax)};
       axes(img, a, "N (demonstrations)", "mean d_min [cm]", opt.max_demos + 1, 5);
@@ -174,7 +176,21 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
           if (prev.x >= 0) cv::line(img, prev, p, colour, 2, cv::LINE_AA);
           prev = p;
         }
-        text(img, condition_name(c), {a.r.x + 10 + 80 * legend++, a.r.y + 18}, 0.5, colour);
+        // The thesis's curve (Tables 6.1, 6.2, with the test cells of §6.1): thin, hollow squares.
+        const cv::Scalar pale = 0.45 * colour + 0.55 * kWhite;
+        bool thesis = false;
+        prev = {-1, -1};
+        for (const auto& e : j["summary"][condition_name(c)]) {
+          if (!e.contains("d_min_thesis_mean_cm")) continue;
+          const cv::Point p = a(e["n"].get<double>() + 0.1, e["d_min_thesis_mean_cm"].get<double>());
+          cv::rectangle(img, p - cv::Point(3, 3), p + cv::Point(3, 3), pale, 1, cv::LINE_AA);
+          if (prev.x >= 0) cv::line(img, prev, p, pale, 1, cv::LINE_AA);
+          prev = p;
+          thesis = true;
+        }
+        text(img, condition_name(c), {a.r.x + 10 + 160 * legend, a.r.y + 18}, 0.5, colour);
+        if (thesis) text(img, std::string("thesis ") + condition_name(c), {a.r.x + 10 + 160 * legend, a.r.y + 34}, 0.45, pale);
+        ++legend;
       }
       save("dmin_vs_n.png", img);
     }

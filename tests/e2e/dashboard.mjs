@@ -94,6 +94,10 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#experiment-status").textContent.includes("done"), null, { timeout: 120000 });
   const rows = await page.locator("#experiment-table tbody tr").count();
   check(rows === 2, `the experiment's table has a row per N (${rows})`);
+  // Beside this run's d_min, the thesis's for the same cell (Table A.2: spoken, (2,2), N = 1: 0.55 cm).
+  const firstRow = await page.locator("#experiment-table tbody tr").first().locator("td").allTextContents();
+  check(firstRow[4] === "0.55", `the thesis's d_min is beside this run's (${firstRow.join(" | ")})`);
+  check((await page.textContent("#experiment-table caption")).includes("σ_max"), "the table says which teacher and sigma_max it used");
   check((await page.locator("#experiment-plot canvas").count()) > 0, "the d_min-against-N plot is drawn");
   check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
   await page.screenshot({ path: shot, fullPage: true });

@@ -367,6 +367,11 @@ TEST(Server, ExperimentRunner) {
   EXPECT_NE(unknown.j()["detail"].get<std::string>().find("spoken"), std::string::npos) << unknown.body;
   EXPECT_EQ(s.post("/api/v1/experiments", R"({"test_cells": [[1, 5]]})").status, 400);  // target under the green block
   EXPECT_EQ(s.post("/api/v1/experiments", R"({"colour": "blue"})").status, 400);
+  const Result teacher = s.post("/api/v1/experiments", R"({"teacher": "robotic"})");
+  EXPECT_EQ(teacher.status, 400);
+  EXPECT_NE(teacher.body.find("precise"), std::string::npos) << teacher.body;
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"teacher_variability": -1})").status, 400);
+  EXPECT_EQ(s.post("/api/v1/experiments", R"({"sigma_max": "guessed"})").status, 400);
   EXPECT_EQ(s.post("/api/v1/experiments", R"([])").status, 400);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/experiments", "{}").status, 401);
   EXPECT_EQ(s.get("/api/v1/experiments/exp-99").status, 404);
