@@ -202,6 +202,9 @@ CorrectionRun correction_trial(const RobotModel& model, const TaskSpacePool& poo
   SimBackendOptions bo;
   bo.truth_poses = opt.truth_poses;
   bo.camera = opt.camera;
+  // The blocks stand still: the camera looks once at each start (refresh_perception), not every 0.2 s
+  // (rendering was most of a correction trial's time).
+  bo.perception_period = 1e9;
   SimBackend robot(model, bo);
   TeachingSession session(model, robot, pool, learn, cfg.controller, grammar);
   session.restore(base, {});

@@ -115,10 +115,16 @@ void SimBackend::step() {
   Eigen::VectorXd tau = Eigen::VectorXd::Zero(n);
   {
     std::lock_guard<std::mutex> lock(mu_);
+    // The model's dynamics only when an arm is held or follows joint targets (not for motor torques
+    // or a relaxed arm: most of a reproduction's ticks).
     Eigen::MatrixXd M;
     Eigen::VectorXd h, G;
-    dynamics(model_, *data_, q, qd, M, h);
-    gravity(model_, *data_, q, G);
+    bool need = false;
+    for (int a = 0; a < 2; ++a) need = need || mode_[a] == ArmMode::held || (mode_[a] == ArmMode::torque && targets_);
+    if (need) {
+      dynamics(model_, *data_, q, qd, M, h);
+      gravity(model_, *data_, q, G);
+    }
     const double w = 2 * M_PI * opt_.hold_frequency;
     for (Hand hand : {Hand::right, Hand::left}) {
       const int a = static_cast<int>(hand);
