@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "lfd/error.hpp"
 
@@ -143,10 +144,26 @@ void update_precision(Skill& s) {
   const Eigen::MatrixXd sd = task_std(s);
   const Eigen::VectorXd times = s.times();
   s.precision.resize(s.n_points, s.pool.size());
+  // The inverse-variance rule's groups: per hand, its unlabelled position-like (position, relative
+  // positions) and orientation-like (orientation, alignments) task spaces; -1 for none.
+  std::vector<int> group(s.pool.size(), -1);
+  if (s.precision_config.selection == SelectionRule::inverse_variance)
+    for (int i = 0; i < s.pool.size(); ++i) {
+      const TaskSpace& ts = s.pool.spaces()[i];
+      const bool pos = ts.kind == TaskKind::position || ts.kind == TaskKind::relative_position;
+      const bool ori = ts.kind == TaskKind::orientation || ts.kind == TaskKind::alignment;
+      if (s.importance[i] == Importance::none && (pos || ori)) group[i] = 2 * static_cast<int>(ts.hand) + (pos ? 0 : 1);
+    }
+  Eigen::MatrixXd smin = Eigen::MatrixXd::Constant(s.n_points, 4, std::numeric_limits<double>::infinity());
+  for (int i = 0; i < s.pool.size(); ++i)
+    if (group[i] >= 0) smin.col(group[i]) = smin.col(group[i]).cwiseMin(sd.col(i));
   for (int i = 0; i < s.pool.size(); ++i) {
     const TaskSpace& ts = s.pool.spaces()[i];
     const KindParams& kp = s.precision_config.of(ts.kind);
     Eigen::VectorXd p = precision_trajectory(sd.col(i), kp, s.importance[i]);
+    if (group[i] >= 0)  // (sigma_min / sigma)^2: a product of Gaussians' weights; 1 for the best frame
+      for (int t = 0; t < s.n_points; ++t)
+        if (sd(t, i) > 0) p[t] *= (smin(t, group[i]) / sd(t, i)) * (smin(t, group[i]) / sd(t, i));
     if (s.importance[i] != Importance::unimportant)
       for (const Correction& c : s.corrections) {
         const int sign = violation_sign(c.verdict.at(i));

@@ -18,6 +18,13 @@ std::optional<Importance> importance_from_name(const std::string& s) {
   return std::nullopt;
 }
 
+const char* selection_name(SelectionRule r) { return r == SelectionRule::thesis ? "thesis" : "inverse_variance"; }
+SelectionRule selection_from_name(const std::string& s) {
+  if (s == "thesis") return SelectionRule::thesis;
+  if (s == "inverse_variance") return SelectionRule::inverse_variance;
+  throw Error("unknown selection rule '" + s + "'", "thesis (§4.2, the default) or inverse_variance");
+}
+
 double importance_bias(Importance i, double p_max) {
   switch (i) {
     case Importance::important: return 0.5 * p_max;

@@ -16,10 +16,10 @@ using namespace lfd::sim;
 namespace {
 void usage() {
   std::fprintf(stderr,
-               "usage: lfd-experiment --condition auto|spoken|correction[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
+               "usage: lfd-experiment --condition auto|spoken|correction|auto+[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
                "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--truth-poses] [--urdf FILE]\n"
                "                      [--teacher human|precise] [--teacher-variability X] [--sigma-max calibrated|config]\n"
-               "                      [--calibration-motions 6]\n");
+               "                      [--calibration-motions 6] [--selection inverse_variance|thesis (the auto+ condition's rule)]\n");
 }
 }  // namespace
 
@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
       else if (a == "--teacher") opt.teacher = value();
       else if (a == "--teacher-variability") opt.teacher_variability = std::stod(value());
       else if (a == "--calibration-motions") opt.calibration_motions = std::stoi(value());
+      else if (a == "--selection") opt.selection_plus = selection_from_name(value());
       else if (a == "--sigma-max") {
         const std::string v = value();
         if (v != "calibrated" && v != "config") throw Error("unknown --sigma-max '" + v + "'", "calibrated (§6.1, the default) or config");

@@ -18,6 +18,7 @@ const char* condition_name(Condition c) {
   switch (c) {
     case Condition::automatic: return "auto";
     case Condition::spoken: return "spoken";
+    case Condition::automatic_plus: return "auto+";
     default: return "correction";
   }
 }
@@ -61,9 +62,10 @@ std::vector<Condition> parse_conditions(const std::string& text) {
     if (c == "auto") out.push_back(Condition::automatic);
     else if (c == "spoken") out.push_back(Condition::spoken);
     else if (c == "correction") out.push_back(Condition::correction);
-    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction (comma-separated)");
+    else if (c == "auto+") out.push_back(Condition::automatic_plus);
+    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+ (comma-separated)");
   }
-  if (out.empty()) throw Error("no condition given", "auto, spoken, correction (comma-separated)");
+  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+ (comma-separated)");
   return out;
 }
 
@@ -344,8 +346,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       skills.push_back(std::move(base));
       continue;
     }
+    LearnOptions lc = learn;
+    if (c == Condition::automatic_plus) lc.precision.selection = opt.selection_plus;
     for (int n = 1; n <= opt.max_demos; ++n) {
-      auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), learn));
+      auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), lc));
       if (c == Condition::spoken) apply_spoken_selection(*s, grammar);
       if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
         res.precision.push_back(s->precision);

@@ -152,7 +152,8 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
   {
     std::vector<std::pair<Condition, cv::Scalar>> series;
     for (Condition c : opt.conditions)
-      if (c != Condition::correction) series.push_back({c, c == Condition::automatic ? kBlue : kGreen});
+      if (c != Condition::correction)
+        series.push_back({c, c == Condition::automatic ? kBlue : c == Condition::spoken ? kGreen : kRed});
     if (!series.empty()) {
       const nlohmann::json j = experiment_json(r, opt);
       double ymax = 1.0;

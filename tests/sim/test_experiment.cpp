@@ -17,18 +17,28 @@ using lfd::test::pr2;
 // 10.44 / 8.27 cm against 0.71 / 0.90 cm), and the spoken one meets §6.2's 1 cm.
 TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   ExperimentOptions opt;
-  opt.conditions = {Condition::automatic, Condition::spoken};
+  opt.conditions = {Condition::automatic, Condition::spoken, Condition::automatic_plus};
   opt.max_demos = 2;
   opt.test_cells = {{1, 1}, {2, 2}, {3, 4}};
   opt.trials = 1;
   const ExperimentResult r = run_experiment(pr2(), opt);
-  ASSERT_EQ(r.trials.size(), 12u);
+  ASSERT_EQ(r.trials.size(), 18u);
+  // auto+ (issue 14's inverse-variance rule): with one demonstration nothing tells the frames apart (it
+  // is the thesis's rule then: Selection.InverseVarianceWeighs... checks the precision) and it misses as
+  // auto does; with two the blue block's frame wins.
+  for (const auto& t : r.trials)
+    if (t.condition == Condition::automatic_plus) {
+      std::printf("auto+ N=%d (%d,%d): %.2f cm\n", t.n, t.cell[0], t.cell[1], 100 * t.metrics.d_min);
+      if (t.n == 1) EXPECT_GT(t.metrics.d_min, 0.03);
+      else EXPECT_LT(t.metrics.d_min, 0.015);
+    }
   EXPECT_TRUE(r.calibrated);
   EXPECT_GT(r.sigma_max[static_cast<int>(TaskKind::position)], 0.02) << "calibrated, not the config's 2 cm";
   ASSERT_EQ(r.training.size(), 2u);
   for (const auto& m : r.training) EXPECT_TRUE(m.drawn) << "the teacher drew its point";
   double sum[2] = {0, 0};
   for (const auto& t : r.trials) {
+    if (t.condition == Condition::automatic_plus) continue;
     ASSERT_TRUE(t.metrics.drawn) << condition_name(t.condition) << " N=" << t.n;
     EXPECT_GE(t.metrics.d_max, t.metrics.d_min);
     EXPECT_GE(t.metrics.length, 0.0);
@@ -44,7 +54,8 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   for (const auto& t : r.trials)
     if (t.condition == Condition::automatic && t.n == 1) EXPECT_GT(t.metrics.d_min, 0.03) << t.cell[0] << "," << t.cell[1];
   const auto j = experiment_json(r, opt);
-  EXPECT_EQ(j["trials"].size(), 12u);
+  EXPECT_EQ(j["trials"].size(), 18u);
+  EXPECT_TRUE(j["summary"].contains("auto+"));
   EXPECT_TRUE(j["summary"]["spoken"][0].contains("d_min_mean_cm"));
   EXPECT_EQ(j["options"]["teacher"], "human");
   EXPECT_TRUE(j["sigma_max"].contains("relative_position"));

@@ -3,6 +3,7 @@
 
 #include "lfd/error.hpp"
 #include "lfd/learn.hpp"
+#include "lfd/skill.hpp"
 #include "lfd/precision.hpp"
 
 using namespace lfd;
@@ -117,4 +118,63 @@ TEST(Calibration, ReproducesAKnownStdFromSyntheticMotions) {
   EXPECT_NEAR(sd.col(0).maxCoeff() / 5.0, s[static_cast<int>(TaskKind::position)], 1e-12);
   EXPECT_THROW((void)calibrate_sigma_max(pool, {motions[0]}, opt), Error);
   EXPECT_THROW((void)calibrate_sigma_max(pool, motions, opt, 0.0), Error);
+}
+
+// Issue 14's inverse-variance selection (PrecisionConfig::selection): among a hand's unlabelled
+// concurrent task spaces, each is scaled by (sigma_min / sigma)^2 at every time; equal spreads (the
+// object never moved) give exactly the thesis's eq. 4.1; labelled task spaces keep the thesis rule.
+TEST(Selection, InverseVarianceWeighsConcurrentTaskSpacesAgainstEachOther) {
+  const TaskSpacePool pool = TaskSpacePool::from_names(
+      {"right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"});
+  auto motions = [&](double blue_spread) {
+    std::vector<Demonstration> out;
+    const int n = 100;
+    for (int k = 0; k < 4; ++k) {
+      Demonstration d;
+      d.id = "demo-" + std::to_string(k + 1);
+      d.duration = 5.0;
+      d.task_spaces = pool.names();
+      d.values = Eigen::MatrixXd::Zero(n, 9);
+      for (int t = 0; t < n; ++t) {
+        const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;  // the hand spreads by ~1.3 cm
+        d.values(t, 0) = 0.4 + x;
+        d.values(t, 3) = 0.1 + blue_spread * x;  // relative to the blue block
+        d.values(t, 6) = -0.2 + x;               // relative to the green block (fixed): as the hand
+        for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
+      }
+      out.push_back(d);
+    }
+    return out;
+  };
+  LearnOptions thesis;
+  thesis.align = false;
+  thesis.precision.of(TaskKind::position).sigma_max = 0.05;
+  thesis.precision.of(TaskKind::relative_position).sigma_max = 0.05;
+  LearnOptions plus = thesis;
+  plus.precision.selection = SelectionRule::inverse_variance;
+  // Nothing distinguishes the frames: the same precision as the thesis's rule (to rounding: the frames'
+  // offsets change the regression's last bits).
+  {
+    const Skill a = learn_skill(pool, motions(1.0), thesis), b = learn_skill(pool, motions(1.0), plus);
+    EXPECT_LT((a.precision - b.precision).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  // The blue block's frame spreads a fifth as much: it keeps its precision, the others lose (1/5)^2-ish.
+  const Skill a = learn_skill(pool, motions(0.2), thesis);
+  Skill b = learn_skill(pool, motions(0.2), plus);
+  const Eigen::MatrixXd sd = task_std(a);
+  const int t = 50;
+  EXPECT_DOUBLE_EQ(b.precision(t, 1), a.precision(t, 1));
+  for (int i : {0, 2}) {
+    const double w = (sd(t, 1) / sd(t, i)) * (sd(t, 1) / sd(t, i));
+    EXPECT_NEAR(b.precision(t, i), a.precision(t, i) * w, 1e-9);
+    EXPECT_LT(b.precision(t, i), 0.2 * a.precision(t, i));
+  }
+  // Spoken labels override it: the labelled task space has the thesis rule's value again.
+  Skill c = a;
+  set_importance(b, {"green_block", TaskKind::relative_position}, Importance::important);
+  set_importance(c, {"green_block", TaskKind::relative_position}, Importance::important);
+  EXPECT_DOUBLE_EQ(b.precision(t, 2), c.precision(t, 2));
+  // Stored and read back with the skill.
+  EXPECT_EQ(skill_from_text(skill_to_json(b).dump()).precision_config.selection, SelectionRule::inverse_variance);
+  EXPECT_THROW((void)selection_from_name("best"), Error);
 }

@@ -21,9 +21,24 @@ struct KindParams {
   double violation = 0.01;  // distance above which a correction counts a task space as violated (§4.3.1)
 };
 
+/// How the automatic precision of concurrent task spaces is decided (the thesis's rule stays the default).
+///   thesis:           eq. 4.1 per task space, each sigma compared only with its kind's sigma_max (§4.2).
+///   inverse_variance: eq. 4.1, then, among the unlabelled task spaces of one hand that encode the same
+///                     quantity (its position: absolute or relative to any object; its orientation:
+///                     absolute or aligned with any object), each is scaled at every time by
+///                     (sigma_min / sigma)^2, sigma_min the smallest sigma among them then: the weights of a
+///                     product of Gaussians, so the frame that explains the demonstrations best keeps its
+///                     precision and the others lose it in proportion. Equal sigmas (the object never
+///                     moved) leave eq. 4.1's values unchanged; labelled task spaces keep the thesis rule.
+enum class SelectionRule { thesis, inverse_variance };
+[[nodiscard]] const char* selection_name(SelectionRule r);
+/// "thesis" or "inverse_variance"; throws lfd::Error naming the accepted ones.
+[[nodiscard]] SelectionRule selection_from_name(const std::string& s);
+
 struct PrecisionConfig {
   std::array<KindParams, kNumTaskKinds> kinds{};
   double smoothing_sigma = 2.5;  // s, the Gaussian of eq. 4.3
+  SelectionRule selection = SelectionRule::thesis;
   [[nodiscard]] const KindParams& of(TaskKind k) const { return kinds[static_cast<int>(k)]; }
   KindParams& of(TaskKind k) { return kinds[static_cast<int>(k)]; }
 };

@@ -30,8 +30,10 @@
 
 namespace lfd::sim {
 
-enum class Condition { automatic, spoken, correction };
-[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction"
+// automatic_plus ("auto+"): the automatic selection with ExperimentOptions::selection instead of the
+// thesis's rule (issue 14; the thesis's conditions are unchanged).
+enum class Condition { automatic, spoken, correction, automatic_plus };
+[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+"
 
 using Cell = std::array<int, 2>;  // (column from the left, row from the top)
 
@@ -58,6 +60,7 @@ struct ExperimentOptions {
   bool calibrate = true;              // §6.1 calibration of sigma_max; false: the config's sigma_max
   int calibration_motions = 6;        // random motions (§6.1: six)
   double calibration_divisor = 5.0;   // §6.1: "reduced by a factor of five"
+  SelectionRule selection_plus = SelectionRule::inverse_variance;  // the rule of the auto+ condition
   CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
