@@ -305,7 +305,7 @@ let dminPlot: uPlot | null = null;
 $("experiment-form").addEventListener("submit", async (e) => {
   e.preventDefault();
   const f = e.target as HTMLFormElement;
-  const conditions = ["auto", "spoken", "correction"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
+  const conditions = ["auto", "spoken", "correction", "auto+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
   const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
   const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
   if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
@@ -355,7 +355,7 @@ function showExperiment(result: any) {
   if (!ns.length) return;
   const conds = Object.keys(curves);
   const data = [ns, ...conds.map((c) => ns.map((n) => curves[c].get(n) ?? null))] as uPlot.AlignedData;
-  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : "#1976d2");
+  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : "#1976d2");
   const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
     dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
   dminPlot = new uPlot({ width: 460, height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
