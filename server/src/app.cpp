@@ -511,7 +511,7 @@ json App::calibration_json() {
   }
   return {{"motions", session_->calibration_motions().size()}, {"calibrated", session_->calibrated()},
           {"recording", session_->mode() == Mode::recording && session_->calibrating()},
-          {"sigma_max", sm}, {"configured", configured}, {"divisor", 5.0}};
+          {"sigma_max", sm}, {"configured", configured}, {"divisor", session_->options().calibration_divisor}};
 }
 
 json App::precision_json() {

@@ -533,8 +533,9 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
   } else o << "no calibration)";
   o << ":";
   for (int k = 0; k < kNumTaskKinds; ++k) {
-    std::snprintf(buf, sizeof buf, " %s %.2f%s", kind_name(static_cast<TaskKind>(k)), k == 2 || k == 0 || k == 3 ? 100 * r.sigma_max[k] : r.sigma_max[k],
-                  k == 0 || k == 2 || k == 3 ? " cm" : "");
+    const TaskKind kind = static_cast<TaskKind>(k);
+    const bool metres = kind == TaskKind::position || kind == TaskKind::relative_position || kind == TaskKind::gripper;
+    std::snprintf(buf, sizeof buf, " %s %.2f%s", kind_name(kind), metres ? 100 * r.sigma_max[k] : r.sigma_max[k], metres ? " cm" : "");
     o << buf << (k + 1 < kNumTaskKinds ? "," : "\n");
   }
   o << "The teacher's own points (d_min / l, cm) in the training demonstrations:";

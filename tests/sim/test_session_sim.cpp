@@ -67,16 +67,21 @@ TEST_P(SessionOnTheSimulatedRobot, TeachSelectAndImitateOnANewCell) {
 INSTANTIATE_TEST_SUITE_P(Control, SessionOnTheSimulatedRobot, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "JointTargets" : "Torques"; });
 
+// A teaching session on the simulated PR2 with the default config (for the tests below).
+class SimSession : public ::testing::Test {
+ protected:
+  const Config cfg = load_config();
+  const CommandGrammar grammar{cfg.objects};
+  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  SimBackend robot{pr2(), {}};
+  TeachingSession session{pr2(), robot, pool, cfg.learn, cfg.controller, grammar};
+  World& w = robot.world();
+};
+
 // §6.1's calibration through the session on the simulated PR2: six random motions of the relaxed arm
 // by the simulated teacher; every kind's sigma_max becomes the highest standard deviation / 5, the
 // skill learned afterwards uses it, and restoring the stored motions gives the same values.
-TEST(SessionCalibration, SixRandomMotionsSetSigmaMaxForEveryLaterLearn) {
-  const Config cfg = load_config();
-  const CommandGrammar grammar(cfg.objects);
-  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
-  SimBackend robot(pr2(), {});
-  TeachingSession session(pr2(), robot, pool, cfg.learn, cfg.controller, grammar);
-  World& w = robot.world();
+TEST_F(SimSession, CalibrationSixRandomMotionsSetSigmaMaxForEveryLaterLearn) {
   EXPECT_FALSE(session.start_calibration(w.time()).accepted) << "only in learning mode";
   ASSERT_TRUE(session.command("pay attention", w.time()).accepted);
   std::vector<std::vector<Demonstration>> stored;
@@ -118,13 +123,7 @@ TEST(SessionCalibration, SixRandomMotionsSetSigmaMaxForEveryLaterLearn) {
 // A correction as §6.1 gives it: stopped, "the right hand", the teacher moves the relaxed arm. While
 // it does, the right arm gets no motor torque at all (the counterbalance alone carries it), the left
 // one is held; "continue" gives the arm back to the controller.
-TEST(SessionCorrection, TheRelaxedArmCarriesNoControllerTorque) {
-  const Config cfg = load_config();
-  const CommandGrammar grammar(cfg.objects);
-  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
-  SimBackend robot(pr2(), {});
-  TeachingSession session(pr2(), robot, pool, cfg.learn, cfg.controller, grammar);
-  World& w = robot.world();
+TEST_F(SimSession, CorrectionTheRelaxedArmCarriesNoControllerTorque) {
   auto say = [&](const std::string& text) { return session.command(text, w.time()); };
   auto step = [&] {
     robot.step();

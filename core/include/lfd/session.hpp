@@ -86,6 +86,7 @@ class TeachingSession {
   [[nodiscard]] bool calibrated() const { return calibration_.size() >= 2; }
   /// The running recording is a calibration motion.
   [[nodiscard]] bool calibrating() const { return calibrating_; }
+  [[nodiscard]] const SessionOptions& options() const { return opt_; }
   /// The precision parameters every learn uses now (the configured ones, or calibrated).
   [[nodiscard]] const PrecisionConfig& precision_config() const { return learn_.precision; }
 
