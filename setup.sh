@@ -10,8 +10,9 @@ PACKAGES=(
   libeigen3-dev nlohmann-json3-dev liburdfdom-dev liborocos-kdl-dev
   # sim: rigid-body physics, camera images, ArUco markers, figures
   libode-dev libopencv-dev libopencv-contrib-dev
-  # server: HTTP and WebSocket (Boost.Beast, header-only)
-  libboost-dev
+  # server: HTTP and WebSocket (Boost.Beast, header-only); HTTPS/WSS through OpenSSL (the openssl tool makes
+  # the tests' self-signed certificate)
+  libboost-dev libssl-dev openssl
   # speech: offline recognition (PocketSphinx 5prealpha, US English model), synthesis (espeak-ng),
   # resampling of recorded and synthesized audio to 16 kHz
   pocketsphinx pocketsphinx-en-us libpocketsphinx-dev libsphinxbase-dev espeak-ng libespeak-ng-dev libsamplerate0-dev

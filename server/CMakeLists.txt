@@ -1,4 +1,5 @@
 find_package(Boost 1.74 REQUIRED)
+find_package(OpenSSL REQUIRED)  # HTTPS/WSS (--tls-cert/--tls-key), through Asio's SSL streams
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SPEECH REQUIRED pocketsphinx sphinxbase espeak-ng samplerate)
 # Debian's sphinxbase.pc names /usr/include/sphinxbase, which does not exist (the headers are under the
@@ -20,7 +21,7 @@ add_library(lfd_server
 )
 target_include_directories(lfd_server PUBLIC include)
 target_include_directories(lfd_server PRIVATE ${LFD_SPEECH_INCLUDES})
-target_link_libraries(lfd_server PUBLIC lfd_sim lfd_ros Boost::headers Threads::Threads PRIVATE ${SPEECH_LIBRARIES})
+target_link_libraries(lfd_server PUBLIC lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto PRIVATE ${SPEECH_LIBRARIES})
 
 # The ros backend and lfd-sim-ros (the simulated PR2 as a ROS robot): Debian's roscpp, plain CMake.
 include(ros/messages.cmake)

@@ -83,6 +83,32 @@ void TeachingSession::restore_calibration(std::vector<Demonstration> motions) {
   apply_calibration(false);
 }
 
+bool TeachingSession::discard_demonstration(const std::string& id, const std::string& why) {
+  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  if (it == demos_.end()) return false;
+  demos_.erase(it);
+  if (demos_.empty()) {
+    Skill empty = empty_skill(pool_, learn_);
+    empty.importance = skill_.importance;  // the labels stay for the next demonstration
+    skill_ = std::move(empty);
+    dirty_ = false;
+  } else {
+    dirty_ = true;
+    relearn();
+  }
+  say("I could not store demonstration " + std::to_string(demonstration_number(id)) + ", so I did not keep it: " + why);
+  return true;
+}
+
+bool TeachingSession::discard_calibration_motion(const std::string& id, const std::string& why) {
+  const auto it = std::find_if(calibration_.begin(), calibration_.end(), [&](const Demonstration& d) { return d.id == id; });
+  if (it == calibration_.end()) return false;
+  calibration_.erase(it);
+  apply_calibration(false);
+  say("I could not store the calibration motion, so I did not keep it: " + why);
+  return true;
+}
+
 void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration) {
   if (skill.pool.names() != pool_.names()) throw Error("the stored skill was learned with another task-space pool");
   skill_ = std::move(skill);

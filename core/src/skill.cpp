@@ -253,10 +253,11 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     }
     done += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const std::string why = std::strerror(errno);
+  const int synced = ::fsync(fd) == 0 ? 0 : errno;
+  const int closed = ::close(fd) == 0 ? 0 : errno;  // closed whatever fsync said: no descriptor is leaked
+  if (synced != 0 || closed != 0) {
     ::unlink(tmp.c_str());
-    throw Error("writing '" + tmp + "' failed: " + why);
+    throw Error("writing '" + tmp + "' failed: " + std::strerror(synced != 0 ? synced : closed));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);

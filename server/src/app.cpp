@@ -114,31 +114,36 @@ App::App(AppOptions opt)
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
   restore();
+  // Every write goes to the writer thread: the loop never waits for the disk. A demonstration or a
+  // calibration motion whose write fails is undone on the loop (forgotten, said), and the request that
+  // made it waits for its write and answers 507 (on_loop_stored).
   session_->on_demonstration = [this](const Demonstration& d) {
-    storage_.save_demonstration(d);  // throws when it cannot be stored: the session then does not keep it
+    kept_writes_.push_back(writer_.submit([this, d] { storage_.save_demonstration(d); }, [this, id = d.id](const std::string& why) {
+      post([this, id, why] { session_->discard_demonstration(id, why); });
+    }));
     event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}});
   };
   session_->on_skill = [this](const Skill& s) {
     // The skill follows from the demonstrations (relearned at start-up); what only it holds, importance
     // labels and corrections, is lost at a restart if it cannot be stored: said, and in the state.
-    try {
-      storage_.save_skill(s);
-    } catch (const Error& e) {
-      event({{"type", "said"}, {"text", std::string("I could not store the skill: ") + e.what()}});
-    }
+    writer_.submit([this, s] { storage_.save_skill(s); }, [this](const std::string& why) {
+      event({{"type", "said"}, {"text", "I could not store the skill: " + why}});
+    });
     ++skill_version_;
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
   session_->on_calibration = [this](const std::vector<Demonstration>& motions) {
-    storage_.save_calibration(motions);  // throws when it cannot be stored: the session then does not keep the motion
+    const std::string last = motions.empty() ? "" : motions.back().id;
+    kept_writes_.push_back(writer_.submit([this, motions] { storage_.save_calibration(motions); }, [this, last](const std::string& why) {
+      if (last.empty()) event({{"type", "said"}, {"text", "I could not remove the stored calibration: " + why}});
+      else post([this, last, why] { session_->discard_calibration_motion(last, why); });
+    }));
     event({{"type", "calibration"}, {"motions", motions.size()}});
   };
   session_->on_forget = [this] {
-    try {
-      storage_.forget();
-    } catch (const Error& e) {
-      event({{"type", "said"}, {"text", std::string("I could not remove the stored files: ") + e.what()}});
-    }
+    writer_.submit([this] { storage_.forget(); }, [this](const std::string& why) {
+      event({{"type", "said"}, {"text", "I could not remove the stored files: " + why}});
+    });
     ++skill_version_;
     event({{"type", "forgotten"}});
   };
@@ -223,6 +228,37 @@ auto App::on_loop(F f) -> decltype(f()) {
     jobs_cv_.notify_one();
   }
   return fut.get();
+}
+
+void App::post(std::function<void()> f) {
+  {
+    std::lock_guard<std::mutex> lock(jobs_mu_);
+    if (loop_alive_) {
+      jobs_.push_back(std::move(f));
+      jobs_cv_.notify_one();
+      return;
+    }
+  }
+  std::lock_guard<std::mutex> lock(inline_mu_);
+  f();
+}
+
+template <class F>
+auto App::on_loop_stored(F f) -> std::pair<decltype(f()), std::string> {
+  auto [result, writes] = on_loop([&] {
+    kept_writes_.clear();  // what ticks stored is not this request's to wait for
+    auto r = f();
+    return std::pair{std::move(r), std::exchange(kept_writes_, {})};
+  });
+  return {std::move(result), wait_kept(writes)};
+}
+
+std::string App::wait_kept(const std::vector<std::shared_future<std::string>>& writes) {
+  std::string failed;
+  for (const auto& w : writes)
+    if (const std::string why = w.get(); failed.empty()) failed = why;
+  if (!failed.empty()) on_loop([] {});  // the undoing was queued before the write's result: it has run
+  return failed;
 }
 
 void App::loop() {
@@ -871,7 +907,7 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     return {{"accepted", false}, {"reply", sorry}, {"heard", h.heard}};
   }
   const Command c = grammar_.parse(h.text);
-  return on_loop([&]() -> json {
+  auto [out, unstored] = on_loop_stored([&]() -> json {
     const Mode m = session_->mode();
     // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
     if (h.keyword && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
@@ -879,11 +915,16 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     const double now = robot_time();
     const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
     const Reply r = session_->apply(c, now, said_at);
-    const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
-                      {"spoken", true}, {"keyword", h.keyword}};
-    event({{"type", "command"}, {"text", h.text}, {"result", out}, {"spoken", true}});
-    return out;
+    return json{{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
+                {"spoken", true}, {"keyword", h.keyword}};
   });
+  if (out.is_null()) return out;
+  if (!unstored.empty()) {
+    out["accepted"] = false;
+    out["reply"] = "I could not store that, so I did not keep it: " + unstored;
+  }
+  event({{"type", "command"}, {"text", h.text}, {"result", out}, {"spoken", true}});
+  return out;
 }
 
 App::Dictation::Dictation(App& app) : app_(app), rec_(app.grammar_) {}
@@ -1019,9 +1060,14 @@ HttpResponse App::command(const json& t) {
     json j = {{"error", e.what()}, {"detail", too_long ? e.accepted() : "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
     return json_response(422, j);
   }
-  const Reply r = on_loop([&] { return session_->apply(c, robot_time()); });
-  const json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
+  const auto [r, unstored] = on_loop_stored([&] { return session_->apply(c, robot_time()); });
+  json out = {{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)}};
+  if (!unstored.empty()) {
+    out["accepted"] = false;
+    out["reply"] = "I could not store that, so I did not keep it: " + unstored;
+  }
   event({{"type", "command"}, {"text", text}, {"result", out}});
+  if (!unstored.empty()) return error(507, out["reply"].get<std::string>(), out);
   return json_response(200, out);
 }
 
@@ -1100,26 +1146,27 @@ HttpResponse App::route(const HttpRequest& req) {
   // stop (in learning mode), six times; in sim, POST /sim/teacher/calibrate has the simulated teacher do it.
   if (p == "/calibration" && req.method == "GET") return json_response(200, on_loop([this] { return calibration_json(); }));
   if (p == "/calibration" && req.method == "DELETE") {
-    const json r = on_loop([this]() -> json {
+    const auto [r, unstored] = on_loop_stored([this]() -> json {
       if (session_->mode() == Mode::recording) return {{"error", "not while recording"}};
-      try {
-        session_->reset_calibration();
-      } catch (const std::exception& e) {
-        return {{"error", std::string("could not remove the stored calibration: ") + e.what()}};
-      }
+      session_->reset_calibration();
       return calibration_json();
     });
     if (r.contains("error")) return error(409, r["error"].get<std::string>());
+    if (!unstored.empty()) return error(507, "the calibration is reset, but the stored one could not be removed: " + unstored, r);
     return json_response(200, r);
   }
   if ((p == "/calibration/start" || p == "/calibration/stop") && req.method == "POST") {
     const bool start = p == "/calibration/start";
-    const json r = on_loop([&]() -> json {
+    auto [r, unstored] = on_loop_stored([&]() -> json {
       const double now = robot_time();
       const Reply rep = start ? session_->start_calibration(now) : session_->stop_calibration(now);
       event({{"type", "said"}, {"text", rep.text}});
       return {{"accepted", rep.accepted}, {"reply", rep.text}, {"mode", mode_name(rep.mode)}, {"calibration", calibration_json()}};
     });
+    if (!unstored.empty()) {
+      r["calibration"] = on_loop([this] { return calibration_json(); });
+      return error(507, "I could not store that motion, so I did not keep it: " + unstored, r);
+    }
     if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
     return json_response(200, r);
   }
@@ -1149,6 +1196,7 @@ HttpResponse App::route(const HttpRequest& req) {
   if (p == "/sim/teacher/demonstrate" && req.method == "POST") {
     auto done = std::make_shared<std::promise<json>>();
     auto fut = done->get_future();
+    auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
     const json started = on_loop([&]() -> json {
       if (teacher_) return {{"error", "the teacher is already demonstrating"}};
       const Mode m = session_->mode();
@@ -1172,8 +1220,10 @@ HttpResponse App::route(const HttpRequest& req) {
       static std::mt19937 rng(1);
       teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
       teacher_start_ = now;
-      teacher_done_ = [this, done] {
+      teacher_done_ = [this, done, writes] {
+        kept_writes_.clear();
         const Reply stop = session_->command("stop demonstration", robot_time());
+        *writes = std::exchange(kept_writes_, {});
         done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
                          {"mode", mode_name(session_->mode())}});
       };
@@ -1182,9 +1232,14 @@ HttpResponse App::route(const HttpRequest& req) {
     if (started.contains("error")) return error(409, started["error"].get<std::string>());
     if (!running_) return error(503, "the control loop is not running");
     if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
-    const json result = fut.get();
-    if (!result["accepted"].get<bool>())  // 507: it could not be stored (nothing was kept)
-      return error(storage_.status() == "ok" ? 409 : 507, result["reply"].get<std::string>(), result);
+    json result = fut.get();
+    if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
+      result["accepted"] = false;
+      result["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
+      result["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
+      return error(507, result["reply"].get<std::string>(), result);
+    }
+    if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
     return json_response(200, result);
   }
   if (p == "/sim/teacher/calibrate" && req.method == "POST") {
@@ -1198,6 +1253,7 @@ HttpResponse App::route(const HttpRequest& req) {
     }
     auto done = std::make_shared<std::promise<json>>();
     auto fut = done->get_future();
+    auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
     const json started = on_loop([&]() -> json {
       if (teacher_) return {{"error", "the teacher is already moving the arm"}};
       const Mode m = session_->mode();
@@ -1206,7 +1262,7 @@ HttpResponse App::route(const HttpRequest& req) {
       auto left = std::make_shared<int>(motions);
       auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
       // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
-      *next = [this, left, next, done] {
+      *next = [this, left, next, done, writes] {
         sim::World& w = sim_->world();
         if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
           w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
@@ -1220,8 +1276,11 @@ HttpResponse App::route(const HttpRequest& req) {
         static std::mt19937 rng(6007);
         teacher_.emplace(sim::SimulatedTeacher::random_motion(w, rng));
         teacher_start_ = robot_time();
-        teacher_done_ = [this, left, next, done] {
+        teacher_done_ = [this, left, next, done, writes] {
+          kept_writes_.clear();
           const Reply stop = session_->stop_calibration(robot_time());
+          for (auto& w : kept_writes_) writes->push_back(std::move(w));
+          kept_writes_.clear();
           event({{"type", "said"}, {"text", stop.text}});
           if (!stop.accepted || --*left == 0) {
             done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())},
@@ -1239,8 +1298,14 @@ HttpResponse App::route(const HttpRequest& req) {
     if (started.contains("error")) return error(409, started["error"].get<std::string>());
     if (!running_) return error(503, "the control loop is not running");
     if (fut.wait_for(std::chrono::seconds(300)) != std::future_status::ready) return error(504, "the calibration did not finish");
-    const json result = fut.get();
-    if (!result["accepted"].get<bool>()) return error(storage_.status() == "ok" ? 409 : 507, result["reply"].get<std::string>(), result);
+    json result = fut.get();
+    if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {
+      result["accepted"] = false;
+      result["reply"] = "I could not store a calibration motion, so I did not keep it: " + unstored;
+      result["calibration"] = on_loop([this] { return calibration_json(); });
+      return error(507, result["reply"].get<std::string>(), result);
+    }
+    if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
     return json_response(200, result);
   }
   if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());
@@ -1322,11 +1387,17 @@ HttpResponse App::sim_over_ros(const HttpRequest& req) {
     std::string message;
     const auto err = robot_->state().arm_relaxed[0] ? ros_->sim_trigger(ros_cfg_.sim_teacher_demonstrate, 2.0, &message)
                                                     : std::optional<std::string>("the right arm was not relaxed (the controller switch did not happen)");
-    const json stopped = on_loop([&]() -> json {
+    auto [stopped, unstored] = on_loop_stored([&]() -> json {
       const Reply stop = session_->command("stop demonstration", robot_time());
       return {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
               {"mode", mode_name(session_->mode())}, {"teacher", message}};
     });
+    if (!unstored.empty()) {
+      stopped["accepted"] = false;
+      stopped["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
+      stopped["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
+      return error(507, stopped["reply"].get<std::string>(), stopped);
+    }
     if (err) return error(409, *err, stopped);
     return json_response(200, stopped);
   }

@@ -11,12 +11,15 @@
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
@@ -92,6 +95,8 @@ struct HttpServer::Impl {
   std::mutex mu;  // guards stopped
   bool stopped = false;
 
+  std::unique_ptr<net::ssl::context> tls;  // HTTPS and WSS only (--tls-cert/--tls-key); null: plain
+
   Impl(App& a, ServerLimits l)
       : app(a), lim(l), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)), ioc(std::max(1, l.io_threads)) {}
 
@@ -155,10 +160,12 @@ class Refusal : public std::enable_shared_from_this<Refusal> {
   http::response<http::string_body> res_;
 };
 
-class WsSession : public std::enable_shared_from_this<WsSession> {
+// Stream: beast::tcp_stream (HTTP, WS) or beast::ssl_stream<beast::tcp_stream> (HTTPS, WSS).
+template <class Stream>
+class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
  public:
-  WsSession(HttpServer::Impl& srv, Slot slot, tcp::socket sock)
-      : srv_(srv), slot_(std::move(slot)), stream_slot_(srv.streams), ws_(std::move(sock)), write_timer_(ws_.get_executor()),
+  WsSession(HttpServer::Impl& srv, Slot slot, Stream stream)
+      : srv_(srv), slot_(std::move(slot)), stream_slot_(srv.streams), ws_(std::move(stream)), write_timer_(ws_.get_executor()),
         work_(net::make_strand(srv.stream_work)) {}
 
   ~WsSession() {
@@ -182,7 +189,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.read_message_max(srv_.lim.ws_max_message);
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) { res.set(http::field::server, "lfd-server"); }));
     beast::get_lowest_layer(ws_).expires_never();  // the WebSocket's own timeouts apply from here
-    ws_.async_accept(req, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
+    ws_.async_accept(req, beast::bind_front_handler(&WsSession<Stream>::on_accept, this->shared_from_this()));
   }
 
  private:
@@ -190,7 +197,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (ec) return;
     ws_.text(true);
     sub_ = srv_.app.subscribe(speech_audio_);
-    std::weak_ptr<WsSession> weak = weak_from_this();
+    std::weak_ptr<WsSession> weak = this->weak_from_this();
     auto ex = ws_.get_executor();
     sub_->set_notify([weak, ex] {
       net::post(ex, [weak] {
@@ -204,7 +211,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void read() {
     if (closing_ || reading_) return;
     reading_ = true;
-    ws_.async_read(in_, beast::bind_front_handler(&WsSession::on_read, shared_from_this()));
+    ws_.async_read(in_, beast::bind_front_handler(&WsSession<Stream>::on_read, this->shared_from_this()));
   }
 
   void on_read(beast::error_code ec, size_t) {
@@ -216,7 +223,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ++in_flight_;
     // Commands and audio are processed in order, off the I/O threads (decoding takes milliseconds,
     // a command waits for the control loop); the reply comes back to this connection's strand.
-    net::post(work_, [self = shared_from_this(), msg = std::move(msg), binary] {
+    net::post(work_, [self = this->shared_from_this(), msg = std::move(msg), binary] {
       std::vector<json> out;
       guarded("stream message", [&] { out = self->process(msg, binary); });
       net::post(self->ws_.get_executor(), [self, out = std::move(out)] {
@@ -281,21 +288,21 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!m) {
       if (sub_->closed()) {  // too slow for its queue, or the server stops: close, the client reconnects
         closing_ = true;
-        ws_.async_close(websocket::close_code::going_away, [self = shared_from_this()](beast::error_code) { self->finish(); });
+        ws_.async_close(websocket::close_code::going_away, [self = this->shared_from_this()](beast::error_code) { self->finish(); });
       }
       return;
     }
     writing_ = true;
     // A client that stops taking what it is sent is dropped after write_timeout.
     write_timer_.expires_after(srv_.lim.write_timeout);
-    write_timer_.async_wait([weak = weak_from_this()](beast::error_code ec) {
+    write_timer_.async_wait([weak = this->weak_from_this()](beast::error_code ec) {
       if (ec) return;
       if (auto s = weak.lock()) {
         beast::error_code ignored;
         beast::get_lowest_layer(s->ws_).socket().close(ignored);
       }
     });
-    ws_.async_write(net::buffer(*m), [self = shared_from_this(), m](beast::error_code ec, size_t) {
+    ws_.async_write(net::buffer(*m), [self = this->shared_from_this(), m](beast::error_code ec, size_t) {
       self->writing_ = false;
       self->write_timer_.cancel();
       if (ec) return self->finish();
@@ -320,7 +327,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   HttpServer::Impl& srv_;
   Slot slot_, stream_slot_;
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   net::steady_timer write_timer_;
   net::strand<net::thread_pool::executor_type> work_;
   beast::flat_buffer in_;
@@ -333,12 +340,23 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::unique_ptr<App::Dictation> dictation_;  // made on the first audio_start; used on work_ only
 };
 
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
-  HttpSession(HttpServer::Impl& srv, tcp::socket sock) : srv_(srv), slot_(srv.connections), stream_(std::move(sock)) {}
+  HttpSession(HttpServer::Impl& srv, Stream stream) : srv_(srv), slot_(srv.connections), stream_(std::move(stream)) {}
 
   void run() {
-    net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->read(); });
+    net::dispatch(stream_.get_executor(), [self = this->shared_from_this()] {
+      if constexpr (kTls) {  // the TLS handshake first, within the time a request may take to arrive
+        beast::get_lowest_layer(self->stream_).expires_after(self->srv_.lim.read_timeout);
+        self->stream_.async_handshake(net::ssl::stream_base::server, [self](beast::error_code ec) {
+          if (ec) return self->close();  // not TLS, an unknown CA, too slow: nothing to answer
+          self->read();
+        });
+      } else {
+        self->read();
+      }
+    });
   }
 
  private:
@@ -346,8 +364,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.lim.max_header));
     parser_->body_limit(srv_.lim.max_body);
-    stream_.expires_after(srv_.lim.read_timeout);
-    http::async_read(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+    beast::get_lowest_layer(stream_).expires_after(srv_.lim.read_timeout);
+    http::async_read(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession<Stream>::on_read, this->shared_from_this()));
   }
 
   void on_read(beast::error_code ec, size_t) {
@@ -373,7 +391,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         speech = query_param(r.query, "speech").value_or("0") == "1";
       } catch (const Error&) {
       }
-      std::make_shared<WsSession>(srv_, std::move(slot_), stream_.release_socket())->run(std::move(req), speech);
+      std::make_shared<WsSession<Stream>>(srv_, std::move(slot_), std::move(stream_))->run(std::move(req), speech);
       return;
     }
     const unsigned version = req.version();
@@ -388,7 +406,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return respond(error_response(503, "the server is busy", "try again later"), version, keep_alive, head, false);
     }
     ++srv_.pending;
-    net::post(srv_.handlers, [self = shared_from_this(), r = std::move(r), version, keep_alive, head] {
+    net::post(srv_.handlers, [self = this->shared_from_this(), r = std::move(r), version, keep_alive, head] {
       HttpResponse out = error_response(500, "internal error");
       guarded("request", [&] { out = self->srv_.app.handle(r); });
       --self->srv_.pending;
@@ -402,8 +420,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   // so that the client reads the answer instead of a reset.
   void respond(const HttpResponse& out, unsigned version, bool keep_alive, bool head, bool linger) {
     res_ = std::make_shared<http::response<http::string_body>>(make_response(out, version, keep_alive, head));
-    stream_.expires_after(srv_.lim.write_timeout);
-    http::async_write(stream_, *res_, [self = shared_from_this(), keep_alive, linger](beast::error_code ec, size_t) {
+    beast::get_lowest_layer(stream_).expires_after(srv_.lim.write_timeout);
+    http::async_write(stream_, *res_, [self = this->shared_from_this(), keep_alive, linger](beast::error_code ec, size_t) {
       self->res_.reset();
       if (ec) return self->close();
       if (keep_alive) return self->read();
@@ -414,14 +432,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void linger() {
     beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    beast::get_lowest_layer(stream_).socket().shutdown(tcp::socket::shutdown_send, ec);
     buf_.consume(buf_.size());
-    stream_.expires_after(srv_.lim.linger_timeout);
+    beast::get_lowest_layer(stream_).expires_after(srv_.lim.linger_timeout);
     drain();
   }
 
   void drain() {
-    stream_.async_read_some(net::buffer(sink_), [self = shared_from_this()](beast::error_code ec, size_t n) {
+    stream_.async_read_some(net::buffer(sink_), [self = this->shared_from_this()](beast::error_code ec, size_t n) {
       self->lingered_ += n;
       if (ec || self->lingered_ > self->srv_.lim.linger_max) return self->close();
       self->drain();
@@ -430,13 +448,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void close() {
     beast::error_code ec;
-    stream_.socket().shutdown(tcp::socket::shutdown_both, ec);
-    stream_.socket().close(ec);
+    beast::get_lowest_layer(stream_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(stream_).socket().close(ec);
   }
 
+  static constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
   HttpServer::Impl& srv_;
   Slot slot_;
-  beast::tcp_stream stream_;
+  Stream stream_;
   beast::flat_buffer buf_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::shared_ptr<http::response<http::string_body>> res_;
@@ -467,10 +486,16 @@ void HttpServer::Impl::on_accept(beast::error_code ec, tcp::socket sock) {
   sock.set_option(tcp::no_delay(true), ignored);  // small frames go out at once
   if (connections.load() >= lim.max_connections) {
     ++refused_cap;
-    if (refusing.load() < 256) std::make_shared<Refusal>(*this, std::move(sock))->run();
-    // else: the socket closes here, unanswered (a flood)
+    // A plain 503 (TLS: none, the client would not read it); beyond 256 refusals: the socket closes
+    // here, unanswered (a flood).
+    if (!tls && refusing.load() < 256) std::make_shared<Refusal>(*this, std::move(sock))->run();
+  } else if (tls) {
+    guarded("accept", [&] {
+      using Tls = beast::ssl_stream<beast::tcp_stream>;
+      std::make_shared<HttpSession<Tls>>(*this, Tls(beast::tcp_stream(std::move(sock)), *tls))->run();
+    });
   } else {
-    guarded("accept", [&] { std::make_shared<HttpSession>(*this, std::move(sock))->run(); });
+    guarded("accept", [&] { std::make_shared<HttpSession<beast::tcp_stream>>(*this, beast::tcp_stream(std::move(sock)))->run(); });
   }
   do_accept();
 }
@@ -490,8 +515,22 @@ void HttpServer::Impl::trim_later() {
   });
 }
 
-HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits)
+HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits, TlsFiles tls)
     : impl_(std::make_shared<Impl>(app, limits)) {
+  if (tls.cert.empty() != tls.key.empty()) throw Error("TLS needs both a certificate and its key", "--tls-cert FILE.pem --tls-key KEY.pem");
+  if (!tls.cert.empty()) {
+    auto ctx = std::make_unique<net::ssl::context>(net::ssl::context::tls_server);
+    ctx->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 | net::ssl::context::no_sslv3 |
+                     net::ssl::context::no_tlsv1 | net::ssl::context::no_tlsv1_1 | net::ssl::context::single_dh_use);
+    beast::error_code e;
+    ctx->use_certificate_chain_file(tls.cert, e);
+    if (e) throw Error("cannot use the TLS certificate '" + tls.cert + "': " + e.message(), "a PEM certificate (chain) file");
+    ctx->use_private_key_file(tls.key, net::ssl::context::pem, e);
+    if (e) throw Error("cannot use the TLS key '" + tls.key + "': " + e.message(), "the certificate's private key, PEM, not encrypted");
+    if (SSL_CTX_check_private_key(ctx->native_handle()) != 1)
+      throw Error("the TLS key '" + tls.key + "' does not belong to the certificate '" + tls.cert + "'", "the key the certificate was made for");
+    impl_->tls = std::move(ctx);
+  }
   beast::error_code ec;
   const auto addr = net::ip::make_address(bind, ec);
   if (ec) throw Error("cannot use the address '" + bind + "': " + ec.message(), "an IPv4 or IPv6 address such as 127.0.0.1");
@@ -511,6 +550,8 @@ unsigned short HttpServer::port() const {
 }
 
 const ServerLimits& HttpServer::limits() const { return impl_->lim; }
+
+bool HttpServer::tls() const { return impl_->tls != nullptr; }
 
 json HttpServer::stats() const {
   return {{"connections", impl_->connections.load()}, {"streams", impl_->streams.load()}, {"pending", impl_->pending.load()},

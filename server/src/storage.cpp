@@ -68,28 +68,28 @@ std::string Storage::token() {
 }
 
 template <class F>
-void Storage::write(F&& f) {
+void Storage::write(const std::string& what, F&& f) {
   try {
     f();
   } catch (const std::exception& e) {
     std::lock_guard<std::mutex> lock(mu_);
-    failure_ = e.what();
+    failures_[what] = e.what();
     throw Error(std::string("the data directory cannot be written: ") + e.what(), "free space and write permission in " + dir_.string());
   }
   std::lock_guard<std::mutex> lock(mu_);
-  failure_.clear();
+  failures_.erase(what);
 }
 
 void Storage::save_demonstration(const Demonstration& d) {
-  write([&] { write_file_atomic((dir_ / "demonstrations" / (d.id + ".json")).string(), to_json(d).dump()); });
+  write("demonstrations", [&] { write_file_atomic((dir_ / "demonstrations" / (d.id + ".json")).string(), to_json(d).dump()); });
 }
 
 void Storage::save_skill(const Skill& s) {
-  write([&] { save_skill_file(s, (dir_ / "skill.json").string()); });
+  write("skill", [&] { save_skill_file(s, (dir_ / "skill.json").string()); });
 }
 
 void Storage::save_calibration(const std::vector<Demonstration>& motions) {
-  write([&] {
+  write("calibration", [&] {
     const fs::path cp = dir_ / "calibration.json";
     if (motions.empty()) {
       std::error_code ec;
@@ -107,7 +107,7 @@ void Storage::save_calibration(const std::vector<Demonstration>& motions) {
 }
 
 void Storage::forget() {
-  write([&] {
+  write("forget", [&] {
     std::error_code ec;
     fs::remove(dir_ / "skill.json", ec);
     if (ec) throw Error("cannot remove skill.json: " + ec.message());
@@ -121,7 +121,7 @@ void Storage::forget() {
 
 std::string Storage::status() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return failure_.empty() ? "ok" : "read-only: " + failure_;
+  return failures_.empty() ? "ok" : "read-only: " + failures_.begin()->second;
 }
 
 void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r) {
@@ -205,6 +205,72 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
   std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   for (auto& [n, d] : found) r.demonstrations.push_back(std::move(d));
   return r;
+}
+
+StorageWriter::StorageWriter() : thread_([this] { loop(); }) {}
+
+StorageWriter::~StorageWriter() { stop(); }
+
+void StorageWriter::run(Job& j) {
+  std::string why;
+  try {
+    j.write();
+  } catch (const std::exception& e) {
+    why = e.what();
+    if (why.empty()) why = "unknown error";
+  }
+  if (!why.empty() && j.on_failure) {
+    try {
+      j.on_failure(why);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "lfd-server: undoing a failed write failed too: %s\n", e.what());
+    }
+  }
+  j.done.set_value(why);
+}
+
+std::shared_future<std::string> StorageWriter::submit(std::function<void()> write, std::function<void(const std::string&)> on_failure) {
+  Job j{std::move(write), std::move(on_failure), {}};
+  std::shared_future<std::string> f = j.done.get_future().share();
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!stopping_) {
+      jobs_.push_back(std::move(j));
+      cv_.notify_one();
+      return f;
+    }
+  }
+  run(j);  // stopped: on the caller's thread
+  return f;
+}
+
+void StorageWriter::loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  for (;;) {
+    cv_.wait(lock, [&] { return !jobs_.empty() || stopping_; });
+    if (jobs_.empty()) return;  // stopping, and every queued write done
+    Job j = std::move(jobs_.front());
+    jobs_.pop_front();
+    ++running_;
+    lock.unlock();
+    run(j);
+    lock.lock();
+    --running_;
+  }
+}
+
+void StorageWriter::stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+size_t StorageWriter::pending() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return jobs_.size() + running_;
 }
 
 }  // namespace lfd::server

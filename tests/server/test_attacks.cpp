@@ -2,7 +2,10 @@
 // HTTP, slow and silent clients, half-sent frames, huge messages, foreign Hosts and Origins, a data
 // directory that cannot be written or holds bad files. Each test is one defect that was seen (issue 12),
 // over real loopback sockets.
+#include <fcntl.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <time.h>
 
 #include <atomic>
@@ -455,6 +458,43 @@ TEST(Attack, AnUnwritableDataDirIsSaidAndChangesNothing) {
   // Files are 0600.
   for (const auto& e : fs::directory_iterator(demos))
     EXPECT_EQ(fs::status(e.path()).permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write) << e.path();
+}
+
+// A write stalled in the kernel (a hung network mount, a dying disk) held the control-loop thread: every
+// write ran there. Now the writer thread waits; the loop ticks, commands and reproductions go on.
+TEST(Attack, AStalledWriteDoesNotStallTheControlLoop) {
+  const AppOptions o = options("stalled");
+  Server s(o);
+  ASSERT_EQ(s.say("pay attention").status, 200);
+  // skill.json's temporary file is a FIFO: writing the skill blocks in open(2) until someone reads it.
+  const fs::path fifo = fs::path(o.data_dir) / "skill.json.tmp";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const Result d = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+  ASSERT_EQ(d.status, 200) << d.body << " (the demonstration is stored before the skill's write stalls)";
+  const double t0 = s.get("/api/v1/state").j()["time"].get<double>();
+  const Result imitate = s.say("imitate");
+  ASSERT_EQ(imitate.status, 200) << imitate.body;
+  EXPECT_TRUE(imitate.j()["accepted"].get<bool>()) << imitate.body;
+  ASSERT_TRUE(eventually([&] { return s.get("/api/v1/state").j()["time"].get<double>() > t0 + 1.0; }))
+      << "the robot's clock stands still while a write is stalled";
+  EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 1u);
+  // The disk comes back: the reader drains the FIFO, the write fails (fsync of a pipe), which is said.
+  std::thread reader([&] {
+    const int fd = ::open(fifo.c_str(), O_RDONLY);
+    char buf[65536];
+    if (fd >= 0)
+      while (::read(fd, buf, sizeof buf) > 0) {
+      }
+    if (fd >= 0) ::close(fd);
+  });
+  reader.join();
+  ASSERT_TRUE(eventually([&] { return s.get("/api/v1/state").j()["storage"].get<std::string>().rfind("read-only: ", 0) == 0; }));
+  const json events = s.get("/api/v1/events").j();
+  bool said = false;
+  for (const auto& e : events)
+    said = said || (e["type"] == "said" && e["text"].get<std::string>().rfind("I could not store the skill", 0) == 0);
+  EXPECT_TRUE(said) << events.dump();
+  EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 1u) << "a skill that is not stored loses no demonstration";
 }
 
 // A new id was demos.size() + 1: after a skipped file the next demonstration overwrote a valid one; a

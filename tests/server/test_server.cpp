@@ -2,6 +2,8 @@
 #include <filesystem>
 #include <fstream>
 #include <atomic>
+#include <future>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -13,7 +15,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "lfd/error.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/server/storage.hpp"
 #include "sanitized.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
@@ -438,6 +442,54 @@ TEST(Server, IdleConnectionsAreClosed) {
   EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/health").status, 200);
   http.stop();
   app.stop();
+}
+
+// Writes leave the caller at once, run in order on one other thread, undo before their result is known,
+// and are all done when the writer ends.
+TEST(StorageWriter, WritesRunInOrderOffTheCallersThreadAndFailuresUndoFirst) {
+  std::vector<int> order;
+  std::mutex mu;
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  const auto caller = std::this_thread::get_id();
+  std::thread::id writer_thread;
+  std::vector<std::shared_future<std::string>> results;
+  bool undone_before_result = false;
+  std::atomic<bool> undone{false};
+  {
+    StorageWriter w;
+    results.push_back(w.submit([&] {
+      released.wait();  // a write stalled in the kernel
+      std::lock_guard<std::mutex> lock(mu);
+      writer_thread = std::this_thread::get_id();
+      order.push_back(1);
+    }));
+    // The caller is not held by the stalled write.
+    results.push_back(w.submit([&] { throw Error("disk full"); }, [&](const std::string& why) {
+      EXPECT_EQ(why, "disk full");
+      undone = true;
+    }));
+    results.push_back(w.submit([&] {
+      std::lock_guard<std::mutex> lock(mu);
+      order.push_back(3);
+    }));
+    EXPECT_EQ(w.pending(), 3u);
+    EXPECT_EQ(results[0].wait_for(std::chrono::seconds(0)), std::future_status::timeout);
+    release.set_value();
+    EXPECT_EQ(results[1].get(), "disk full");
+    undone_before_result = undone.load();
+    for (int i = 0; i < 10; ++i) results.push_back(w.submit([&, i] {
+      std::lock_guard<std::mutex> lock(mu);
+      order.push_back(10 + i);
+    }));
+  }  // the writer ends: every queued write is done
+  EXPECT_TRUE(undone_before_result);
+  EXPECT_EQ(results[0].get(), "");
+  EXPECT_NE(writer_thread, caller);
+  std::vector<int> expected = {1, 3};
+  for (int i = 0; i < 10; ++i) expected.push_back(10 + i);
+  EXPECT_EQ(order, expected);
+  for (auto& r : results) EXPECT_EQ(r.wait_for(std::chrono::seconds(0)), std::future_status::ready);
 }
 
 TEST(Stream, BoundedQueuesDropStateFramesFirstAndCloseHopelessClients) {

@@ -76,6 +76,34 @@ TEST_F(SessionFixture, DemonstrationsAreRecordedAt100HzAndNeedNewDemonstrationBe
   EXPECT_FALSE(say("stop demonstration").accepted);  // not recording
 }
 
+// The server stores off the control thread: a demonstration whose write failed later is undone, and the
+// skill is then exactly the one learned without it.
+TEST_F(SessionFixture, ADiscardedDemonstrationLeavesTheSkillOfTheOthers) {
+  say("pay attention");
+  demonstrate(1);
+  const Skill one = session.skill();
+  say("new demonstration");
+  demonstrate(2);
+  ASSERT_EQ(session.demonstrations().size(), 2u);
+  const std::string second = session.demonstrations()[1].id;
+  EXPECT_FALSE(session.discard_demonstration("demo-99", "no such"));
+  const int skills_before = skills_saved;
+  ASSERT_TRUE(session.discard_demonstration(second, "disk full"));
+  ASSERT_EQ(session.demonstrations().size(), 1u);
+  EXPECT_EQ(session.skill().demonstrations, one.demonstrations);
+  for (int i = 0; i < pool.size(); ++i) EXPECT_TRUE(session.skill().precision.col(i).isApprox(one.precision.col(i), 1e-12)) << i;
+  EXPECT_EQ(skills_saved, skills_before + 1);
+  EXPECT_EQ(session.take_events().back(), "I could not store demonstration 2, so I did not keep it: disk full");
+  // Its id is not given again; the last one discarded leaves no skill (its labels stay).
+  say("new demonstration");
+  demonstrate(3);
+  EXPECT_EQ(session.demonstrations().back().id, "demo-3");
+  ASSERT_TRUE(session.discard_demonstration("demo-3", "x"));
+  ASSERT_TRUE(session.discard_demonstration("demo-1", "x"));
+  EXPECT_TRUE(session.demonstrations().empty());
+  EXPECT_FALSE(session.skill().learned());
+}
+
 TEST_F(SessionFixture, ForgetEverythingNeedsYesWithinTenSeconds) {
   say("pay attention");
   demonstrate(1);

@@ -90,8 +90,15 @@ class TeachingSession {
   /// The precision parameters every learn uses now (the configured ones, or calibrated).
   [[nodiscard]] const PrecisionConfig& precision_config() const { return learn_.precision; }
 
+  /// A kept demonstration whose storing failed later (the owner stores off the control thread): it is
+  /// forgotten, the skill relearned without it, and the robot says why. False: no such demonstration.
+  bool discard_demonstration(const std::string& id, const std::string& why);
+  /// The same for a calibration motion (sigma_max follows the motions left).
+  bool discard_calibration_motion(const std::string& id, const std::string& why);
+
   // Persistence hooks: called when a demonstration stops and whenever the skill changes. A
-  // demonstration whose hook throws is not kept (the reply says why): it counts only once stored.
+  // demonstration whose hook throws is not kept (the reply says why): it counts only once stored. An
+  // owner that stores asynchronously undoes a failed store with discard_demonstration().
   std::function<void(const Demonstration&)> on_demonstration;
   std::function<void(const Skill&)> on_skill;
   std::function<void()> on_forget;

@@ -154,6 +154,14 @@ class App {
   long tick_failures_ = 0;  // loop thread
   template <class F>
   auto on_loop(F f) -> decltype(f());
+  /// Queue f for the loop thread without waiting (run here when there is no loop thread).
+  void post(std::function<void()> f);
+  /// on_loop(f), then wait (not on the loop thread) for the demonstrations and calibration motions f
+  /// stored: the second value is why one of them could not be stored ("" none), after its undoing.
+  template <class F>
+  auto on_loop_stored(F f) -> std::pair<decltype(f()), std::string>;
+  /// Wait for writes taken from kept_writes_: the first failure ("" none), after its undoing ran.
+  std::string wait_kept(const std::vector<std::shared_future<std::string>>& writes);
   HttpResponse route(const HttpRequest& req);
   HttpResponse static_file(const std::string& path) const;
   HttpResponse sim_over_ros(const HttpRequest& req);
@@ -244,6 +252,11 @@ class App {
   std::mutex events_mu_;
   std::deque<nlohmann::json> events_;  // the last 500
   long next_seq_ = 1;
+
+  // Persistence off the loop thread. Declared last: destroyed first, after its queued writes are done
+  // (their undoing then runs inline, with the session still there).
+  StorageWriter writer_;
+  std::vector<std::shared_future<std::string>> kept_writes_;  // loop thread: demonstrations, motions stored by the job running
 };
 
 }  // namespace lfd::server

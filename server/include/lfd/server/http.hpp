@@ -1,5 +1,5 @@
 #pragma once
-// HTTP and WebSocket on one port with Boost.Beast's asynchronous model: a fixed pool of I/O threads
+// HTTP and WebSocket (or, with a certificate, HTTPS and WSS: OpenSSL through Asio) on one port with Boost.Beast's asynchronous model: a fixed pool of I/O threads
 // runs every connection (no thread per connection), and route handlers, which may wait for the control
 // loop, run on a fixed pool of handler threads. Every resource is bounded by ServerLimits: connections
 // (503 beyond the cap), requests waiting for a handler (503), header and body sizes (431, 413), the time
@@ -38,15 +38,23 @@ struct ServerLimits {
   [[nodiscard]] nlohmann::json to_json() const;
 };
 
+/// A certificate (chain) and its private key, PEM files: HTTPS and WSS instead of HTTP and WS. Empty: plain.
+struct TlsFiles {
+  std::string cert, key;
+};
+
 class HttpServer {
  public:
-  /// Binds at once (port 0: a free port); throws lfd::Error when the address cannot be bound.
-  HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits = {});
+  /// Binds at once (port 0: a free port); throws lfd::Error when the address cannot be bound or the
+  /// TLS files cannot be used (unreadable, not PEM, a key that is not the certificate's).
+  HttpServer(App& app, const std::string& bind, unsigned short port, ServerLimits limits = {}, TlsFiles tls = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
   [[nodiscard]] unsigned short port() const;
   [[nodiscard]] const ServerLimits& limits() const;
+  /// Whether it serves HTTPS and WSS.
+  [[nodiscard]] bool tls() const;
   /// Counters for tests and benchmarks: open connections, streams, requests waiting for a handler,
   /// connections refused at the cap, requests refused for a full queue.
   [[nodiscard]] nlohmann::json stats() const;
