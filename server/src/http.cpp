@@ -526,8 +526,10 @@ HttpServer::HttpServer(App& app, const std::string& bind, unsigned short port, S
     ctx->use_certificate_chain_file(tls.cert, e);
     if (e) throw Error("cannot use the TLS certificate '" + tls.cert + "': " + e.message(), "a PEM certificate (chain) file");
     ctx->use_private_key_file(tls.key, net::ssl::context::pem, e);
-    if (e) throw Error("cannot use the TLS key '" + tls.key + "': " + e.message(), "the certificate's private key, PEM, not encrypted");
-    if (SSL_CTX_check_private_key(ctx->native_handle()) != 1)
+    // OpenSSL compares the key with the certificate as it loads it ("key values mismatch").
+    if (e && ERR_GET_REASON(static_cast<unsigned long>(e.value())) != X509_R_KEY_VALUES_MISMATCH)
+      throw Error("cannot use the TLS key '" + tls.key + "': " + e.message(), "the certificate's private key, PEM, not encrypted");
+    if (e || SSL_CTX_check_private_key(ctx->native_handle()) != 1)
       throw Error("the TLS key '" + tls.key + "' does not belong to the certificate '" + tls.cert + "'", "the key the certificate was made for");
     impl_->tls = std::move(ctx);
   }

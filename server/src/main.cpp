@@ -22,6 +22,7 @@ void usage() {
   std::fprintf(stderr, "usage: lfd-server [--backend sim|ros] [--port N] [--bind ADDR] [--data-dir DIR] [--web-root DIR]\n"
                        "                  [--allow-host NAME]...                    (Host names served besides addresses and localhost)\n"
                        "                  [--max-connections N]                     (open connections; beyond: 503)\n"
+                       "                  [--tls-cert CERT.pem --tls-key KEY.pem]   (HTTPS and WSS instead of HTTP and WS)\n"
                        "                  [--sim-speed X] [--truth-poses]           (sim)\n"
                        "                  [--ros-config FILE] [--project-urdf]      (ros: names of server/ros/pr2.json; the\n"
                        "                   project's URDF instead of /robot_description; ROS_MASTER_URI from the environment)\n");
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   ServerLimits limits;
   std::string bind = "127.0.0.1";
   int port = 8080;
+  TlsFiles tls;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -51,6 +53,8 @@ int main(int argc, char** argv) {
       else if (a == "--sim-speed") opt.sim_speed = std::stod(value());
       else if (a == "--truth-poses") opt.truth_poses = true;
       else if (a == "--allow-host") opt.allow_hosts.push_back(value());
+      else if (a == "--tls-cert") tls.cert = value();
+      else if (a == "--tls-key") tls.key = value();
       else if (a == "--max-connections") {
         const int n = std::stoi(value());
         if (n < 1) throw Error("--max-connections must be at least 1");
@@ -82,11 +86,11 @@ int main(int argc, char** argv) {
       }
     }
     App app(opt);
-    HttpServer http(app, bind, static_cast<unsigned short>(port), limits);
+    HttpServer http(app, bind, static_cast<unsigned short>(port), limits, tls);
     app.start();
     http.start();
     const std::string host = bind.find(':') != std::string::npos ? "[" + bind + "]" : bind;
-    std::printf("lfd-server listening on http://%s:%u/?token=%s\n", host.c_str(), http.port(), app.token().c_str());
+    std::printf("lfd-server listening on %s://%s:%u/?token=%s\n", http.tls() ? "https" : "http", host.c_str(), http.port(), app.token().c_str());
     std::fflush(stdout);
     {
       boost::system::error_code ec;
@@ -95,8 +99,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr,
                      "lfd-server: WARNING: listening on %s, not on loopback: anyone who can reach this machine and has the token can\n"
                      "  drive the robot, read the skill and the demonstrations, and run experiments. The token is in the URL above\n"
-                     "  and in %s/token; traffic is not encrypted (plain HTTP). Prefer --bind 127.0.0.1 with an SSH tunnel.\n",
-                     bind.c_str(), opt.data_dir.c_str());
+                     "  and in %s/token; %s\n",
+                     bind.c_str(), opt.data_dir.c_str(),
+                     http.tls() ? "traffic is encrypted (TLS with the certificate given)."
+                                : "traffic is not encrypted (plain HTTP): give --tls-cert/--tls-key, or prefer --bind 127.0.0.1 with an SSH tunnel.");
     }
     int sig = 0;
     sigwait(&set, &sig);

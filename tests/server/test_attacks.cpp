@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -18,10 +19,14 @@
 #include <boost/asio/write.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "lfd/error.hpp"
 #include "lfd/server/guard.hpp"
 #include "lfd/server/http.hpp"
 #include "sanitized.hpp"
@@ -545,4 +550,101 @@ TEST(Attack, BadFilesAreKeptAsideAndIdsAreNeverReused) {
   EXPECT_EQ(s.get("/api/v1/demonstrations").j().back()["id"], "demo-10");
   const std::string now3 = [&] { std::stringstream ss; ss << std::ifstream(demos / "demo-3.json").rdbuf(); return ss.str(); }();
   EXPECT_EQ(now3, three) << "demo-3 was not overwritten";
+}
+
+// Traffic was plain HTTP only: the token and the robot's commands crossed the lab's network readable.
+// With --tls-cert/--tls-key the same port serves HTTPS and WSS (a client verifies the certificate),
+// plain text on it gets no answer, and files that cannot be used are a clear error at start.
+TEST(Attack, TlsServesHttpsAndWssAndNothingInPlainText) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("lfd-tls-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string cert = (dir / "cert.pem").string(), key = (dir / "key.pem").string(), other = (dir / "other.pem").string();
+  auto openssl = [&](const std::string& args) { return std::system(("openssl " + args + " >/dev/null 2>&1").c_str()); };
+  ASSERT_EQ(openssl("req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 2 -subj /CN=127.0.0.1 "
+                    "-addext subjectAltName=IP:127.0.0.1 -keyout " + key + " -out " + cert), 0) << "the openssl tool (setup.sh installs it)";
+  ASSERT_EQ(openssl("genpkey -algorithm EC -pkeyopt ec_paramgen_curve:prime256v1 -out " + other), 0);
+  AppOptions o = options("tls");
+  App app(o);
+  // Files that cannot be used: said at start, naming the file.
+  auto refused = [&](TlsFiles t) -> std::string {
+    try {
+      HttpServer bad(app, "127.0.0.1", 0, {}, t);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(refused({(dir / "missing.pem").string(), key}).find("cannot use the TLS certificate"), std::string::npos);
+  EXPECT_NE(refused({cert, other}).find("does not belong to the certificate"), std::string::npos);
+  EXPECT_NE(refused({cert, ""}).find("both a certificate and its key"), std::string::npos);
+
+  HttpServer http(app, "127.0.0.1", 0, {}, {cert, key});
+  ASSERT_TRUE(http.tls());
+  app.start();
+  http.start();
+  const unsigned short port = http.port();
+  net::ssl::context client(net::ssl::context::tls_client);
+  client.load_verify_file(cert);
+  client.set_verify_mode(net::ssl::verify_peer);
+  auto https_get = [&](const std::string& target) {
+    net::io_context ioc;
+    beast::ssl_stream<beast::tcp_stream> s(ioc, client);
+    s.set_verify_callback(net::ssl::host_name_verification("127.0.0.1"));
+    beast::get_lowest_layer(s).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    s.handshake(net::ssl::stream_base::client);
+    http::request<http::string_body> req{http::verb::get, target, 11};
+    req.set(http::field::host, "127.0.0.1");
+    req.set(http::field::authorization, "Bearer " + app.token());
+    http::write(s, req);
+    beast::flat_buffer b;
+    http::response<http::string_body> res;
+    http::read(s, b, res);
+    return std::pair{res.result_int(), res.body()};
+  };
+  const auto [hs, hb] = https_get("/api/v1/health");
+  EXPECT_EQ(hs, 200) << hb;
+  const auto [ss, sb] = https_get("/api/v1/state");
+  EXPECT_EQ(ss, 200);
+  EXPECT_EQ(json::parse(sb)["mode"], "idle");
+  {  // the stream over WSS, and a command on it
+    net::io_context ioc;
+    websocket::stream<beast::ssl_stream<beast::tcp_stream>> ws(ioc, client);
+    ws.next_layer().set_verify_callback(net::ssl::host_name_verification("127.0.0.1"));
+    beast::get_lowest_layer(ws).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    ws.next_layer().handshake(net::ssl::stream_base::client);
+    ws.handshake("127.0.0.1", "/api/v1/stream?token=" + app.token());
+    ws.write(net::buffer(std::string(R"({"type":"command","text":"pay attention"})")));
+    bool state = false, replied = false;
+    for (int i = 0; i < 500 && !(state && replied); ++i) {
+      beast::flat_buffer b;
+      ws.read(b);
+      const json m = json::parse(beast::buffers_to_string(b.data()));
+      state = state || m["type"] == "state";
+      if (m["type"] == "reply") {
+        replied = true;
+        EXPECT_EQ(m["status"], 200) << m.dump();
+        EXPECT_EQ(m["result"]["mode"], "learning") << m.dump();
+      }
+    }
+    EXPECT_TRUE(state && replied);
+  }
+  // Plain HTTP on the TLS port: no HTTP answer (nothing readable leaves), and the server serves on.
+  const std::string plain = raw(port, "GET /api/v1/state?token=" + app.token() + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  EXPECT_EQ(plain.find("HTTP/1.1 200"), std::string::npos) << plain;
+  EXPECT_EQ(plain.find(app.token()), std::string::npos);
+  // A client that does not trust the certificate gets no connection.
+  net::ssl::context untrusting(net::ssl::context::tls_client);
+  untrusting.set_verify_mode(net::ssl::verify_peer);
+  {
+    net::io_context ioc;
+    beast::ssl_stream<beast::tcp_stream> s(ioc, untrusting);
+    beast::get_lowest_layer(s).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    beast::error_code ec;
+    s.handshake(net::ssl::stream_base::client, ec);
+    EXPECT_TRUE(ec) << "an unverified certificate was accepted";
+  }
+  EXPECT_EQ(https_get("/api/v1/health").first, 200);
+  http.stop();
+  app.stop();
 }
