@@ -7,6 +7,7 @@
 #include <random>
 #include <string>
 
+#include "lfd/cli.hpp"
 #include "lfd/config.hpp"
 #include "lfd/error.hpp"
 #include "lfd/learn.hpp"
@@ -22,9 +23,6 @@ Eigen::Isometry3d at(double x, double y, double z) {
   T.translation() = Eigen::Vector3d(x, y, z);
   return T;
 }
-void usage() {
-  std::fprintf(stderr, "usage: lfd-synthetic [--demos 1-10] [--seed S] [--urdf FILE] [--config FILE]\n");
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -32,20 +30,18 @@ int main(int argc, char** argv) {
   int demos = 5;
   unsigned seed = 1;
   std::string urdf = LFD_DEFAULT_URDF, config = LFD_DEFAULT_CONFIG;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool has = i + 1 < argc;
-    if (a == "--demos" && has) demos = std::atoi(argv[++i]);
-    else if (a == "--seed" && has) seed = static_cast<unsigned>(std::atol(argv[++i]));
-    else if (a == "--urdf" && has) urdf = argv[++i];
-    else if (a == "--config" && has) config = argv[++i];
-    else {
-      usage();
-      return 2;
+  lfd::Options cli("lfd-synthetic", "[options]: learn a skill from synthetic demonstrations of the drawing task, print its figures");
+  cli.integer("--demos", &demos, 1, 10, "demonstrations (default 5)")
+      .integer("--seed", &seed, 0u, 4294967295u, "seed of the synthetic teacher (default 1)")
+      .text("--urdf", &urdf, "FILE", "the robot (default: the project's PR2)")
+      .text("--config", &config, "FILE", "the learning config (default core/config/lfd.json)");
+  try {
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
-  }
-  if (demos < 1 || demos > 10) {
-    std::fprintf(stderr, "lfd-synthetic: --demos must be 1..10, got %d\n", demos);
+  } catch (const lfd::Error& e) {
+    std::fprintf(stderr, "lfd-synthetic: %s\n%s", e.what(), cli.usage().c_str());
     return 2;
   }
   try {

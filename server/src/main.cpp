@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <string>
 
+#include "lfd/cli.hpp"
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
@@ -17,18 +18,6 @@
 using namespace lfd;
 using namespace lfd::server;
 
-namespace {
-void usage() {
-  std::fprintf(stderr, "usage: lfd-server [--backend sim|ros] [--port N] [--bind ADDR] [--data-dir DIR] [--web-root DIR]\n"
-                       "                  [--allow-host NAME]...                    (Host names served besides addresses and localhost)\n"
-                       "                  [--max-connections N]                     (open connections; beyond: 503)\n"
-                       "                  [--tls-cert CERT.pem --tls-key KEY.pem]   (HTTPS and WSS instead of HTTP and WS)\n"
-                       "                  [--sim-speed X] [--truth-poses]           (sim)\n"
-                       "                  [--ros-config FILE] [--project-urdf]      (ros: names of server/ros/pr2.json; the\n"
-                       "                   project's URDF instead of /robot_description; ROS_MASTER_URI from the environment)\n");
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   keep_heap_resident();
   AppOptions opt;
@@ -36,39 +25,31 @@ int main(int argc, char** argv) {
   std::string bind = "127.0.0.1";
   int port = 8080;
   TlsFiles tls;
+  long max_connections = static_cast<long>(limits.max_connections);
+  Options cli("lfd-server", "[options]: the operator server on the simulated PR2 (or a PR2 over ROS1)");
+  cli.text("--backend", &opt.backend, "sim|ros", "the robot: the embedded ODE world (default) or a PR2 over ROS1")
+      .integer("--port", &port, 0, 65535, "TCP port (default 8080; 0: a free one)")
+      .text("--bind", &bind, "ADDR", "address to listen on (default 127.0.0.1; others print what is exposed)")
+      .text("--data-dir", &opt.data_dir, "DIR", "token, demonstrations, skill, calibration (default lfd-data)")
+      .text("--web-root", &opt.web_root, "DIR", "the dashboard's files (default: web/dist when built)")
+      .texts("--allow-host", &opt.allow_hosts, "NAME", "a Host name served besides addresses and localhost (repeatable)")
+      .integer("--max-connections", &max_connections, 1, 1000000, "open connections; beyond: 503 (default 4096)")
+      .text("--tls-cert", &tls.cert, "CERT.pem", "HTTPS and WSS with this certificate (chain), PEM")
+      .text("--tls-key", &tls.key, "KEY.pem", "the certificate's private key, PEM")
+      .number("--sim-speed", &opt.sim_speed, 0, 1000, "sim: simulated seconds per wall second (0: as fast as possible)")
+      .flag("--truth-poses", &opt.truth_poses, "sim: blocks from the world, not from the camera")
+      .text("--ros-config", &opt.ros_config, "FILE", "ros: topic and controller names (default server/ros/pr2.json)")
+      .flag("--project-urdf", &opt.project_urdf, "ros: the project's URDF instead of the robot's /robot_description");
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--backend") opt.backend = value();
-      else if (a == "--ros-config") opt.ros_config = value();
-      else if (a == "--project-urdf") opt.project_urdf = true;
-      else if (a == "--port") port = std::stoi(value());
-      else if (a == "--bind") bind = value();
-      else if (a == "--data-dir") opt.data_dir = value();
-      else if (a == "--web-root") opt.web_root = value();
-      else if (a == "--sim-speed") opt.sim_speed = std::stod(value());
-      else if (a == "--truth-poses") opt.truth_poses = true;
-      else if (a == "--allow-host") opt.allow_hosts.push_back(value());
-      else if (a == "--tls-cert") tls.cert = value();
-      else if (a == "--tls-key") tls.key = value();
-      else if (a == "--max-connections") {
-        const int n = std::stoi(value());
-        if (n < 1) throw Error("--max-connections must be at least 1");
-        limits.max_connections = static_cast<size_t>(n);
-      }
-      else if (a == "--help" || a == "-h") {
-        usage();
-        return 0;
-      } else throw Error("unknown option '" + a + "'");
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      std::puts("ROS_MASTER_URI comes from the environment.");
+      return 0;
     }
+    limits.max_connections = static_cast<size_t>(max_connections);
     // The dashboard built from web/ is served by default when it exists.
     if (opt.web_root.empty() && std::filesystem::exists(std::string(LFD_WEB_DIST) + "/index.html")) opt.web_root = LFD_WEB_DIST;
     if (opt.backend != "sim" && opt.backend != "ros") throw Error("unknown backend '" + opt.backend + "'", "sim or ros");
-    if (port < 0 || port > 65535) throw Error("--port must be 0..65535");
     // Signals are taken by sigwait below, not by whichever thread happens to run.
     sigset_t set;
     sigemptyset(&set);

@@ -57,6 +57,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "lfd/cli.hpp"
 #include "lfd/error.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/sim/sim_backend.hpp"
@@ -107,20 +108,14 @@ int main(int argc, char** argv) {
   ros::init(argc, argv, "lfd_sim_ros");  // ROS remappings are taken from argv here
   std::string config_path = LFD_DEFAULT_ROS_CONFIG, urdf_path = LFD_DEFAULT_URDF;
   bool truth = false;
+  Options cli("lfd-sim-ros", "[options]: the simulated PR2 as a ROS1 robot (ROS_MASTER_URI from the environment)");
+  cli.text("--ros-config", &config_path, "FILE", "topic and controller names (default server/ros/pr2.json)")
+      .text("--urdf", &urdf_path, "FILE", "the robot (default: the project's PR2)")
+      .flag("--truth-poses", &truth, "markers from the world's true poses, not from the camera");
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--ros-config") config_path = value();
-      else if (a == "--urdf") urdf_path = value();
-      else if (a == "--truth-poses") truth = true;
-      else if (a == "--help" || a == "-h") {
-        std::printf("usage: lfd-sim-ros [--ros-config FILE] [--urdf FILE] [--truth-poses]\n");
-        return 0;
-      } else throw Error("unknown option '" + a + "'", "--ros-config FILE, --urdf FILE, --truth-poses");
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
     const server::RosConfig cfg = server::load_ros_config(config_path);
     bool said_waiting = false;

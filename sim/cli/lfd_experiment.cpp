@@ -5,6 +5,7 @@
 #include <mutex>
 #include <string>
 
+#include "lfd/cli.hpp"
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/sim/experiment.hpp"
@@ -13,53 +14,39 @@
 using namespace lfd;
 using namespace lfd::sim;
 
-namespace {
-void usage() {
-  std::fprintf(stderr,
-               "usage: lfd-experiment --condition auto|spoken|correction|auto+[,...] [--demos 1-10] [--test-cells \"1,1;1,4;...\"]\n"
-               "                      [--trials 3] [--seed S] [--threads T] [--json FILE] [--plots DIR] [--truth-poses] [--urdf FILE]\n"
-               "                      [--teacher human|precise] [--teacher-variability X] [--sigma-max calibrated|config]\n"
-               "                      [--calibration-motions 6] [--selection inverse_variance|thesis (the auto+ condition's rule)]\n");
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   keep_heap_resident();
   ExperimentOptions opt;
   std::string json_path, plots, urdf = LFD_DEFAULT_URDF;
   bool have_condition = false;
+  Options cli("lfd-experiment", "--condition C [options]: the drawing experiment of thesis §6 in simulation");
+  cli.custom("--condition", "auto|spoken|correction|auto+[,...]", [&](const std::string& v) {
+       opt.conditions = parse_conditions(v);
+       have_condition = true;
+     }, "the conditions to run (comma-separated)")
+      .integer("--demos", &opt.max_demos, 1, 10, "N = 1..this many demonstrations (correction: only this N)")
+      .custom("--test-cells", "\"1,1;1,4;...\"", [&](const std::string& v) { opt.test_cells = parse_cells(v); },
+              "the blue block's test cells (default: the thesis's six)")
+      .integer("--trials", &opt.trials, 1, 1000, "reproductions per cell and N (default 3)")
+      .integer("--seed", &opt.seed, 0u, 4294967295u, "seed of the teacher, the camera and the start postures (default 1)")
+      .integer("--threads", &opt.threads, 0, 1024, "worker threads (0: all cores)")
+      .text("--json", &json_path, "FILE", "the tables and every figure as JSON")
+      .text("--plots", &plots, "DIR", "PNG figures (d_min against N, drawings per cell)")
+      .flag("--truth-poses", &opt.truth_poses, "blocks from the world, not from the camera")
+      .text("--urdf", &urdf, "FILE", "the robot (default: the project's PR2)")
+      .text("--teacher", &opt.teacher, "human|precise", "the simulated teacher (default human: a person's spread)")
+      .number("--teacher-variability", &opt.teacher_variability, 0, 100, "the human teacher's spreads scaled (default 1)")
+      .custom("--sigma-max", "calibrated|config", [&](const std::string& v) {
+         if (v != "calibrated" && v != "config") throw Error("unknown --sigma-max '" + v + "'", "calibrated (§6.1, the default) or config");
+         opt.calibrate = v == "calibrated";
+       }, "sigma_max from the teacher's random motions (§6.1) or from the config")
+      .integer("--calibration-motions", &opt.calibration_motions, 2, 100, "random motions of the calibration (default 6)")
+      .custom("--selection", "inverse_variance|thesis", [&](const std::string& v) { opt.selection_plus = selection_from_name(v); },
+              "the auto+ condition's rule");
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--condition") {
-        opt.conditions = parse_conditions(value());
-        have_condition = true;
-      } else if (a == "--demos") opt.max_demos = std::stoi(value());
-      else if (a == "--test-cells") opt.test_cells = parse_cells(value());
-      else if (a == "--trials") opt.trials = std::stoi(value());
-      else if (a == "--seed") opt.seed = static_cast<unsigned>(std::stoul(value()));
-      else if (a == "--threads") opt.threads = std::stoi(value());
-      else if (a == "--json") json_path = value();
-      else if (a == "--plots") plots = value();
-      else if (a == "--urdf") urdf = value();
-      else if (a == "--truth-poses") opt.truth_poses = true;
-      else if (a == "--teacher") opt.teacher = value();
-      else if (a == "--teacher-variability") opt.teacher_variability = std::stod(value());
-      else if (a == "--calibration-motions") opt.calibration_motions = std::stoi(value());
-      else if (a == "--selection") opt.selection_plus = selection_from_name(value());
-      else if (a == "--sigma-max") {
-        const std::string v = value();
-        if (v != "calibrated" && v != "config") throw Error("unknown --sigma-max '" + v + "'", "calibrated (§6.1, the default) or config");
-        opt.calibrate = v == "calibrated";
-      }
-      else if (a == "--help" || a == "-h") {
-        usage();
-        return 0;
-      } else throw Error("unknown option '" + a + "'");
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
     if (!have_condition) throw Error("--condition is required", "auto, spoken or correction");
     (void)teacher_options(opt);  // a bad teacher is an error before anything runs
@@ -86,7 +73,7 @@ int main(int argc, char** argv) {
     const auto* le = dynamic_cast<const Error*>(&e);
     std::fprintf(stderr, "lfd-experiment: %s%s%s\n", e.what(), le && !le->accepted().empty() ? "; expected: " : "",
                  le ? le->accepted().c_str() : "");
-    usage();
+    std::fputs(cli.usage().c_str(), stderr);
     return 2;
   }
 }

@@ -10,6 +10,8 @@
 
 #include <trajectory_msgs/JointTrajectory.h>
 
+#include "lfd/cli.hpp"
+#include "lfd/error.hpp"
 #include "bench/stats.hpp"
 #include "ros/ros_stack.hpp"
 
@@ -17,14 +19,17 @@ using namespace lfd::test;
 
 int main(int argc, char** argv) {
   int reproductions = 5;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--reproductions" && i + 1 < argc) reproductions = std::stoi(argv[++i]);
-    else if (a == "--quick") reproductions = 1;
-    else {
-      std::fprintf(stderr, "usage: lfd-bench-ros [--reproductions N] [--quick]\n");
-      return 2;
+  lfd::Options cli("lfd-bench-ros", "[options]: command -> first trajectory point, arm command jitter over ROS1 (JSON on stdout)");
+  cli.integer("--reproductions", &reproductions, 1, 1000, "reproductions measured (default 5)")
+      .action("--quick", [&] { reproductions = 1; }, "a smoke run: one reproduction");
+  try {
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
+  } catch (const lfd::Error& e) {
+    std::fprintf(stderr, "lfd-bench-ros: %s\n%s", e.what(), cli.usage().c_str());
+    return 2;
   }
   try {
     RosStack stack;

@@ -20,6 +20,7 @@
 
 #include <unistd.h>
 
+#include "lfd/cli.hpp"
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
@@ -166,21 +167,19 @@ int main(int argc, char** argv) {
   keep_heap_resident();
   int clients = 10;
   double rate = 500, seconds = 5;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--clients") clients = std::stoi(value());
-      else if (a == "--rate") rate = std::stod(value());
-      else if (a == "--seconds") seconds = std::stod(value());
-      else if (a == "--quick") {
+  Options cli("lfd-bench-server", "[options]: stream delay and GET /state latency during a reproduction (JSON on stdout)");
+  cli.integer("--clients", &clients, 1, 10000, "stream clients (default 10)")
+      .number("--rate", &rate, 1, 1e6, "GET /state per second (default 500)")
+      .number("--seconds", &seconds, 0.1, 1e5, "seconds of GET /state load (default 5)")
+      .action("--quick", [&] {
         clients = 2;
         rate = 100;
         seconds = 1;
-      } else throw Error("unknown option '" + a + "'", "--clients N --rate R --seconds S --quick");
+      }, "a smoke run: 2 clients, 100/s for 1 s");
+  try {
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
     AppOptions o;
     o.data_dir = (fs::temp_directory_path() / ("lfd-bench-server-" + std::to_string(::getpid()))).string();

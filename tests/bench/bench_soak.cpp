@@ -40,6 +40,7 @@
 #include <boost/beast/websocket.hpp>
 
 #include "bench/stats.hpp"
+#include "lfd/cli.hpp"
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
@@ -238,25 +239,23 @@ int main(int argc, char** argv) {
   long connections = 100000;
   int slow = 1000, streams = 200, dictations = 10;
   double min_seconds = 30;
-  try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw Error("option " + a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "--connections") connections = std::stol(value());
-      else if (a == "--slow") slow = std::stoi(value());
-      else if (a == "--streams") streams = std::stoi(value());
-      else if (a == "--dictations") dictations = std::stoi(value());
-      else if (a == "--seconds") min_seconds = std::stod(value());
-      else if (a == "--quick") {
+  Options cli("lfd-bench-soak", "[options]: the server under load and abuse during a reproduction (JSON on stdout)");
+  cli.integer("--connections", &connections, 1, 100000000, "connections opened and closed (default 100000)")
+      .integer("--slow", &slow, 0, 100000, "concurrent slow clients (default 1000)")
+      .integer("--streams", &streams, 0, 100000, "stream clients (default 200)")
+      .integer("--dictations", &dictations, 0, 1000, "concurrent dictations (default 10)")
+      .number("--seconds", &min_seconds, 0, 1e6, "at least this long under load (default 30)")
+      .action("--quick", [&] {
         connections = 2000;
         slow = 50;
         streams = 20;
         dictations = 2;
         min_seconds = 5;
-      } else throw Error("unknown option '" + a + "'", "--connections N --slow N --streams N --dictations N --seconds S --quick");
+      }, "a smoke run");
+  try {
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
     // The process serves its own files: every connection is a descriptor.
     rlimit fds{};
