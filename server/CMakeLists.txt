@@ -15,6 +15,7 @@ add_library(lfd_server
   src/app.cpp
   src/guard.cpp
   src/http.cpp
+  src/routes.cpp
   src/storage.cpp
   src/stream.cpp
   src/speech.cpp

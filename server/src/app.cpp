@@ -23,13 +23,7 @@ using nlohmann::json;
 
 namespace {
 
-HttpResponse json_response(int status, const json& j) { return {status, "application/json", safe_dump(j)}; }
-
-HttpResponse error(int status, const std::string& what, const json& detail = nullptr) {
-  json j = {{"error", what}};
-  if (!detail.is_null()) j["detail"] = detail;
-  return json_response(status, j);
-}
+HttpResponse error(int status, const std::string& what, const json& detail = nullptr) { return error_response(status, what, detail); }
 
 std::string read_file(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -113,6 +107,7 @@ App::App(AppOptions opt)
       if (const auto found = grammar_.instruction(pool_, i, imp))
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
+  build_routes();
   restore();
   // Every write goes to the writer thread: the loop never waits for the disk. A demonstration or a
   // calibration motion whose write fails is undone on the loop (forgotten, said), and the request that
@@ -1076,20 +1071,20 @@ HttpResponse App::route(const HttpRequest& req) {
   const bool in_api = req.path.rfind(api, 0) == 0;
   const std::string p = in_api ? req.path.substr(api.size()) : "";
   // /health alone is public (a liveness probe); the dashboard's files carry no data.
-  if (const auto refused = refuse(req, in_api && !(req.method == "GET" && p == "/health"))) return *refused;
+  if (const auto refused = refuse(req, in_api && routes_.needs_token(req.method, p))) return *refused;
   if (!in_api) {
     if (req.method != "GET") return error(405, "only GET is served outside /api/v1");
     return static_file(req.path);
   }
-  auto body_json = [&]() -> json {
-    try {
-      return json::parse(req.body);
-    } catch (const json::exception& e) {  // parse errors and out-of-range numbers (1e400)
-      throw Error(std::string("malformed JSON: ") + e.what(), "a JSON object");
-    }
-  };
-  if (req.method == "GET" && p == "/health") return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
-  if (req.method == "GET" && p == "/events") {
+  return routes_.dispatch(req, p);
+}
+
+// The routes of the REST API (README "The operator server"), per backend.
+void App::build_routes() {
+  routes_.add("GET", "/health", "liveness and the backend (public)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
+  }, false);
+  routes_.add("GET", "/events", "events after ?since=SEQ", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     const std::string since = query_param(req.query, "since").value_or("");
     long n = 0;
     try {
@@ -1100,24 +1095,32 @@ HttpResponse App::route(const HttpRequest& req) {
       return error(400, "since must be a number", "/events?since=SEQ");
     }
     return json_response(200, events_since(n));
-  }
-  if (req.method == "GET" && p == "/diagnostics") {
+  });
+  routes_.add("GET", "/diagnostics", "control-loop timing, process figures, storage", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     json proc = json::object();
     std::ifstream status("/proc/self/status");
     for (std::string line; std::getline(status, line);)
       for (const char* key : {"Threads", "VmRSS", "VmHWM"})
         if (line.rfind(std::string(key) + ":", 0) == 0) proc[key] = std::stol(line.substr(std::strlen(key) + 1));
     return json_response(200, {{"loop", loop_stats()}, {"realtime", realtime_.load()}, {"process", proc}, {"storage", storage_.status()}});
-  }
-  if (req.method == "GET" && p == "/grammar") return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
-  if (req.method == "GET" && p == "/state") return json_response(200, on_loop([this] { return state_json(); }));
-  if (req.method == "POST" && p == "/commands") {
-    const json b = body_json();
+  });
+  routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
+  });
+  routes_.add("GET", "/state", "mode, robot, scene, skill summary", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, on_loop([this] { return state_json(); }));
+  });
+  routes_.add("POST", "/commands", "a typed command {\"text\"}", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    const json b = body_json(req);
     return command(b.is_object() && b.contains("text") ? b["text"] : json());
-  }
-  if (req.method == "GET" && p == "/skill") return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
-  if (req.method == "GET" && p == "/skill/precision") return json_response(200, precision_json());
-  if (req.method == "GET" && p == "/skill/trajectories") {
+  });
+  routes_.add("GET", "/skill", "the skill (the JSON format of the README)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
+  });
+  routes_.add("GET", "/skill/precision", "precision over time per task space, importance, instructions", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, precision_json());
+  });
+  routes_.add("GET", "/skill/trajectories", "?task_space=NAME[&points=P]: mean, sigma, demonstrations, last reproduction", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     const std::string name = query_param(req.query, "task_space").value_or(""), pts = query_param(req.query, "points").value_or("");
     int points = 0;
     try {
@@ -1133,19 +1136,21 @@ HttpResponse App::route(const HttpRequest& req) {
     json j = std::move(all[name]);
     j["task_space"] = name;
     return json_response(200, j);
-  }
-  if (req.method == "GET" && p == "/demonstrations") {
+  });
+  routes_.add("GET", "/demonstrations", "the demonstrations kept", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, on_loop([this] {
       json list = json::array();
       for (const auto& d : session_->demonstrations())
         list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}});
       return list;
     }));
-  }
+  });
   // The sigma_max calibration of §6.1: a person moves the relaxed arm at random between start and
   // stop (in learning mode), six times; in sim, POST /sim/teacher/calibrate has the simulated teacher do it.
-  if (p == "/calibration" && req.method == "GET") return json_response(200, on_loop([this] { return calibration_json(); }));
-  if (p == "/calibration" && req.method == "DELETE") {
+  routes_.add("GET", "/calibration", "the sigma_max calibration (thesis 6.1)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return json_response(200, on_loop([this] { return calibration_json(); }));
+  });
+  routes_.add("DELETE", "/calibration", "forget the calibration", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     const auto [r, unstored] = on_loop_stored([this]() -> json {
       if (session_->mode() == Mode::recording) return {{"error", "not while recording"}};
       session_->reset_calibration();
@@ -1154,9 +1159,8 @@ HttpResponse App::route(const HttpRequest& req) {
     if (r.contains("error")) return error(409, r["error"].get<std::string>());
     if (!unstored.empty()) return error(507, "the calibration is reset, but the stored one could not be removed: " + unstored, r);
     return json_response(200, r);
-  }
-  if ((p == "/calibration/start" || p == "/calibration/stop") && req.method == "POST") {
-    const bool start = p == "/calibration/start";
+  });
+  auto calibration_step = [this](bool start) -> HttpResponse {
     auto [r, unstored] = on_loop_stored([&]() -> json {
       const double now = robot_time();
       const Reply rep = start ? session_->start_calibration(now) : session_->stop_calibration(now);
@@ -1169,240 +1173,248 @@ HttpResponse App::route(const HttpRequest& req) {
     }
     if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
     return json_response(200, r);
-  }
-  if (req.method == "GET" && p == "/reproductions/last") {
+  };
+  routes_.add("POST", "/calibration/start", "start recording a calibration motion",
+              [calibration_step](const HttpRequest&, const std::string&) { return calibration_step(true); });
+  routes_.add("POST", "/calibration/stop", "stop recording a calibration motion",
+              [calibration_step](const HttpRequest&, const std::string&) { return calibration_step(false); });
+  routes_.add("GET", "/reproductions/last", "the last reproduction: strokes, d_min, d_max, length", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     const json r = on_loop([this] { return last_reproduction_; });
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
     return json_response(200, r);
-  }
-  if (ros_ && p.rfind("/sim/", 0) == 0) return sim_over_ros(req);
-  if (p == "/sim/scene" && req.method == "GET")
-    return json_response(200, on_loop([this] { return state_json()["scene"]; }));
-  if (p == "/sim/scene" && req.method == "PUT") {
-    const json b = body_json();
-    if (!b.is_object() || b.empty()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
-    std::vector<std::pair<std::string, std::array<int, 2>>> moves;
-    for (auto it = b.begin(); it != b.end(); ++it) {
-      const json& v = it.value();
-      if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-      moves.push_back({it.key(), {cell_index(v[0], "cell of '" + it.key() + "'"), cell_index(v[1], "cell of '" + it.key() + "'")}});
-    }
-    return on_loop([&]() -> HttpResponse {
-      sim_->world().place_blocks(moves);  // all or nothing; a bad name or cell is a 400 naming it
-      sim_->refresh_perception();         // the next command sees the new scene
-      return json_response(200, state_json()["scene"]);
-    });
-  }
-  if (p == "/sim/teacher/demonstrate" && req.method == "POST") {
-    auto done = std::make_shared<std::promise<json>>();
-    auto fut = done->get_future();
-    auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
-    const json started = on_loop([&]() -> json {
-      if (teacher_) return {{"error", "the teacher is already demonstrating"}};
-      const Mode m = session_->mode();
-      if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-      sim::World& w = sim_->world();
-      const double now = w.time();
-      if (m == Mode::idle) session_->command("pay attention", now);
-      // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-      if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
-        w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
-        ++drawing_epoch_;
-      }
-      Reply r = session_->command("start demonstration", now);
-      if (!r.accepted) {
-        session_->command("new demonstration", now);
-        r = session_->command("start demonstration", now);
-      }
-      if (!r.accepted) return {{"error", r.text}};
-      const auto target = w.target_cell();
-      if (!target) return {{"error", "the blue block is on the last row: no cell below it"}};
-      static std::mt19937 rng(1);
-      teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
-      teacher_start_ = now;
-      teacher_done_ = [this, done, writes] {
-        kept_writes_.clear();
-        const Reply stop = session_->command("stop demonstration", robot_time());
-        *writes = std::exchange(kept_writes_, {});
-        done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
-                         {"mode", mode_name(session_->mode())}});
-      };
-      return {{"started", true}};
-    });
-    if (started.contains("error")) return error(409, started["error"].get<std::string>());
-    if (!running_) return error(503, "the control loop is not running");
-    if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
-    json result = fut.get();
-    if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
-      result["accepted"] = false;
-      result["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
-      result["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
-      return error(507, result["reply"].get<std::string>(), result);
-    }
-    if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
-    return json_response(200, result);
-  }
-  if (p == "/sim/teacher/calibrate" && req.method == "POST") {
-    int motions = 6;
-    if (!req.body.empty()) {
-      const json b = body_json();
-      if (!b.is_object() || (b.contains("motions") && (!b["motions"].is_number_integer() || b["motions"].get<long>() < 2 ||
-                                                       b["motions"].get<long>() > 20)))
-        return error(400, "motions must be a whole number 2..20", "{\"motions\": 6} or no body (six, as §6.1)");
-      motions = b.value("motions", 6);
-    }
-    auto done = std::make_shared<std::promise<json>>();
-    auto fut = done->get_future();
-    auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
-    const json started = on_loop([&]() -> json {
-      if (teacher_) return {{"error", "the teacher is already moving the arm"}};
-      const Mode m = session_->mode();
-      if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-      if (m == Mode::idle) session_->command("pay attention", robot_time());
-      auto left = std::make_shared<int>(motions);
-      auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
-      // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
-      *next = [this, left, next, done, writes] {
-        sim::World& w = sim_->world();
-        if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
-          w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
-          ++drawing_epoch_;
-        }
-        const Reply r = session_->start_calibration(robot_time());
-        if (!r.accepted) {
-          done->set_value({{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}});
-          return false;
-        }
-        static std::mt19937 rng(6007);
-        teacher_.emplace(sim::SimulatedTeacher::random_motion(w, rng));
-        teacher_start_ = robot_time();
-        teacher_done_ = [this, left, next, done, writes] {
-          kept_writes_.clear();
-          const Reply stop = session_->stop_calibration(robot_time());
-          for (auto& w : kept_writes_) writes->push_back(std::move(w));
-          kept_writes_.clear();
-          event({{"type", "said"}, {"text", stop.text}});
-          if (!stop.accepted || --*left == 0) {
-            done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())},
-                             {"calibration", calibration_json()}});
-            *next = nullptr;  // ends the cycle of shared pointers
-            return;
-          }
-          if (!(*next)()) *next = nullptr;
-        };
-        return true;
-      };
-      if (!(*next)()) *next = nullptr;
-      return {{"started", true}};
-    });
-    if (started.contains("error")) return error(409, started["error"].get<std::string>());
-    if (!running_) return error(503, "the control loop is not running");
-    if (fut.wait_for(std::chrono::seconds(300)) != std::future_status::ready) return error(504, "the calibration did not finish");
-    json result = fut.get();
-    if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {
-      result["accepted"] = false;
-      result["reply"] = "I could not store a calibration motion, so I did not keep it: " + unstored;
-      result["calibration"] = on_loop([this] { return calibration_json(); });
-      return error(507, result["reply"].get<std::string>(), result);
-    }
-    if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
-    return json_response(200, result);
-  }
-  if (p == "/experiments" && req.method == "POST") return post_experiment(body_json());
-  if (p == "/speech/recognize" && req.method == "POST") return recognize_wav(req.body);
-  if (p == "/experiments" && req.method == "GET") {
+  });
+  routes_.add("POST", "/experiments", "start the drawing experiment of thesis 6", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    return post_experiment(body_json(req));
+  });
+  routes_.add("POST", "/speech/recognize", "a WAV file transcribed", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    return recognize_wav(req.body);
+  });
+  routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     std::lock_guard<std::mutex> lock(exp_mu_);
     json list = json::array();
     for (const auto& [id, run] : experiments_) list.push_back(experiment_json(*run, false));
     return json_response(200, list);
-  }
-  if (p.rfind("/experiments/", 0) == 0 && (req.method == "GET" || req.method == "DELETE")) {
-    const std::string id = p.substr(std::string("/experiments/").size());
+  });
+  routes_.add("GET", "/experiments/", "one experiment with its result", [this](const HttpRequest&, const std::string& id) -> HttpResponse {
     std::lock_guard<std::mutex> lock(exp_mu_);
     const auto it = experiments_.find(id);
     if (it == experiments_.end()) return error(404, "no experiment '" + id + "'", "GET /api/v1/experiments lists them");
-    if (req.method == "DELETE") {
-      if (it->second->status != "running") return error(409, "experiment " + id + " is not running");
-      it->second->cancel = true;
-      return json_response(202, experiment_json(*it->second, false));
-    }
     return json_response(200, experiment_json(*it->second, true));
+  });
+  routes_.add("DELETE", "/experiments/", "cancel a running experiment", [this](const HttpRequest&, const std::string& id) -> HttpResponse {
+    std::lock_guard<std::mutex> lock(exp_mu_);
+    const auto it = experiments_.find(id);
+    if (it == experiments_.end()) return error(404, "no experiment '" + id + "'", "GET /api/v1/experiments lists them");
+    if (it->second->status != "running") return error(409, "experiment " + id + " is not running");
+    it->second->cancel = true;
+    return json_response(202, experiment_json(*it->second, false));
+  });
+  routes_.add("GET", "/routes", "this list: method, path, summary, whether it needs the token",
+              [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.list()); });
+  if (sim_) {  // the embedded world
+    routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+      return json_response(200, on_loop([this] { return state_json()["scene"]; }));
+    });
+    routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+      const json b = body_json(req);
+      if (!b.is_object() || b.empty()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
+      std::vector<std::pair<std::string, std::array<int, 2>>> moves;
+      for (auto it = b.begin(); it != b.end(); ++it) {
+        const json& v = it.value();
+        if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
+        moves.push_back({it.key(), {cell_index(v[0], "cell of '" + it.key() + "'"), cell_index(v[1], "cell of '" + it.key() + "'")}});
+      }
+      return on_loop([&]() -> HttpResponse {
+        sim_->world().place_blocks(moves);  // all or nothing; a bad name or cell is a 400 naming it
+        sim_->refresh_perception();         // the next command sees the new scene
+        return json_response(200, state_json()["scene"]);
+      });
+    });
+    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+      if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
+      auto done = std::make_shared<std::promise<json>>();
+      auto fut = done->get_future();
+      auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
+      const json started = on_loop([&]() -> json {
+        if (teacher_) return {{"error", "the teacher is already demonstrating"}};
+        const Mode m = session_->mode();
+        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+        sim::World& w = sim_->world();
+        const double now = w.time();
+        if (m == Mode::idle) session_->command("pay attention", now);
+        // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
+        if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
+          w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+          ++drawing_epoch_;
+        }
+        Reply r = session_->command("start demonstration", now);
+        if (!r.accepted) {
+          session_->command("new demonstration", now);
+          r = session_->command("start demonstration", now);
+        }
+        if (!r.accepted) return {{"error", r.text}};
+        const auto target = w.target_cell();
+        if (!target) return {{"error", "the blue block is on the last row: no cell below it"}};
+        static std::mt19937 rng(1);
+        teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
+        teacher_start_ = now;
+        teacher_done_ = [this, done, writes] {
+          kept_writes_.clear();
+          const Reply stop = session_->command("stop demonstration", robot_time());
+          *writes = std::exchange(kept_writes_, {});
+          done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
+                           {"mode", mode_name(session_->mode())}});
+        };
+        return {{"started", true}};
+      });
+      if (started.contains("error")) return error(409, started["error"].get<std::string>());
+      if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
+      json result = fut.get();
+      if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
+        result["accepted"] = false;
+        result["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
+        result["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
+        return error(507, result["reply"].get<std::string>(), result);
+      }
+      if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
+      return json_response(200, result);
+    });
+    routes_.add("POST", "/sim/teacher/calibrate", "the simulated teacher makes the calibration motions", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+      int motions = 6;
+      if (!req.body.empty()) {
+        const json b = body_json(req);
+        if (!b.is_object() || (b.contains("motions") && (!b["motions"].is_number_integer() || b["motions"].get<long>() < 2 ||
+                                                         b["motions"].get<long>() > 20)))
+          return error(400, "motions must be a whole number 2..20", "{\"motions\": 6} or no body (six, as §6.1)");
+        motions = b.value("motions", 6);
+      }
+      if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
+      auto done = std::make_shared<std::promise<json>>();
+      auto fut = done->get_future();
+      auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
+      const json started = on_loop([&]() -> json {
+        if (teacher_) return {{"error", "the teacher is already moving the arm"}};
+        const Mode m = session_->mode();
+        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+        if (m == Mode::idle) session_->command("pay attention", robot_time());
+        auto left = std::make_shared<int>(motions);
+        auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
+        // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
+        *next = [this, left, next, done, writes] {
+          sim::World& w = sim_->world();
+          if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
+            w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+            ++drawing_epoch_;
+          }
+          const Reply r = session_->start_calibration(robot_time());
+          if (!r.accepted) {
+            done->set_value({{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}});
+            return false;
+          }
+          static std::mt19937 rng(6007);
+          teacher_.emplace(sim::SimulatedTeacher::random_motion(w, rng));
+          teacher_start_ = robot_time();
+          teacher_done_ = [this, left, next, done, writes] {
+            kept_writes_.clear();
+            const Reply stop = session_->stop_calibration(robot_time());
+            for (auto& w : kept_writes_) writes->push_back(std::move(w));
+            kept_writes_.clear();
+            event({{"type", "said"}, {"text", stop.text}});
+            if (!stop.accepted || --*left == 0) {
+              done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())},
+                               {"calibration", calibration_json()}});
+              *next = nullptr;  // ends the cycle of shared pointers
+              return;
+            }
+            if (!(*next)()) *next = nullptr;
+          };
+          return true;
+        };
+        if (!(*next)()) *next = nullptr;
+        return {{"started", true}};
+      });
+      if (started.contains("error")) return error(409, started["error"].get<std::string>());
+      if (fut.wait_for(std::chrono::seconds(300)) != std::future_status::ready) return error(504, "the calibration did not finish");
+      json result = fut.get();
+      if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {
+        result["accepted"] = false;
+        result["reply"] = "I could not store a calibration motion, so I did not keep it: " + unstored;
+        result["calibration"] = on_loop([this] { return calibration_json(); });
+        return error(507, result["reply"].get<std::string>(), result);
+      }
+      if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
+      return json_response(200, result);
+    });
+  } else if (ros_) {  // lfd-sim-ros's services do what the embedded world does in-process
+    routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+      const json cells = on_loop([this] { return scene_json()["cells"]; });
+      if (cells.empty()) return error(409, "no simulated scene: " + ros_cfg_.sim_drawing + " is silent (is lfd-sim-ros running?)");
+      return json_response(200, cells);
+    });
+    routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+      const auto place_time = RosBackend::ros_now();
+      json b = json::parse(req.body, nullptr, false);
+      if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
+      for (auto it = b.begin(); it != b.end(); ++it) {
+        const json& v = it.value();
+        if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
+        (void)cell_index(v[0], "cell of '" + it.key() + "'");
+        (void)cell_index(v[1], "cell of '" + it.key() + "'");
+      }
+      for (auto it = b.begin(); it != b.end(); ++it)
+        if (const auto err = ros_->sim_place_block(it.key(), it.value()[0].get<int>(), it.value()[1].get<int>())) return error(409, *err);
+      // The next command must see the new scene: wait for markers and a report made after the move.
+      for (int i = 0; i < 40; ++i) {
+        const auto d = ros_->sim_drawing();
+        bool fresh = d && d->value("time", 0.0) > place_time + 0.25;
+        for (auto it = b.begin(); fresh && it != b.end(); ++it)
+          fresh = ros_->marker_time(it.key()) > place_time && d->contains("cells") && (*d)["cells"].value(it.key(), json()) == it.value();
+        if (fresh) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      return json_response(200, on_loop([this] { return scene_json()["cells"]; }));
+    });
+    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+      const json ready = on_loop([&]() -> json {
+        const Mode m = session_->mode();
+        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+        if (m == Mode::idle) session_->command("pay attention", robot_time());
+        return {{"ok", true}};
+      });
+      if (ready.contains("error")) return error(409, ready["error"].get<std::string>());
+      // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
+      if (const auto err = ros_->sim_trigger(ros_cfg_.sim_teacher_prepare, 2.0)) return error(409, *err);
+      const json started = on_loop([&]() -> json {
+        Reply r = session_->command("start demonstration", robot_time());
+        if (!r.accepted) {
+          session_->command("new demonstration", robot_time());
+          r = session_->command("start demonstration", robot_time());
+        }
+        if (!r.accepted) return {{"error", r.text}};
+        return {{"ok", true}};
+      });
+      if (started.contains("error")) return error(409, started["error"].get<std::string>());
+      for (int i = 0; i < 60 && !robot_->state().arm_relaxed[0]; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::string message;
+      const auto err = robot_->state().arm_relaxed[0] ? ros_->sim_trigger(ros_cfg_.sim_teacher_demonstrate, 2.0, &message)
+                                                      : std::optional<std::string>("the right arm was not relaxed (the controller switch did not happen)");
+      auto [stopped, unstored] = on_loop_stored([&]() -> json {
+        const Reply stop = session_->command("stop demonstration", robot_time());
+        return {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
+                {"mode", mode_name(session_->mode())}, {"teacher", message}};
+      });
+      if (!unstored.empty()) {
+        stopped["accepted"] = false;
+        stopped["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
+        stopped["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
+        return error(507, stopped["reply"].get<std::string>(), stopped);
+      }
+      if (err) return error(409, *err, stopped);
+      return json_response(200, stopped);
+    });
   }
-  return error(404, "no route " + req.method + " " + req.path);
 }
 
-// The sim routes with --backend ros: lfd-sim-ros's services do what the embedded world does in-process
-// (a real PR2 has none of them: the answer then says so).
-HttpResponse App::sim_over_ros(const HttpRequest& req) {
-  const std::string p = req.path.substr(std::string("/api/v1").size());
-  const auto place_time = RosBackend::ros_now();
-  if (p == "/sim/scene" && req.method == "GET") {
-    const json cells = on_loop([this] { return scene_json()["cells"]; });
-    if (cells.empty()) return error(409, "no simulated scene: " + ros_cfg_.sim_drawing + " is silent (is lfd-sim-ros running?)");
-    return json_response(200, cells);
-  }
-  if (p == "/sim/scene" && req.method == "PUT") {
-    json b = json::parse(req.body, nullptr, false);
-    if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
-    for (auto it = b.begin(); it != b.end(); ++it) {
-      const json& v = it.value();
-      if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-      (void)cell_index(v[0], "cell of '" + it.key() + "'");
-      (void)cell_index(v[1], "cell of '" + it.key() + "'");
-    }
-    for (auto it = b.begin(); it != b.end(); ++it)
-      if (const auto err = ros_->sim_place_block(it.key(), it.value()[0].get<int>(), it.value()[1].get<int>())) return error(409, *err);
-    // The next command must see the new scene: wait for markers and a report made after the move.
-    for (int i = 0; i < 40; ++i) {
-      const auto d = ros_->sim_drawing();
-      bool fresh = d && d->value("time", 0.0) > place_time + 0.25;
-      for (auto it = b.begin(); fresh && it != b.end(); ++it)
-        fresh = ros_->marker_time(it.key()) > place_time && d->contains("cells") && (*d)["cells"].value(it.key(), json()) == it.value();
-      if (fresh) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return json_response(200, on_loop([this] { return scene_json()["cells"]; }));
-  }
-  if (p == "/sim/teacher/demonstrate" && req.method == "POST") {
-    const json ready = on_loop([&]() -> json {
-      const Mode m = session_->mode();
-      if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-      if (m == Mode::idle) session_->command("pay attention", robot_time());
-      return {{"ok", true}};
-    });
-    if (ready.contains("error")) return error(409, ready["error"].get<std::string>());
-    // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-    if (const auto err = ros_->sim_trigger(ros_cfg_.sim_teacher_prepare, 2.0)) return error(409, *err);
-    const json started = on_loop([&]() -> json {
-      Reply r = session_->command("start demonstration", robot_time());
-      if (!r.accepted) {
-        session_->command("new demonstration", robot_time());
-        r = session_->command("start demonstration", robot_time());
-      }
-      if (!r.accepted) return {{"error", r.text}};
-      return {{"ok", true}};
-    });
-    if (started.contains("error")) return error(409, started["error"].get<std::string>());
-    for (int i = 0; i < 60 && !robot_->state().arm_relaxed[0]; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    std::string message;
-    const auto err = robot_->state().arm_relaxed[0] ? ros_->sim_trigger(ros_cfg_.sim_teacher_demonstrate, 2.0, &message)
-                                                    : std::optional<std::string>("the right arm was not relaxed (the controller switch did not happen)");
-    auto [stopped, unstored] = on_loop_stored([&]() -> json {
-      const Reply stop = session_->command("stop demonstration", robot_time());
-      return {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
-              {"mode", mode_name(session_->mode())}, {"teacher", message}};
-    });
-    if (!unstored.empty()) {
-      stopped["accepted"] = false;
-      stopped["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
-      stopped["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
-      return error(507, stopped["reply"].get<std::string>(), stopped);
-    }
-    if (err) return error(409, *err, stopped);
-    return json_response(200, stopped);
-  }
-  return error(404, "no route " + req.method + " " + req.path);
-}
 
 HttpResponse App::static_file(const std::string& path) const {
   if (opt_.web_root.empty()) return error(404, "no dashboard is served (start with --web-root DIR)");

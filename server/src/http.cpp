@@ -134,12 +134,6 @@ http::response<http::string_body> make_response(const HttpResponse& out, unsigne
   return res;
 }
 
-HttpResponse error_response(int status, const std::string& what, const json& detail = nullptr) {
-  json j = {{"error", what}};
-  if (!detail.is_null()) j["detail"] = detail;
-  return {status, "application/json", safe_dump(j)};
-}
-
 // A connection beyond the cap: one 503 and close (it never reads the request).
 class Refusal : public std::enable_shared_from_this<Refusal> {
  public:

@@ -5,6 +5,7 @@
 #include <future>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include <boost/asio/connect.hpp>
@@ -17,6 +18,7 @@
 
 #include "lfd/error.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/server/routes.hpp"
 #include "lfd/server/storage.hpp"
 #include "sanitized.hpp"
 #include "server/client.hpp"
@@ -442,6 +444,85 @@ TEST(Server, IdleConnectionsAreClosed) {
   EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/health").status, 200);
   http.stop();
   app.stop();
+}
+
+// The route table is data: exact and prefix paths, 404 naming the paths, 405 naming the methods, the
+// public routes; no sockets.
+TEST(Routes, DispatchIsAPureFunctionOfTheRequestAndTheTable) {
+  RouteTable t;
+  std::vector<std::string> seen;
+  t.add("GET", "/health", "liveness", [&](const HttpRequest&, const std::string&) { return json_response(200, {{"ok", true}}); }, false)
+      .add("GET", "/things/", "one thing", [&](const HttpRequest&, const std::string& id) {
+        seen.push_back(id);
+        return json_response(200, {{"id", id}});
+      })
+      .add("DELETE", "/things/", "drop one", [&](const HttpRequest&, const std::string& id) { return json_response(202, {{"id", id}}); })
+      .add("POST", "/things", "add one", [&](const HttpRequest& r, const std::string&) { return json_response(201, body_json(r)); });
+  EXPECT_THROW(t.add("GET", "/health", "again", nullptr), Error);
+  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") {
+    return t.dispatch({method, "/api/v1" + path, "", "", body, "127.0.0.1", ""}, path);
+  };
+  EXPECT_EQ(call("GET", "/health").status, 200);
+  const HttpResponse one = call("GET", "/things/42");
+  EXPECT_EQ(one.status, 200);
+  EXPECT_EQ(json::parse(one.body)["id"], "42");
+  EXPECT_EQ(call("DELETE", "/things/7").status, 202);
+  EXPECT_EQ(call("POST", "/things", R"({"a":1})").status, 201);
+  EXPECT_THROW((void)call("POST", "/things", "{"), Error);  // a 400 where App catches it
+  const HttpResponse wrong = call("PUT", "/things/1");
+  EXPECT_EQ(wrong.status, 405);
+  EXPECT_EQ(json::parse(wrong.body)["detail"]["allow"], json::array({"GET", "DELETE"}));
+  const HttpResponse none = call("GET", "/nothing");
+  EXPECT_EQ(none.status, 404);
+  EXPECT_EQ(json::parse(none.body)["detail"]["paths"], json::array({"/api/v1/health", "/api/v1/things/{id}", "/api/v1/things"}));
+  EXPECT_EQ(call("GET", "/things/").status, 404) << "a prefix route needs something after it";
+  EXPECT_EQ(seen, std::vector<std::string>{"42"});
+  EXPECT_FALSE(t.needs_token("GET", "/health"));
+  EXPECT_TRUE(t.needs_token("POST", "/health"));
+  EXPECT_TRUE(t.needs_token("GET", "/nothing")) << "unknown paths need the token: nothing is told to a stranger";
+  EXPECT_EQ(t.list().size(), 4u);
+}
+
+// App's own table, called without sockets and without a running loop: every route answers (no 404,
+// 405 or 500 for its own method and path), /routes lists them, and the backend decides the /sim routes.
+TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
+  AppOptions o = options("routes");
+  App app(o);  // not started: jobs run inline
+  const HttpRequest base{"GET", "", "", "Bearer " + app.token(), "", "127.0.0.1", ""};
+  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") {
+    HttpRequest r = base;
+    r.method = method;
+    r.path = "/api/v1" + path;
+    r.body = body;
+    return app.handle(r);
+  };
+  const json listed = json::parse(call("GET", "/routes").body);
+  ASSERT_EQ(listed.size(), app.routes().routes().size());
+  std::set<std::string> paths;
+  for (const auto& r : listed) paths.insert(r["method"].get<std::string>() + " " + r["path"].get<std::string>());
+  for (const char* expected : {"GET /api/v1/health", "GET /api/v1/state", "POST /api/v1/commands", "GET /api/v1/skill", "GET /api/v1/skill/precision",
+                               "GET /api/v1/skill/trajectories", "GET /api/v1/demonstrations", "GET /api/v1/reproductions/last",
+                               "GET /api/v1/sim/scene", "PUT /api/v1/sim/scene", "POST /api/v1/sim/teacher/demonstrate",
+                               "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/calibration"})
+    EXPECT_TRUE(paths.count(expected)) << expected;
+  for (const auto& r : app.routes().routes()) {
+    // Routes that wait for the control loop to finish a motion are answered 503 when it does not run.
+    const std::string path = r.path + (r.prefix ? "exp-0" : "");
+    const HttpResponse out = call(r.method, path, r.method == "GET" || r.method == "DELETE" ? "" : "{}");
+    const json j = json::parse(out.body);
+    EXPECT_FALSE(j.is_object() && j.value("error", "").rfind("no route", 0) == 0) << r.method << " " << path << ": " << out.body;
+    EXPECT_NE(out.status, 405) << r.method << " " << path;
+    EXPECT_LT(out.status, 500 + (out.status == 503 || out.status == 504 ? 100 : 0)) << r.method << " " << path << ": " << out.body;
+  }
+  EXPECT_EQ(call("GET", "/health").status, 200);
+  EXPECT_EQ(call("PATCH", "/state").status, 405);
+  HttpRequest anonymous = base;
+  anonymous.authorization.clear();
+  anonymous.path = "/api/v1/nothing";
+  EXPECT_EQ(app.handle(anonymous).status, 401) << "no route list for a client without the token";
+  anonymous.path = "/api/v1/health";
+  EXPECT_EQ(app.handle(anonymous).status, 200);
+  EXPECT_EQ(json::parse(app.handle(anonymous).body)["backend"], "sim");
 }
 
 // Writes leave the caller at once, run in order on one other thread, undo before their result is known,

@@ -23,6 +23,7 @@
 #include "lfd/server/histogram.hpp"
 #include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
+#include "lfd/server/routes.hpp"
 #include "lfd/server/speech.hpp"
 #include "lfd/server/storage.hpp"
 #include "lfd/server/stream.hpp"
@@ -49,17 +50,6 @@ struct AppOptions {
   std::vector<std::string> allow_hosts;  // Host names served besides IP literals and localhost (--allow-host)
 };
 
-struct HttpRequest {
-  std::string method, path, query, authorization, body;
-  std::string host, origin;  // the Host and Origin headers ("" when absent)
-};
-
-struct HttpResponse {
-  int status = 200;
-  std::string content_type = "application/json";
-  std::string body;
-};
-
 /// The options of POST /experiments from its body, validated (lfd::Error names what is wrong and
 /// what is accepted); the rest comes from the server's options.
 [[nodiscard]] sim::ExperimentOptions experiment_options(const nlohmann::json& body, const AppOptions& app);
@@ -77,6 +67,8 @@ class App {
   [[nodiscard]] const std::string& token() const { return token_; }
   [[nodiscard]] const AppOptions& options() const { return opt_; }
 
+  /// The REST routes this App serves (GET /api/v1/routes lists them).
+  [[nodiscard]] const RouteTable& routes() const { return routes_; }
   /// Route a request (thread-safe). Never throws: errors become 4xx/5xx with {"error", "detail"}.
   /// Every /api/v1 route but GET /health needs the token; every request needs an allowed Host.
   HttpResponse handle(const HttpRequest& req);
@@ -163,8 +155,8 @@ class App {
   /// Wait for writes taken from kept_writes_: the first failure ("" none), after its undoing ran.
   std::string wait_kept(const std::vector<std::shared_future<std::string>>& writes);
   HttpResponse route(const HttpRequest& req);
+  void build_routes();
   HttpResponse static_file(const std::string& path) const;
-  HttpResponse sim_over_ros(const HttpRequest& req);
   nlohmann::json state_json();
   nlohmann::json calibration_json();  // loop thread
   void restore();
@@ -191,6 +183,7 @@ class App {
   std::unique_ptr<TeachingSession> session_;
   Storage storage_;
   std::string token_;
+  RouteTable routes_;            // built once in the constructor, for the backend it runs
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
 
   std::thread thread_;

@@ -1,0 +1,79 @@
+#include "lfd/server/routes.hpp"
+
+#include "lfd/error.hpp"
+#include "lfd/server/guard.hpp"
+
+namespace lfd::server {
+
+using nlohmann::json;
+
+HttpResponse json_response(int status, const json& j) { return {status, "application/json", safe_dump(j)}; }
+
+HttpResponse error_response(int status, const std::string& what, const json& detail) {
+  json j = {{"error", what}};
+  if (!detail.is_null()) j["detail"] = detail;
+  return json_response(status, j);
+}
+
+json body_json(const HttpRequest& req) {
+  try {
+    return json::parse(req.body);
+  } catch (const json::exception& e) {  // parse errors and out-of-range numbers (1e400)
+    throw Error(std::string("malformed JSON: ") + e.what(), "a JSON object");
+  }
+}
+
+RouteTable& RouteTable::add(const std::string& method, const std::string& path, const std::string& summary, Handler h, bool needs_token) {
+  for (const auto& r : routes_)
+    if (r.method == method && r.path == path) throw Error("route " + method + " " + path + " is added twice");
+  routes_.push_back({method, path, summary, !path.empty() && path.back() == '/', needs_token, std::move(h)});
+  return *this;
+}
+
+namespace {
+bool matches(const RouteTable::Route& r, const std::string& path, std::string* rest) {
+  if (!r.prefix) {
+    if (path != r.path) return false;
+    if (rest) rest->clear();
+    return true;
+  }
+  if (path.size() <= r.path.size() || path.compare(0, r.path.size(), r.path) != 0) return false;
+  if (rest) *rest = path.substr(r.path.size());
+  return true;
+}
+}  // namespace
+
+const RouteTable::Route* RouteTable::find(const std::string& method, const std::string& path, std::string* rest) const {
+  for (const auto& r : routes_)
+    if (r.method == method && matches(r, path, rest)) return &r;
+  return nullptr;
+}
+
+HttpResponse RouteTable::dispatch(const HttpRequest& req, const std::string& path) const {
+  std::string rest;
+  if (const Route* r = find(req.method, path, &rest)) return r->handler(req, rest);
+  json methods = json::array();
+  for (const auto& r : routes_)
+    if (matches(r, path, nullptr)) methods.push_back(r.method);
+  if (!methods.empty()) return error_response(405, "method " + req.method + " is not served on " + req.path, {{"allow", methods}});
+  json paths = json::array();
+  for (const auto& r : routes_) {
+    const std::string p = "/api/v1" + r.path + (r.prefix ? "{id}" : "");
+    if (paths.empty() || paths.back() != p) paths.push_back(p);
+  }
+  return error_response(404, "no route " + req.method + " " + req.path, {{"paths", paths}});
+}
+
+bool RouteTable::needs_token(const std::string& method, const std::string& path) const {
+  const Route* r = find(method, path);
+  return !r || r->needs_token;
+}
+
+json RouteTable::list() const {
+  json out = json::array();
+  for (const auto& r : routes_)
+    out.push_back({{"method", r.method}, {"path", "/api/v1" + r.path + (r.prefix ? "{id}" : "")}, {"summary", r.summary}, {"token", r.needs_token}});
+  return out;
+}
+
+}  // namespace lfd::server
