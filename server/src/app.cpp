@@ -53,6 +53,18 @@ int cell_index(const json& v, const std::string& what) {
   return static_cast<int>(v.get<long long>());
 }
 
+// The body of PUT /sim/scene: block names to [column, row] (lfd::Error, a 400, naming what is wrong).
+std::vector<std::pair<std::string, std::array<int, 2>>> block_moves(const json& b) {
+  if (!b.is_object() || b.empty()) throw Error("the body must map block names to cells", "{\"blue_block\": [2, 5]}");
+  std::vector<std::pair<std::string, std::array<int, 2>>> moves;
+  for (auto it = b.begin(); it != b.end(); ++it) {
+    const json& v = it.value();
+    if (!v.is_array() || v.size() != 2) throw Error("cell of '" + it.key() + "' must be [column, row]", "{\"blue_block\": [2, 5]}");
+    moves.push_back({it.key(), {cell_index(v[0], "cell of '" + it.key() + "'"), cell_index(v[1], "cell of '" + it.key() + "'")}});
+  }
+  return moves;
+}
+
 // The robot model: for a ROS robot its own /robot_description unless told otherwise; the project's
 // URDF when there is none (then said on stderr, and the robot must match it).
 RobotModel load_model(const AppOptions& o, const RosConfig& rc) {
@@ -1216,14 +1228,7 @@ void App::build_routes() {
       return json_response(200, on_loop([this] { return state_json()["scene"]; }));
     });
     routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
-      const json b = body_json(req);
-      if (!b.is_object() || b.empty()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
-      std::vector<std::pair<std::string, std::array<int, 2>>> moves;
-      for (auto it = b.begin(); it != b.end(); ++it) {
-        const json& v = it.value();
-        if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-        moves.push_back({it.key(), {cell_index(v[0], "cell of '" + it.key() + "'"), cell_index(v[1], "cell of '" + it.key() + "'")}});
-      }
+      const auto moves = block_moves(body_json(req));
       return on_loop([&]() -> HttpResponse {
         sim_->world().place_blocks(moves);  // all or nothing; a bad name or cell is a 400 naming it
         sim_->refresh_perception();         // the next command sees the new scene
@@ -1353,22 +1358,16 @@ void App::build_routes() {
     });
     routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
       const auto place_time = RosBackend::ros_now();
-      json b = json::parse(req.body, nullptr, false);
-      if (!b.is_object()) return error(400, "the body must map block names to cells", {{"blue_block", {2, 5}}});
-      for (auto it = b.begin(); it != b.end(); ++it) {
-        const json& v = it.value();
-        if (!v.is_array() || v.size() != 2) return error(400, "cell of '" + it.key() + "' must be [column, row]", {{"blue_block", {2, 5}}});
-        (void)cell_index(v[0], "cell of '" + it.key() + "'");
-        (void)cell_index(v[1], "cell of '" + it.key() + "'");
-      }
-      for (auto it = b.begin(); it != b.end(); ++it)
-        if (const auto err = ros_->sim_place_block(it.key(), it.value()[0].get<int>(), it.value()[1].get<int>())) return error(409, *err);
+      const auto moves = block_moves(body_json(req));
+      for (const auto& [name, cell] : moves)
+        if (const auto err = ros_->sim_place_block(name, cell[0], cell[1])) return error(409, *err);
       // The next command must see the new scene: wait for markers and a report made after the move.
       for (int i = 0; i < 40; ++i) {
         const auto d = ros_->sim_drawing();
         bool fresh = d && d->value("time", 0.0) > place_time + 0.25;
-        for (auto it = b.begin(); fresh && it != b.end(); ++it)
-          fresh = ros_->marker_time(it.key()) > place_time && d->contains("cells") && (*d)["cells"].value(it.key(), json()) == it.value();
+        for (auto it = moves.begin(); fresh && it != moves.end(); ++it)
+          fresh = ros_->marker_time(it->first) > place_time && d->contains("cells") &&
+                  (*d)["cells"].value(it->first, json()) == json::array({it->second[0], it->second[1]});
         if (fresh) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
