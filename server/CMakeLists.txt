@@ -13,6 +13,7 @@ endforeach()
 
 add_library(lfd_server
   src/app.cpp
+  src/experiments.cpp
   src/guard.cpp
   src/http.cpp
   src/routes.cpp

@@ -80,19 +80,6 @@ RosConfig ros_config_for(const AppOptions& o) { return o.backend == "ros" ? load
 
 }  // namespace
 
-struct App::ExperimentRun {
-  std::string id;
-  json request;
-  sim::ExperimentOptions options;
-  std::atomic<int> done{0}, total{0};
-  std::atomic<bool> cancel{false};
-  std::string status = "running";  // running, done, failed, cancelled (under exp_mu_)
-  std::string error, tables;
-  json result;
-  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now(), finished;
-  std::thread thread;
-};
-
 App::App(AppOptions opt)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), ros_cfg_(ros_config_for(opt_)), model_(load_model(opt_, ros_cfg_)),
       grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), storage_(opt_.data_dir), data_(model_) {
@@ -202,12 +189,7 @@ void App::start() {
 }
 
 void App::stop() {
-  {
-    std::lock_guard<std::mutex> lock(exp_mu_);
-    for (auto& [id, run] : experiments_) run->cancel = true;
-  }
-  for (auto& [id, run] : experiments_)
-    if (run->thread.joinable()) run->thread.join();
+  experiments_.stop();
   if (!running_.exchange(false)) return;
   jobs_cv_.notify_all();
   speech_cv_.notify_all();
@@ -720,19 +702,7 @@ void App::publish_loop() {
   }
 }
 
-// ---- the experiment runner -----------------------------------------------------------------------
-
-json App::experiment_json(const ExperimentRun& run, bool full) {
-  const auto end = run.status == "running" ? std::chrono::steady_clock::now() : run.finished;
-  json j = {{"id", run.id}, {"status", run.status}, {"done", run.done.load()}, {"total", run.total.load()},
-            {"request", run.request}, {"elapsed_s", std::chrono::duration<double>(end - run.started).count()}};
-  if (!run.error.empty()) j["error"] = run.error;
-  if (full && run.status == "done") {
-    j["result"] = run.result;
-    j["tables"] = run.tables;
-  }
-  return j;
-}
+// ---- the experiment's options from POST /experiments ---------------------------------------------
 
 sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) {
   const json example = {{"conditions", "auto,spoken"}, {"demos", 3}, {"trials", 1}, {"test_cells", "1,1;2,2"}, {"seed", 1}};
@@ -804,64 +774,6 @@ sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) 
   }
   return o;
 }
-
-HttpResponse App::post_experiment(const json& b) {
-  sim::ExperimentOptions o = experiment_options(b, opt_);
-  std::shared_ptr<ExperimentRun> run;
-  {
-    std::lock_guard<std::mutex> lock(exp_mu_);
-    for (const auto& [id, r] : experiments_)
-      if (r->status == "running") return error(409, "experiment " + id + " is still running", "wait for it, or DELETE /api/v1/experiments/" + id);
-    run = std::make_shared<ExperimentRun>();
-    run->id = "exp-" + std::to_string(next_experiment_++);
-    json req = b;
-    req["conditions"] = json::array();
-    for (auto c : o.conditions) req["conditions"].push_back(sim::condition_name(c));
-    req["demos"] = o.max_demos;
-    req["trials"] = o.trials;
-    req["seed"] = o.seed;
-    req["test_cells"] = json::array();
-    for (const auto& c : o.test_cells) req["test_cells"].push_back({c[0], c[1]});
-    run->request = req;
-    experiments_[run->id] = run;
-  }
-  ExperimentRun* r = run.get();
-  o.progress = [this, r](int done, int total) {
-    const int before = r->done.exchange(done);
-    r->total = total;
-    if (total && (done == total || done * 20 / total != before * 20 / total))  // every 5 %
-      event({{"type", "experiment"}, {"id", r->id}, {"status", "running"}, {"done", done}, {"total", total}});
-  };
-  o.cancelled = [r] { return r->cancel.load(); };
-  run->options = o;
-  event({{"type", "experiment"}, {"id", run->id}, {"status", "running"}, {"done", 0}, {"total", 0}});
-  run->thread = std::thread([this, r] {
-    std::string status = "done", err, tables;
-    json result;
-    try {
-      const sim::ExperimentResult res = sim::run_experiment(model_, r->options);
-      result = sim::experiment_json(res, r->options);
-      tables = sim::format_tables(res, r->options);
-    } catch (const std::exception& e) {
-      status = r->cancel ? "cancelled" : "failed";
-      err = e.what();
-    }
-    {
-      std::lock_guard<std::mutex> lock(exp_mu_);
-      r->status = status;
-      r->error = err;
-      r->result = std::move(result);
-      r->tables = std::move(tables);
-      r->finished = std::chrono::steady_clock::now();
-    }
-    event({{"type", "experiment"}, {"id", r->id}, {"status", status}, {"done", r->done.load()}, {"total", r->total.load()}});
-  });
-  std::lock_guard<std::mutex> lock(exp_mu_);
-  json j = experiment_json(*run, false);
-  j["url"] = "/api/v1/experiments/" + run->id;
-  return json_response(202, j);
-}
-
 
 // ---- speech ---------------------------------------------------------------------------------------
 
@@ -1195,32 +1107,18 @@ void App::build_routes() {
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
     return json_response(200, r);
   });
-  routes_.add("POST", "/experiments", "start the drawing experiment of thesis 6", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
-    return post_experiment(body_json(req));
+  routes_.add("POST", "/experiments", "start the drawing experiment of thesis 6", [this](const HttpRequest& req, const std::string&) {
+    const json b = body_json(req);
+    return experiments_.start(b, experiment_options(b, opt_));
   });
   routes_.add("POST", "/speech/recognize", "a WAV file transcribed", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     return recognize_wav(req.body);
   });
-  routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    std::lock_guard<std::mutex> lock(exp_mu_);
-    json list = json::array();
-    for (const auto& [id, run] : experiments_) list.push_back(experiment_json(*run, false));
-    return json_response(200, list);
-  });
-  routes_.add("GET", "/experiments/", "one experiment with its result", [this](const HttpRequest&, const std::string& id) -> HttpResponse {
-    std::lock_guard<std::mutex> lock(exp_mu_);
-    const auto it = experiments_.find(id);
-    if (it == experiments_.end()) return error(404, "no experiment '" + id + "'", "GET /api/v1/experiments lists them");
-    return json_response(200, experiment_json(*it->second, true));
-  });
-  routes_.add("DELETE", "/experiments/", "cancel a running experiment", [this](const HttpRequest&, const std::string& id) -> HttpResponse {
-    std::lock_guard<std::mutex> lock(exp_mu_);
-    const auto it = experiments_.find(id);
-    if (it == experiments_.end()) return error(404, "no experiment '" + id + "'", "GET /api/v1/experiments lists them");
-    if (it->second->status != "running") return error(409, "experiment " + id + " is not running");
-    it->second->cancel = true;
-    return json_response(202, experiment_json(*it->second, false));
-  });
+  routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) { return experiments_.list(); });
+  routes_.add("GET", "/experiments/", "one experiment with its result",
+              [this](const HttpRequest&, const std::string& id) { return experiments_.get(id); });
+  routes_.add("DELETE", "/experiments/", "cancel a running experiment",
+              [this](const HttpRequest&, const std::string& id) { return experiments_.cancel(id); });
   routes_.add("GET", "/routes", "this list: method, path, summary, whether it needs the token",
               [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.list()); });
   if (sim_) {  // the embedded world

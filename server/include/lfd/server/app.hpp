@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/experiments.hpp"
 #include "lfd/server/histogram.hpp"
 #include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
@@ -122,7 +123,6 @@ class App {
   [[nodiscard]] bool realtime() const { return realtime_; }
 
  private:
-  struct ExperimentRun;
   struct DrawingCursor {
     long epoch = -1;
     size_t strokes = 0, points = 0;  // strokes seen, points of the last one
@@ -138,8 +138,6 @@ class App {
   HttpResponse recognize_wav(const std::string& body);
   nlohmann::json precision_json();
   nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);
-  HttpResponse post_experiment(const nlohmann::json& body);
-  nlohmann::json experiment_json(const ExperimentRun& run, bool full);
   void loop();
   void tick_once();
   void tick_failed(const std::string& what);
@@ -238,13 +236,13 @@ class App {
   std::mutex file_rec_mu_;
   std::unique_ptr<SphinxRecognizer> file_rec_;
 
-  std::mutex exp_mu_;
-  std::map<std::string, std::shared_ptr<ExperimentRun>> experiments_;
-  int next_experiment_ = 1;
 
   std::mutex events_mu_;
   std::deque<nlohmann::json> events_;  // the last 500
   long next_seq_ = 1;
+
+  // POST /experiments' runs (their events go to the log above, so it is destroyed before it).
+  ExperimentRunner experiments_{model_, [this](nlohmann::json e) { event(std::move(e)); }};
 
   // Persistence off the loop thread. Declared last: destroyed first, after its queued writes are done
   // (their undoing then runs inline, with the session still there).
