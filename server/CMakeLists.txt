@@ -26,17 +26,26 @@ target_include_directories(lfd_server PRIVATE ${LFD_SPEECH_INCLUDES})
 target_link_libraries(lfd_server PUBLIC lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto PRIVATE ${SPEECH_LIBRARIES})
 
 # The ros backend and lfd-sim-ros (the simulated PR2 as a ROS robot): Debian's roscpp, plain CMake.
-include(ros/messages.cmake)
-add_library(lfd_ros src/ros_backend.cpp)
+# Without ROS1 (no roscpp found, or -DLFD_ROS=OFF) everything else builds, and --backend ros is a clear
+# error at start.
+find_package(roscpp QUIET)
+option(LFD_ROS "the ros backend, lfd-sim-ros and the ROS tests (needs ROS1's roscpp)" ${roscpp_FOUND})
+if(LFD_ROS)
+  include(ros/messages.cmake)
+  add_library(lfd_ros src/ros_backend.cpp src/ros_config.cpp)
+  target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_sim lfd_ros_messages)
+  add_executable(lfd-sim-ros src/sim_ros.cpp)
+  target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_ros_messages)
+  # ROS1's generated message headers use std::allocator<void>::rebind, which C++20 removed: the two
+  # translation units that include them are C++17 (the project's headers they include are C++17 too).
+  set_target_properties(lfd_ros lfd-sim-ros PROPERTIES CXX_STANDARD 17)
+else()
+  message(STATUS "ROS1 (roscpp) not found or LFD_ROS=OFF: building without the ros backend")
+  add_library(lfd_ros src/ros_unavailable.cpp src/ros_config.cpp)
+  target_link_libraries(lfd_ros PUBLIC lfd_core)
+endif()
 target_include_directories(lfd_ros PUBLIC include)
 target_compile_definitions(lfd_ros PUBLIC LFD_DEFAULT_ROS_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/ros/pr2.json")
-target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_sim lfd_ros_messages)
-
-add_executable(lfd-sim-ros src/sim_ros.cpp)
-target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_ros_messages)
-# ROS1's generated message headers use std::allocator<void>::rebind, which C++20 removed: the two
-# translation units that include them are C++17 (the project's headers they include are C++17 too).
-set_target_properties(lfd_ros lfd-sim-ros PROPERTIES CXX_STANDARD 17)
 
 add_executable(lfd-transcribe src/transcribe.cpp)
 target_link_libraries(lfd-transcribe PRIVATE lfd_server)

@@ -93,6 +93,7 @@ foreach(t test_speech lfd-tune-speech lfd-bench-speech make-speech-wav)
   target_compile_definitions(${t} PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
 endforeach()
 
+if(LFD_ROS)
 # ROS: a real roscore on a free loopback port, lfd-sim-ros and lfd-server --backend ros as child
 # processes (one stack for the suite: one ctest test). C++17: ROS1's message headers need it.
 add_executable(test_ros ros/test_ros.cpp)
@@ -113,3 +114,4 @@ target_compile_definitions(lfd-bench-ros PRIVATE LFD_SERVER_BINARY="$<TARGET_FIL
 add_dependencies(lfd-bench-ros lfd-server lfd-sim-ros)
 add_test(NAME bench_ros_smoke COMMAND lfd-bench-ros --quick)
 set_tests_properties(bench_ros_smoke PROPERTIES TIMEOUT 180)
+endif()
