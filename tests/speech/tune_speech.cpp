@@ -24,8 +24,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lfd/cli.hpp"
 #include "lfd/command.hpp"
 #include "lfd/config.hpp"
+#include "lfd/error.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -49,71 +51,65 @@ int main(int argc, char** argv) {
   std::string only;  // decode this sentence only
   std::string voices_given;  // comma-separated espeak-ng voices instead of the set's own
   std::string real;          // --real DIR: the recordings of people in DIR's class folders instead
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
-    if (a == "--set") set = next();
-    else if (a == "--postspeech") o.vad_postspeech = std::stoi(next());
-    else if (a == "--vad") o.vad_threshold = std::stod(next());
-    else if (a == "--reject") o.reject_margin = std::stod(next());
-    else if (a == "--reject-short") o.reject_margin_short = std::stod(next());
-    else if (a == "--reject-slope") o.reject_margin_slope = std::stod(next());
-    else if (a == "--join") o.join_window = std::stod(next());
-    else if (a == "--every") every = std::stoul(next());
-    else if (a == "--calibration") calibration = true;
-    else if (a == "--only") only = next();
-    else if (a == "--carry-mean") o.fresh_mean_per_stream = false;
-    else if (a == "--warp") o.warp = std::stod(next());
-    else if (a == "--kws") o.keyword_threshold = std::stod(next());
-    else if (a == "--phone-weight") o.phone_error_weight = std::stod(next());
-    else if (a == "--phone-ref") o.phone_error_ref = std::stod(next());
-    else if (a == "--max-phone-errors") o.max_phone_errors = std::stod(next());
-    else if (a == "--voices") voices_given = next();
-    else if (a == "--real") real = next();
-    else if (a == "--no-batch-cmn") o.batch_cmn = false;
-    else if (a == "--model") o.model_dir = next();
-    else if (a == "--cmn-pad") o.batch_cmn_pad = std::stod(next());
-    else if (a == "--garbage") o.garbage_words = std::stoi(next());
-    else if (a == "--garbage-coverage") o.garbage_coverage = std::stod(next());
-    else if (a == "--risk") {  // NAME=veto,offset (NAME: halts, confirms, moves, teaches, harmless)
-      const std::string v = next();
-      const size_t eq = v.find('='), comma = v.find(',');
-      bool found = false;
-      for (int r = 0; r < 5 && eq != std::string::npos && comma != std::string::npos; ++r)
-        if (v.substr(0, eq) == risk_name(static_cast<Risk>(r))) {
-          o.by_risk[static_cast<size_t>(r)] = {v.substr(eq + 1, comma - eq - 1) == "1", std::stod(v.substr(comma + 1))};
-          found = true;
-        }
-      if (!found) {
-        std::fprintf(stderr, "--risk takes NAME=VETO,OFFSET with NAME halts|confirms|moves|teaches|harmless, VETO 0|1\n");
-        return 2;
-      }
-    }
-    else if (a == "--grammar-arg" || a == "--loop-arg" || a == "--arg") {  // -name=value
-      const std::string kv = next();
+  long every_n = 1;
+  const double big = 1e9;
+  lfd::Options cli("lfd-tune-speech", "[options]: decode the speech corpora with given recogniser settings (one JSON line per utterance)");
+  cli.text("--set", &set, "in|oog|all|stop", "which synthesized sentences")
+      .integer("--postspeech", &o.vad_postspeech, 1, 1000, "frames of silence that end an utterance")
+      .number("--vad", &o.vad_threshold, 0, big, "the voice detector's threshold")
+      .number("--reject", &o.reject_margin, -big, big, "the margin a long utterance needs")
+      .number("--reject-short", &o.reject_margin_short, -big, big, "the margin a short utterance needs")
+      .number("--reject-slope", &o.reject_margin_slope, -big, big, "the margin's rise per frame")
+      .number("--join", &o.join_window, 0, 60, "s a rejected utterance waits to be joined")
+      .integer("--every", &every_n, 1, 1000000, "decode every n-th utterance only")
+      .text("--only", &only, "SENTENCE", "decode this sentence only")
+      .flag("--calibration", &calibration, "the calibration voices and sentences instead of the tests'")
+      .text("--voices", &voices_given, "V1,V2", "espeak-ng voices instead of the set's own")
+      .text("--real", &real, "DIR|default", "recordings of people (class folders) instead")
+      .action("--no-batch-cmn", [&] { o.batch_cmn = false; }, "no whole-utterance second pass")
+      .number("--cmn-pad", &o.batch_cmn_pad, 0, 10, "s of audio around an utterance in the second pass")
+      .text("--model", &o.model_dir, "DIR", "the acoustic model")
+      .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")
+      .number("--garbage-coverage", &o.garbage_coverage, 0, 1, "a competitor's share of the command that vetoes it")
+      .custom("--risk", "NAME=VETO,OFFSET", [&](const std::string& v) {
+         const size_t eq = v.find('='), comma = v.find(',');
+         const std::string accepted = "NAME=VETO,OFFSET with NAME halts|confirms|moves|teaches|harmless, VETO 0|1";
+         for (int r = 0; r < 5 && eq != std::string::npos && comma != std::string::npos; ++r)
+           if (v.substr(0, eq) == risk_name(static_cast<Risk>(r))) {
+             o.by_risk[static_cast<size_t>(r)] = {v.substr(eq + 1, comma - eq - 1) == "1",
+                                                  lfd::parse_number(v.substr(comma + 1), -big, big, "--risk's offset")};
+             return;
+           }
+         throw Error("--risk takes " + accepted + ", not '" + v + "'", accepted);
+       }, "the acceptance rule of one risk class")
+      .number("--warp", &o.warp, 0, 10, "frequency warp")
+      .action("--carry-mean", [&] { o.fresh_mean_per_stream = false; }, "keep the cepstral mean between streams")
+      .number("--kws", &o.keyword_threshold, 0, 1, "the \"stop\" spotter's threshold")
+      .number("--phone-weight", &o.phone_error_weight, -big, big, "weight of the phone error rate")
+      .number("--phone-ref", &o.phone_error_ref, -big, big, "reference phone error rate")
+      .number("--max-phone-errors", &o.max_phone_errors, 0, big, "highest phone error rate accepted");
+  auto decoder_arg = [&](bool grammar, bool loop) {
+    return [&o, grammar, loop](const std::string& kv) {
       const size_t eq = kv.find('=');
-      if (eq == std::string::npos) {
-        std::fprintf(stderr, "%s takes -name=value\n", a.c_str());
-        return 2;
-      }
+      if (eq == std::string::npos) throw Error("takes -name=value, not '" + kv + "'", "-name=value");
       const std::pair<std::string, std::string> p{kv.substr(0, eq), kv.substr(eq + 1)};
-      if (a != "--loop-arg") o.grammar_args.push_back(p);
-      if (a != "--grammar-arg") o.phone_loop_args.push_back(p);
+      if (grammar) o.grammar_args.push_back(p);
+      if (loop) o.phone_loop_args.push_back(p);
+    };
+  };
+  cli.custom("--arg", "-name=value", decoder_arg(true, true), "a PocketSphinx argument of the grammar and phone-loop decoders")
+      .custom("--grammar-arg", "-name=value", decoder_arg(true, false), "... of the grammar decoder only")
+      .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only");
+  try {
+    if (!cli.parse(argc, argv)) {
+      std::fputs(cli.usage().c_str(), stdout);
+      return 0;
     }
-    else {
-      std::fprintf(stderr,
-                   "unknown option %s; accepted: --set in|oog|all --postspeech N --vad X --reject M --reject-short M "
-                   "--reject-slope S --join S --every N --only SENTENCE --calibration --voices V1,V2 --real DIR|default --no-batch-cmn --cmn-pad S --model DIR --garbage N --risk NAME=VETO,OFFSET --warp W --carry-mean --kws T --phone-weight W --phone-ref R --max-phone-errors E --arg|--grammar-arg|--loop-arg -name=value\n",
-                   a.c_str());
-      return 2;
-    }
+  } catch (const Error& e) {
+    std::fprintf(stderr, "lfd-tune-speech: %s\n%s", e.what(), cli.usage().c_str());
+    return 2;
   }
+  every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
   if (!real.empty()) {
     if (real == "default") real = real_speech_dir();
