@@ -35,15 +35,7 @@ int main(int argc, char** argv) {
       .integer("--seed", &seed, 0u, 4294967295u, "seed of the synthetic teacher (default 1)")
       .text("--urdf", &urdf, "FILE", "the robot (default: the project's PR2)")
       .text("--config", &config, "FILE", "the learning config (default core/config/lfd.json)");
-  try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
-  } catch (const lfd::Error& e) {
-    std::fprintf(stderr, "lfd-synthetic: %s\n%s", e.what(), cli.usage().c_str());
-    return 2;
-  }
+  if (const auto code = cli.run(argc, argv)) return *code;
   try {
     const RobotModel model = RobotModel::from_urdf_file(urdf);
     const Config cfg = load_config(config);

@@ -113,6 +113,18 @@ bool Options::parse(int argc, const char* const* argv) const {
   return true;
 }
 
+std::optional<int> Options::run(int argc, char** argv) const {
+  try {
+    if (parse(argc, argv)) return std::nullopt;
+    std::fputs(usage().c_str(), stdout);
+    return 0;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "%s: %s%s%s\n%s", program_.c_str(), e.what(), e.accepted().empty() ? "" : "; expected: ", e.accepted().c_str(),
+                 usage().c_str());
+    return 2;
+  }
+}
+
 std::string Options::usage() const {
   std::string out = "usage: " + program_ + (synopsis_.empty() ? "" : " " + synopsis_) + "\n";
   size_t width = 0;

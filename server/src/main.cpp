@@ -38,14 +38,10 @@ int main(int argc, char** argv) {
       .text("--tls-key", &tls.key, "KEY.pem", "the certificate's private key, PEM")
       .number("--sim-speed", &opt.sim_speed, 0, 1000, "sim: simulated seconds per wall second (0: as fast as possible)")
       .flag("--truth-poses", &opt.truth_poses, "sim: blocks from the world, not from the camera")
-      .text("--ros-config", &opt.ros_config, "FILE", "ros: topic and controller names (default server/ros/pr2.json)")
+      .text("--ros-config", &opt.ros_config, "FILE", "ros: topic and controller names (default server/ros/pr2.json; ROS_MASTER_URI from the environment)")
       .flag("--project-urdf", &opt.project_urdf, "ros: the project's URDF instead of the robot's /robot_description");
   try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      std::puts("ROS_MASTER_URI comes from the environment.");
-      return 0;
-    }
+    if (const auto code = cli.run(argc, argv)) return *code;
     limits.max_connections = static_cast<size_t>(max_connections);
     // The dashboard built from web/ is served by default when it exists.
     if (opt.web_root.empty() && std::filesystem::exists(std::string(LFD_WEB_DIST) + "/index.html")) opt.web_root = LFD_WEB_DIST;

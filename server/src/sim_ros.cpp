@@ -113,10 +113,7 @@ int main(int argc, char** argv) {
       .text("--urdf", &urdf_path, "FILE", "the robot (default: the project's PR2)")
       .flag("--truth-poses", &truth, "markers from the world's true poses, not from the camera");
   try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
+    if (const auto code = cli.run(argc, argv)) return *code;
     const server::RosConfig cfg = server::load_ros_config(config_path);
     bool said_waiting = false;
     while (!ros::master::check()) {

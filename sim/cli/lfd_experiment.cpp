@@ -44,10 +44,7 @@ int main(int argc, char** argv) {
       .custom("--selection", "inverse_variance|thesis", [&](const std::string& v) { opt.selection_plus = selection_from_name(v); },
               "the auto+ condition's rule");
   try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
+    if (const auto code = cli.run(argc, argv)) return *code;
     if (!have_condition) throw Error("--condition is required", "auto, spoken or correction");
     (void)teacher_options(opt);  // a bad teacher is an error before anything runs
     std::mutex mu;

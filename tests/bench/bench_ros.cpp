@@ -22,15 +22,7 @@ int main(int argc, char** argv) {
   lfd::Options cli("lfd-bench-ros", "[options]: command -> first trajectory point, arm command jitter over ROS1 (JSON on stdout)");
   cli.integer("--reproductions", &reproductions, 1, 1000, "reproductions measured (default 5)")
       .action("--quick", [&] { reproductions = 1; }, "a smoke run: one reproduction");
-  try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
-  } catch (const lfd::Error& e) {
-    std::fprintf(stderr, "lfd-bench-ros: %s\n%s", e.what(), cli.usage().c_str());
-    return 2;
-  }
+  if (const auto code = cli.run(argc, argv)) return *code;
   try {
     RosStack stack;
     ros::AsyncSpinner spinner(2);

@@ -177,10 +177,7 @@ int main(int argc, char** argv) {
         seconds = 1;
       }, "a smoke run: 2 clients, 100/s for 1 s");
   try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
+    if (const auto code = cli.run(argc, argv)) return *code;
     AppOptions o;
     o.data_dir = (fs::temp_directory_path() / ("lfd-bench-server-" + std::to_string(::getpid()))).string();
     fs::remove_all(o.data_dir);

@@ -253,10 +253,7 @@ int main(int argc, char** argv) {
         min_seconds = 5;
       }, "a smoke run");
   try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
+    if (const auto code = cli.run(argc, argv)) return *code;
     // The process serves its own files: every connection is a descriptor.
     rlimit fds{};
     if (getrlimit(RLIMIT_NOFILE, &fds) == 0 && fds.rlim_cur < fds.rlim_max) {

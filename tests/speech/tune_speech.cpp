@@ -100,15 +100,7 @@ int main(int argc, char** argv) {
   cli.custom("--arg", "-name=value", decoder_arg(true, true), "a PocketSphinx argument of the grammar and phone-loop decoders")
       .custom("--grammar-arg", "-name=value", decoder_arg(true, false), "... of the grammar decoder only")
       .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only");
-  try {
-    if (!cli.parse(argc, argv)) {
-      std::fputs(cli.usage().c_str(), stdout);
-      return 0;
-    }
-  } catch (const Error& e) {
-    std::fprintf(stderr, "lfd-tune-speech: %s\n%s", e.what(), cli.usage().c_str());
-    return 2;
-  }
+  if (const auto code = cli.run(argc, argv)) return *code;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
   if (!real.empty()) {

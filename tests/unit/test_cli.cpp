@@ -92,3 +92,15 @@ TEST(Cli, HelpWinsAndUsageListsEveryOption) {
     EXPECT_NE(u.find(name), std::string::npos) << name << "\n" << u;
   EXPECT_THROW(Options("x").flag("--a", nullptr, "").flag("--a", nullptr, ""), Error);
 }
+
+TEST(Cli, RunGivesTheExitCodeOnlyWhenTheProgramMustNotGoOn) {
+  auto run = [](std::vector<const char*> args) {
+    Parsed p;
+    args.insert(args.begin(), "prog");
+    return p.cli.run(static_cast<int>(args.size()), const_cast<char**>(args.data()));
+  };
+  EXPECT_EQ(run({"--demos", "3"}), std::nullopt);
+  EXPECT_EQ(run({"--help"}), 0);
+  EXPECT_EQ(run({"--demos", "x"}), 2);
+  EXPECT_EQ(run({"--nope"}), 2);
+}

@@ -3,6 +3,7 @@
 // what it does. The same list parses argv (a wrong option or value is an lfd::Error naming it and what
 // would be accepted: "--demos takes a whole number 1..10, not 'x'") and prints the usage.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,10 @@ class Options {
   /// Throws lfd::Error for an unknown option, a missing value or one out of range.
   bool parse(int argc, const char* const* argv) const;
   bool parse(int argc, char** argv) const { return parse(argc, const_cast<const char* const*>(argv)); }
+  /// What every program's main() does with its options: parse, and when it should not go on, the exit
+  /// code: 0 after --help (the usage on stdout), 2 after a bad option ("program: what; expected: ..."
+  /// and the usage on stderr). nullopt: go on.
+  [[nodiscard]] std::optional<int> run(int argc, char** argv) const;
   /// "usage: program synopsis" and one line per option with its help.
   [[nodiscard]] std::string usage() const;
   /// Every option's name, comma-separated (what an unknown option's error offers).
