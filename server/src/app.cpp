@@ -1003,6 +1003,40 @@ HttpResponse App::route(const HttpRequest& req) {
   return routes_.dispatch(req, p);
 }
 
+void App::teacher_to_start_pose() {
+  sim::World& w = sim_->world();
+  if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
+    w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
+    ++drawing_epoch_;
+  }
+}
+
+HttpResponse App::teacher_job(std::chrono::seconds timeout, const std::string& what, const TeacherStart& start,
+                              const std::function<void(json&)>& refresh) {
+  if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
+  auto done = std::make_shared<std::promise<json>>();
+  auto fut = done->get_future();
+  auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
+  const std::string refused = on_loop([&]() -> std::string {
+    if (teacher_) return "the teacher is already moving the arm";
+    const Mode m = session_->mode();
+    if (m != Mode::idle && m != Mode::learning) return std::string("not now: the robot is ") + mode_name(m);
+    if (m == Mode::idle) session_->command("pay attention", robot_time());
+    return start(done, writes);
+  });
+  if (!refused.empty()) return error(409, refused);
+  if (fut.wait_for(timeout) != std::future_status::ready) return error(504, "the " + what + " did not finish");
+  json result = fut.get();
+  if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
+    result["accepted"] = false;
+    result["reply"] = "I could not store that " + what + ", so I did not keep it: " + unstored;
+    on_loop([&] { refresh(result); });
+    return error(507, result["reply"].get<std::string>(), result);
+  }
+  if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
+  return json_response(200, result);
+}
+
 // The routes of the REST API (README "The operator server"), per backend.
 void App::build_routes() {
   routes_.add("GET", "/health", "liveness and the backend (public)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
@@ -1133,31 +1167,20 @@ void App::build_routes() {
         return json_response(200, state_json()["scene"]);
       });
     });
-    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-      if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
-      auto done = std::make_shared<std::promise<json>>();
-      auto fut = done->get_future();
-      auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
-      const json started = on_loop([&]() -> json {
-        if (teacher_) return {{"error", "the teacher is already demonstrating"}};
-        const Mode m = session_->mode();
-        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
+    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) {
+      return teacher_job(std::chrono::seconds(120), "demonstration", [this](auto done, auto writes) -> std::string {
         sim::World& w = sim_->world();
         const double now = w.time();
-        if (m == Mode::idle) session_->command("pay attention", now);
         // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-        if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
-          w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
-          ++drawing_epoch_;
-        }
+        teacher_to_start_pose();
         Reply r = session_->command("start demonstration", now);
         if (!r.accepted) {
           session_->command("new demonstration", now);
           r = session_->command("start demonstration", now);
         }
-        if (!r.accepted) return {{"error", r.text}};
+        if (!r.accepted) return r.text;
         const auto target = w.target_cell();
-        if (!target) return {{"error", "the blue block is on the last row: no cell below it"}};
+        if (!target) return "the blue block is on the last row: no cell below it";
         static std::mt19937 rng(1);
         teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
         teacher_start_ = now;
@@ -1168,19 +1191,8 @@ void App::build_routes() {
           done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
                            {"mode", mode_name(session_->mode())}});
         };
-        return {{"started", true}};
-      });
-      if (started.contains("error")) return error(409, started["error"].get<std::string>());
-      if (fut.wait_for(std::chrono::seconds(120)) != std::future_status::ready) return error(504, "the demonstration did not finish");
-      json result = fut.get();
-      if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
-        result["accepted"] = false;
-        result["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
-        result["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
-        return error(507, result["reply"].get<std::string>(), result);
-      }
-      if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
-      return json_response(200, result);
+        return "";
+      }, [this](json& result) { result["demonstrations"] = session_->demonstrations().size(); });
     });
     routes_.add("POST", "/sim/teacher/calibrate", "the simulated teacher makes the calibration motions", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
       int motions = 6;
@@ -1191,31 +1203,19 @@ void App::build_routes() {
           return error(400, "motions must be a whole number 2..20", "{\"motions\": 6} or no body (six, as §6.1)");
         motions = b.value("motions", 6);
       }
-      if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
-      auto done = std::make_shared<std::promise<json>>();
-      auto fut = done->get_future();
-      auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
-      const json started = on_loop([&]() -> json {
-        if (teacher_) return {{"error", "the teacher is already moving the arm"}};
-        const Mode m = session_->mode();
-        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-        if (m == Mode::idle) session_->command("pay attention", robot_time());
+      return teacher_job(std::chrono::seconds(300), "calibration motion", [this, motions](auto done, auto writes) -> std::string {
         auto left = std::make_shared<int>(motions);
         auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
         // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
         *next = [this, left, next, done, writes] {
-          sim::World& w = sim_->world();
-          if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
-            w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
-            ++drawing_epoch_;
-          }
+          teacher_to_start_pose();
           const Reply r = session_->start_calibration(robot_time());
           if (!r.accepted) {
             done->set_value({{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}});
             return false;
           }
           static std::mt19937 rng(6007);
-          teacher_.emplace(sim::SimulatedTeacher::random_motion(w, rng));
+          teacher_.emplace(sim::SimulatedTeacher::random_motion(sim_->world(), rng));
           teacher_start_ = robot_time();
           teacher_done_ = [this, left, next, done, writes] {
             kept_writes_.clear();
@@ -1234,19 +1234,8 @@ void App::build_routes() {
           return true;
         };
         if (!(*next)()) *next = nullptr;
-        return {{"started", true}};
-      });
-      if (started.contains("error")) return error(409, started["error"].get<std::string>());
-      if (fut.wait_for(std::chrono::seconds(300)) != std::future_status::ready) return error(504, "the calibration did not finish");
-      json result = fut.get();
-      if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {
-        result["accepted"] = false;
-        result["reply"] = "I could not store a calibration motion, so I did not keep it: " + unstored;
-        result["calibration"] = on_loop([this] { return calibration_json(); });
-        return error(507, result["reply"].get<std::string>(), result);
-      }
-      if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
-      return json_response(200, result);
+        return "";
+      }, [this](json& result) { result["calibration"] = calibration_json(); });
     });
   } else if (ros_) {  // lfd-sim-ros's services do what the embedded world does in-process
     routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {

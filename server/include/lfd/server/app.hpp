@@ -154,6 +154,16 @@ class App {
   std::string wait_kept(const std::vector<std::shared_future<std::string>>& writes);
   HttpResponse route(const HttpRequest& req);
   void build_routes();
+  /// A job of the simulated teacher (POST /sim/teacher/...): the common checks on the loop (it runs, no
+  /// teacher moves, idle or learning, "pay attention" first), then start on the loop ("" or why it could
+  /// not start; it sets *done when the teacher has finished and fills *writes with what it stored), then
+  /// the wait and the answer: 507 when something could not be stored (refresh, on the loop, updates the
+  /// result), 409 refused, 504 after timeout. what: "demonstration", "calibration motion".
+  using TeacherStart = std::function<std::string(std::shared_ptr<std::promise<nlohmann::json>>,
+                                                 std::shared_ptr<std::vector<std::shared_future<std::string>>>)>;
+  HttpResponse teacher_job(std::chrono::seconds timeout, const std::string& what, const TeacherStart& start,
+                           const std::function<void(nlohmann::json&)>& refresh);
+  void teacher_to_start_pose();  // loop thread, sim: the arm to the teacher's start pose
   HttpResponse static_file(const std::string& path) const;
   nlohmann::json state_json();
   nlohmann::json calibration_json();  // loop thread
