@@ -1,5 +1,7 @@
 #include "lfd/server/experiments.hpp"
 
+#include "lfd/realtime.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -68,6 +70,9 @@ HttpResponse ExperimentRunner::start(const json& body, sim::ExperimentOptions o)
   run->options = o;
   events_({{"type", "experiment"}, {"id", run->id}, {"status", "running"}, {"done", 0}, {"total", 0}});
   run->thread = std::thread([this, r] {
+    // A study is bulk work: it yields the cores to serving, dictation (nice 5) and the control loop
+    // (real-time); its worker threads inherit this.
+    (void)set_this_thread_nice(10);
     std::string status = "done", err, tables;
     json result;
     try {

@@ -5,10 +5,13 @@
 #include <cstdio>
 #include <deque>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/ssl.hpp>
@@ -37,6 +40,7 @@ using nlohmann::json;
 json ServerLimits::to_json() const {
   auto ms = [](std::chrono::milliseconds d) { return d.count(); };
   return {{"io_threads", io_threads}, {"handler_threads", handler_threads}, {"stream_threads", stream_threads},
+          {"decode_threads", decode_threads}, {"decode_nice", decode_nice},
           {"max_connections", max_connections}, {"max_pending", max_pending}, {"max_header", max_header},
           {"max_body", max_body}, {"read_timeout_ms", ms(read_timeout)}, {"write_timeout_ms", ms(write_timeout)},
           {"linger_timeout_ms", ms(linger_timeout)}, {"linger_max", linger_max}, {"ws_max_message", ws_max_message},
@@ -71,6 +75,40 @@ HttpRequest to_request(const http::request<http::string_body>& req) {
   return r;
 }
 
+// Threads running one io_context at a given nice value (Asio's thread_pool cannot set its threads'
+// priority); join() waits for the work queued so far, like thread_pool::join.
+class WorkerPool {
+ public:
+  WorkerPool(int threads, int nice) : guard_(net::make_work_guard(ctx_)) {
+    for (int i = 0; i < threads; ++i)
+      threads_.emplace_back([this, nice] {
+        if (nice != 0) (void)set_this_thread_nice(nice);  // where refused, it runs at the normal priority
+        for (;;) {
+          try {
+            ctx_.run();
+            return;
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "lfd-server: worker thread: %s (still serving)\n", e.what());
+          }
+        }
+      });
+  }
+  ~WorkerPool() { join(); }
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+  [[nodiscard]] net::io_context::executor_type get_executor() noexcept { return ctx_.get_executor(); }
+  void join() {
+    guard_.reset();
+    for (auto& t : threads_)
+      if (t.joinable()) t.join();
+  }
+
+ private:
+  net::io_context ctx_;
+  net::executor_work_guard<net::io_context::executor_type> guard_;
+  std::vector<std::thread> threads_;
+};
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -87,6 +125,7 @@ struct HttpServer::Impl {
   // The pools outlive the I/O context: destroying the context destroys the sessions left in it, and a
   // session holds a strand of stream_work (found by UBSan: the strand service was already gone).
   net::thread_pool handlers, stream_work;
+  WorkerPool decode;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
   net::steady_timer accept_retry{acceptor.get_executor()};
@@ -98,7 +137,8 @@ struct HttpServer::Impl {
   std::unique_ptr<net::ssl::context> tls;  // HTTPS and WSS only (--tls-cert/--tls-key); null: plain
 
   Impl(App& a, ServerLimits l)
-      : app(a), lim(l), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)), ioc(std::max(1, l.io_threads)) {}
+      : app(a), lim(l), handlers(std::max(1, l.handler_threads)), stream_work(std::max(1, l.stream_threads)),
+        decode(std::max(1, l.decode_threads), l.decode_nice), ioc(std::max(1, l.io_threads)) {}
 
   void do_accept();
   void on_accept(beast::error_code ec, tcp::socket sock);
@@ -160,7 +200,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
  public:
   WsSession(HttpServer::Impl& srv, Slot slot, Stream stream)
       : srv_(srv), slot_(std::move(slot)), stream_slot_(srv.streams), ws_(std::move(stream)), write_timer_(ws_.get_executor()),
-        work_(net::make_strand(srv.stream_work)) {}
+        work_(net::make_strand(srv.stream_work)), decode_(net::make_strand(srv.decode.get_executor())) {}
 
   ~WsSession() {
     if (sub_) {
@@ -215,32 +255,40 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     in_.consume(in_.size());
     const bool binary = ws_.got_binary();
     ++in_flight_;
-    // Commands and audio are processed in order, off the I/O threads (decoding takes milliseconds,
-    // a command waits for the control loop); the reply comes back to this connection's strand.
-    net::post(work_, [self = this->shared_from_this(), msg = std::move(msg), binary] {
+    // Off the I/O threads, in the order received, on this connection's command strand: typed commands
+    // there (one waits for the control loop), dictation (audio and its start and end) passed on to its
+    // decoding strand, on the lower-priority decoding threads; a typed command (a "stop") therefore
+    // never waits behind the audio still to decode. The replies come back to this connection's strand.
+    net::post(work_, [self = this->shared_from_this(), msg = std::move(msg), binary]() mutable {
+      std::optional<std::string> audio_event;
       std::vector<json> out;
-      guarded("stream message", [&] { out = self->process(msg, binary); });
-      net::post(self->ws_.get_executor(), [self, out = std::move(out)] {
-        --self->in_flight_;
-        for (const auto& r : out) self->replies_.push_back(make_message(safe_dump(r)));
-        self->pump();
-        if (self->in_flight_ < self->srv_.lim.ws_max_pending) self->read();
+      guarded("stream message", [&] { out = self->process(msg, binary, audio_event); });
+      if (!binary && !audio_event) return self->deliver(std::move(out));
+      // The decoding strand gets the recogniser with the message (made here, at audio_start, at the
+      // normal priority: the client waits for "audio_ready"); only the command strand changes dictation_.
+      net::post(self->decode_, [self, dictation = self->dictation_, msg = std::move(msg), binary, audio_event = std::move(audio_event)] {
+        std::vector<json> decoded;
+        guarded("dictation", [&] { decoded = decode(dictation.get(), msg, binary, audio_event); });
+        self->deliver(std::move(decoded));
       });
     });
     if (in_flight_ < srv_.lim.ws_max_pending) read();  // else: read again once processing caught up
   }
 
-  // Runs on the work strand (one message at a time, in order).
-  std::vector<json> process(const std::string& msg, bool binary) {
-    std::vector<json> replies;
-    if (binary) {
-      // Dictation audio: 16 kHz mono s16le between {"type": "audio_start"} and {"type": "audio_end"}.
-      if (!dictation_) return {{{"type", "error"}, {"error", "audio before {\"type\": \"audio_start\"}"}}};
-      std::vector<int16_t> pcm(msg.size() / 2);
-      for (size_t i = 0; i < pcm.size(); ++i)
-        pcm[i] = static_cast<int16_t>(static_cast<uint8_t>(msg[2 * i]) | static_cast<uint8_t>(msg[2 * i + 1]) << 8);
-      return dictation_->feed(pcm.data(), pcm.size());
-    }
+  // Any thread: one client message is done, with these replies.
+  void deliver(std::vector<json> out) {
+    net::post(ws_.get_executor(), [self = this->shared_from_this(), out = std::move(out)] {
+      --self->in_flight_;
+      for (const auto& r : out) self->replies_.push_back(make_message(safe_dump(r)));
+      self->pump();
+      if (self->in_flight_ < self->srv_.lim.ws_max_pending) self->read();
+    });
+  }
+
+  // Runs on the command strand (one message at a time, in order): a typed command's replies, or
+  // (binary audio, or *audio_event set to "audio_start"/"audio_end") nothing: the decoding strand's.
+  std::vector<json> process(const std::string& msg, bool binary, std::optional<std::string>& audio_event) {
+    if (binary) return {};
     json reply = {{"type", "reply"}};
     const json m = json::parse(msg, nullptr, false);
     const std::string type = m.is_object() && m.contains("type") && m["type"].is_string() ? m["type"].get<std::string>() : "";
@@ -253,9 +301,11 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
           return {{{"type", "error"}, {"error", std::string("dictation is not available: ") + e.what()}}};
         }
       }
-      return {{{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}}};
     }
-    if (type == "audio_end") return dictation_ ? dictation_->finish() : std::vector<json>{};
+    if (type == "audio_start" || type == "audio_end") {
+      audio_event = type;
+      return {};
+    }
     if (type == "command" && m.contains("text")) {
       commanded_ = true;
       const HttpResponse r = srv_.app.command(m["text"]);
@@ -267,6 +317,21 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     reply["result"] = {{"error", m.is_discarded() ? "malformed JSON message" : "unknown message"},
                        {"detail", "{\"type\": \"command\", \"text\": \"...\"}, {\"type\": \"audio_start\"} or {\"type\": \"audio_end\"}"}};
     return {reply};
+  }
+
+  // Runs on the decoding strand: dictation audio (16 kHz mono s16le between {"type": "audio_start"}
+  // and {"type": "audio_end"}), or the start or the end. d: the stream's recogniser (null before its
+  // first audio_start).
+  static std::vector<json> decode(Dictation* d, const std::string& msg, bool binary, const std::optional<std::string>& audio_event) {
+    if (!binary) {
+      if (*audio_event == "audio_end") return d ? d->finish() : std::vector<json>{};
+      return {{{"type", "audio_ready"}, {"rate", kSpeechRate}, {"format", "s16le mono"}}};
+    }
+    if (!d) return {{{"type", "error"}, {"error", "audio before {\"type\": \"audio_start\"}"}}};
+    std::vector<int16_t> pcm(msg.size() / 2);
+    for (size_t i = 0; i < pcm.size(); ++i)
+      pcm[i] = static_cast<int16_t>(static_cast<uint8_t>(msg[2 * i]) | static_cast<uint8_t>(msg[2 * i + 1]) << 8);
+    return d->feed(pcm.data(), pcm.size());
   }
 
   // Write the next message: this client's own replies first, then what the hub queued for it.
@@ -323,7 +388,8 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
   Slot slot_, stream_slot_;
   websocket::stream<Stream> ws_;
   net::steady_timer write_timer_;
-  net::strand<net::thread_pool::executor_type> work_;
+  net::strand<net::thread_pool::executor_type> work_;     // typed commands, and the order of every message
+  net::strand<net::io_context::executor_type> decode_;    // dictation: on the decoding threads
   beast::flat_buffer in_;
   std::shared_ptr<Subscription> sub_;
   std::deque<Message> replies_;
@@ -331,7 +397,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
   bool speech_audio_ = false;  // ?speech=1: the robot's replies as audio too
   bool reading_ = false, writing_ = false, closing_ = false, finished_ = false;
   std::atomic<bool> commanded_{false};          // this client sent commands (typed or dictated)
-  std::unique_ptr<App::Dictation> dictation_;  // made on the first audio_start; used on work_ only
+  std::shared_ptr<Dictation> dictation_;  // made on the first audio_start (work_); used on decode_
 };
 
 template <class Stream>
@@ -593,6 +659,7 @@ void HttpServer::stop() {
   // Handlers still running finish (they answer into the stopped context, which drops the answers).
   s.handlers.join();
   s.stream_work.join();
+  s.decode.join();
   beast::error_code ec;
   s.acceptor.close(ec);
 }

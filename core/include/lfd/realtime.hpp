@@ -12,4 +12,7 @@ void release_free_memory();
 /// time while other threads load every core. Returns false (and changes nothing) where not permitted
 /// (no CAP_SYS_NICE, no RLIMIT_RTPRIO): the thread then keeps the normal scheduler.
 bool make_this_thread_realtime(int priority);
+/// Set the calling thread's nice value (Linux: per thread; 0 normal, up to 19 lowest): bulk work that
+/// must yield the cores to serving and control under overload. Returns false where it could not.
+bool set_this_thread_nice(int nice);
 }  // namespace lfd

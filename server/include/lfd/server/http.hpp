@@ -21,7 +21,10 @@ namespace lfd::server {
 struct ServerLimits {
   int io_threads = 2;                  // threads running all connections' I/O
   int handler_threads = 4;             // threads running REST handlers (they may wait for the loop)
-  int stream_threads = 2;              // threads running stream commands and dictation decoding
+  int stream_threads = 2;              // threads running stream commands (typed; they may wait for the loop)
+  int decode_threads = 2;              // threads decoding dictation audio, ...
+  int decode_nice = 5;                 // ... at this nice value: under overload (many dictations at once) the
+                                       // decoding falls behind, not the I/O, the handlers or the control loop
   size_t max_connections = 4096;       // open connections (HTTP and streams); beyond: 503 and close
   size_t max_pending = 256;            // requests queued for a handler; beyond: 503
   size_t max_header = 16 * 1024;       // bytes of request line and headers; beyond: 431
