@@ -13,6 +13,7 @@ endforeach()
 
 add_library(lfd_server
   src/app.cpp
+  src/dictation.cpp
   src/experiments.cpp
   src/guard.cpp
   src/http.cpp
@@ -33,7 +34,9 @@ option(LFD_ROS "the ros backend, lfd-sim-ros and the ROS tests (needs ROS1's ros
 if(LFD_ROS)
   include(ros/messages.cmake)
   add_library(lfd_ros src/ros_backend.cpp src/ros_config.cpp)
-  target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_sim lfd_ros_messages)
+  # The camera source decodes and converts images (OpenCV) and finds the markers (lfd_perception).
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+  target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_perception lfd_ros_messages ${OpenCV_LIBS})
   add_executable(lfd-sim-ros src/sim_ros.cpp)
   target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_ros_messages)
   # ROS1's generated message headers use std::allocator<void>::rebind, which C++20 removed: the two

@@ -14,6 +14,7 @@
 #include "lfd/command.hpp"
 #include "lfd/config.hpp"
 #include "lfd/error.hpp"
+#include "lfd/server/dictation.hpp"
 #include "lfd/server/http.hpp"
 #include "server/client.hpp"
 #include "speech/corpus.hpp"
@@ -353,4 +354,107 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "learning");
   http.stop();
   app.stop();
+}
+
+// Dictation is decoded on its own threads: a typed command on the same stream is answered while audio
+// sent before it is still being decoded (before, every message of a stream waited for the ones before
+// it, so a typed "stop" waited for the decoding of whatever audio had been sent).
+TEST(Speech, ATypedCommandDoesNotWaitForTheAudioBeforeIt) {
+  AppOptions o;
+  o.data_dir = ::testing::TempDir() + "/lfd-speech-typed-" + std::to_string(::getpid());
+  o.sim_speed = 0;
+  App app(o);
+  HttpServer http(app, "127.0.0.1", 0);
+  app.start();
+  http.start();
+  WsClient c(http.port(), app.token());
+  c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+  // Eight sentences outside the grammar (each answered "Sorry"), sent at once in 1 s frames (fewer
+  // than the server reads ahead of its processing), then a typed command.
+  std::vector<int16_t> audio;
+  const int sentences = 8;
+  for (int i = 0; i < sentences; ++i) {
+    const Utterance u = make_utterance("what time is it", i % 2 ? "en-us+m3" : "en-us", 150, static_cast<unsigned>(40 + i), 0.3, 0.8);
+    audio.insert(audio.end(), u.audio.samples.begin(), u.audio.samples.end());
+  }
+  audio.insert(audio.end(), kSpeechRate, 0);  // the last one's end heard (and its join window past)
+  c.ws.binary(true);
+  for (size_t off = 0; off < audio.size(); off += kSpeechRate)
+    c.ws.write(net::buffer(audio.data() + off, std::min<size_t>(kSpeechRate, audio.size() - off) * 2));
+  c.ws.text(true);
+  c.ws.write(net::buffer(std::string(R"({"type":"command","text":"pay attention"})")));
+  // Until the last sentence is heard (it ends 1.8 s before the audio does: its 0.8 s of silence, the 1 s).
+  const double last_end = static_cast<double>(audio.size()) / kSpeechRate - 1.8;
+  int recognized_before = -1, recognized = 0, accepted = 0;
+  ASSERT_TRUE(c.until([&](const json& m) {
+    if (m["type"] == "recognized") {
+      ++recognized;
+      if (!m["rejected"].get<bool>()) ++accepted;
+    }
+    if (m["type"] == "reply" && m["result"].value("reply", "") == "You have my attention.") recognized_before = recognized;
+    return recognized_before >= 0 && m["type"] == "recognized" && m["end"].get<double>() > last_end - 0.5;
+  }));
+  EXPECT_EQ(recognized_before, 0) << "the typed command was answered only after audio before it was decoded";
+  EXPECT_GE(recognized, sentences - 2);  // the detector may join two sentences into one utterance
+  EXPECT_EQ(accepted, 0);                // none of them is a command
+  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "learning");
+  http.stop();
+  app.stop();
+}
+
+// Dictation without a server: what it hears goes to the function it is given, in order, each with how
+// long ago it began; a "stop" heard again for the same word (the grammar's after the spotter's, or the
+// spotter's after the grammar's) is marked as such: applying it again would stop twice.
+TEST(Speech, DictationAppliesWhatItHearsThroughItsFunction) {
+  struct Call {
+    std::string text;
+    bool keyword, duplicate;
+    double ago;
+  };
+  std::vector<Call> calls;
+  double fed = 0;  // s of audio fed when the call came
+  std::vector<double> fed_at;
+  Dictation d(grammar(), [&](const Hypothesis& h, double ago, bool duplicate) {
+    calls.push_back({h.text, h.keyword, duplicate, ago});
+    fed_at.push_back(fed);
+    return json{{"accepted", !h.rejected()}};
+  });
+  const Utterance a = make_utterance("pay attention", "en-us", 160, 51, 0.5, 1.0);
+  const Utterance b = make_utterance("stop", "en-us", 160, 52, 0.0, 1.0);
+  std::vector<int16_t> s = a.audio.samples;
+  const double b0 = static_cast<double>(s.size()) / kSpeechRate;
+  s.insert(s.end(), b.audio.samples.begin(), b.audio.samples.end());
+  std::vector<json> out;
+  for (size_t off = 0; off < s.size(); off += 320) {
+    const size_t n = std::min<size_t>(320, s.size() - off);
+    fed = static_cast<double>(off + n) / kSpeechRate;
+    for (auto& m : d.feed(s.data() + off, n)) out.push_back(m);
+  }
+  for (auto& m : d.finish()) out.push_back(m);
+  ASSERT_GE(calls.size(), 2u);
+  EXPECT_EQ(calls[0].text, "pay attention");
+  EXPECT_FALSE(calls[0].keyword);
+  // "seconds ago" is the audio fed since the utterance began.
+  EXPECT_NEAR(fed_at[0] - calls[0].ago, a.speech_start, 0.15);
+  // "stop" heard twice, by the spotter and by the grammar (here the grammar's came 20 ms first): one
+  // of each, the second marked as the same word.
+  std::vector<Call> stops;
+  for (const auto& c : calls)
+    if (c.text == "stop") stops.push_back(c);
+  ASSERT_EQ(stops.size(), 2u);
+  EXPECT_NE(stops[0].keyword, stops[1].keyword);
+  EXPECT_FALSE(stops[0].duplicate);
+  EXPECT_TRUE(stops[1].duplicate);
+  // Every call was answered with a "recognized" message and then a "reply" with its result.
+  int recognized = 0, replies = 0;
+  for (const auto& m : out) {
+    if (m["type"] == "recognized") ++recognized;
+    if (m["type"] == "reply") {
+      ++replies;
+      EXPECT_EQ(replies, recognized) << "the reply comes after what was recognised";
+    }
+  }
+  EXPECT_EQ(replies, static_cast<int>(calls.size()));
+  (void)b0;
 }

@@ -20,8 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/server/dictation.hpp"
 #include "lfd/server/experiments.hpp"
 #include "lfd/server/histogram.hpp"
+#include "lfd/server/loop.hpp"
 #include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
@@ -94,30 +96,17 @@ class App {
   /// speech_audio, also the robot's replies synthesized ({"type": "speech", "wav_base64"}).
   std::shared_ptr<Subscription> subscribe(bool speech_audio = false);
 
-  /// Dictation on one stream: 16 kHz mono audio in, messages for the client out ({"type": "recognized"}
-  /// for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). Recognised
-  /// commands are applied like typed ones; a spotted "stop" at once (reproducing or teleoperation),
-  /// with the time it was begun; speech outside the grammar gets "Sorry, I did not understand that."
-  class Dictation {
-   public:
-    explicit Dictation(App& app);
-    std::vector<nlohmann::json> feed(const int16_t* pcm, size_t n);
-    std::vector<nlohmann::json> finish();
-
-   private:
-    std::vector<nlohmann::json> handle(const std::vector<Hypothesis>& hs);
-    App& app_;
-    SphinxRecognizer rec_;
-    long samples_ = 0;
-    std::optional<Hypothesis> keyword_stop_;  // the last spotted "stop" that was applied
-  };
-  std::unique_ptr<Dictation> dictation() { return std::make_unique<Dictation>(*this); }
+  /// Dictation on one stream (dictation.hpp): what it hears is applied like a typed command; a
+  /// spotted "stop" at once (reproducing or teleoperation), with the time it was begun; speech outside
+  /// the grammar gets "Sorry, I did not understand that."
+  std::unique_ptr<Dictation> dictation();
 
   /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
   void commanding_client_gone();
 
   /// The control loop's timing since start (or the last reset), ms: "late", how long after its due time
-  /// on the wall clock each tick was done (paced loops only: sim_speed > 0, ros), and "duration".
+  /// on the wall clock each tick was done, and "woke", when it began (paced loops only: sim_speed > 0,
+  /// ros); "jobs", the time the jobs (requests) took since the tick before, and the tick's "duration".
   nlohmann::json loop_stats(bool reset = false);
   /// Whether the control loop runs under SCHED_FIFO (paced loops, where permitted).
   [[nodiscard]] bool realtime() const { return realtime_; }
@@ -197,11 +186,8 @@ class App {
   std::thread thread_;
   std::atomic<bool> running_{false};
   std::atomic<bool> realtime_{false};  // the loop thread runs under SCHED_FIFO
-  bool loop_alive_ = false;       // under jobs_mu_: the loop thread takes jobs
+  JobQueue jobs_;                 // for the loop thread (open while it takes them)
   std::mutex inline_mu_;          // jobs run outside the loop thread run one at a time
-  std::mutex jobs_mu_;
-  std::condition_variable jobs_cv_;
-  std::deque<std::function<void()>> jobs_;
   struct StateCache {
     std::shared_ptr<const std::string> text;
     long mutations = -1;
@@ -211,7 +197,7 @@ class App {
   StateCache state_cache_;
   std::atomic<long> mutations_{0};  // requests that may change the state, counted at start and end
   std::mutex loop_stats_mu_;
-  Histogram tick_late_, tick_duration_;
+  Histogram tick_late_, tick_woke_, tick_jobs_, tick_duration_;
 
   // Loop-thread state.
   std::optional<sim::SimulatedTeacher> teacher_;

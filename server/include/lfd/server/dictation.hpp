@@ -1,0 +1,39 @@
+#pragma once
+// Dictation on one stream: 16 kHz mono audio in, messages for the client out ({"type": "recognized"}
+// for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). What is heard
+// is applied by the function it is given (the App applies it like a typed command; a spotted "stop"
+// at once, reproducing or teleoperating, with the time it was begun; speech outside the grammar gets
+// "Sorry, I did not understand that."). One per stream, used from one thread at a time.
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "lfd/server/speech.hpp"
+
+namespace lfd::server {
+
+class Dictation {
+ public:
+  /// Apply what was heard: the hypothesis, how long ago (s of audio) it began, and whether it is a
+  /// "stop" for a word already stopped on (the spotter's and the grammar's: it must not stop again). The
+  /// result is the reply's "result", or null when nothing was done (nothing is sent then).
+  using Apply = std::function<nlohmann::json(const Hypothesis& h, double seconds_ago, bool duplicate_stop)>;
+  /// Throws lfd::Error when the recogniser cannot be made (the model or the grammar).
+  Dictation(const CommandGrammar& grammar, Apply apply);
+  std::vector<nlohmann::json> feed(const int16_t* pcm, size_t n);
+  /// The audio ended: what is left is decoded, and the next audio starts a new stream.
+  std::vector<nlohmann::json> finish();
+
+ private:
+  std::vector<nlohmann::json> handle(const std::vector<Hypothesis>& hs);
+  Apply apply_;
+  SphinxRecognizer rec_;
+  long samples_ = 0;
+  std::optional<Hypothesis> last_stop_;  // the last "stop" applied (spotted or the grammar's)
+};
+
+}  // namespace lfd::server
