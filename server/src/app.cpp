@@ -174,10 +174,7 @@ void App::restore() {
 
 void App::start() {
   if (running_.exchange(true)) return;
-  {
-    std::lock_guard<std::mutex> lock(jobs_mu_);
-    loop_alive_ = true;
-  }
+  jobs_.open();
   thread_ = std::thread([this] {
     // A paced loop (real time, a real robot) must wake on time whatever else loads the cores: it runs
     // under SCHED_FIFO where that is permitted. Never as fast as possible (it would take a core whole).
@@ -191,7 +188,7 @@ void App::start() {
 void App::stop() {
   experiments_.stop();
   if (!running_.exchange(false)) return;
-  jobs_cv_.notify_all();
+  jobs_.wake();
   speech_cv_.notify_all();
   if (speaker_.joinable()) speaker_.join();
   if (publisher_.joinable()) publisher_.join();
@@ -204,30 +201,15 @@ auto App::on_loop(F f) -> decltype(f()) {
   using R = decltype(f());
   auto task = std::make_shared<std::packaged_task<R()>>(std::move(f));
   auto fut = task->get_future();
-  bool inline_run = false;
-  {
-    std::lock_guard<std::mutex> lock(jobs_mu_);
-    if (loop_alive_) jobs_.push_back([task] { (*task)(); });
-    else inline_run = true;  // no loop thread (not started or stopped): run it here, in order
-  }
-  if (inline_run) {
+  if (!jobs_.post([task] { (*task)(); })) {  // no loop thread (not started or stopped): run it here, in order
     std::lock_guard<std::mutex> lock(inline_mu_);
     (*task)();
-  } else {
-    jobs_cv_.notify_one();
   }
   return fut.get();
 }
 
 void App::post(std::function<void()> f) {
-  {
-    std::lock_guard<std::mutex> lock(jobs_mu_);
-    if (loop_alive_) {
-      jobs_.push_back(std::move(f));
-      jobs_cv_.notify_one();
-      return;
-    }
-  }
+  if (jobs_.post(f)) return;
   std::lock_guard<std::mutex> lock(inline_mu_);
   f();
 }
@@ -252,54 +234,49 @@ std::string App::wait_kept(const std::vector<std::shared_future<std::string>>& w
 
 void App::loop() {
   using clock = std::chrono::steady_clock;
-  auto wall0 = clock::now();
-  double sim0 = robot_->state().time;
-  auto due = wall0;
-  auto run_jobs = [this] {
-    std::deque<std::function<void()>> jobs;
-    {
-      std::lock_guard<std::mutex> lock(jobs_mu_);
-      jobs.swap(jobs_);
-    }
+  auto ms = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
+  // Paced: the embedded world at sim_speed simulated seconds per wall second, a real robot at 1 kHz on
+  // the wall clock (its ticks counted). Else as fast as possible (tests).
+  const bool paced = opt_.sim_speed > 0 || ros_;
+  Pacer pacer(ros_ ? 1.0 : opt_.sim_speed);
+  long ticks = 0;
+  auto clock_now = [&] { return ros_ ? 1e-3 * static_cast<double>(ticks) : robot_->state().time; };
+  pacer.start(clock_now());
+  auto due = clock::now();
+  clock::duration in_jobs{};  // time spent on jobs since the last tick
+  auto run_jobs = [&] {
+    std::deque<JobQueue::Job> jobs = jobs_.take();
+    if (jobs.empty()) return;
+    const auto t = clock::now();
     for (auto& j : jobs) j();
+    in_jobs += clock::now() - t;
   };
   while (running_) {
     run_jobs();
-    if (opt_.sim_speed > 0 || ros_) {
-      // Wait for the next tick, but take jobs (REST, stream) at once: a request never waits a tick.
-      std::unique_lock<std::mutex> lock(jobs_mu_);
-      if (jobs_cv_.wait_until(lock, due, [&] { return !jobs_.empty() || !running_; })) continue;
-    }
+    // Wait for the next tick, but take jobs (REST, stream) at once: a request never waits a tick.
+    if (paced && jobs_.wait_until(due)) continue;
     const auto started = clock::now();
     try {
       tick_once();
     } catch (const std::exception& e) {
       tick_failed(e.what());
     }
+    ++ticks;
     {
       const auto ended = clock::now();
       std::lock_guard<std::mutex> lock(loop_stats_mu_);
-      if (opt_.sim_speed > 0 || ros_) tick_late_.add(std::chrono::duration<double, std::milli>(ended - due).count());
-      tick_duration_.add(std::chrono::duration<double, std::milli>(ended - started).count());
-    }
-    if (ros_) {  // a real robot: 1 kHz on the wall clock
-      due += std::chrono::milliseconds(1);
-      if (clock::now() - due > std::chrono::milliseconds(100)) due = clock::now();
-    } else if (opt_.sim_speed > 0) {
-      const double sim = robot_->state().time;
-      due = wall0 + std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>((sim - sim0) / opt_.sim_speed));
-      const auto now = clock::now();
-      if (now - due > std::chrono::milliseconds(100)) {  // fell behind: re-sync instead of racing
-        wall0 = due = now;
-        sim0 = sim;
+      if (paced) {
+        tick_late_.add(ms(ended - due));
+        tick_woke_.add(ms(started - due));
       }
+      tick_duration_.add(ms(ended - started));
+      tick_jobs_.add(ms(in_jobs));
+      in_jobs = {};
     }
+    if (paced) due = pacer.due(clock_now());
   }
   // Jobs posted while stopping still run (their callers wait for them); later ones run inline.
-  {
-    std::lock_guard<std::mutex> lock(jobs_mu_);
-    loop_alive_ = false;
-  }
+  jobs_.close();
   run_jobs();
 }
 
@@ -313,11 +290,11 @@ void App::tick_once() {
   }
   const double now = robot_time();
   session_->tick(now);
-  if (ros_)  // what went wrong (or right again) with the robot is said, like the session's replies
-    for (auto& f : ros_->take_faults()) {
-      ros_->say(f);
-      event({{"type", "said"}, {"text", f}});
-    }
+  // What went wrong (or right again) with the robot is said, like the session's replies.
+  for (auto& f : robot_->take_faults()) {
+    robot_->say(f);
+    event({{"type", "said"}, {"text", f}});
+  }
   // The reproduction's task-space trajectory at 100 Hz (for the trajectories view).
   if (const auto t = session_->reproduction_time(now); t && session_->mode() == Mode::reproducing && now >= next_record_) {
     const RobotSnapshot s = robot_->state();
@@ -381,11 +358,9 @@ void App::tick_failed(const std::string& what) {
 
 json App::loop_stats(bool reset) {
   std::lock_guard<std::mutex> lock(loop_stats_mu_);
-  json j = {{"late", tick_late_.to_json()}, {"duration", tick_duration_.to_json()}};
-  if (reset) {
-    tick_late_.reset();
-    tick_duration_.reset();
-  }
+  json j = {{"late", tick_late_.to_json()}, {"woke", tick_woke_.to_json()}, {"jobs", tick_jobs_.to_json()}, {"duration", tick_duration_.to_json()}};
+  if (reset)
+    for (Histogram* h : {&tick_late_, &tick_woke_, &tick_jobs_, &tick_duration_}) h->reset();
   return j;
 }
 
@@ -489,6 +464,7 @@ json App::state_json() {
           {"scene", scene["cells"]},
           {"base_pose", {s.base_pose.x(), s.base_pose.y(), s.base_pose.z()}},
           {"pencil_cm", scene["pencil_cm"]},
+          {"target_cm", scene.contains("target_cm") ? scene["target_cm"] : json(nullptr)},  // sim::target_cell's, the one rule
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy},
@@ -830,7 +806,7 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     const Mode m = session_->mode();
     // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
     if (h.keyword && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
-    if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the spotter already stopped
+    if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the same word already stopped (spotter or grammar)
     const double now = robot_time();
     const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
     const Reply r = session_->apply(c, now, said_at);
@@ -846,34 +822,10 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
   return out;
 }
 
-App::Dictation::Dictation(App& app) : app_(app), rec_(app.grammar_) {}
-
-std::vector<json> App::Dictation::handle(const std::vector<Hypothesis>& hs) {
-  std::vector<json> out;
-  for (const auto& h : hs) {
-    out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
-                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}, {"phone_errors", h.phone_errors},
-                   {"risk", risk_name(h.risk)}, {"verified", h.verified}});
-    const double audio_now = static_cast<double>(samples_) / kSpeechRate;
-    const bool duplicate = !h.keyword && h.text == "stop" && keyword_stop_ && same_utterance(h, *keyword_stop_);
-    const json r = app_.apply_heard(h, audio_now - h.start, duplicate);
-    if (h.keyword && !r.is_null()) keyword_stop_ = h;
-    if (!r.is_null()) out.push_back({{"type", "reply"}, {"status", 200}, {"result", r}});
-  }
-  return out;
-}
-
-std::vector<json> App::Dictation::feed(const int16_t* pcm, size_t n) {
-  samples_ += static_cast<long>(n);
-  return handle(rec_.feed(pcm, n));
-}
-
-std::vector<json> App::Dictation::finish() {
-  auto out = handle(rec_.finish());
-  rec_.reset();
-  samples_ = 0;
-  keyword_stop_.reset();
-  return out;
+std::unique_ptr<Dictation> App::dictation() {
+  return std::make_unique<Dictation>(grammar_, [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+    return apply_heard(h, seconds_ago, duplicate_stop);
+  });
 }
 
 HttpResponse App::recognize_wav(const std::string& body) {

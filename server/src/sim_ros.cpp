@@ -59,11 +59,14 @@
 
 #include "lfd/cli.hpp"
 #include "lfd/error.hpp"
+#include "lfd/server/loop.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 
 using namespace lfd;
+using lfd::server::JobQueue;
+using lfd::server::Pacer;
 using nlohmann::json;
 
 namespace {
@@ -140,7 +143,8 @@ int main(int argc, char** argv) {
 
     // Shared between the ROS callbacks and the physics thread.
     std::mutex mu;
-    std::deque<std::function<void()>> jobs;  // run on the physics thread
+    JobQueue jobs;  // run on the physics thread
+    jobs.open();
     std::set<std::string> loaded = {cfg.arm_controller[0], cfg.arm_controller[1], cfg.loose_controller[0], cfg.loose_controller[1]};
     std::set<std::string> running = {cfg.arm_controller[0], cfg.arm_controller[1]};
     ArmTrajectory traj[2];
@@ -162,14 +166,13 @@ int main(int argc, char** argv) {
     auto run_on_physics = [&](std::function<void()> f) {
       auto p = std::make_shared<std::promise<void>>();
       auto fut = p->get_future();
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        jobs.push_back([f = std::move(f), p] {
-          f();
-          p->set_value();
-        });
-      }
+      if (!jobs.post([f = std::move(f), p] {
+            f();
+            p->set_value();
+          }))
+        return false;  // the physics thread has stopped
       fut.wait();
+      return true;
     };
 
     std::vector<ros::Subscriber> subs;
@@ -249,12 +252,12 @@ int main(int argc, char** argv) {
             if (next.count(cfg.arm_controller[a]) && next.count(cfg.loose_controller[a])) return true;
           for (int a = 0; a < 2; ++a) {
             const Hand h = static_cast<Hand>(a);
-            if (next.count(cfg.loose_controller[a]) && !running.count(cfg.loose_controller[a])) robot.relax_arm(h);
+            if (next.count(cfg.loose_controller[a]) && !running.count(cfg.loose_controller[a])) (void)robot.relax_arm(h);  // the simulator always can
             if (next.count(cfg.arm_controller[a]) && !running.count(cfg.arm_controller[a])) {
               robot.hold_arm(h);
               traj[a].hold(snap.time, snap.q.segment(RobotModel::arm_offset(h), RobotModel::kArmDof));
             }
-            if (!next.count(cfg.loose_controller[a]) && !next.count(cfg.arm_controller[a])) robot.relax_arm(h);  // no controller: limp
+            if (!next.count(cfg.loose_controller[a]) && !next.count(cfg.arm_controller[a])) (void)robot.relax_arm(h);  // no controller: limp
           }
           running = next;
           res.ok = true;
@@ -414,19 +417,12 @@ int main(int argc, char** argv) {
     spinner.start();
     std::fprintf(stderr, "lfd-sim-ros: the simulated PR2 is up (master %s)\n", ros::master::getURI().c_str());
 
-    using clk = std::chrono::steady_clock;
-    const double dt = world.options().dt;
-    auto wall0 = clk::now();
-    const double t0 = world.time();
+    Pacer pacer(1.0);  // real time
+    pacer.start(world.time());
     double next_joint_state = 0, next_marker = 0, next_drawing = 0;
     const int n = RobotModel::kNq;
     while (ros::ok() && !g_stop) {
-      std::deque<std::function<void()>> todo;
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        todo.swap(jobs);
-      }
-      for (auto& j : todo) j();
+      for (auto& j : jobs.take()) j();
       {
         std::lock_guard<std::mutex> lock(mu);
         const double now = world.time();
@@ -549,13 +545,11 @@ int main(int argc, char** argv) {
         drawing_pub.publish(msg);
         next_drawing = now + 0.2 - 1e-9;
       }
-      // Real time: sleep to the wall time of this step; re-sync after a stall.
-      const auto due = wall0 + std::chrono::duration_cast<clk::duration>(std::chrono::duration<double>(now - t0));
-      const auto wall_now = clk::now();
-      if (wall_now - due > std::chrono::milliseconds(100)) wall0 = wall_now - std::chrono::duration_cast<clk::duration>(std::chrono::duration<double>(now - t0));
-      else std::this_thread::sleep_until(due);
-      (void)dt;
+      // Real time: sleep to the wall time of this step (after a stall, carry on from now).
+      std::this_thread::sleep_until(pacer.due(now));
     }
+    jobs.close();  // what the services queued still runs (they wait for it); later calls are refused
+    for (auto& j : jobs.take()) j();
     {
       std::lock_guard<std::mutex> lock(cam_mu);
       cam_stop = true;

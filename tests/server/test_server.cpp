@@ -18,6 +18,7 @@
 
 #include "lfd/error.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/server/loop.hpp"
 #include "lfd/server/routes.hpp"
 #include "lfd/server/storage.hpp"
 #include "sanitized.hpp"
@@ -612,4 +613,55 @@ TEST(Stream, BoundedQueuesDropStateFramesFirstAndCloseHopelessClients) {
   later.join();
   ASSERT_TRUE(m);
   EXPECT_EQ(*m, "late");
+}
+
+// The loop's job queue: nothing is queued while no loop takes jobs (the caller runs it itself); jobs
+// come out in order; a queued job or wake() ends the loop's wait; after close() what was queued is
+// still taken and new jobs are refused.
+TEST(Loop, JobQueueTakesJobsOnlyWhileOpenInOrderAndEndsTheWait) {
+  JobQueue q;
+  EXPECT_FALSE(q.post([] {}));
+  q.open();
+  std::vector<int> ran;
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(q.post([&ran, i] { ran.push_back(i); }));
+  // A job is waiting: the wait ends at once, however far off the tick.
+  EXPECT_TRUE(q.wait_until(JobQueue::clock::now() + std::chrono::hours(1)));
+  for (auto& j : q.take()) j();
+  EXPECT_EQ(ran, (std::vector<int>{0, 1, 2}));
+  EXPECT_TRUE(q.take().empty());
+  // Nothing queued: the wait lasts until its time (here: already past) ...
+  EXPECT_FALSE(q.wait_until(JobQueue::clock::now() - std::chrono::seconds(1)));
+  // ... or until another thread posts or wakes it.
+  std::thread poster([&] { q.post([&ran] { ran.push_back(3); }); });
+  EXPECT_TRUE(q.wait_until(JobQueue::clock::now() + std::chrono::hours(1)));
+  poster.join();
+  for (auto& j : q.take()) j();
+  std::thread waker([&] { q.wake(); });
+  waker.join();
+  EXPECT_TRUE(q.wait_until(JobQueue::clock::now() + std::chrono::hours(1)));  // the wake is kept for the next wait
+  EXPECT_FALSE(q.wait_until(JobQueue::clock::now() - std::chrono::seconds(1)));  // and used up
+  EXPECT_TRUE(q.post([&ran] { ran.push_back(4); }));
+  q.close();
+  EXPECT_FALSE(q.post([] {}));
+  auto left = q.take();
+  ASSERT_EQ(left.size(), 1u);
+  left.front()();
+  EXPECT_EQ(ran, (std::vector<int>{0, 1, 2, 3, 4}));
+}
+
+// The pacer: time t is due (t - t0) / speed after the start; after the loop fell behind by more than
+// the re-sync limit, the late time is now, and the times after it follow from there.
+TEST(Loop, PacerMapsTheLoopsClockToWallTimeAndResyncsAfterAStall) {
+  using std::chrono::duration;
+  Pacer p(2.0, std::chrono::hours(1));  // two loop seconds per wall second; never re-synced here
+  p.start(10.0);
+  const auto a = p.due(10.0), b = p.due(11.0), c = p.due(13.0);
+  EXPECT_NEAR(duration<double>(b - a).count(), 0.5, 1e-9);
+  EXPECT_NEAR(duration<double>(c - a).count(), 1.5, 1e-9);
+  Pacer q(1.0, std::chrono::milliseconds(100));
+  q.start(100.0);
+  const auto before = Pacer::clock::now();
+  const auto late = q.due(40.0);  // due a minute ago: a stall
+  EXPECT_GE(late, before);        // now, not a minute ago
+  EXPECT_NEAR(duration<double>(q.due(40.5) - late).count(), 0.5, 1e-9);  // the clock goes on from there
 }
