@@ -31,7 +31,7 @@
 #include <sound_play/SoundRequest.h>
 
 #include "lfd/error.hpp"
-#include "lfd/sim/camera.hpp"
+#include "lfd/perception/markers.hpp"
 
 namespace lfd::server {
 
@@ -317,7 +317,7 @@ void RosBackend::camera_image(const CameraInput& in) {
   }
   ModelData d(model_);
   d.set_torso(torso);
-  sim::CameraOptions opt;
+  perception::CameraOptions opt;
   opt.width = grey.cols;
   opt.height = grey.rows;
   opt.fx = k[0];
@@ -326,7 +326,7 @@ void RosBackend::camera_image(const CameraInput& in) {
   opt.cy = k[3];
   opt.tag_ids = cfg_.marker_ids;
   opt.tag_heights = cfg_.tag_heights;
-  const Scene seen = sim::detect_blocks(grey, d.base_to_torso() * torso_camera, opt, cfg_.block_size, Eigen::Vector3d::UnitZ(), cfg_.table_height);
+  const Scene seen = perception::detect_blocks(grey, d.base_to_torso() * torso_camera, opt, cfg_.block_size, Eigen::Vector3d::UnitZ(), cfg_.table_height);
   std::lock_guard<std::mutex> lock(mu_);
   const double wall = ros_now();
   for (const auto& [name, pose] : seen) {
@@ -367,15 +367,19 @@ void RosBackend::command_joint_targets(const Eigen::VectorXd& q, const Eigen::Ve
     if (a == Arm::held) a = Arm::streaming;
 }
 
-void RosBackend::relax_arm(Hand h) {
+std::string RosBackend::relax_arm(Hand h) {
   const int a = static_cast<int>(h);
   std::lock_guard<std::mutex> lock(mu_);
+  // Not connected: the switch would happen whenever the robot comes back, an arm going limp later
+  // out of the blue. Refused now instead.
+  if (!connected_) return "I am not connected to the robot (" + (status_.empty() ? std::string("no ROS master") : status_) + ")";
   if (arm_[a] == Arm::streaming) {
     arm_[a] = Arm::held;
     hold_now_[a] = true;
   }
   switches_.emplace_back(a, true);
   cv_.notify_all();
+  return "";
 }
 
 void RosBackend::hold_arm(Hand h) {

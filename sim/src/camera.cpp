@@ -13,7 +13,6 @@ namespace lfd::sim {
 
 namespace {
 const char* kCameraFrame = "head_mount_kinect_rgb_optical_frame";
-cv::Ptr<cv::aruco::Dictionary> dictionary() { return cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50); }
 }  // namespace
 
 Eigen::Isometry3d camera_pose(const RobotModel& model, double torso, const CameraOptions& opt) {
@@ -90,7 +89,7 @@ cv::Mat render_head_camera(const CameraView& w, const CameraOptions& opt, unsign
     if (id == opt.tag_ids.end()) continue;
     const int side = 240;
     cv::Mat marker, tag(side, side, CV_8UC1, cv::Scalar(255));
-    cv::aruco::drawMarker(dictionary(), id->second, side * 5 / 6, marker, 1);
+    cv::aruco::drawMarker(perception::marker_dictionary(), id->second, side * 5 / 6, marker, 1);
     marker.copyTo(tag(cv::Rect(side / 12, side / 12, marker.cols, marker.rows)));  // white margin around it
     cv::Mat tag_bgr;
     cv::cvtColor(tag, tag_bgr, cv::COLOR_GRAY2BGR);
@@ -118,53 +117,6 @@ cv::Mat render_head_camera(const CameraView& w, const CameraOptions& opt, unsign
   img16 += noise;
   img16.convertTo(img, CV_8UC3);
   return img;
-}
-
-Scene detect_blocks(const cv::Mat& image, const Eigen::Isometry3d& camera, const CameraOptions& opt, double block_size,
-                    const Eigen::Vector3d& up, double table_height) {
-  std::vector<int> ids;
-  std::vector<std::vector<cv::Point2f>> corners;
-  auto params = cv::aruco::DetectorParameters::create();
-  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
-  cv::aruco::detectMarkers(image, dictionary(), corners, ids, params);
-  Scene out;
-  // A small marker seen at a slant has two plausible PnP poses (the planar ambiguity), which tilts
-  // estimatePoseSingleMarkers' answer by tens of degrees and moves its centre by centimetres here.
-  // The blocks stand on the table and the boards sit at a known height, so each detected corner is
-  // instead cast as a ray from the camera onto the board's plane: centre and yaw follow exactly.
-  double board_height = 0;
-  auto on_plane = [&](const cv::Point2f& px, Eigen::Vector3d& p) {
-    const Eigen::Vector3d ray = camera.linear() * Eigen::Vector3d((px.x - opt.cx) / opt.fx, (px.y - opt.cy) / opt.fy, 1.0);
-    const double denom = ray.dot(up);
-    if (std::abs(denom) < 1e-9) return false;
-    const double s = (board_height - camera.translation().dot(up)) / denom;
-    if (s <= 0) return false;
-    p = camera.translation() + s * ray;
-    return true;
-  };
-  for (size_t k = 0; k < ids.size(); ++k) {
-    for (const auto& [name, id] : opt.tag_ids) {
-      if (id != ids[k] || !opt.tag_heights.count(name)) continue;
-      const double tag_height = opt.tag_heights.at(name);
-      board_height = table_height + block_size + tag_height;
-      Eigen::Vector3d c[4];
-      bool ok = true;
-      for (int i = 0; i < 4; ++i) ok = ok && on_plane(corners[k][i], c[i]);
-      if (!ok) continue;
-      // Corners TL, TR, BR, BL: the marker's x axis runs TL->TR and BL->BR.
-      Eigen::Vector3d x = (c[1] - c[0]) + (c[2] - c[3]);
-      x -= x.dot(up) * up;
-      if (x.norm() < 1e-6) continue;
-      x.normalize();
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear().col(0) = x;
-      T.linear().col(1) = up.cross(x);
-      T.linear().col(2) = up;
-      T.translation() = 0.25 * (c[0] + c[1] + c[2] + c[3]) - up * (block_size / 2 + tag_height);
-      out[name] = T;
-    }
-  }
-  return out;
 }
 
 Scene perceive_blocks(const CameraView& v, const CameraOptions& opt, unsigned seed) {
