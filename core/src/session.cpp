@@ -151,17 +151,25 @@ bool TeachingSession::relearn() {
   return true;
 }
 
+std::string TeachingSession::relax_arms() {
+  std::string refused = backend_.relax_arm(Hand::right);
+  if (refused.empty()) refused = backend_.relax_arm(Hand::left);
+  if (!refused.empty()) {  // both arms or neither: the one that did relax is held again
+    backend_.hold_arm(Hand::right);
+    backend_.hold_arm(Hand::left);
+  }
+  return refused;
+}
+
 void TeachingSession::finish_reproduction(const std::string& why) {
   plan_.reset();
   correction_.reset();
   backend_.hold_arm(Hand::right);
   backend_.hold_arm(Hand::left);
   mode_ = return_mode_;
-  if (mode_ == Mode::learning) {
-    backend_.relax_arm(Hand::right);
-    backend_.relax_arm(Hand::left);
-  }
   if (!why.empty()) say(why);
+  if (mode_ == Mode::learning)
+    if (const std::string refused = relax_arms(); !refused.empty()) say("I cannot relax my arms: " + refused + ".");
 }
 
 Reply TeachingSession::start_reproduction(double now) {
@@ -238,10 +246,9 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
   switch (c.type) {
     case CommandType::enter_learning:
       if (mode_ != Mode::idle) return reply(false, std::string("I cannot start learning while ") + mode_name(mode_) + ".");
+      if (const std::string refused = relax_arms(); !refused.empty()) return reply(false, "I cannot relax my arms: " + refused + ".");
       mode_ = Mode::learning;
       may_start_ = true;
-      backend_.relax_arm(Hand::right);
-      backend_.relax_arm(Hand::left);
       return reply(true, "You have my attention.");
     case CommandType::leave_learning:
       if (mode_ != Mode::learning) return reply(false, "I am not in learning mode.");
@@ -322,9 +329,10 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
     }
     case CommandType::choose_hand:
       if (mode_ != Mode::correcting) return reply(false, "I only ask for a hand when I am stopped for a correction.");
+      if (const std::string refused = backend_.relax_arm(*c.hand); !refused.empty())
+        return reply(false, std::string("I cannot relax my ") + (*c.hand == Hand::right ? "right" : "left") + " arm: " + refused + ".");
       correction_->hand = *c.hand;
       hand_chosen_ = true;
-      backend_.relax_arm(*c.hand);
       return reply(true, std::string("Move my ") + (*c.hand == Hand::right ? "right" : "left") + " hand.");
     case CommandType::like_this:
     case CommandType::not_like_this: {

@@ -19,7 +19,7 @@ RosBackend::~RosBackend() = default;
 RobotSnapshot RosBackend::state() const { unavailable(); }
 void RosBackend::command_torques(const Eigen::VectorXd&) { unavailable(); }
 void RosBackend::command_joint_targets(const Eigen::VectorXd&, const Eigen::VectorXd&) { unavailable(); }
-void RosBackend::relax_arm(Hand) { unavailable(); }
+std::string RosBackend::relax_arm(Hand) { unavailable(); }
 void RosBackend::hold_arm(Hand) { unavailable(); }
 void RosBackend::command_base(const BaseTwist&, double) { unavailable(); }
 void RosBackend::say(const std::string&) { unavailable(); }

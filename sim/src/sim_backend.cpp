@@ -71,10 +71,11 @@ void SimBackend::command_joint_targets(const Eigen::VectorXd& q, const Eigen::Ve
     if (m == ArmMode::held) m = ArmMode::torque;
 }
 
-void SimBackend::relax_arm(Hand h) {
+std::string SimBackend::relax_arm(Hand h) {
   std::lock_guard<std::mutex> lock(mu_);
   mode_[static_cast<int>(h)] = ArmMode::relaxed;
   snapshot_.arm_relaxed[static_cast<int>(h)] = true;
+  return "";
 }
 
 void SimBackend::hold_arm(Hand h) {

@@ -44,7 +44,7 @@ TEST(SimBackend, SnapshotsCarryJointsObjectsAndTime) {
 
 TEST(SimBackend, RelaxedArmFloatsAndFollowsTheHandHeldArmResists) {
   SimBackend b(pr2());
-  b.relax_arm(Hand::right);
+  EXPECT_EQ(b.relax_arm(Hand::right), "");
   const Eigen::Vector3d p0 = tool(b, Hand::right);
   run(b, 2.0);
   EXPECT_LT((tool(b, Hand::right) - p0).norm(), 1e-3);  // relaxed, counterbalanced: stays

@@ -58,6 +58,35 @@ TEST_F(SessionFixture, LearningModeRelaxesTheArmsAndSaysSo) {
   EXPECT_FALSE(robot.relaxed[0]);
 }
 
+// A robot that cannot relax its arms (a ROS robot not connected) does not pretend it did: no learning
+// mode, both arms held, and the reason said; the same for the hand chosen for a correction.
+TEST_F(SessionFixture, ArmsThatCannotBeRelaxedAreSaidAndChangeNothing) {
+  robot.relax_refusal = "I am not connected to the robot (no ROS master)";
+  const Reply r = say("pay attention");
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.mode, Mode::idle);
+  EXPECT_EQ(r.text, "I cannot relax my arms: I am not connected to the robot (no ROS master).");
+  EXPECT_FALSE(robot.relaxed[0] || robot.relaxed[1]);
+  EXPECT_FALSE(say("start demonstration").accepted);  // not in learning mode
+  robot.relax_refusal.clear();
+  EXPECT_TRUE(say("pay attention").accepted);
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  say("imitate");
+  run(1.0);
+  EXPECT_EQ(say("stop").mode, Mode::correcting);
+  robot.relax_refusal = "the arm's controller would not switch";
+  const Reply hand = say("the right hand");
+  EXPECT_FALSE(hand.accepted);
+  EXPECT_EQ(hand.text, "I cannot relax my right arm: the arm's controller would not switch.");
+  EXPECT_FALSE(robot.relaxed[0]);
+  EXPECT_FALSE(say("like this").accepted);  // no hand was chosen
+  robot.relax_refusal.clear();
+  EXPECT_TRUE(say("the right hand").accepted);
+  EXPECT_TRUE(robot.relaxed[0]);
+}
+
 TEST_F(SessionFixture, DemonstrationsAreRecordedAt100HzAndNeedNewDemonstrationBetween) {
   EXPECT_FALSE(say("start demonstration").accepted);  // not in learning mode
   say("pay attention");

@@ -42,8 +42,11 @@ class Backend {
   virtual void command_torques(const Eigen::VectorXd& tau) = 0;
   /// Joint position/velocity targets (kNq each) for position-controlled robots.
   virtual void command_joint_targets(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) = 0;
-  /// Relax an arm (gravity compensated, movable by hand) or hold it where it is.
-  virtual void relax_arm(Hand h) = 0;
+  /// Relax an arm (gravity compensated, movable by hand): "" when it is relaxed from the next tick on,
+  /// else why it cannot be (the robot is not connected, ...), and the arm is left as it was. A real
+  /// robot may still fail to switch its controllers afterwards: that comes as a fault (take_faults).
+  [[nodiscard]] virtual std::string relax_arm(Hand h) = 0;
+  /// Hold an arm where it is (always possible: see the lifecycle contract).
   virtual void hold_arm(Hand h) = 0;
   /// Base twist; the backend zeroes it when no new command arrives within `deadman` seconds.
   virtual void command_base(const BaseTwist& twist, double deadman) = 0;
@@ -51,6 +54,10 @@ class Backend {
   virtual void say(const std::string& text) = 0;
   /// True when the backend commands torques (sim); false when it takes joint targets (ROS).
   [[nodiscard]] virtual bool torque_controlled() const = 0;
+  /// What went wrong with the robot (or right again) since the last call, in words to say to the
+  /// people near it: a controller that would not switch, a robot that stopped answering, a camera
+  /// without calibration. The control loop takes them every tick.
+  [[nodiscard]] virtual std::vector<std::string> take_faults() { return {}; }
 };
 
 }  // namespace lfd

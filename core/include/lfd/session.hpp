@@ -111,6 +111,8 @@ class TeachingSession {
   void say(const std::string& text);
   bool relearn();
   void finish_reproduction(const std::string& why);
+  /// Relax both arms (learning mode): "" done, else why not (then both are held).
+  std::string relax_arms();
   Reply start_reproduction(double now);
   void apply_calibration(bool notify);
 

@@ -49,7 +49,7 @@ class RosBackend final : public Backend {
   [[nodiscard]] RobotSnapshot state() const override;
   void command_torques(const Eigen::VectorXd& tau) override;  // throws: the PR2's arms take positions
   void command_joint_targets(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) override;
-  void relax_arm(Hand h) override;
+  [[nodiscard]] std::string relax_arm(Hand h) override;
   void hold_arm(Hand h) override;
   void command_base(const BaseTwist& twist, double deadman) override;
   void say(const std::string& text) override;
@@ -62,7 +62,7 @@ class RosBackend final : public Backend {
   [[nodiscard]] bool connected() const { return connected_; }
   /// What went wrong or came right since the last call (a failed controller switch, a lost robot, the
   /// robot back), to be said and shown.
-  std::vector<std::string> take_faults();
+  [[nodiscard]] std::vector<std::string> take_faults() override;
   /// Messages published so far on each commanded topic (for the dashboard and tests).
   [[nodiscard]] nlohmann::json counters() const;
 

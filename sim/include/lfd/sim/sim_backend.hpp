@@ -45,7 +45,7 @@ class SimBackend final : public Backend {
   [[nodiscard]] RobotSnapshot state() const override;
   void command_torques(const Eigen::VectorXd& tau) override;
   void command_joint_targets(const Eigen::VectorXd& q, const Eigen::VectorXd& qd) override;
-  void relax_arm(Hand h) override;
+  [[nodiscard]] std::string relax_arm(Hand h) override;
   void hold_arm(Hand h) override;
   void command_base(const BaseTwist& twist, double deadman) override;
   void say(const std::string& text) override;
