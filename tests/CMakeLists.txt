@@ -29,7 +29,7 @@ if(LFD_SANITIZE)
 endif()
 
 add_executable(lfd-bench bench/bench_core.cpp)
-target_link_libraries(lfd-bench PRIVATE lfd_sim benchmark::benchmark)
+target_link_libraries(lfd-bench PRIVATE lfd_sim lfd_server benchmark::benchmark)
 # The benchmarks must at least run once in the suite (their figures are read from --benchmark_format=json).
 add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
 add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)

@@ -10,6 +10,7 @@
 #include "lfd/controller.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/realtime.hpp"
+#include "lfd/server/guard.hpp"
 #include "lfd/demonstration.hpp"
 #include "lfd/sim/experiment.hpp"
 #include "lfd/sim/teacher.hpp"
@@ -150,6 +151,19 @@ void BM_WorldStepUnderControl(benchmark::State& state) {
   state.counters["rt_factor"] = benchmark::Counter(static_cast<double>(state.iterations()) * w.options().dt, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_WorldStepUnderControl)->Unit(benchmark::kMicrosecond);
+
+// The server's token comparison takes the same time wherever the first wrong byte is (argument: its
+// position in the 64-character token; 64: the right token): no timing side channel to guess it by.
+void BM_TokenCompare(benchmark::State& state) {
+  const std::string token(64, 'a');
+  std::string guess = token;
+  if (state.range(0) < 64) guess[static_cast<size_t>(state.range(0))] = 'b';
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(guess.data());
+    benchmark::DoNotOptimize(server::token_equal(token, guess));
+  }
+}
+BENCHMARK(BM_TokenCompare)->Arg(0)->Arg(32)->Arg(63)->Arg(64)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 

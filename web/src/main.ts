@@ -15,6 +15,7 @@ const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as 
 type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
+  target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
   backend?: string; healthy?: boolean; status?: string;
   calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> }; }
 interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
@@ -137,9 +138,8 @@ function drawScene() {
     const [c, r] = drag && drag.block === name ? (cellAt(drag.x, drag.y) ?? cell) : cell;
     ctx.fillRect(M + (c - 1) * CELL_CM * PX + 5, M + (r - 1) * CELL_CM * PX + 5, CELL_CM * PX - 10, CELL_CM * PX - 10);
   }
-  const blue = state.scene["blue_block"];
-  if (blue && blue[1] < ROWS) {  // the target: the middle of the cell below the blue block
-    const [tx, ty] = toPx([(blue[1] + 0.5) * CELL_CM, (blue[0] - 0.5) * CELL_CM]);
+  if (state.target_cm) {  // the target, as the server's rule puts it
+    const [tx, ty] = toPx(state.target_cm);
     ctx.strokeStyle = "#000";
     ctx.beginPath(); ctx.moveTo(tx - 6, ty); ctx.lineTo(tx + 6, ty); ctx.moveTo(tx, ty - 6); ctx.lineTo(tx, ty + 6); ctx.stroke();
   }
