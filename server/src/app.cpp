@@ -449,6 +449,12 @@ void App::finish_reproduction_result() {
   event({{"type", "reproduction"}, {"result", r}});
 }
 
+json App::health_json() const {
+  // The server answers; the robot it runs may not (a ROS robot not connected, a stale state).
+  const RobotSnapshot r = robot_->state();
+  return {{"ok", true}, {"backend", opt_.backend}, {"robot", {{"healthy", r.healthy}, {"status", r.status}}}};
+}
+
 json App::state_json() {
   const RobotSnapshot s = robot_->state();
   json objects = json::object();
@@ -868,7 +874,7 @@ std::optional<HttpResponse> App::handle_now(const HttpRequest& req) {
   } catch (const Error& e) {
     return error(400, e.what());
   }
-  if (req.path == "/api/v1/health") return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
+  if (req.path == "/api/v1/health") return json_response(200, health_json());
   std::lock_guard<std::mutex> lock(state_cache_mu_);
   const auto max_age = std::chrono::duration<double>(2.0 / std::max(1.0, opt_.stream_rate));
   if (!state_cache_.text || state_cache_.mutations != mutations_.load() || std::chrono::steady_clock::now() - state_cache_.made > max_age)
@@ -992,7 +998,7 @@ HttpResponse App::teacher_job(std::chrono::seconds timeout, const std::string& w
 // The routes of the REST API (README "The operator server"), per backend.
 void App::build_routes() {
   routes_.add("GET", "/health", "liveness and the backend (public)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, {{"ok", true}, {"backend", opt_.backend}});
+    return json_response(200, health_json());
   }, false);
   routes_.add("GET", "/events", "events after ?since=SEQ", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     const std::string since = query_param(req.query, "since").value_or("");

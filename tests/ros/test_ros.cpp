@@ -114,6 +114,7 @@ TEST_F(Ros, TeachSelectAndImitateOverRos) {
   const json st = stack->get("/api/v1/state").j();
   EXPECT_EQ(st["backend"], "ros");
   EXPECT_EQ(request(stack->port, http::verb::get, "/api/v1/health").j()["backend"], "ros") << "/health names the backend really running";
+  EXPECT_EQ(request(stack->port, http::verb::get, "/api/v1/health").j()["robot"]["healthy"], true) << "and that the robot answers";
   EXPECT_TRUE(st["healthy"].get<bool>());
   EXPECT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["objects"].contains("blue_block"); }, 2.0)) << "markers from /ar_pose_marker";
   teach_skill(stack->port, stack->token);

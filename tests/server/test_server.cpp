@@ -89,6 +89,7 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
   Server s(opt);
   EXPECT_EQ(request(s.port, http::verb::get, "/api/v1/health").j()["ok"], true);  // the only public route
   EXPECT_EQ(s.get("/api/v1/health").j()["backend"], "sim");
+  EXPECT_EQ(s.get("/api/v1/health").j()["robot"]["healthy"], true);  // the embedded world always answers
   EXPECT_EQ(s.get("/api/v1/state").j()["mode"], "idle");
   EXPECT_EQ(s.get("/api/v1/state").j()["storage"], "ok");
   // The token: the file in the data dir, mode 0600; every route but /health needs it.

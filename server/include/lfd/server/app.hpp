@@ -155,6 +155,8 @@ class App {
   void teacher_to_start_pose();  // loop thread, sim: the arm to the teacher's start pose
   HttpResponse static_file(const std::string& path) const;
   nlohmann::json state_json();
+  /// GET /health: the server is up, the backend it runs, and whether the robot answers.
+  nlohmann::json health_json() const;
   nlohmann::json calibration_json();  // loop thread
   void restore();
   /// 403 when the request's Host is not allowed, 401 when the token is missing or wrong (nullopt: ok).
