@@ -103,9 +103,10 @@ void demonstrate_through_session(SimBackend& robot, TeachingSession& session, co
   say("stop demonstration");
 }
 
-void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions) {
+void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions, const std::function<void()>& check) {
   World& w = robot.world();
   for (int k = 0; k < motions; ++k) {
+    if (check) check();
     w.reset(posture_for_tip(w, teacher_start_tip(w)));
     std::mt19937 rng(seed * 6007u + static_cast<unsigned>(k));
     const SimulatedTeacher teacher = SimulatedTeacher::random_motion(w, rng);
@@ -302,7 +303,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     if (!session.command("pay attention", w.time()).accepted) throw Error("the session did not enter learning mode");
     if (opt.calibrate) {
       if (opt.calibration_motions < 2) throw Error("the calibration needs at least two motions", "--calibration-motions 2 or more (the thesis: 6)");
-      calibrate_through_session(robot, session, opt.seed, opt.calibration_motions);
+      calibrate_through_session(robot, session, opt.seed, opt.calibration_motions, check_cancelled);
     }
     learn.precision = session.precision_config();
     res.calibrated = session.calibrated();
@@ -349,6 +350,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     LearnOptions lc = learn;
     if (c == Condition::automatic_plus) lc.precision.selection = opt.selection_plus;
     for (int n = 1; n <= opt.max_demos; ++n) {
+      check_cancelled();
       auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), lc));
       if (c == Condition::spoken) apply_spoken_selection(*s, grammar);
       if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
@@ -395,7 +397,8 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
         trial_phys = run.physics_seconds;
       } else {
         scene = seen(w, opt, opt.seed * 131u + static_cast<unsigned>(j));
-        reproduce(w, pool, *job.skill, cfg.controller, scene);
+        // A cancelled run stops within a tick (its results are thrown away).
+        reproduce(w, pool, *job.skill, cfg.controller, scene, 0.5, [&](double, const ReproductionPlan&) { return !(opt.cancelled && opt.cancelled()); });
         strokes = w.strokes();
         trial_sim = w.time();
         trial_phys = w.physics_seconds();

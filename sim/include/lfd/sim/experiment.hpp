@@ -64,7 +64,7 @@ struct ExperimentOptions {
   CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
-  std::function<bool()> cancelled;    // polled between demonstrations and reproductions; true: throw lfd::Error
+  std::function<bool()> cancelled;    // polled before each calibration motion, demonstration and learn, and every tick of a reproduction; true: throw lfd::Error
 };
 
 /// The teacher of ExperimentOptions (throws lfd::Error for an unknown name or a negative variability).
@@ -115,7 +115,9 @@ void demonstrate_through_session(SimBackend& robot, TeachingSession& session, co
 /// The §6.1 calibration through the session: `motions` random motions of the relaxed arm by the
 /// simulated teacher, each from the teacher's start pose, recorded with start_calibration(). The session
 /// must be in learning mode; afterwards it is calibrated (session.precision_config()).
-void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions = 6);
+/// check (if given) runs before each motion (the experiment's cancellation: it throws).
+void calibrate_through_session(SimBackend& robot, TeachingSession& session, unsigned seed, int motions = 6,
+                               const std::function<void()>& check = {});
 /// Reproduce a skill in the world from its current state with the controller at 1 kHz, objects as
 /// perceived in `scene` (a missing object switches its task spaces off). `on_tick(t)` may return false
 /// to stop early (for corrections).
