@@ -366,6 +366,9 @@ TEST(Server, ASlowStreamClientSlowsNobody) {
 TEST(Server, ExperimentRunner) {
   AppOptions opt = options("experiment");
   opt.truth_poses = true;
+  // The robot in real time, as a lab runs it: an experiment runs at nice 10, and a world stepped as fast
+  // as possible beside it (sim_speed 0) would leave it a tenth of a core.
+  opt.sim_speed = 1;
   Server s(opt);
   // Bad requests say what is wrong and what is accepted.
   EXPECT_EQ(s.post("/api/v1/experiments", R"({"demos": 0})").status, 400);
