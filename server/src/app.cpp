@@ -450,9 +450,19 @@ void App::finish_reproduction_result() {
 }
 
 json App::health_json() const {
-  // The server answers; the robot it runs may not (a ROS robot not connected, a stale state).
-  const RobotSnapshot r = robot_->state();
-  return {{"ok", true}, {"backend", opt_.backend}, {"robot", {{"healthy", r.healthy}, {"status", r.status}}}};
+  // The server answers; the robot it runs may not (a ROS robot not connected, a stale state). From the
+  // last stream frame (at most 1/stream_rate old): a flood of /health must not copy robot snapshots
+  // under the lock the control loop takes every tick.
+  json robot;
+  {
+    std::lock_guard<std::mutex> lock(state_cache_mu_);
+    robot = state_cache_.robot;
+  }
+  if (robot.is_null()) {  // before the first frame
+    const RobotSnapshot r = robot_->state();
+    robot = {{"healthy", r.healthy}, {"status", r.status}};
+  }
+  return {{"ok", true}, {"backend", opt_.backend}, {"robot", std::move(robot)}};
 }
 
 json App::state_json() {
@@ -640,7 +650,8 @@ void App::publish_loop() {
       hub_.publish(make_message("{\"type\":\"state\",\"stamp_us\":" + std::to_string(stamp) + ",\"state\":" + state_text + "}"), true);
       {
         std::lock_guard<std::mutex> lock(state_cache_mu_);
-        state_cache_ = {std::make_shared<const std::string>(std::move(state_text)), mutations_seen, clock::now()};
+        state_cache_ = {std::make_shared<const std::string>(std::move(state_text)), mutations_seen, clock::now(),
+                        {{"healthy", f.state["healthy"]}, {"status", f.state["status"]}}};
       }
       if (!f.drawing.is_null()) {
         // Under the lock with the update, so that a client subscribing now gets these points once: in its

@@ -194,8 +194,9 @@ class App {
     std::shared_ptr<const std::string> text;
     long mutations = -1;
     std::chrono::steady_clock::time_point made;
+    nlohmann::json robot;  // {"healthy", "status"} of that frame (GET /health)
   };
-  std::mutex state_cache_mu_;
+  mutable std::mutex state_cache_mu_;
   StateCache state_cache_;
   std::atomic<long> mutations_{0};  // requests that may change the state, counted at start and end
   std::mutex loop_stats_mu_;
