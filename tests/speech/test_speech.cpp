@@ -17,6 +17,7 @@
 #include "lfd/server/dictation.hpp"
 #include "lfd/server/http.hpp"
 #include "server/client.hpp"
+#include "server/running.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -363,11 +364,8 @@ TEST(Speech, ATypedCommandDoesNotWaitForTheAudioBeforeIt) {
   AppOptions o;
   o.data_dir = ::testing::TempDir() + "/lfd-speech-typed-" + std::to_string(::getpid());
   o.sim_speed = 0;
-  App app(o);
-  HttpServer http(app, "127.0.0.1", 0);
-  app.start();
-  http.start();
-  WsClient c(http.port(), app.token());
+  RunningServer s(o);
+  WsClient c(s.port, s.app->token());
   c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
   ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
   // Eight sentences outside the grammar (each answered "Sorry"), sent at once in 1 s frames (fewer
@@ -398,9 +396,7 @@ TEST(Speech, ATypedCommandDoesNotWaitForTheAudioBeforeIt) {
   EXPECT_EQ(recognized_before, 0) << "the typed command was answered only after audio before it was decoded";
   EXPECT_GE(recognized, sentences - 2);  // the detector may join two sentences into one utterance
   EXPECT_EQ(accepted, 0);                // none of them is a command
-  EXPECT_EQ(request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"], "learning");
-  http.stop();
-  app.stop();
+  EXPECT_EQ(s.get("/api/v1/state").j()["mode"], "learning");
 }
 
 // Dictation without a server: what it hears goes to the function it is given, in order, each with how
