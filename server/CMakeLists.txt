@@ -11,20 +11,29 @@ foreach(d ${SPEECH_INCLUDE_DIRS})
   endif()
 endforeach()
 
+# Speech (recognition, synthesis, dictation, the recogniser's process): core's grammar and the speech
+# packages only, so that lfd-recognizer carries no server nor simulator.
+add_library(lfd_speech src/speech.cpp src/dictation.cpp src/recognizer_process.cpp)
+target_include_directories(lfd_speech PUBLIC include)
+target_include_directories(lfd_speech PRIVATE ${LFD_SPEECH_INCLUDES})
+target_link_libraries(lfd_speech PUBLIC lfd_core PRIVATE ${SPEECH_LIBRARIES})
+# Each dictation's recogniser runs in a process of its own (lfd/server/recognizer_process.hpp).
+add_executable(lfd-recognizer src/recognizer_main.cpp)
+target_link_libraries(lfd-recognizer PRIVATE lfd_speech)
+target_compile_definitions(lfd_speech PRIVATE LFD_RECOGNIZER_EXE="$<TARGET_FILE:lfd-recognizer>")
+
 add_library(lfd_server
   src/app.cpp
-  src/dictation.cpp
   src/experiments.cpp
   src/guard.cpp
   src/http.cpp
   src/routes.cpp
   src/storage.cpp
   src/stream.cpp
-  src/speech.cpp
 )
 target_include_directories(lfd_server PUBLIC include)
-target_include_directories(lfd_server PRIVATE ${LFD_SPEECH_INCLUDES})
-target_link_libraries(lfd_server PUBLIC lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto PRIVATE ${SPEECH_LIBRARIES})
+target_link_libraries(lfd_server PUBLIC lfd_speech lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
+add_dependencies(lfd_server lfd-recognizer)  # whatever links the server can start dictations
 
 # The ros backend and lfd-sim-ros (the simulated PR2 as a ROS robot): Debian's roscpp, plain CMake.
 # Without ROS1 (no roscpp found, or -DLFD_ROS=OFF) everything else builds, and --backend ros is a clear

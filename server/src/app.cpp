@@ -1,4 +1,5 @@
 #include "lfd/server/app.hpp"
+#include "lfd/server/recognizer_process.hpp"
 
 #include <sys/stat.h>
 
@@ -839,8 +840,8 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
   return out;
 }
 
-std::unique_ptr<Dictation> App::dictation() {
-  return std::make_unique<Dictation>(grammar_, [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+std::unique_ptr<Dictation> App::dictation(int nice) {
+  return std::make_unique<Dictation>(std::make_unique<RecognizerProcess>(cfg_.objects, nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
     return apply_heard(h, seconds_ago, duplicate_stop);
   });
 }
@@ -849,9 +850,15 @@ HttpResponse App::recognize_wav(const std::string& body) {
   const Audio a = parse_wav(body);
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
-  if (!file_rec_) file_rec_ = std::make_unique<SphinxRecognizer>(grammar_);
+  if (!file_rec_) file_rec_ = std::make_unique<RecognizerProcess>(cfg_.objects);
   const auto t0 = std::chrono::steady_clock::now();
-  const auto hs = file_rec_->recognize(a);
+  std::vector<Hypothesis> hs;
+  try {
+    hs = file_rec_->recognize(a);
+  } catch (const Error& e) {
+    file_rec_.reset();  // the next request starts another
+    return error(503, std::string("speech recognition failed: ") + e.what(), "send the file again");
+  }
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::string text, heard;
   bool keyword = false;

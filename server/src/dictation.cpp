@@ -6,14 +6,22 @@ namespace lfd::server {
 
 using nlohmann::json;
 
-Dictation::Dictation(const CommandGrammar& grammar, Apply apply) : apply_(std::move(apply)), rec_(grammar) {}
+Dictation::Dictation(std::unique_ptr<Recognizer> recognizer, Apply apply) : apply_(std::move(apply)), rec_(std::move(recognizer)) {}
+
+std::vector<json> Dictation::fail(const std::exception& e) {
+  failed_ = true;
+  return {{{"type", "error"},
+           {"error", std::string("dictation stopped: ") + e.what() + "; what is said now is not heard (the Stop button and typed commands still work)"},
+           {"detail", "{\"type\": \"audio_start\"} starts a new recogniser"}}};
+}
 
 std::vector<json> Dictation::handle(const std::vector<Hypothesis>& hs) {
   std::vector<json> out;
   for (const auto& h : hs) {
-    out.push_back({{"type", "recognized"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
-                   {"start", h.start}, {"end", h.end}, {"margin", h.margin}, {"phone_errors", h.phone_errors},
-                   {"risk", risk_name(h.risk)}, {"verified", h.verified}});
+    json recognized = hypothesis_json(h);
+    recognized["type"] = "recognized";
+    recognized["rejected"] = h.rejected();
+    out.push_back(std::move(recognized));
     const double audio_now = static_cast<double>(samples_) / kSpeechRate;
     // The spotter and the grammar both hear a "stop": whichever comes second is the same word.
     const bool is_stop = h.keyword || h.text == "stop";
@@ -26,13 +34,29 @@ std::vector<json> Dictation::handle(const std::vector<Hypothesis>& hs) {
 }
 
 std::vector<json> Dictation::feed(const int16_t* pcm, size_t n) {
+  if (failed_) return {};
   samples_ += static_cast<long>(n);
-  return handle(rec_.feed(pcm, n));
+  std::vector<Hypothesis> hs;
+  try {
+    hs = rec_->feed(pcm, n);
+  } catch (const std::exception& e) {
+    return fail(e);
+  }
+  return handle(hs);
 }
 
 std::vector<json> Dictation::finish() {
-  auto out = handle(rec_.finish());
-  rec_.reset();
+  if (failed_) return {};
+  std::vector<Hypothesis> hs;
+  std::vector<json> failure;
+  try {
+    hs = rec_->finish();
+    rec_->reset();
+  } catch (const std::exception& e) {
+    failure = fail(e);
+  }
+  std::vector<json> out = handle(hs);
+  for (auto& m : failure) out.push_back(std::move(m));
   samples_ = 0;
   last_stop_.reset();
   return out;

@@ -294,9 +294,9 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     const std::string type = m.is_object() && m.contains("type") && m["type"].is_string() ? m["type"].get<std::string>() : "";
     if (type == "audio_start") {
       commanded_ = true;
-      if (!dictation_) {
+      if (!dictation_ || dictation_->failed()) {
         try {
-          dictation_ = srv_.app.dictation();
+          dictation_ = srv_.app.dictation(srv_.lim.decode_nice);
         } catch (const std::exception& e) {
           return {{{"type", "error"}, {"error", std::string("dictation is not available: ") + e.what()}}};
         }

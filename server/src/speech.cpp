@@ -686,12 +686,44 @@ std::vector<Hypothesis> SphinxRecognizer::finish() {
   return out;
 }
 
-std::vector<Hypothesis> SphinxRecognizer::recognize(const Audio& a) {
+std::vector<Hypothesis> Recognizer::recognize(const Audio& a) {
   const Audio in = a.rate == kSpeechRate ? a : resample(a, kSpeechRate);
   reset();
   std::vector<Hypothesis> out = feed(in.samples.data(), in.samples.size());
   for (auto& h : finish()) out.push_back(std::move(h));
   return out;
+}
+
+nlohmann::json hypothesis_json(const Hypothesis& h) {
+  return {{"text", h.text},         {"heard", h.heard},     {"start", h.start},       {"end", h.end},
+          {"keyword", h.keyword},   {"margin", h.margin},   {"frames", h.frames},     {"verified", h.verified},
+          {"garbage", h.garbage},   {"garbage_coverage", h.garbage_coverage},         {"risk", risk_name(h.risk)},
+          {"phone_errors", h.phone_errors}};
+}
+
+Hypothesis hypothesis_from_json(const nlohmann::json& j) {
+  try {
+    Hypothesis h;
+    h.text = j.at("text").get<std::string>();
+    h.heard = j.at("heard").get<std::string>();
+    h.start = j.at("start").get<double>();
+    h.end = j.at("end").get<double>();
+    h.keyword = j.at("keyword").get<bool>();
+    h.margin = j.at("margin").get<double>();
+    h.frames = j.at("frames").get<int>();
+    h.verified = j.at("verified").get<std::string>();
+    h.garbage = j.at("garbage").get<bool>();
+    h.garbage_coverage = j.at("garbage_coverage").get<double>();
+    h.phone_errors = j.at("phone_errors").get<double>();
+    const std::string r = j.at("risk").get<std::string>();
+    bool known = false;
+    for (const Risk k : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless})
+      if (r == risk_name(k)) h.risk = k, known = true;
+    if (!known) throw Error("unknown risk '" + r + "'");
+    return h;
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("malformed hypothesis: ") + e.what(), "every field of hypothesis_json()");
+  }
 }
 
 }  // namespace lfd::server

@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <poll.h>
 #include <signal.h>
@@ -369,6 +370,13 @@ int run_clients(int in, int out, const Load& load) {
 
 }  // namespace
 
+// What the process's allocations hold (every arena): RSS beyond it after the load is the allocator's
+// (fragmented or kept free memory), growth of it is the server's (data kept).
+double heap_in_use_mb() {
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<double>(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
+}
+
 int main(int argc, char** argv) {
   keep_heap_resident();
   Load load;
@@ -438,6 +446,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 400 && s.http->stats()["connections"].get<long>() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     std::this_thread::sleep_for(std::chrono::seconds(2));
     const long threads0 = proc_status("Threads"), rss0 = proc_status("VmRSS");
+    const double heap0 = heap_in_use_mb();
     std::fprintf(stderr, "baseline: %ld threads, %ld MB; load: %ld connections, %d slow, %d streams, %d dictations ...\n", threads0,
                  rss0 / 1024, load.connections, load.slow, load.streams, load.dictations);
     (void)s.app->loop_stats(true);
@@ -459,6 +468,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 600 && s.http->stats()["connections"].get<long>() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     std::this_thread::sleep_for(std::chrono::seconds(3));
     const long threads1 = proc_status("Threads"), rss1 = proc_status("VmRSS");
+    const double heap1 = heap_in_use_mb();
     const long connections_after = s.http->stats()["connections"].get<long>();
     const bool alive = request(s.port, boost::beast::http::verb::get, "/api/v1/health").status == 200;
     const double tick_p99 = loop["late"]["p99"].get<double>();
@@ -473,6 +483,7 @@ int main(int argc, char** argv) {
         {"tick", loop},
         {"threads", {{"before", threads0}, {"peak", peak_threads}, {"after", threads1}}},
         {"rss_mb", {{"before", rss0 / 1024.0}, {"peak", peak_rss / 1024.0}, {"after", rss1 / 1024.0}}},
+        {"heap_in_use_mb", {{"before", heap0}, {"after", heap1}}},
         {"targets", {{"tick_p99_le_2ms", tick_p99 <= 2.0},
                      {"state_p99_le_20ms", state_lat.contains("p99") && state_lat["p99"].get<double>() <= 20.0},
                      {"threads_back_within_10pc", std::abs(threads1 - threads0) <= 0.1 * threads0},

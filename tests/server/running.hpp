@@ -1,10 +1,16 @@
 #pragma once
 // An App and its HttpServer on a free loopback port, started and stopped with the object (tests and
 // benchmarks of the server), and this process's figures from /proc.
+#include <cctype>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <vector>
+
+#include <unistd.h>
 
 #include "lfd/server/http.hpp"
 #include "server/client.hpp"
@@ -39,6 +45,26 @@ inline long proc_status(const char* key) {
   for (std::string line; std::getline(in, line);)
     if (line.rfind(std::string(key) + ":", 0) == 0) return std::stol(line.substr(std::strlen(key) + 1));
   return -1;
+}
+
+/// The pids of this process's children running `name` (their /proc/PID/stat: comm and parent).
+inline std::vector<int> child_processes(const std::string& name) {
+  std::vector<int> out;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename().string();
+    if (pid.empty() || !std::isdigit(static_cast<unsigned char>(pid[0]))) continue;
+    std::ifstream in(e.path() / "stat");
+    std::string stat;
+    if (!std::getline(in, stat)) continue;
+    const auto open = stat.find('('), close = stat.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    std::istringstream rest(stat.substr(close + 2));
+    char state = 0;
+    int ppid = 0;
+    rest >> state >> ppid;
+    if (stat.substr(open + 1, close - open - 1) == name.substr(0, 15) && ppid == ::getpid() && state != 'Z') out.push_back(std::stoi(pid));
+  }
+  return out;
 }
 
 }  // namespace lfd::test

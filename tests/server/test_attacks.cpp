@@ -3,6 +3,7 @@
 // directory that cannot be written or holds bad files. Each test is one defect that was seen (issue 12),
 // over real loopback sockets.
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -404,7 +405,7 @@ TEST(Attack, TwoHundredStreamClientsCostLittle) {
 }
 
 // Ten dictations started at once corrupted the heap (recognisers made without a lock); each kept
-// ~92 MB after it ended.
+// ~92 MB after it ended. Each recogniser now runs in a process of its own, which ends with its stream.
 TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
   Server s(options("dictations"));
   const long rss0 = proc_status("VmRSS");
@@ -417,6 +418,7 @@ TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
       ASSERT_TRUE(ready);
       EXPECT_EQ((*ready)["type"], "audio_ready") << ready->dump();
     }
+    EXPECT_EQ(child_processes("lfd-recognizer").size(), 6u) << "six recognisers, each in its own process";
     const std::vector<int16_t> silence(1600, 0);
     for (auto& c : clients) {
       c->ws.binary(true);
@@ -425,13 +427,56 @@ TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
       c->ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
     }
     EXPECT_TRUE(s.alive());
-    EXPECT_GT(proc_status("VmRSS"), rss0 + 100 * 1024) << "six recognisers were made";
+    if (!kSanitized) EXPECT_LT(proc_status("VmRSS"), rss0 + 40 * 1024) << "the recognisers' memory is theirs, not the server's";
   }
   ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; }));
+  EXPECT_TRUE(eventually([&] { return child_processes("lfd-recognizer").empty(); })) << "a closed stream's recogniser ends";
   if (!kSanitized) {  // ASan keeps freed memory in its quarantine
-    EXPECT_TRUE(eventually([&] { return proc_status("VmRSS") < rss0 + 60 * 1024; }))
+    EXPECT_TRUE(eventually([&] { return proc_status("VmRSS") < rss0 + 20 * 1024; }))
         << "RSS " << proc_status("VmRSS") << " kB after, " << rss0 << " kB before";
   }
+  EXPECT_TRUE(s.alive());
+}
+
+// A recogniser that aborts (PocketSphinx asserts: acmod.c once aborted the whole server in a benchmark)
+// takes only its own process: the stream is told, typed commands still work, and the next audio_start
+// starts another recogniser that hears again.
+TEST(Attack, ARecogniserThatDiesTakesOnlyItsOwnProcess) {
+  Server s(options("recogniser-dies"));
+  WsClient c(s.port, s.app->token());
+  const auto send_text = [&](const std::string& t) {
+    c.ws.binary(false);
+    c.ws.write(net::buffer(t));
+  };
+  const auto send_audio = [&](const std::vector<int16_t>& pcm) {
+    c.ws.binary(true);
+    c.ws.write(net::buffer(pcm.data(), pcm.size() * 2));
+  };
+  send_text(R"({"type":"audio_start"})");
+  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+  const auto pids = child_processes("lfd-recognizer");
+  ASSERT_EQ(pids.size(), 1u);
+  ASSERT_EQ(::kill(pids[0], SIGKILL), 0);
+  send_audio(std::vector<int16_t>(1600, 0));
+  const auto err = c.until([](const json& m) { return m["type"] == "error"; });
+  ASSERT_TRUE(err);
+  EXPECT_NE((*err)["error"].get<std::string>().find("signal 9"), std::string::npos) << err->dump();
+  EXPECT_TRUE(s.alive());
+  send_text(R"({"type":"command","text":"pay attention"})");
+  const auto typed = c.until([](const json& m) { return m["type"] == "reply"; });
+  ASSERT_TRUE(typed);
+  EXPECT_EQ((*typed)["status"], 200) << typed->dump();
+  send_text(R"({"type":"audio_start"})");
+  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready" || m["type"] == "error"; }));
+  const auto again = child_processes("lfd-recognizer");
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_NE(again[0], pids[0]);
+  send_audio(std::vector<int16_t>(1600, 0));
+  send_text(R"({"type":"audio_end"})");
+  send_text(R"({"type":"command","text":"pay attention"})");
+  const auto after = c.until([](const json& m) { return m["type"] == "reply" || m["type"] == "error"; });
+  ASSERT_TRUE(after);
+  EXPECT_EQ((*after)["type"], "reply") << "the new recogniser heard silence without failing: " << after->dump();
   EXPECT_TRUE(s.alive());
 }
 

@@ -3,10 +3,13 @@
 // the fast "stop"; streaming with timed results; WAV input.
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <thread>
 
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -16,6 +19,7 @@
 #include "lfd/error.hpp"
 #include "lfd/server/dictation.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/server/recognizer_process.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
 #include "speech/corpus.hpp"
@@ -411,7 +415,7 @@ TEST(Speech, DictationAppliesWhatItHearsThroughItsFunction) {
   std::vector<Call> calls;
   double fed = 0;  // s of audio fed when the call came
   std::vector<double> fed_at;
-  Dictation d(grammar(), [&](const Hypothesis& h, double ago, bool duplicate) {
+  Dictation d(std::make_unique<SphinxRecognizer>(grammar()), [&](const Hypothesis& h, double ago, bool duplicate) {
     calls.push_back({h.text, h.keyword, duplicate, ago});
     fed_at.push_back(fed);
     return json{{"accepted", !h.rejected()}};
@@ -453,4 +457,100 @@ TEST(Speech, DictationAppliesWhatItHearsThroughItsFunction) {
   }
   EXPECT_EQ(replies, static_cast<int>(calls.size()));
   (void)b0;
+}
+
+// The server's recognisers run in processes of their own (build/lfd-recognizer): one hears what the
+// same recogniser in this process hears, every field of every result — the scores up to the warm-up's
+// difference: the warm-up utterance is synthesized by espeak-ng, whose output depends on what it
+// synthesized before in the same process (the same text twice: 19436 and 19441 samples), so a fresh
+// process starts from a slightly different cepstral mean than a recogniser made here after other speech.
+TEST(Speech, ARecogniserInItsOwnProcessHearsWhatItWouldHearHere) {
+  const Utterance a = make_utterance("the blue block is very important", "en-us+m3", 160, 61, 0.5, 0.8);
+  const Utterance b = make_utterance("stop", "en-us", 160, 62, 0.0, 1.0);
+  Audio both = a.audio;
+  both.samples.insert(both.samples.end(), b.audio.samples.begin(), b.audio.samples.end());
+  SphinxRecognizer here(grammar());
+  RecognizerProcess there(load_config().objects);
+  EXPECT_GT(there.pid(), 0);
+  EXPECT_NE(there.pid(), ::getpid());
+  const auto as_json = [](const std::vector<Hypothesis>& hs) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& h : hs) j.push_back(hypothesis_json(h));
+    return j;
+  };
+  const auto same = [&](const std::vector<Hypothesis>& x, const std::vector<Hypothesis>& y) {
+    nlohmann::json a = as_json(x), b = as_json(y);
+    if (a.size() != b.size()) return ::testing::AssertionFailure() << a.dump() << " vs " << b.dump();
+    for (size_t i = 0; i < a.size(); ++i) {
+      for (const char* k : {"margin", "garbage_coverage", "phone_errors"}) {
+        if (std::abs(a[i][k].get<double>() - b[i][k].get<double>()) > 0.1 * std::max(1.0, std::abs(b[i][k].get<double>())))
+          return ::testing::AssertionFailure() << k << ": " << a.dump() << " vs " << b.dump();
+        a[i].erase(k);
+        b[i].erase(k);
+      }
+    }
+    if (a != b) return ::testing::AssertionFailure() << a.dump() << " vs " << b.dump();
+    return ::testing::AssertionSuccess();
+  };
+  const auto mine = here.recognize(both);
+  EXPECT_EQ(text_of(mine), "the blue block is very important stop");
+  EXPECT_TRUE(heard_stop(mine));
+  EXPECT_TRUE(same(there.recognize(both), mine));
+  // Fed in 20 ms chunks as a stream sends it: the same again.
+  there.reset();
+  std::vector<Hypothesis> streamed;
+  for (size_t off = 0; off < both.samples.size(); off += 320)
+    for (auto& h : there.feed(both.samples.data() + off, std::min<size_t>(320, both.samples.size() - off))) streamed.push_back(h);
+  for (auto& h : there.finish()) streamed.push_back(h);
+  here.reset();
+  std::vector<Hypothesis> local;
+  for (size_t off = 0; off < both.samples.size(); off += 320)
+    for (auto& h : here.feed(both.samples.data() + off, std::min<size_t>(320, both.samples.size() - off))) local.push_back(h);
+  for (auto& h : here.finish()) local.push_back(h);
+  EXPECT_TRUE(same(streamed, local));
+}
+
+// A recogniser that dies (PocketSphinx asserts and aborts) takes only its own process: the dictation
+// says so once, names what still works, and hears nothing more; failed() asks for a new one.
+TEST(Speech, ADictationWhoseRecogniserDiesSaysSoOnce) {
+  auto rec = std::make_unique<RecognizerProcess>(load_config().objects);
+  const int pid = rec->pid();
+  int applied = 0;
+  Dictation d(std::move(rec), [&](const Hypothesis&, double, bool) {
+    ++applied;
+    return nlohmann::json{{"ok", true}};
+  });
+  const Utterance u = make_utterance("pay attention", "en-us", 160, 63, 0.3, 0.8);
+  const std::vector<int16_t>& s = u.audio.samples;
+  const size_t half = s.size() / 2;
+  EXPECT_TRUE(d.feed(s.data(), half).empty());
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  const auto out = d.feed(s.data() + half, s.size() - half);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0]["type"], "error");
+  const std::string why = out[0]["error"];
+  EXPECT_NE(why.find("process " + std::to_string(pid)), std::string::npos) << why;
+  EXPECT_NE(why.find("signal 9"), std::string::npos) << why;
+  EXPECT_NE(why.find("Stop button"), std::string::npos) << why;
+  EXPECT_TRUE(d.failed());
+  EXPECT_TRUE(d.feed(s.data(), s.size()).empty());
+  EXPECT_TRUE(d.finish().empty());
+  EXPECT_EQ(applied, 0);
+  EXPECT_NE(::waitpid(pid, nullptr, WNOHANG), 0) << "the process was reaped";
+}
+
+// A recogniser process that cannot start is a clear error, not a hang.
+TEST(Speech, ARecogniserThatCannotStartIsAnError) {
+  try {
+    RecognizerProcess p(load_config().objects, 0, "/nonexistent/lfd-recognizer");
+    FAIL() << "started";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/lfd-recognizer"), std::string::npos) << e.what();
+  }
+  try {
+    RecognizerProcess p(load_config().objects, 0, "/bin/true");  // ends without answering
+    FAIL() << "started";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("exited with status 0"), std::string::npos) << e.what();
+  }
 }

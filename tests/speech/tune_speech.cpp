@@ -34,13 +34,6 @@ using namespace lfd;
 using namespace lfd::server;
 using namespace lfd::test;
 
-namespace {
-nlohmann::json hypothesis_json(const Hypothesis& h) {
-  return {{"heard", h.heard}, {"text", h.text}, {"keyword", h.keyword}, {"margin", h.margin}, {"frames", h.frames},
-          {"phone_errors", h.phone_errors}, {"start", h.start}, {"end", h.end}, {"verified", h.verified}, {"garbage", h.garbage},
-          {"garbage_coverage", h.garbage_coverage}, {"risk", risk_name(h.risk)}};
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   SphinxOptions o;

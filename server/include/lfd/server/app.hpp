@@ -98,8 +98,9 @@ class App {
 
   /// Dictation on one stream (dictation.hpp): what it hears is applied like a typed command; a
   /// spotted "stop" at once (reproducing or teleoperation), with the time it was begun; speech outside
-  /// the grammar gets "Sorry, I did not understand that."
-  std::unique_ptr<Dictation> dictation();
+  /// the grammar gets "Sorry, I did not understand that." Its recogniser runs in a process of its own
+  /// (recognizer_process.hpp) at `nice`; throws lfd::Error when it cannot be started.
+  std::unique_ptr<Dictation> dictation(int nice = 0);
 
   /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
   void commanding_client_gone();
@@ -227,13 +228,14 @@ class App {
   Message last_precision_, last_trajectories_;
   nlohmann::json drawing_all_ = nlohmann::json::array();  // every stroke so far (for new clients)
 
-  // Speech: the robot's replies synthesized for the stream; one recogniser for POST /speech/recognize.
+  // Speech: the robot's replies synthesized for the stream; one recogniser (process) for POST
+  // /speech/recognize, started again after a failure.
   std::thread speaker_;
   std::mutex speech_mu_;
   std::condition_variable speech_cv_;
   std::deque<std::string> to_speak_;
   std::mutex file_rec_mu_;
-  std::unique_ptr<SphinxRecognizer> file_rec_;
+  std::unique_ptr<Recognizer> file_rec_;
 
 
   std::mutex events_mu_;

@@ -3,10 +3,14 @@
 // for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). What is heard
 // is applied by the function it is given (the App applies it like a typed command; a spotted "stop"
 // at once, reproducing or teleoperating, with the time it was begun; speech outside the grammar gets
-// "Sorry, I did not understand that."). One per stream, used from one thread at a time.
+// "Sorry, I did not understand that."). One per stream, used from one thread at a time. When its
+// recogniser fails (its process ended), it says so once ({"type": "error"}) and hears nothing more:
+// failed() tells the stream to make a new one at the next audio_start.
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -22,16 +26,19 @@ class Dictation {
   /// "stop" for a word already stopped on (the spotter's and the grammar's: it must not stop again). The
   /// result is the reply's "result", or null when nothing was done (nothing is sent then).
   using Apply = std::function<nlohmann::json(const Hypothesis& h, double seconds_ago, bool duplicate_stop)>;
-  /// Throws lfd::Error when the recogniser cannot be made (the model or the grammar).
-  Dictation(const CommandGrammar& grammar, Apply apply);
+  Dictation(std::unique_ptr<Recognizer> recognizer, Apply apply);
   std::vector<nlohmann::json> feed(const int16_t* pcm, size_t n);
   /// The audio ended: what is left is decoded, and the next audio starts a new stream.
   std::vector<nlohmann::json> finish();
+  /// Its recogniser failed (any thread may ask).
+  [[nodiscard]] bool failed() const { return failed_; }
 
  private:
   std::vector<nlohmann::json> handle(const std::vector<Hypothesis>& hs);
+  std::vector<nlohmann::json> fail(const std::exception& e);
   Apply apply_;
-  SphinxRecognizer rec_;
+  std::unique_ptr<Recognizer> rec_;
+  std::atomic<bool> failed_{false};
   long samples_ = 0;
   std::optional<Hypothesis> last_stop_;  // the last "stop" applied (spotted or the grammar's)
 };

@@ -30,6 +30,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "lfd/command.hpp"
 
 namespace lfd::server {
@@ -67,6 +69,11 @@ struct Hypothesis {
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
+/// Every field of a hypothesis, and back (between the server and its recogniser processes). from_json
+/// throws lfd::Error for a malformed one.
+[[nodiscard]] nlohmann::json hypothesis_json(const Hypothesis& h);
+[[nodiscard]] Hypothesis hypothesis_from_json(const nlohmann::json& j);
+
 /// Edit distance (substitutions, insertions, deletions: 1 each) from the phones `heard` to the phones
 /// `expected`, divided by the number expected (0: the same; an empty `expected`: the number heard).
 [[nodiscard]] double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected);
@@ -88,6 +95,8 @@ class Recognizer {
   virtual std::vector<Hypothesis> feed(const int16_t* pcm, size_t n) = 0;
   /// The stream ended: decode what is left.
   virtual std::vector<Hypothesis> finish() = 0;
+  /// Decode a whole recording (any rate: resampled): reset, feed, finish.
+  std::vector<Hypothesis> recognize(const Audio& a);
 };
 
 struct SphinxOptions {
@@ -181,8 +190,6 @@ class SphinxRecognizer final : public Recognizer {
   void reset() override;
   std::vector<Hypothesis> feed(const int16_t* pcm, size_t n) override;
   std::vector<Hypothesis> finish() override;
-  /// Decode a whole recording (reset, feed, finish).
-  std::vector<Hypothesis> recognize(const Audio& a);
 
  private:
   struct Impl;
