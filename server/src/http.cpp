@@ -117,10 +117,12 @@ struct HttpServer::Impl {
   std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0};
   std::atomic<uint64_t> refused_cap{0}, refused_busy{0}, accepted{0};
   std::atomic<bool> stopping{false};
-  // Memory goes back to the system after a burst: connections fell by 64 from their peak, or a
-  // recogniser was freed (checked every 2 s; keep_heap_resident keeps freed memory otherwise).
+  // Memory goes back to the system after a burst: once connections fell by 64 from their peak, the
+  // heap is trimmed every 2 s for the next 6 s (what the closing sessions held is freed over a few
+  // seconds after their count fell: with one trim, lfd-bench-soak found 4.5 MB more to give back);
+  // keep_heap_resident keeps freed memory otherwise.
   std::atomic<size_t> peak_since_trim{0};
-  std::atomic<bool> trim_wanted{false};
+  int trim_rounds = 0;  // on the acceptor's strand
 
   // The pools outlive the I/O context: destroying the context destroys the sessions left in it, and a
   // session holds a strand of stream_work (found by UBSan: the strand service was already gone).
@@ -207,10 +209,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
       sub_->set_notify(nullptr);
       sub_->close();
     }
-    if (dictation_) {
-      dictation_.reset();
-      srv_.trim_wanted = true;  // a recogniser's ~90 MB go back to the system
-    }
+    dictation_.reset();  // its recogniser's process ends
   }
 
   void run(http::request<http::string_body> req, bool speech_audio) {
@@ -565,11 +564,13 @@ void HttpServer::Impl::trim_later() {
   trim_timer.async_wait([this](beast::error_code ec) {
     if (ec || stopping) return;
     const size_t now = connections.load();
-    const bool burst_over = peak_since_trim.load() >= now + 64;
-    if (trim_wanted.exchange(false) || burst_over) {
+    if (peak_since_trim.load() >= now + 64) {
       peak_since_trim = now;
+      trim_rounds = 4;
+    }
+    if (trim_rounds > 0) {
+      --trim_rounds;
       net::post(handlers, [] { release_free_memory(); });
-      if (burst_over) trim_wanted = true;  // once more in 2 s: what the closing connections still held
     }
     trim_later();
   });

@@ -444,7 +444,8 @@ int main(int argc, char** argv) {
     write_line(out, std::to_string(s.port) + " " + s.app->token());
     if (read_line(in) != "warm") throw Error("the load generator did not warm up");
     for (int i = 0; i < 400 && s.http->stats()["connections"].get<long>() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    std::this_thread::sleep_for(std::chrono::seconds(2));
+    // The server trims its heap every 2 s for 8 s after a burst of connections ends: measured after that.
+    std::this_thread::sleep_for(std::chrono::seconds(9));
     const long threads0 = proc_status("Threads"), rss0 = proc_status("VmRSS");
     const double heap0 = heap_in_use_mb();
     std::fprintf(stderr, "baseline: %ld threads, %ld MB; load: %ld connections, %d slow, %d streams, %d dictations ...\n", threads0,
@@ -466,7 +467,7 @@ int main(int argc, char** argv) {
     ::waitpid(child, nullptr, 0);
     // Every client is gone: the server's connections close and its memory comes back.
     for (int i = 0; i < 600 && s.http->stats()["connections"].get<long>() > 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    std::this_thread::sleep_for(std::chrono::seconds(3));
+    std::this_thread::sleep_for(std::chrono::seconds(9));
     const long threads1 = proc_status("Threads"), rss1 = proc_status("VmRSS");
     const double heap1 = heap_in_use_mb();
     const long connections_after = s.http->stats()["connections"].get<long>();
