@@ -263,4 +263,9 @@ std::string CommandGrammar::jsgf() const {
   return g;
 }
 
+bool same_meaning(const Command& a, const Command& b) {
+  return a.type == b.type && a.hand == b.hand && a.selection.subject == b.selection.subject && a.selection.kind == b.selection.kind &&
+         a.importance == b.importance && a.direction == b.direction && a.step == b.step && a.speed == b.speed;
+}
+
 }  // namespace lfd

@@ -209,7 +209,19 @@ std::optional<double> TeachingSession::reproduction_time(double now) const {
 
 Reply TeachingSession::apply(const Command& c, double now) { return apply(c, now, std::nullopt); }
 
+Reply TeachingSession::ask(const Command& c, double now) {
+  forget_deadline_.reset();  // one question at a time: this one is the latest
+  asked_ = Asked{c, now + opt_.confirm_timeout};
+  return reply(true, "Did you say \"" + c.text + "\"?");
+}
+
 Reply TeachingSession::apply(const Command& c, double now, std::optional<double> said_at) {
+  if (asked_) {  // "Did you say ...?": yes applies it, anything else drops it
+    const Command asked = std::move(asked_->command);
+    asked_.reset();
+    if (c.type == CommandType::yes) return apply(asked, now, std::nullopt);
+    if (c.type == CommandType::no) return reply(true, "Okay, I did nothing.");
+  }
   // "stop" wins over everything.
   if (c.type == CommandType::stop) {
     if (mode_ == Mode::reproducing && plan_) {
@@ -396,6 +408,10 @@ void TeachingSession::tick(double now) {
   if (forget_deadline_ && now > *forget_deadline_) {
     forget_deadline_.reset();
     say("I did not hear yes, so I keep everything.");
+  }
+  if (asked_ && now > asked_->deadline) {
+    say("I did not hear yes, so I did not do \"" + asked_->command.text + "\".");
+    asked_.reset();
   }
   switch (mode_) {
     case Mode::recording:

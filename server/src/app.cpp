@@ -474,6 +474,7 @@ json App::state_json() {
   return {{"time", s.time},
           {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
+          {"asking", session_->asking()},  // a dictated command awaiting "yes" ("Did you say ...?"), or ""
           {"joint_names", s.joint_names},
           {"q", to_json(s.q)},
           {"arm_relaxed", {s.arm_relaxed[0], s.arm_relaxed[1]}},
@@ -827,9 +828,10 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the same word already stopped (spotter or grammar)
     const double now = robot_time();
     const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
-    const Reply r = session_->apply(c, now, said_at);
+    // Not sure which command it was (SphinxOptions::RiskRule::ask_when_heard_otherwise): asked, not done.
+    const Reply r = h.ask && !h.keyword ? session_->ask(c, now) : session_->apply(c, now, said_at);
     return json{{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
-                {"spoken", true}, {"keyword", h.keyword}};
+                {"spoken", true}, {"keyword", h.keyword}, {"asked", h.ask && !h.keyword}};
   });
   if (out.is_null()) return out;
   if (!unstored.empty()) {

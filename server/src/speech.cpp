@@ -417,6 +417,12 @@ struct SphinxRecognizer::Impl {
     }
     h.risk = r;
     if (opt.accepts(r, h.margin, h.frames, h.phone_errors, h.garbage)) h.text = heard;
+    if (!h.text.empty() && verifying && !h.garbage && opt.by_risk[static_cast<size_t>(r)].ask_when_heard_otherwise) {
+      try {
+        h.ask = !same_meaning(commands.parse(verified), commands.parse(heard));
+      } catch (const Error&) {  // the verifier heard no one command: nothing to ask about
+      }
+    }
     return h;
   }
 
@@ -698,7 +704,7 @@ nlohmann::json hypothesis_json(const Hypothesis& h) {
   return {{"text", h.text},         {"heard", h.heard},     {"start", h.start},       {"end", h.end},
           {"keyword", h.keyword},   {"margin", h.margin},   {"frames", h.frames},     {"verified", h.verified},
           {"garbage", h.garbage},   {"garbage_coverage", h.garbage_coverage},         {"risk", risk_name(h.risk)},
-          {"phone_errors", h.phone_errors}};
+          {"phone_errors", h.phone_errors}, {"ask", h.ask}};
 }
 
 Hypothesis hypothesis_from_json(const nlohmann::json& j) {
@@ -715,6 +721,7 @@ Hypothesis hypothesis_from_json(const nlohmann::json& j) {
     h.garbage = j.at("garbage").get<bool>();
     h.garbage_coverage = j.at("garbage_coverage").get<double>();
     h.phone_errors = j.at("phone_errors").get<double>();
+    h.ask = j.at("ask").get<bool>();
     const std::string r = j.at("risk").get<std::string>();
     bool known = false;
     for (const Risk k : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless})

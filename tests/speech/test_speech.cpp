@@ -71,13 +71,18 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
       for (int wpm : {140, 175}) cases.push_back({s, v, wpm});
   std::mutex mu;
   std::vector<std::string> errors;
+  size_t right_asked = 0, wrong_asked = 0, wrong_done = 0;  // results asked about ("Did you say ...?") and not
   in_order(cases.size(), [&](SphinxRecognizer& rec, size_t i) {
     const Utterance u = make_utterance(cases[i].sentence, cases[i].voice, cases[i].wpm, static_cast<unsigned>(1000 + i));
     const auto hs = rec.recognize(u.audio);
     std::string got = text_of(hs);
     // "stop" is the keyword path's: the grammar may leave it to the spotter.
     if (cases[i].sentence == "stop" && got.empty() && heard_stop(hs)) got = "stop";
-    if (CommandGrammar::normalise(got) != CommandGrammar::normalise(cases[i].sentence)) {
+    const bool asked = std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.ask; });
+    const bool right = CommandGrammar::normalise(got) == CommandGrammar::normalise(cases[i].sentence);
+    if (right && asked) ++right_asked;
+    if (!right && !got.empty()) ++(asked ? wrong_asked : wrong_done);
+    if (!right) {
       std::lock_guard<std::mutex> lock(mu);
       std::string heard;
       for (const auto& h : hs) heard += "[" + h.heard + (h.rejected() ? " (rejected, margin " + std::to_string(h.margin) + ", phone errors " + std::to_string(h.phone_errors) + ")" : "") + "]";
@@ -92,6 +97,13 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   // voices and sentences with build/lfd-tune-speech --calibration, where it is 98.1 %): en-us+f3's
   // "turn ..." commands and one-word commands ("no", "imitate", "yes") are still rejected now and then.
   EXPECT_GE(accuracy, 0.98);
+  // A wrong command is asked about when the verifier heard another (SphinxOptions::RiskRule::
+  // ask_when_heard_otherwise); a right one seldom is. Measured: 4 right results asked of 876, the one
+  // wrong command done (the verifier heard it the same way); on the held-out en-us+f1 (build/lfd-tune-speech
+  // --set in --voices en-us+f1): 26 of its 49 wrong commands asked about, 2 of its 237 right ones.
+  std::printf("asked about: %zu right results, %zu wrong; wrong commands done: %zu\n", right_asked, wrong_asked, wrong_done);
+  EXPECT_LE(right_asked, cases.size() / 100) << "needless questions";
+  EXPECT_LE(wrong_done, 2u) << "wrong commands done without asking";
 }
 
 TEST(Speech, OutOfGrammarSpeechIsRejected) {
@@ -553,4 +565,36 @@ TEST(Speech, ARecogniserThatCannotStartIsAnError) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("exited with status 0"), std::string::npos) << e.what();
   }
+}
+
+// A result the recogniser was not sure of (its verifier heard another command) is asked about, and done
+// only after "yes": the reply is the question, the state says what is asked, nothing moves before.
+TEST(Speech, AResultTheRecogniserWasNotSureOfIsAskedAbout) {
+  AppOptions o;
+  o.data_dir = ::testing::TempDir() + "/lfd-speech-ask-" + std::to_string(::getpid());
+  o.sim_speed = 0;
+  RunningServer s(o);
+  Hypothesis h;
+  h.text = h.heard = "pay attention";
+  h.verified = "that's all";
+  h.risk = Risk::harmless;
+  h.ask = true;
+  json r = s.app->apply_heard(h, 0.5, false);
+  EXPECT_EQ(r["reply"], "Did you say \"pay attention\"?") << r.dump();
+  EXPECT_EQ(r["asked"], true);
+  json state = s.get("/api/v1/state").j();
+  EXPECT_EQ(state["mode"], "idle");
+  EXPECT_EQ(state["asking"], "pay attention");
+  Hypothesis yes;
+  yes.text = yes.heard = "yes";
+  yes.risk = Risk::confirms;
+  r = s.app->apply_heard(yes, 0.2, false);
+  EXPECT_EQ(r["accepted"], true) << r.dump();
+  state = s.get("/api/v1/state").j();
+  EXPECT_EQ(state["mode"], "learning");
+  EXPECT_EQ(state["asking"], "");
+  // A sure result is done at once.
+  h.ask = false;
+  h.text = h.heard = "that's all";
+  EXPECT_EQ(s.app->apply_heard(h, 0.2, false)["mode"], "idle");
 }

@@ -64,13 +64,16 @@ int main(int argc, char** argv) {
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
       .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")
       .number("--garbage-coverage", &o.garbage_coverage, 0, 1, "a competitor's share of the command that vetoes it")
-      .custom("--risk", "NAME=VETO,OFFSET", [&](const std::string& v) {
-         const size_t eq = v.find('='), comma = v.find(',');
-         const std::string accepted = "NAME=VETO,OFFSET with NAME halts|confirms|moves|teaches|harmless, VETO 0|1";
+      .custom("--risk", "NAME=VETO,OFFSET[,ASK]", [&](const std::string& v) {
+         const size_t eq = v.find('='), comma = v.find(','), comma2 = comma == std::string::npos ? comma : v.find(',', comma + 1);
+         const std::string accepted = "NAME=VETO,OFFSET[,ASK] with NAME halts|confirms|moves|teaches|harmless, VETO and ASK 0|1";
          for (int r = 0; r < 5 && eq != std::string::npos && comma != std::string::npos; ++r)
            if (v.substr(0, eq) == risk_name(static_cast<Risk>(r))) {
-             o.by_risk[static_cast<size_t>(r)] = {v.substr(eq + 1, comma - eq - 1) == "1",
-                                                  lfd::parse_number(v.substr(comma + 1), -big, big, "--risk's offset")};
+             auto& rule = o.by_risk[static_cast<size_t>(r)];
+             rule.veto_out_of_grammar = v.substr(eq + 1, comma - eq - 1) == "1";
+             rule.offset = lfd::parse_number(v.substr(comma + 1, comma2 == std::string::npos ? std::string::npos : comma2 - comma - 1), -big, big,
+                                             "--risk's offset");
+             if (comma2 != std::string::npos) rule.ask_when_heard_otherwise = v.substr(comma2 + 1) == "1";
              return;
            }
          throw Error("--risk takes " + accepted + ", not '" + v + "'", accepted);

@@ -131,3 +131,17 @@ TEST(Command, EverySentenceHasTheRiskOfItsCommand) {
   EXPECT_EQ(risk(grammar().parse("pay attention").type), Risk::harmless);
   EXPECT_STREQ(risk_name(Risk::moves), "moves");
 }
+
+// Two sentences of one command are the same; any difference in what is done is not.
+TEST(Command, SameMeaningComparesWhatIsDoneNotTheWords) {
+  const CommandGrammar g(load_config().objects);
+  EXPECT_TRUE(same_meaning(g.parse("not like that"), g.parse("not like this")));
+  EXPECT_TRUE(same_meaning(g.parse("the blue block is very important"), g.parse("the blue block is very important")));
+  EXPECT_FALSE(same_meaning(g.parse("the blue block is very important"), g.parse("the blue block is unimportant")));
+  EXPECT_FALSE(same_meaning(g.parse("the blue block is very important"), g.parse("the green block is very important")));
+  EXPECT_FALSE(same_meaning(g.parse("the position of the right hand is important"), g.parse("the orientation of the right hand is important")));
+  EXPECT_FALSE(same_meaning(g.parse("move left"), g.parse("move right")));
+  EXPECT_FALSE(same_meaning(g.parse("move forward"), g.parse("move a step forward")));
+  EXPECT_FALSE(same_meaning(g.parse("the right hand"), g.parse("the left hand")));
+  EXPECT_FALSE(same_meaning(g.parse("start demonstration"), g.parse("like that")));
+}

@@ -151,6 +151,54 @@ TEST_F(SessionFixture, ForgetEverythingNeedsYesWithinTenSeconds) {
   EXPECT_FALSE(session.skill().learned());
 }
 
+// A command the recogniser was not sure of is asked about, not done: "yes" does it, "no", another
+// command or ten seconds of silence drop it; "stop" is never held back by a question.
+TEST_F(SessionFixture, ACommandAskedAboutIsDoneOnlyAfterYes) {
+  say("pay attention");
+  demonstrate(1);
+  const auto blue_very = grammar.parse("the blue block is very important");
+  const auto labels = session.skill().importance;
+  Reply r = session.ask(blue_very, now);
+  EXPECT_TRUE(r.accepted);
+  EXPECT_EQ(r.text, "Did you say \"the blue block is very important\"?");
+  EXPECT_EQ(session.asking(), "the blue block is very important");
+  EXPECT_EQ(session.skill().importance, labels) << "nothing changes before the answer";
+  EXPECT_EQ(say("no").text, "Okay, I did nothing.");
+  EXPECT_EQ(session.asking(), "");
+  EXPECT_EQ(session.skill().importance, labels);
+  // "yes" does what was asked about.
+  session.ask(blue_very, now);
+  run(3.0);
+  r = say("yes");
+  EXPECT_TRUE(r.accepted) << r.text;
+  EXPECT_NE(session.skill().importance, labels);
+  const auto after_yes = session.skill().importance;
+  // Another command drops the question and is done itself; "yes" then has nothing to confirm.
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  EXPECT_TRUE(say("new demonstration").accepted);
+  EXPECT_FALSE(say("yes").accepted);
+  EXPECT_EQ(session.skill().importance, after_yes);
+  // Silence: the question expires and the robot says what it did not do.
+  (void)session.take_events();
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  run(10.5);
+  EXPECT_EQ(session.take_events(), (std::vector<std::string>{"I did not hear yes, so I did not do \"the blue block is unimportant\"."}));
+  EXPECT_FALSE(say("yes").accepted);
+  EXPECT_EQ(session.skill().importance, after_yes);
+  // A question replaces a pending "forget everything?": its "yes" answers the question only.
+  say("forget everything");
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  EXPECT_TRUE(say("yes").accepted);
+  EXPECT_EQ(session.demonstrations().size(), 1u);
+  // During a reproduction a question does not hold "stop" back.
+  ASSERT_TRUE(say("imitate").accepted);
+  run(0.5);
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  EXPECT_EQ(say("stop").text, "Stopped. Which hand?");
+  EXPECT_EQ(session.mode(), Mode::correcting);
+  EXPECT_EQ(session.asking(), "");
+}
+
 TEST_F(SessionFixture, ImitateReproducesWithTorquesAndReturnsToLearning) {
   say("pay attention");
   EXPECT_FALSE(say("imitate").accepted);  // nothing learned yet

@@ -49,6 +49,9 @@ struct Command {
   Speed speed = Speed::full;         // set_speed
 };
 
+/// Whether two commands do the same (their sentences may differ: "not like that" and "not like this").
+[[nodiscard]] bool same_meaning(const Command& a, const Command& b);
+
 /// A spoken instruction for one task space: the sentence, and every task space it addresses.
 struct Instruction {
   std::string sentence;

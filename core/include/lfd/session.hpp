@@ -53,6 +53,13 @@ class TeachingSession {
   /// during a reproduction then refers to the robot's state at that time (thesis §7.3: the recogniser's
   /// delay must not shift the correction), and "continue" resumes from there.
   Reply apply(const Command& c, double now, std::optional<double> said_at);
+  /// A dictated command the recogniser was not sure of (its decoders heard different commands, e.g.
+  /// "very important" and "unimportant"): instead of acting, the robot asks "Did you say "<sentence>"?".
+  /// "yes" within confirm_timeout applies it; "no", any other command, or the timeout drops it. "stop"
+  /// still acts at once (and drops it too).
+  Reply ask(const Command& c, double now);
+  /// The sentence the robot is asking about (empty when it is not asking).
+  [[nodiscard]] std::string asking() const { return asked_ ? asked_->command.text : std::string(); }
   /// Advance: record samples, drive a reproduction, run teleoperation, expire confirmations.
   void tick(double now);
 
@@ -134,6 +141,11 @@ class TeachingSession {
   int next_demo_ = 1;               // the number of the next demonstration's id ("demo-N")
   bool may_start_ = false;          // "start demonstration" allowed (first, or after "new demonstration")
   std::optional<double> forget_deadline_;
+  struct Asked {
+    Command command;
+    double deadline = 0;
+  };
+  std::optional<Asked> asked_;  // ask(): the command awaiting "yes"
   // recording
   std::vector<Sample> samples_;
   double record_start_ = 0, next_sample_ = 0;

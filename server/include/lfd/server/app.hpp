@@ -101,6 +101,9 @@ class App {
   /// the grammar gets "Sorry, I did not understand that." Its recogniser runs in a process of its own
   /// (recognizer_process.hpp) at `nice`; throws lfd::Error when it cannot be started.
   std::unique_ptr<Dictation> dictation(int nice = 0);
+  /// What a dictation applies for each result (Dictation::Apply): a rejected one gets "Sorry", one it
+  /// was not sure of (Hypothesis::ask) is asked about, any other is applied like a typed command.
+  nlohmann::json apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop);
 
   /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
   void commanding_client_gone();
@@ -124,7 +127,6 @@ class App {
   };
   void publish_loop();
   void speech_loop();
-  nlohmann::json apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop);
   HttpResponse recognize_wav(const std::string& body);
   nlohmann::json precision_json();
   nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);

@@ -66,6 +66,7 @@ struct Hypothesis {
   double garbage_coverage = 0;  // the verifier's word's frames / the grammar's words' frames
   Risk risk = Risk::moves;  // of the command heard (what accepting it wrongly would cost; halts for the spotter's)
   double phone_errors = 0;  // phone_error_rate of the phone loop's decode against the hypothesis' pronunciation
+  bool ask = false;         // accepted, but the verifier heard another command: ask "Did you say ...?" before doing it
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
@@ -136,6 +137,12 @@ struct SphinxOptions {
   struct RiskRule {
     bool veto_out_of_grammar = true;
     double offset = 0;
+    // An accepted result that the verifier (the same utterance decoded again as a whole, with its own
+    // mean and out-of-grammar words beside the commands) heard as another command of the grammar is
+    // asked about ("Did you say ...?", Hypothesis::ask) instead of done: two decoders disagreeing about
+    // which command it was is the competing hypothesis a score margin cannot see (en-us+f1's "very
+    // important" heard as "unimportant" had good margins and phone error rates alike).
+    bool ask_when_heard_otherwise = false;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; 4 of 214
@@ -143,7 +150,9 @@ struct SphinxOptions {
   // (28 of 41; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
   // teaching commands exactly at the rule and never out of the grammar's words (none of the 214 moves
   // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
-  std::array<RiskRule, 5> by_risk{{{false, 5}, {false, -10}, {true, 0}, {true, 0}, {true, -10}}};
+  // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
+  // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
+  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true}, {true, 0, true}, {true, -10, false}}};
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
     if (rule.veto_out_of_grammar && out_of_grammar) return false;
