@@ -209,6 +209,17 @@ std::optional<double> TeachingSession::reproduction_time(double now) const {
 
 Reply TeachingSession::apply(const Command& c, double now) { return apply(c, now, std::nullopt); }
 
+std::optional<Question> TeachingSession::question() const {
+  if (asked_) return Question{"Did you say \"" + asked_->command.text + "\"?", {"yes", "no"}};
+  if (forget_deadline_) return Question{"Do you really want me to forget everything?", {"yes", "no"}};
+  if (mode_ == Mode::correcting && correction_) {
+    if (!hand_chosen_) return Question{"Stopped. Which hand?", {"the right hand", "the left hand", "continue"}};
+    return Question{std::string("Move my ") + (correction_->hand == Hand::right ? "right" : "left") + " hand, then say how it is.",
+                    {"like this", "not like this", "continue"}};
+  }
+  return std::nullopt;
+}
+
 Reply TeachingSession::ask(const Command& c, double now) {
   forget_deadline_.reset();  // one question at a time: this one is the latest
   asked_ = Asked{c, now + opt_.confirm_timeout};

@@ -466,6 +466,13 @@ json App::health_json() const {
   return {{"ok", true}, {"backend", opt_.backend}, {"robot", std::move(robot)}};
 }
 
+namespace {
+json question_json(const std::optional<Question>& q) {
+  if (!q) return nullptr;
+  return {{"text", q->text}, {"answers", q->answers}};
+}
+}  // namespace
+
 json App::state_json() {
   const RobotSnapshot s = robot_->state();
   json objects = json::object();
@@ -474,7 +481,7 @@ json App::state_json() {
   return {{"time", s.time},
           {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
-          {"asking", session_->asking()},  // a dictated command awaiting "yes" ("Did you say ...?"), or ""
+          {"question", question_json(session_->question())},  // what the robot waits to hear, or null
           {"joint_names", s.joint_names},
           {"q", to_json(s.q)},
           {"arm_relaxed", {s.arm_relaxed[0], s.arm_relaxed[1]}},

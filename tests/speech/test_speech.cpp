@@ -584,7 +584,7 @@ TEST(Speech, AResultTheRecogniserWasNotSureOfIsAskedAbout) {
   EXPECT_EQ(r["asked"], true);
   json state = s.get("/api/v1/state").j();
   EXPECT_EQ(state["mode"], "idle");
-  EXPECT_EQ(state["asking"], "pay attention");
+  EXPECT_EQ(state["question"], (json{{"text", "Did you say \"pay attention\"?"}, {"answers", {"yes", "no"}}}));
   Hypothesis yes;
   yes.text = yes.heard = "yes";
   yes.risk = Risk::confirms;
@@ -592,7 +592,7 @@ TEST(Speech, AResultTheRecogniserWasNotSureOfIsAskedAbout) {
   EXPECT_EQ(r["accepted"], true) << r.dump();
   state = s.get("/api/v1/state").j();
   EXPECT_EQ(state["mode"], "learning");
-  EXPECT_EQ(state["asking"], "");
+  EXPECT_TRUE(state["question"].is_null());
   // A sure result is done at once.
   h.ask = false;
   h.text = h.heard = "that's all";

@@ -199,6 +199,38 @@ TEST_F(SessionFixture, ACommandAskedAboutIsDoneOnlyAfterYes) {
   EXPECT_EQ(session.asking(), "");
 }
 
+// What the robot waits to hear, with answers that are sentences of the grammar (a dashboard makes a
+// button of each): none, "forget everything?", "Did you say ...?", and a correction's two questions.
+TEST_F(SessionFixture, TheQuestionAwaitingAnAnswerHasAnswersOfTheGrammar) {
+  EXPECT_FALSE(session.question());
+  say("pay attention");
+  demonstrate(1);
+  say("forget everything");
+  ASSERT_TRUE(session.question());
+  EXPECT_EQ(session.question()->text, "Do you really want me to forget everything?");
+  EXPECT_EQ(session.question()->answers, (std::vector<std::string>{"yes", "no"}));
+  say("no");
+  EXPECT_FALSE(session.question());
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  EXPECT_EQ(session.question()->text, "Did you say \"the blue block is unimportant\"?");
+  say("no");
+  ASSERT_TRUE(say("imitate").accepted);
+  run(0.5);
+  EXPECT_FALSE(session.question()) << "a reproduction asks nothing";
+  say("stop");
+  std::optional<Question> q = session.question();
+  ASSERT_TRUE(q);
+  EXPECT_EQ(q->text, "Stopped. Which hand?");
+  for (const auto& a : q->answers) EXPECT_NO_THROW((void)grammar.parse(a)) << a;
+  EXPECT_TRUE(say(q->answers[0]).accepted);  // the right hand
+  q = session.question();
+  ASSERT_TRUE(q);
+  EXPECT_EQ(q->text, "Move my right hand, then say how it is.");
+  for (const auto& a : q->answers) EXPECT_NO_THROW((void)grammar.parse(a)) << a;
+  EXPECT_TRUE(say("continue").accepted);
+  EXPECT_FALSE(session.question());
+}
+
 TEST_F(SessionFixture, ImitateReproducesWithTorquesAndReturnsToLearning) {
   say("pay attention");
   EXPECT_FALSE(say("imitate").accepted);  // nothing learned yet

@@ -35,6 +35,12 @@ struct SessionOptions {
   double calibration_divisor = 5.0;  // §6.1: the highest standard deviation of the random motions / 5
 };
 
+/// What the robot is waiting to hear (a dashboard shows it with a button per answer).
+struct Question {
+  std::string text;                  // as the robot said it
+  std::vector<std::string> answers;  // sentences of the grammar that answer it
+};
+
 struct Reply {
   bool accepted = false;  // false: the command makes no sense now; text says why
   std::string text;       // what the robot says
@@ -60,6 +66,9 @@ class TeachingSession {
   Reply ask(const Command& c, double now);
   /// The sentence the robot is asking about (empty when it is not asking).
   [[nodiscard]] std::string asking() const { return asked_ ? asked_->command.text : std::string(); }
+  /// The question awaiting an answer, if any: "Did you say ...?", "forget everything?", and in a
+  /// correction "Which hand?" and then "like this" / "not like this" / "continue".
+  [[nodiscard]] std::optional<Question> question() const;
   /// Advance: record samples, drive a reproduction, run teleoperation, expire confirmations.
   void tick(double now);
 
