@@ -87,6 +87,16 @@ await run(async () => {
   // The trajectories panel: demonstrations, band and the reproduction, for the blue block's task space.
   await page.waitForFunction(() => document.querySelector("#traj-space").value === "right_hand.relative_position.blue_block", null, { timeout: 10000 });
   check((await page.locator("#trajectories canvas").count()) > 0, "the trajectories plot is drawn");
+  // The robot's question is shown with a button per answer: "forget everything" asks, "no" is a click.
+  await say("forget everything");
+  await page.waitForSelector("#question:not([hidden])", { timeout: 10000 });
+  check((await page.textContent("#question-text")) === "Do you really want me to forget everything?", "the robot's question is shown");
+  const answers = await page.locator("#question-answers button").allTextContents();
+  check(JSON.stringify(answers) === JSON.stringify(["yes", "no"]), `with a button per answer (${answers.join(", ")})`);
+  await page.click('#question-answers button[data-answer="no"]');
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("Okay, I keep everything."), null, { timeout: 10000 });
+  await page.waitForSelector("#question", { state: "hidden", timeout: 10000 });
+  check((await page.textContent("#counts")).includes("2 demonstration(s)"), "clicking \"no\" answers it: the question goes, nothing is forgotten");
   // The experiment runner: a small spoken experiment, its progress, table and the d_min-against-N plot.
   await page.fill('#experiment-form input[name="demos"]', "2");
   await page.fill('#experiment-form input[name="cells"]', "2,2");

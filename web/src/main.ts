@@ -17,6 +17,7 @@ type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
   backend?: string; healthy?: boolean; status?: string;
+  question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
   calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> }; }
 interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
 interface Instruction { sentence: string; task_spaces: string[]; }
@@ -68,6 +69,28 @@ async function say(text: string) {
   else if (status === 422) note(`not understood; did you mean: ${(json.suggestions ?? []).join(" | ")}`, "error");
   else note(`error ${status}: ${json.error ?? ""}`, "error");
   refreshResult();
+}
+
+// The robot's question ("Did you say ...?", "forget everything?", "Which hand?") with a button per
+// answer: each says its sentence, as typing it would. Redrawn only when the question changes.
+let shownQuestion = "";
+function showQuestion(q: { text: string; answers: string[] } | null) {
+  const key = q && typeof q.text === "string" && Array.isArray(q.answers) ? JSON.stringify(q) : "";
+  if (key === shownQuestion) return;
+  shownQuestion = key;
+  const box = $("question");
+  box.hidden = key === "";
+  const answers = $("question-answers");
+  answers.replaceChildren();
+  if (!key) return;
+  $("question-text").textContent = q!.text;
+  for (const a of q!.answers) {
+    const b = document.createElement("button");
+    b.textContent = a;
+    b.dataset.answer = a;
+    b.addEventListener("click", () => { void say(a); });
+    answers.appendChild(b);
+  }
 }
 
 const input = $<HTMLInputElement>("command");
@@ -469,6 +492,7 @@ function connect() {
       const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));
       $("calibration").textContent = `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`;
     }
+    showQuestion(state!.question ?? null);
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;
