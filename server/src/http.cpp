@@ -40,7 +40,7 @@ using nlohmann::json;
 json ServerLimits::to_json() const {
   auto ms = [](std::chrono::milliseconds d) { return d.count(); };
   return {{"io_threads", io_threads}, {"handler_threads", handler_threads}, {"stream_threads", stream_threads},
-          {"decode_threads", decode_threads}, {"decode_nice", decode_nice},
+          {"decode_threads", decode_threads}, {"decode_nice", decode_nice}, {"max_dictations", max_dictations},
           {"max_connections", max_connections}, {"max_pending", max_pending}, {"max_header", max_header},
           {"max_body", max_body}, {"read_timeout_ms", ms(read_timeout)}, {"write_timeout_ms", ms(write_timeout)},
           {"linger_timeout_ms", ms(linger_timeout)}, {"linger_max", linger_max}, {"ws_max_message", ws_max_message},
@@ -77,20 +77,25 @@ HttpRequest to_request(const http::request<http::string_body>& req) {
 
 // Threads running one io_context at a given nice value (Asio's thread_pool cannot set its threads'
 // priority); join() waits for the work queued so far, like thread_pool::join.
+// Run an io_context until it stops; a handler's escape is logged and the thread goes on serving.
+void serve(net::io_context& ctx, const char* who) {
+  for (;;) {
+    try {
+      ctx.run();
+      return;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "lfd-server: %s thread: %s (still serving)\n", who, e.what());
+    }
+  }
+}
+
 class WorkerPool {
  public:
   WorkerPool(int threads, int nice) : guard_(net::make_work_guard(ctx_)) {
     for (int i = 0; i < threads; ++i)
       threads_.emplace_back([this, nice] {
         if (nice != 0) (void)set_this_thread_nice(nice);  // where refused, it runs at the normal priority
-        for (;;) {
-          try {
-            ctx_.run();
-            return;
-          } catch (const std::exception& e) {
-            std::fprintf(stderr, "lfd-server: worker thread: %s (still serving)\n", e.what());
-          }
-        }
+        serve(ctx_, "worker");
       });
   }
   ~WorkerPool() { join(); }
@@ -114,7 +119,7 @@ class WorkerPool {
 struct HttpServer::Impl {
   App& app;
   const ServerLimits lim;
-  std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0};
+  std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0}, dictations{0};
   std::atomic<uint64_t> refused_cap{0}, refused_busy{0}, accepted{0};
   std::atomic<bool> stopping{false};
   // Memory goes back to the system after a burst: once connections fell by 64 from their peak, the
@@ -294,9 +299,23 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     if (type == "audio_start") {
       commanded_ = true;
       if (!dictation_ || dictation_->failed()) {
+        dictation_.reset();  // a failed one's count goes once the decoding strand lets it go
+        // Each dictation is a recogniser process of ~90 MB: at most max_dictations at once, counted for
+        // as long as the Dictation lives (the decoding strand may hold it a little after this stream).
+        if (srv_.dictations.fetch_add(1) >= srv_.lim.max_dictations) {
+          --srv_.dictations;
+          return {{{"type", "error"},
+                   {"error", "busy: " + std::to_string(srv_.lim.max_dictations) + " streams are dictating (the most this server takes at once)"},
+                   {"detail", "send {\"type\": \"audio_start\"} again later, or type the command"}}};
+        }
         try {
-          dictation_ = srv_.app.dictation(srv_.lim.decode_nice);
+          HttpServer::Impl& srv = srv_;
+          dictation_ = std::shared_ptr<Dictation>(srv_.app.dictation(srv_.lim.decode_nice).release(), [&srv](Dictation* d) {
+            delete d;
+            --srv.dictations;
+          });
         } catch (const std::exception& e) {
+          --srv_.dictations;
           return {{{"type", "error"}, {"error", std::string("dictation is not available: ") + e.what()}}};
         }
       }
@@ -618,6 +637,7 @@ bool HttpServer::tls() const { return impl_->tls != nullptr; }
 
 json HttpServer::stats() const {
   return {{"connections", impl_->connections.load()}, {"streams", impl_->streams.load()}, {"pending", impl_->pending.load()},
+          {"dictations", impl_->dictations.load()},
           {"refused_at_cap", impl_->refused_cap.load()}, {"refused_busy", impl_->refused_busy.load()}, {"accepted", impl_->accepted.load()}};
 }
 
@@ -628,16 +648,7 @@ void HttpServer::start() {
     s.trim_later();
   });
   for (int i = 0; i < std::max(1, s.lim.io_threads); ++i)
-    s.io.emplace_back([&s] {
-      for (;;) {
-        try {
-          s.ioc.run();
-          return;
-        } catch (const std::exception& e) {  // a handler's escape: log it and go on serving
-          std::fprintf(stderr, "lfd-server: I/O thread: %s (still serving)\n", e.what());
-        }
-      }
-    });
+    s.io.emplace_back([&s] { serve(s.ioc, "I/O"); });
 }
 
 void HttpServer::stop() {

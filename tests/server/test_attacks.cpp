@@ -438,6 +438,34 @@ TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
   EXPECT_TRUE(s.alive());
 }
 
+// Every dictation is a recogniser process of ~90 MB: 4096 streams saying audio_start would have asked
+// for 368 GB. At most ServerLimits::max_dictations at once; beyond, audio_start is refused as busy, and
+// a place freed by a closed stream is taken by the next.
+TEST(Attack, DictationsAtOnceAreCapped) {
+  ServerLimits lim;
+  lim.max_dictations = 2;
+  Server s(options("dictation-cap"), lim);
+  const auto start = [&](WsClient& c) {
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    return c.until([](const json& m) { return m["type"] == "audio_ready" || m["type"] == "error"; });
+  };
+  auto a = std::make_unique<WsClient>(s.port, s.app->token());
+  WsClient b(s.port, s.app->token()), c(s.port, s.app->token());
+  EXPECT_EQ((*start(*a))["type"], "audio_ready");
+  EXPECT_EQ((*start(b))["type"], "audio_ready");
+  const auto refused = start(c);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ((*refused)["type"], "error");
+  EXPECT_NE((*refused)["error"].get<std::string>().find("busy: 2 streams are dictating"), std::string::npos) << refused->dump();
+  EXPECT_EQ(child_processes("lfd-recognizer").size(), 2u);
+  EXPECT_EQ(s.http->stats()["dictations"], 2);
+  a.reset();  // a closed stream frees its place
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["dictations"] == 1; }));
+  EXPECT_EQ((*start(c))["type"], "audio_ready");
+  EXPECT_EQ(child_processes("lfd-recognizer").size(), 2u);
+  EXPECT_TRUE(s.alive());
+}
+
 // A recogniser that aborts (PocketSphinx asserts: acmod.c once aborted the whole server in a benchmark)
 // takes only its own process: the stream is told, typed commands still work, and the next audio_start
 // starts another recogniser that hears again.

@@ -25,6 +25,8 @@ struct ServerLimits {
   int decode_threads = 2;              // threads decoding dictation audio, ...
   int decode_nice = 5;                 // ... at this nice value: under overload (many dictations at once) the
                                        // decoding falls behind, not the I/O, the handlers or the control loop
+  size_t max_dictations = 16;          // streams dictating at once, each with a recogniser process of ~90 MB
+                                       // (1.4 GB at most); beyond: audio_start is refused as busy
   size_t max_connections = 4096;       // open connections (HTTP and streams); beyond: 503 and close
   size_t max_pending = 256;            // requests queued for a handler; beyond: 503
   size_t max_header = 16 * 1024;       // bytes of request line and headers; beyond: 431
