@@ -35,6 +35,12 @@ const char* risk_name(Risk r) {
   return names[static_cast<int>(r)];
 }
 
+std::optional<Risk> risk_from_name(const std::string& name) {
+  for (const Risk r : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless})
+    if (name == risk_name(r)) return r;
+  return std::nullopt;
+}
+
 std::string CommandGrammar::normalise(const std::string& text) {
   std::string out;
   bool space = false;

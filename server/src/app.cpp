@@ -836,9 +836,9 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     const double now = robot_time();
     const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
     // Not sure which command it was (SphinxOptions::RiskRule::ask_when_heard_otherwise): asked, not done.
-    const Reply r = h.ask && !h.keyword ? session_->ask(c, now) : session_->apply(c, now, said_at);
+    const Reply r = h.ask ? session_->ask(c, now) : session_->apply(c, now, said_at);
     return json{{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
-                {"spoken", true}, {"keyword", h.keyword}, {"asked", h.ask && !h.keyword}};
+                {"spoken", true}, {"keyword", h.keyword}, {"asked", h.ask}};
   });
   if (out.is_null()) return out;
   if (!unstored.empty()) {

@@ -75,8 +75,6 @@ HttpRequest to_request(const http::request<http::string_body>& req) {
   return r;
 }
 
-// Threads running one io_context at a given nice value (Asio's thread_pool cannot set its threads'
-// priority); join() waits for the work queued so far, like thread_pool::join.
 // Run an io_context until it stops; a handler's escape is logged and the thread goes on serving.
 void serve(net::io_context& ctx, const char* who) {
   for (;;) {
@@ -89,6 +87,8 @@ void serve(net::io_context& ctx, const char* who) {
   }
 }
 
+// Threads running one io_context at a given nice value (Asio's thread_pool cannot set its threads'
+// priority); join() waits for the work queued so far, like thread_pool::join.
 class WorkerPool {
  public:
   WorkerPool(int threads, int nice) : guard_(net::make_work_guard(ctx_)) {
@@ -122,9 +122,10 @@ struct HttpServer::Impl {
   std::atomic<size_t> connections{0}, streams{0}, pending{0}, refusing{0}, dictations{0};
   std::atomic<uint64_t> refused_cap{0}, refused_busy{0}, accepted{0};
   std::atomic<bool> stopping{false};
-  // Memory goes back to the system after a burst: once connections fell by 64 from their peak, the
-  // heap is trimmed every 2 s for the next 6 s (what the closing sessions held is freed over a few
-  // seconds after their count fell: with one trim, lfd-bench-soak found 4.5 MB more to give back);
+  // Memory goes back to the system after a burst: once connections fell by 64 from their peak (seen
+  // within 2 s), the heap is trimmed four times 2 s apart, so up to 8 s after the fall (what the closing
+  // sessions held is freed over seconds after their count fell: with one trim, lfd-bench-soak found
+  // 4.5 MB more to give back);
   // keep_heap_resident keeps freed memory otherwise.
   std::atomic<size_t> peak_since_trim{0};
   int trim_rounds = 0;  // on the acceptor's strand

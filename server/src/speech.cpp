@@ -723,10 +723,9 @@ Hypothesis hypothesis_from_json(const nlohmann::json& j) {
     h.phone_errors = j.at("phone_errors").get<double>();
     h.ask = j.at("ask").get<bool>();
     const std::string r = j.at("risk").get<std::string>();
-    bool known = false;
-    for (const Risk k : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless})
-      if (r == risk_name(k)) h.risk = k, known = true;
-    if (!known) throw Error("unknown risk '" + r + "'");
+    const auto risk = risk_from_name(r);
+    if (!risk) throw Error("malformed hypothesis: unknown risk '" + r + "'", "halts, confirms, moves, teaches or harmless");
+    h.risk = *risk;
     return h;
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("malformed hypothesis: ") + e.what(), "every field of hypothesis_json()");

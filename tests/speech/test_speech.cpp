@@ -598,3 +598,24 @@ TEST(Speech, AResultTheRecogniserWasNotSureOfIsAskedAbout) {
   h.text = h.heard = "that's all";
   EXPECT_EQ(s.app->apply_heard(h, 0.2, false)["mode"], "idle");
 }
+
+// What a recogniser process sends back is read whole, or refused with what is wrong.
+TEST(Speech, AHypothesisCrossesAProcessWhole) {
+  Hypothesis h;
+  h.text = h.heard = "move left";
+  h.verified = "move right";
+  h.start = 0.25, h.end = 1.125, h.margin = -3.5, h.frames = 88, h.garbage_coverage = 0.75, h.phone_errors = 0.5;
+  h.keyword = false, h.garbage = true, h.ask = true, h.risk = Risk::moves;
+  EXPECT_EQ(hypothesis_json(hypothesis_from_json(nlohmann::json::parse(hypothesis_json(h).dump()))), hypothesis_json(h));
+  nlohmann::json bad = hypothesis_json(h);
+  bad["risk"] = "dangerous";
+  EXPECT_THROW((void)hypothesis_from_json(bad), Error);
+  bad = hypothesis_json(h);
+  bad.erase("ask");
+  try {
+    (void)hypothesis_from_json(bad);
+    FAIL() << "a hypothesis without \"ask\" was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("malformed hypothesis"), std::string::npos) << e.what();
+  }
+}

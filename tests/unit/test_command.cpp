@@ -145,3 +145,10 @@ TEST(Command, SameMeaningComparesWhatIsDoneNotTheWords) {
   EXPECT_FALSE(same_meaning(g.parse("the right hand"), g.parse("the left hand")));
   EXPECT_FALSE(same_meaning(g.parse("start demonstration"), g.parse("like that")));
 }
+
+TEST(Command, RiskNamesRoundTrip) {
+  for (const Risk r : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless}) EXPECT_EQ(risk_from_name(risk_name(r)), r);
+  EXPECT_EQ(risk_from_name("moves"), Risk::moves);
+  EXPECT_FALSE(risk_from_name("Moves"));
+  EXPECT_FALSE(risk_from_name(""));
+}

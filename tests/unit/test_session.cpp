@@ -161,10 +161,11 @@ TEST_F(SessionFixture, ACommandAskedAboutIsDoneOnlyAfterYes) {
   Reply r = session.ask(blue_very, now);
   EXPECT_TRUE(r.accepted);
   EXPECT_EQ(r.text, "Did you say \"the blue block is very important\"?");
-  EXPECT_EQ(session.asking(), "the blue block is very important");
+  ASSERT_TRUE(session.question());
+  EXPECT_EQ(session.question()->text, "Did you say \"the blue block is very important\"?");
   EXPECT_EQ(session.skill().importance, labels) << "nothing changes before the answer";
   EXPECT_EQ(say("no").text, "Okay, I did nothing.");
-  EXPECT_EQ(session.asking(), "");
+  EXPECT_FALSE(session.question());
   EXPECT_EQ(session.skill().importance, labels);
   // "yes" does what was asked about.
   session.ask(blue_very, now);
@@ -196,7 +197,7 @@ TEST_F(SessionFixture, ACommandAskedAboutIsDoneOnlyAfterYes) {
   session.ask(grammar.parse("the blue block is unimportant"), now);
   EXPECT_EQ(say("stop").text, "Stopped. Which hand?");
   EXPECT_EQ(session.mode(), Mode::correcting);
-  EXPECT_EQ(session.asking(), "");
+  EXPECT_EQ(session.question()->text, "Stopped. Which hand?") << "the question asked before the stop is gone";
 }
 
 // What the robot waits to hear, with answers that are sentences of the grammar (a dashboard makes a

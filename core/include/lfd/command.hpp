@@ -34,6 +34,8 @@ enum class CommandType {
 enum class Risk { halts, confirms, moves, teaches, harmless };
 [[nodiscard]] Risk risk(CommandType t);
 [[nodiscard]] const char* risk_name(Risk r);
+/// The Risk named by risk_name(); nullopt for any other text.
+[[nodiscard]] std::optional<Risk> risk_from_name(const std::string& name);
 
 enum class Direction { forward, backward, left, right };
 enum class Speed { full, half, low };

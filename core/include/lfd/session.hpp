@@ -64,8 +64,6 @@ class TeachingSession {
   /// "yes" within confirm_timeout applies it; "no", any other command, or the timeout drops it. "stop"
   /// still acts at once (and drops it too).
   Reply ask(const Command& c, double now);
-  /// The sentence the robot is asking about (empty when it is not asking).
-  [[nodiscard]] std::string asking() const { return asked_ ? asked_->command.text : std::string(); }
   /// The question awaiting an answer, if any: "Did you say ...?", "forget everything?", and in a
   /// correction "Which hand?" and then "like this" / "not like this" / "continue".
   [[nodiscard]] std::optional<Question> question() const;
