@@ -27,7 +27,9 @@ add_library(lfd_server
   src/experiments.cpp
   src/guard.cpp
   src/http.cpp
+  src/loop.cpp
   src/routes.cpp
+  src/simulator.cpp
   src/storage.cpp
   src/stream.cpp
 )

@@ -55,9 +55,9 @@ int cell_index(const json& v, const std::string& what) {
 }
 
 // The body of PUT /sim/scene: block names to [column, row] (lfd::Error, a 400, naming what is wrong).
-std::vector<std::pair<std::string, std::array<int, 2>>> block_moves(const json& b) {
+BlockMoves block_moves(const json& b) {
   if (!b.is_object() || b.empty()) throw Error("the body must map block names to cells", "{\"blue_block\": [2, 5]}");
-  std::vector<std::pair<std::string, std::array<int, 2>>> moves;
+  BlockMoves moves;
   for (auto it = b.begin(); it != b.end(); ++it) {
     const json& v = it.value();
     if (!v.is_array() || v.size() != 2) throw Error("cell of '" + it.key() + "' must be [column, row]", "{\"blue_block\": [2, 5]}");
@@ -66,39 +66,31 @@ std::vector<std::pair<std::string, std::array<int, 2>>> block_moves(const json& 
   return moves;
 }
 
-// The robot model: for a ROS robot its own /robot_description unless told otherwise; the project's
-// URDF when there is none (then said on stderr, and the robot must match it).
-RobotModel load_model(const AppOptions& o, const RosConfig& rc) {
-  if (o.backend == "ros" && !o.project_urdf) {
-    if (const auto urdf = RosBackend::robot_description(rc, o.ros_wait)) return RobotModel::from_urdf_string(*urdf);
-    std::fprintf(stderr, "lfd-server: no %s from a ROS master within %.0f s: using the project's URDF %s (start with --project-urdf to "
-                         "skip the wait); still connecting\n", rc.robot_description.c_str(), o.ros_wait, o.urdf_path.c_str());
-  }
-  return RobotModel::from_urdf_file(o.urdf_path);
-}
-
-RosConfig ros_config_for(const AppOptions& o) { return o.backend == "ros" ? load_ros_config(o.ros_config) : RosConfig{}; }
-
 }  // namespace
 
-App::App(AppOptions opt)
-    : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), ros_cfg_(ros_config_for(opt_)), model_(load_model(opt_, ros_cfg_)),
-      grammar_(cfg_.objects), pool_(TaskSpacePool::full(cfg_.object_names())), storage_(opt_.data_dir), data_(model_) {
+RobotOptions robot_options(const AppOptions& o) {
+  RobotOptions r;
+  r.backend = o.backend;
+  r.ros_config = o.ros_config;
+  r.project_urdf = o.project_urdf;
+  r.ros_wait = o.ros_wait;
+  r.urdf_path = o.urdf_path;
+  r.sim_speed = o.sim_speed;
+  r.truth_poses = o.truth_poses;
+  return r;
+}
+
+App::App(AppOptions opt) : App(opt, make_robot(robot_options(opt))) {}
+
+App::App(AppOptions opt, Robot robot)
+    : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), parts_(std::move(robot)), model_(*parts_.model),
+      robot_(parts_.backend.get()), simulator_(parts_.simulator.get()), grammar_(cfg_.objects),
+      pool_(TaskSpacePool::full(cfg_.object_names())), storage_(opt_.data_dir),
+      loop_({parts_.loop_speed}, [this] { tick_once(); }, [this](const std::string& what) { tick_failed(what); },
+            simulator_->time() ? std::function<double()>([this] { return *simulator_->time(); }) : nullptr),
+      data_(model_) {
+  opt_.backend = parts_.kind;
   token_ = storage_.token();
-  if (opt_.backend == "ros") {
-    auto ros = std::make_unique<RosBackend>(model_, ros_cfg_);
-    ros_ = ros.get();
-    robot_ = std::move(ros);
-  } else if (opt_.backend == "sim") {
-    sim::SimBackendOptions bo;
-    bo.truth_poses = opt_.truth_poses;
-    bo.async_perception = opt_.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
-    auto sim = std::make_unique<sim::SimBackend>(model_, bo);
-    sim_ = sim.get();
-    robot_ = std::move(sim);
-  } else {
-    throw Error("unknown backend '" + opt_.backend + "'", "sim or ros");
-  }
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
   // The instruction sentences per task space depend only on the grammar and the pool: found once.
   for (int i = 0; i < pool_.size(); ++i) {
@@ -114,7 +106,7 @@ App::App(AppOptions opt)
   // made it waits for its write and answers 507 (on_loop_stored).
   session_->on_demonstration = [this](const Demonstration& d) {
     kept_writes_.push_back(writer_.submit([this, d] { storage_.save_demonstration(d); }, [this, id = d.id](const std::string& why) {
-      post([this, id, why] { session_->discard_demonstration(id, why); });
+      loop_.post([this, id, why] { session_->discard_demonstration(id, why); });
     }));
     event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}});
   };
@@ -131,7 +123,7 @@ App::App(AppOptions opt)
     const std::string last = motions.empty() ? "" : motions.back().id;
     kept_writes_.push_back(writer_.submit([this, motions] { storage_.save_calibration(motions); }, [this, last](const std::string& why) {
       if (last.empty()) event({{"type", "said"}, {"text", "I could not remove the stored calibration: " + why}});
-      else post([this, last, why] { session_->discard_calibration_motion(last, why); });
+      else loop_.post([this, last, why] { session_->discard_calibration_motion(last, why); });
     }));
     event({{"type", "calibration"}, {"motions", motions.size()}});
   };
@@ -175,13 +167,7 @@ void App::restore() {
 
 void App::start() {
   if (running_.exchange(true)) return;
-  jobs_.open();
-  thread_ = std::thread([this] {
-    // A paced loop (real time, a real robot) must wake on time whatever else loads the cores: it runs
-    // under SCHED_FIFO where that is permitted. Never as fast as possible (it would take a core whole).
-    if (opt_.sim_speed > 0 || ros_) realtime_ = make_this_thread_realtime(40);
-    loop();
-  });
+  loop_.start();
   publisher_ = std::thread([this] { publish_loop(); });
   speaker_ = std::thread([this] { speech_loop(); });
 }
@@ -189,35 +175,16 @@ void App::start() {
 void App::stop() {
   experiments_.stop();
   if (!running_.exchange(false)) return;
-  jobs_.wake();
   speech_cv_.notify_all();
   if (speaker_.joinable()) speaker_.join();
   if (publisher_.joinable()) publisher_.join();
   hub_.close_all();
-  if (thread_.joinable()) thread_.join();
-}
-
-template <class F>
-auto App::on_loop(F f) -> decltype(f()) {
-  using R = decltype(f());
-  auto task = std::make_shared<std::packaged_task<R()>>(std::move(f));
-  auto fut = task->get_future();
-  if (!jobs_.post([task] { (*task)(); })) {  // no loop thread (not started or stopped): run it here, in order
-    std::lock_guard<std::mutex> lock(inline_mu_);
-    (*task)();
-  }
-  return fut.get();
-}
-
-void App::post(std::function<void()> f) {
-  if (jobs_.post(f)) return;
-  std::lock_guard<std::mutex> lock(inline_mu_);
-  f();
+  loop_.stop();
 }
 
 template <class F>
 auto App::on_loop_stored(F f) -> std::pair<decltype(f()), std::string> {
-  auto [result, writes] = on_loop([&] {
+  auto [result, writes] = loop_.run([&] {
     kept_writes_.clear();  // what ticks stored is not this request's to wait for
     auto r = f();
     return std::pair{std::move(r), std::exchange(kept_writes_, {})};
@@ -229,66 +196,17 @@ std::string App::wait_kept(const std::vector<std::shared_future<std::string>>& w
   std::string failed;
   for (const auto& w : writes)
     if (const std::string why = w.get(); failed.empty()) failed = why;
-  if (!failed.empty()) on_loop([] {});  // the undoing was queued before the write's result: it has run
+  if (!failed.empty()) loop_.run([] {});  // the undoing was queued before the write's result: it has run
   return failed;
 }
 
-void App::loop() {
-  using clock = std::chrono::steady_clock;
-  auto ms = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
-  // Paced: the embedded world at sim_speed simulated seconds per wall second, a real robot at 1 kHz on
-  // the wall clock (its ticks counted). Else as fast as possible (tests).
-  const bool paced = opt_.sim_speed > 0 || ros_;
-  Pacer pacer(ros_ ? 1.0 : opt_.sim_speed);
-  long ticks = 0;
-  auto clock_now = [&] { return ros_ ? 1e-3 * static_cast<double>(ticks) : robot_->state().time; };
-  pacer.start(clock_now());
-  auto due = clock::now();
-  clock::duration in_jobs{};  // time spent on jobs since the last tick
-  auto run_jobs = [&] {
-    std::deque<JobQueue::Job> jobs = jobs_.take();
-    if (jobs.empty()) return;
-    const auto t = clock::now();
-    for (auto& j : jobs) j();
-    in_jobs += clock::now() - t;
-  };
-  while (running_) {
-    run_jobs();
-    // Wait for the next tick, but take jobs (REST, stream) at once: a request never waits a tick.
-    if (paced && jobs_.wait_until(due)) continue;
-    const auto started = clock::now();
-    try {
-      tick_once();
-    } catch (const std::exception& e) {
-      tick_failed(e.what());
-    }
-    ++ticks;
-    {
-      const auto ended = clock::now();
-      std::lock_guard<std::mutex> lock(loop_stats_mu_);
-      if (paced) {
-        tick_late_.add(ms(ended - due));
-        tick_woke_.add(ms(started - due));
-      }
-      tick_duration_.add(ms(ended - started));
-      tick_jobs_.add(ms(in_jobs));
-      in_jobs = {};
-    }
-    if (paced) due = pacer.due(clock_now());
-  }
-  // Jobs posted while stopping still run (their callers wait for them); later ones run inline.
-  jobs_.close();
-  run_jobs();
+double App::robot_time() const {
+  if (const auto t = simulator_->time()) return *t;
+  return robot_->state().time;
 }
 
-double App::robot_time() const { return sim_ ? sim_->world().time() : robot_->state().time; }
-
 void App::tick_once() {
-  if (sim_) {
-    sim::World& w = sim_->world();
-    if (teacher_) teacher_->apply(w, w.time() - teacher_start_);
-    sim_->step();
-  }
+  simulator_->before_tick();
   const double now = robot_time();
   session_->tick(now);
   // What went wrong (or right again) with the robot is said, like the session's replies.
@@ -306,19 +224,10 @@ void App::tick_once() {
     next_record_ = now + 0.01;
   }
   for (auto& said : session_->take_events()) event({{"type", "said"}, {"text", said}});
-  if (teacher_ && now - teacher_start_ >= teacher_->duration()) {
-    teacher_.reset();
-    if (teacher_done_) {
-      auto done = std::move(teacher_done_);
-      teacher_done_ = nullptr;
-      done();
-    }
-  }
+  simulator_->after_tick();
   const Mode m = session_->mode();
   if (m == Mode::reproducing && last_mode_ != Mode::reproducing && last_mode_ != Mode::correcting) {
-    if (sim_) sim_->world().clear_drawing();
-    else drawing_since_ = RosBackend::ros_now();
-    ++drawing_epoch_;
+    simulator_->clear_drawing();
     recording_ = {};
     next_record_ = 0;
   }
@@ -357,16 +266,10 @@ void App::tick_failed(const std::string& what) {
   }
 }
 
-json App::loop_stats(bool reset) {
-  std::lock_guard<std::mutex> lock(loop_stats_mu_);
-  json j = {{"late", tick_late_.to_json()}, {"woke", tick_woke_.to_json()}, {"jobs", tick_jobs_.to_json()}, {"duration", tick_duration_.to_json()}};
-  if (reset)
-    for (Histogram* h : {&tick_late_, &tick_woke_, &tick_jobs_, &tick_duration_}) h->reset();
-  return j;
-}
+json App::loop_stats(bool reset) { return loop_.stats(reset); }
 
 void App::commanding_client_gone() {
-  on_loop([this] {
+  loop_.run([this] {
     if (session_->mode() != Mode::teleoperation) return;
     session_->command("stop", robot_time());
     const std::string why = "The dashboard that drove me is gone, so I stopped.";
@@ -383,44 +286,9 @@ json App::events_since(long since) {
   return out;
 }
 
-std::vector<sim::Stroke> App::current_strokes() {
-  if (sim_) return sim_->world().strokes();
-  std::vector<sim::Stroke> out;
-  const auto d = ros_->sim_drawing();
-  if (!d || !d->contains("strokes")) return out;
-  for (const auto& st : (*d)["strokes"]) {
-    if (st.value("start", 0.0) < drawing_since_) continue;
-    sim::Stroke k;
-    for (const auto& p : st["points_cm"]) k.points.emplace_back(p[0].get<double>() / 100, p[1].get<double>() / 100);
-    out.push_back(std::move(k));
-  }
-  return out;
-}
-
-json App::scene_json() {
-  json j = json::object();
-  if (sim_) {
-    const sim::World& w = sim_->world();
-    for (const char* b : {"blue_block", "green_block"}) j["cells"][b] = w.block_cell(b);
-    if (const auto target = w.target_cell()) {
-      const Eigen::Vector2d t = w.paper().cell_center_paper((*target)[0], (*target)[1]);
-      j["target_cm"] = {100 * t.x(), 100 * t.y()};
-    }
-    const Eigen::Vector2d p = w.paper().to_paper(w.pencil_tip());
-    j["pencil_cm"] = {100 * p.x(), 100 * p.y()};
-    return j;
-  }
-  // lfd-sim-ros reports its scene with its drawing; a real PR2 has no paper to report.
-  const auto d = ros_->sim_drawing();
-  j["cells"] = d && d->contains("cells") ? (*d)["cells"] : json::object();
-  if (d && d->contains("target_cm")) j["target_cm"] = (*d)["target_cm"];
-  j["pencil_cm"] = d && d->contains("pencil_cm") ? (*d)["pencil_cm"] : json(nullptr);
-  return j;
-}
-
 void App::finish_reproduction_result() {
-  const json scene = scene_json();
-  const std::vector<sim::Stroke> strokes = current_strokes();
+  const json scene = simulator_->scene();
+  const std::vector<sim::Stroke> strokes = simulator_->strokes();
   json poly = json::array();
   for (const auto& s : strokes) {
     json stroke = json::array();
@@ -477,7 +345,7 @@ json App::state_json() {
   const RobotSnapshot s = robot_->state();
   json objects = json::object();
   for (const auto& [name, T] : s.objects) objects[name] = pose_to_json(T);
-  const json scene = scene_json();
+  const json scene = simulator_->scene();
   return {{"time", s.time},
           {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
@@ -541,7 +409,7 @@ json App::calibration_json() {
 }
 
 json App::precision_json() {
-  return on_loop([this] {
+  return loop_.run([this] {
     const Skill& s = session_->skill();
     json spaces = json::object();
     if (s.learned())
@@ -562,7 +430,7 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
     std::vector<Demonstration> demos;  // values only (no samples)
     long version = 0;
   };
-  Copy c = on_loop([this] {
+  Copy c = loop_.run([this] {
     Copy c{session_->skill(), {}, skill_version_.load()};
     for (const auto& d : session_->demonstrations()) c.demos.push_back({d.id, {}, d.duration, d.task_spaces, d.values});
     return c;
@@ -634,11 +502,12 @@ void App::publish_loop() {
         json state, drawing;
       };
       long mutations_seen = 0;
-      const Frame f = on_loop([&] {
+      const Frame f = loop_.run([&] {
         mutations_seen = mutations_.load();
         Frame f{state_json(), nullptr};
-        const std::vector<sim::Stroke> strokes = current_strokes();
-        const bool reset = cursor.epoch != drawing_epoch_ || strokes.size() < cursor.strokes ||
+        const std::vector<sim::Stroke> strokes = simulator_->strokes();
+        const long epoch = simulator_->drawing_epoch();
+        const bool reset = cursor.epoch != epoch || strokes.size() < cursor.strokes ||
                            (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
         const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
         json changed = json::array();
@@ -650,7 +519,7 @@ void App::publish_loop() {
             pts.push_back({rounded(100 * strokes[i].points[k].x()), rounded(100 * strokes[i].points[k].y())});
           changed.push_back({{"index", i}, {"points", pts}});
         }
-        cursor = {drawing_epoch_, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
+        cursor = {epoch, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
         if (reset || !changed.empty()) f.drawing = {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
         return f;
       });
@@ -823,7 +692,7 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
          {"start", h.start}, {"end", h.end}});
   if (h.rejected()) {
     const std::string sorry = "Sorry, I did not understand that.";
-    on_loop([&] { robot_->say(sorry); });
+    loop_.run([&] { robot_->say(sorry); });
     event({{"type", "said"}, {"text", sorry}});
     return {{"accepted", false}, {"reply", sorry}, {"heard", h.heard}};
   }
@@ -988,38 +857,28 @@ HttpResponse App::route(const HttpRequest& req) {
   return routes_.dispatch(req, p);
 }
 
-void App::teacher_to_start_pose() {
-  sim::World& w = sim_->world();
-  if ((w.pencil_tip() - sim::teacher_start_tip(w)).norm() > 0.03) {
-    w.reset(sim::posture_for_tip(w, sim::teacher_start_tip(w)));
-    ++drawing_epoch_;
-  }
+std::string App::teachable() {
+  const Mode m = session_->mode();
+  if (m != Mode::idle && m != Mode::learning) return std::string("not now: the robot is ") + mode_name(m);
+  if (m == Mode::idle) session_->command("pay attention", robot_time());
+  return "";
 }
 
-HttpResponse App::teacher_job(std::chrono::seconds timeout, const std::string& what, const TeacherStart& start,
-                              const std::function<void(json&)>& refresh) {
-  if (!running_) return error(503, "the control loop is not running");  // nothing would move the arm
-  auto done = std::make_shared<std::promise<json>>();
-  auto fut = done->get_future();
-  auto writes = std::make_shared<std::vector<std::shared_future<std::string>>>();
-  const std::string refused = on_loop([&]() -> std::string {
-    if (teacher_) return "the teacher is already moving the arm";
-    const Mode m = session_->mode();
-    if (m != Mode::idle && m != Mode::learning) return std::string("not now: the robot is ") + mode_name(m);
-    if (m == Mode::idle) session_->command("pay attention", robot_time());
-    return start(done, writes);
-  });
-  if (!refused.empty()) return error(409, refused);
-  if (fut.wait_for(timeout) != std::future_status::ready) return error(504, "the " + what + " did not finish");
-  json result = fut.get();
+HttpResponse App::teacher_answer(const TeacherOutcome& o, const std::string& what, const std::shared_ptr<json>& result,
+                                 const std::shared_ptr<Writes>& writes, const std::function<void(json&)>& refresh) {
+  if (o.kind == TeacherOutcome::timed_out) return error(504, "the " + what + " did not finish");
+  if (result->is_null()) return error(409, o.why);  // refused before anything was recorded
+  json r = *result;  // end() (or a refused begin()) ran, on the loop, before the outcome came
   if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
-    result["accepted"] = false;
-    result["reply"] = "I could not store that " + what + ", so I did not keep it: " + unstored;
-    on_loop([&] { refresh(result); });
-    return error(507, result["reply"].get<std::string>(), result);
+    r["accepted"] = false;
+    r["reply"] = "I could not store that " + what + ", so I did not keep it: " + unstored;
+    loop_.run([&] { refresh(r); });
+    return error(507, r["reply"].get<std::string>(), r);
   }
-  if (!result["accepted"].get<bool>()) return error(409, result["reply"].get<std::string>(), result);
-  return json_response(200, result);
+  if (o.kind == TeacherOutcome::refused) return error(409, o.why, r);
+  if (!r.value("accepted", false)) return error(409, r.value("reply", std::string("not accepted")), r);
+  if (!o.why.empty()) r["teacher"] = o.why;  // what the teacher said it did (lfd-sim-ros)
+  return json_response(200, r);
 }
 
 // The routes of the REST API (README "The operator server"), per backend.
@@ -1045,20 +904,20 @@ void App::build_routes() {
     for (std::string line; std::getline(status, line);)
       for (const char* key : {"Threads", "VmRSS", "VmHWM"})
         if (line.rfind(std::string(key) + ":", 0) == 0) proc[key] = std::stol(line.substr(std::strlen(key) + 1));
-    return json_response(200, {{"loop", loop_stats()}, {"realtime", realtime_.load()}, {"process", proc}, {"storage", storage_.status()}});
+    return json_response(200, {{"loop", loop_stats()}, {"realtime", loop_.realtime()}, {"process", proc}, {"storage", storage_.status()}});
   });
   routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
   });
   routes_.add("GET", "/state", "mode, robot, scene, skill summary", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, on_loop([this] { return state_json(); }));
+    return json_response(200, loop_.run([this] { return state_json(); }));
   });
   routes_.add("POST", "/commands", "a typed command {\"text\"}", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     const json b = body_json(req);
     return command(b.is_object() && b.contains("text") ? b["text"] : json());
   });
   routes_.add("GET", "/skill", "the skill (the JSON format of the README)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, on_loop([this] { return skill_to_json(session_->skill()); }));
+    return json_response(200, loop_.run([this] { return skill_to_json(session_->skill()); }));
   });
   routes_.add("GET", "/skill/precision", "precision over time per task space, importance, instructions", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, precision_json());
@@ -1081,7 +940,7 @@ void App::build_routes() {
     return json_response(200, j);
   });
   routes_.add("GET", "/demonstrations", "the demonstrations kept", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, on_loop([this] {
+    return json_response(200, loop_.run([this] {
       json list = json::array();
       for (const auto& d : session_->demonstrations())
         list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}});
@@ -1091,7 +950,7 @@ void App::build_routes() {
   // The sigma_max calibration of §6.1: a person moves the relaxed arm at random between start and
   // stop (in learning mode), six times; in sim, POST /sim/teacher/calibrate has the simulated teacher do it.
   routes_.add("GET", "/calibration", "the sigma_max calibration (thesis 6.1)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, on_loop([this] { return calibration_json(); }));
+    return json_response(200, loop_.run([this] { return calibration_json(); }));
   });
   routes_.add("DELETE", "/calibration", "forget the calibration", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     const auto [r, unstored] = on_loop_stored([this]() -> json {
@@ -1111,7 +970,7 @@ void App::build_routes() {
       return {{"accepted", rep.accepted}, {"reply", rep.text}, {"mode", mode_name(rep.mode)}, {"calibration", calibration_json()}};
     });
     if (!unstored.empty()) {
-      r["calibration"] = on_loop([this] { return calibration_json(); });
+      r["calibration"] = loop_.run([this] { return calibration_json(); });
       return error(507, "I could not store that motion, so I did not keep it: " + unstored, r);
     }
     if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
@@ -1122,7 +981,7 @@ void App::build_routes() {
   routes_.add("POST", "/calibration/stop", "stop recording a calibration motion",
               [calibration_step](const HttpRequest&, const std::string&) { return calibration_step(false); });
   routes_.add("GET", "/reproductions/last", "the last reproduction: strokes, d_min, d_max, length", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    const json r = on_loop([this] { return last_reproduction_; });
+    const json r = loop_.run([this] { return last_reproduction_; });
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
     return json_response(200, r);
   });
@@ -1140,45 +999,43 @@ void App::build_routes() {
               [this](const HttpRequest&, const std::string& id) { return experiments_.cancel(id); });
   routes_.add("GET", "/routes", "this list: method, path, summary, whether it needs the token",
               [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.list()); });
-  if (sim_) {  // the embedded world
-    routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-      return json_response(200, on_loop([this] { return state_json()["scene"]; }));
-    });
-    routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
-      const auto moves = block_moves(body_json(req));
-      return on_loop([&]() -> HttpResponse {
-        sim_->world().place_blocks(moves);  // all or nothing; a bad name or cell is a 400 naming it
-        sim_->refresh_perception();         // the next command sees the new scene
-        return json_response(200, state_json()["scene"]);
-      });
-    });
-    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) {
-      return teacher_job(std::chrono::seconds(120), "demonstration", [this](auto done, auto writes) -> std::string {
-        sim::World& w = sim_->world();
-        const double now = w.time();
-        // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-        teacher_to_start_pose();
-        Reply r = session_->command("start demonstration", now);
-        if (!r.accepted) {
-          session_->command("new demonstration", now);
-          r = session_->command("start demonstration", now);
-        }
-        if (!r.accepted) return r.text;
-        const auto target = w.target_cell();
-        if (!target) return "the blue block is on the last row: no cell below it";
-        static std::mt19937 rng(1);
-        teacher_.emplace(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
-        teacher_start_ = now;
-        teacher_done_ = [this, done, writes] {
-          kept_writes_.clear();
-          const Reply stop = session_->command("stop demonstration", robot_time());
-          *writes = std::exchange(kept_writes_, {});
-          done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
-                           {"mode", mode_name(session_->mode())}});
-        };
-        return "";
-      }, [this](json& result) { result["demonstrations"] = session_->demonstrations().size(); });
-    });
+  // The simulator's scene and its teacher (the embedded world in-process, lfd-sim-ros over ROS).
+  routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    const json cells = loop_.run([this] { return simulator_->scene()["cells"]; });
+    if (const auto why = simulator_->no_scene(cells)) return error(409, *why);
+    return json_response(200, cells);
+  });
+  routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    const BlockMoves moves = block_moves(body_json(req));
+    if (const std::string why = simulator_->place_blocks(loop_, moves); !why.empty()) return error(409, why);
+    return json_response(200, loop_.run([this] { return simulator_->scene()["cells"]; }));
+  });
+  routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    if (!loop_.running()) return error(503, "the control loop is not running");  // nothing would move the arm
+    auto result = std::make_shared<json>();
+    auto writes = std::make_shared<Writes>();
+    TeacherSteps steps;
+    steps.ready = [this] { return teachable(); };
+    // At the start pose the teacher says "start demonstration", as a person would.
+    steps.begin = [this]() -> std::string {
+      Reply r = session_->command("start demonstration", robot_time());
+      if (!r.accepted) {
+        session_->command("new demonstration", robot_time());
+        r = session_->command("start demonstration", robot_time());
+      }
+      return r.accepted ? "" : r.text;
+    };
+    steps.end = [this, result, writes] {
+      kept_writes_.clear();
+      const Reply stop = session_->command("stop demonstration", robot_time());
+      *writes = std::exchange(kept_writes_, {});
+      *result = {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
+                 {"mode", mode_name(session_->mode())}};
+    };
+    const TeacherOutcome o = simulator_->demonstrate(loop_, steps, std::chrono::seconds(120));
+    return teacher_answer(o, "demonstration", result, writes, [this](json& r) { r["demonstrations"] = session_->demonstrations().size(); });
+  });
+  if (simulator_->makes_calibration_motions())
     routes_.add("POST", "/sim/teacher/calibrate", "the simulated teacher makes the calibration motions", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
       int motions = 6;
       if (!req.body.empty()) {
@@ -1188,102 +1045,35 @@ void App::build_routes() {
           return error(400, "motions must be a whole number 2..20", "{\"motions\": 6} or no body (six, as §6.1)");
         motions = b.value("motions", 6);
       }
-      return teacher_job(std::chrono::seconds(300), "calibration motion", [this, motions](auto done, auto writes) -> std::string {
-        auto left = std::make_shared<int>(motions);
-        auto next = std::make_shared<std::function<bool()>>();  // false: it could not start
-        // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
-        *next = [this, left, next, done, writes] {
-          teacher_to_start_pose();
-          const Reply r = session_->start_calibration(robot_time());
-          if (!r.accepted) {
-            done->set_value({{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}});
-            return false;
-          }
-          static std::mt19937 rng(6007);
-          teacher_.emplace(sim::SimulatedTeacher::random_motion(sim_->world(), rng));
-          teacher_start_ = robot_time();
-          teacher_done_ = [this, left, next, done, writes] {
-            kept_writes_.clear();
-            const Reply stop = session_->stop_calibration(robot_time());
-            for (auto& w : kept_writes_) writes->push_back(std::move(w));
-            kept_writes_.clear();
-            event({{"type", "said"}, {"text", stop.text}});
-            if (!stop.accepted || --*left == 0) {
-              done->set_value({{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())},
-                               {"calibration", calibration_json()}});
-              *next = nullptr;  // ends the cycle of shared pointers
-              return;
-            }
-            if (!(*next)()) *next = nullptr;
-          };
-          return true;
-        };
-        if (!(*next)()) *next = nullptr;
-        return "";
-      }, [this](json& result) { result["calibration"] = calibration_json(); });
-    });
-  } else if (ros_) {  // lfd-sim-ros's services do what the embedded world does in-process
-    routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-      const json cells = on_loop([this] { return scene_json()["cells"]; });
-      if (cells.empty()) return error(409, "no simulated scene: " + ros_cfg_.sim_drawing + " is silent (is lfd-sim-ros running?)");
-      return json_response(200, cells);
-    });
-    routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
-      const auto place_time = RosBackend::ros_now();
-      const auto moves = block_moves(body_json(req));
-      for (const auto& [name, cell] : moves)
-        if (const auto err = ros_->sim_place_block(name, cell[0], cell[1])) return error(409, *err);
-      // The next command must see the new scene: wait for markers and a report made after the move.
-      for (int i = 0; i < 40; ++i) {
-        const auto d = ros_->sim_drawing();
-        bool fresh = d && d->value("time", 0.0) > place_time + 0.25;
-        for (auto it = moves.begin(); fresh && it != moves.end(); ++it)
-          fresh = ros_->marker_time(it->first) > place_time && d->contains("cells") &&
-                  (*d)["cells"].value(it->first, json()) == json::array({it->second[0], it->second[1]});
-        if (fresh) break;
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (!loop_.running()) return error(503, "the control loop is not running");
+      auto result = std::make_shared<json>();
+      auto writes = std::make_shared<Writes>();
+      TeacherSteps steps;
+      steps.ready = [this] { return teachable(); };
+      // Each motion from the teacher's start pose, recorded between start_calibration and stop_calibration.
+      steps.begin = [this, result]() -> std::string {
+        const Reply r = session_->start_calibration(robot_time());
+        if (r.accepted) return "";
+        *result = {{"accepted", false}, {"reply", r.text}, {"calibration", calibration_json()}};
+        return r.text;
+      };
+      steps.end = [this, result, writes] {
+        kept_writes_.clear();
+        const Reply stop = session_->stop_calibration(robot_time());
+        for (auto& w : kept_writes_) writes->push_back(std::move(w));
+        kept_writes_.clear();
+        event({{"type", "said"}, {"text", stop.text}});
+        *result = {{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())}, {"calibration", calibration_json()}};
+      };
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(300);
+      TeacherOutcome o;
+      for (int k = 0; k < motions; ++k) {
+        const auto left = std::chrono::duration_cast<std::chrono::seconds>(deadline - std::chrono::steady_clock::now());
+        o = simulator_->calibration_motion(loop_, steps, std::max(left, std::chrono::seconds(1)));
+        if (o.kind != TeacherOutcome::done || !(*result)["accepted"].get<bool>()) break;
       }
-      return json_response(200, on_loop([this] { return scene_json()["cells"]; }));
+      return teacher_answer(o, "calibration motion", result, writes, [this](json& r) { r["calibration"] = calibration_json(); });
     });
-    routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-      const json ready = on_loop([&]() -> json {
-        const Mode m = session_->mode();
-        if (m != Mode::idle && m != Mode::learning) return {{"error", std::string("not now: the robot is ") + mode_name(m)}};
-        if (m == Mode::idle) session_->command("pay attention", robot_time());
-        return {{"ok", true}};
-      });
-      if (ready.contains("error")) return error(409, ready["error"].get<std::string>());
-      // The teacher takes the arm to the start pose, then says "start demonstration" as a person would.
-      if (const auto err = ros_->sim_trigger(ros_cfg_.sim_teacher_prepare, 2.0)) return error(409, *err);
-      const json started = on_loop([&]() -> json {
-        Reply r = session_->command("start demonstration", robot_time());
-        if (!r.accepted) {
-          session_->command("new demonstration", robot_time());
-          r = session_->command("start demonstration", robot_time());
-        }
-        if (!r.accepted) return {{"error", r.text}};
-        return {{"ok", true}};
-      });
-      if (started.contains("error")) return error(409, started["error"].get<std::string>());
-      for (int i = 0; i < 60 && !robot_->state().arm_relaxed[0]; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      std::string message;
-      const auto err = robot_->state().arm_relaxed[0] ? ros_->sim_trigger(ros_cfg_.sim_teacher_demonstrate, 2.0, &message)
-                                                      : std::optional<std::string>("the right arm was not relaxed (the controller switch did not happen)");
-      auto [stopped, unstored] = on_loop_stored([&]() -> json {
-        const Reply stop = session_->command("stop demonstration", robot_time());
-        return {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
-                {"mode", mode_name(session_->mode())}, {"teacher", message}};
-      });
-      if (!unstored.empty()) {
-        stopped["accepted"] = false;
-        stopped["reply"] = "I could not store that demonstration, so I did not keep it: " + unstored;
-        stopped["demonstrations"] = on_loop([this] { return session_->demonstrations().size(); });
-        return error(507, stopped["reply"].get<std::string>(), stopped);
-      }
-      if (err) return error(409, *err, stopped);
-      return json_response(200, stopped);
-    });
-  }
 }
 
 

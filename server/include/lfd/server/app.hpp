@@ -1,7 +1,8 @@
 #pragma once
-// The operator server's application: the simulated robot's control loop (1 kHz, paced to wall time,
-// in its own thread), the teaching session, persistence in the data directory, the access token and
-// the REST routes as a pure function of a request (no sockets here: http.hpp carries them).
+// The operator server's application: the teaching session on the robot it is given (make_robot in
+// simulator.hpp builds the Backend and its Simulator), ticked by a ControlLoop (loop.hpp), its data in
+// the data directory, the access token and the REST routes as a pure function of a request (no sockets
+// here: http.hpp carries them).
 //
 // One thread owns the robot and the session: every route that reads or changes them posts a job to the
 // loop and waits for it, so REST commands and the control ticks run in one order.
@@ -24,17 +25,15 @@
 #include "lfd/server/experiments.hpp"
 #include "lfd/server/histogram.hpp"
 #include "lfd/server/loop.hpp"
-#include "lfd/server/ros_backend.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
+#include "lfd/server/simulator.hpp"
 #include "lfd/server/speech.hpp"
 #include "lfd/server/storage.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
 #include "lfd/sim/experiment.hpp"
-#include "lfd/sim/sim_backend.hpp"
-#include "lfd/sim/teacher.hpp"
 
 namespace lfd::server {
 
@@ -57,9 +56,15 @@ struct AppOptions {
 /// what is accepted); the rest comes from the server's options.
 [[nodiscard]] sim::ExperimentOptions experiment_options(const nlohmann::json& body, const AppOptions& app);
 
+/// The robot the options name (make_robot's options from the App's).
+[[nodiscard]] RobotOptions robot_options(const AppOptions& o);
+
 class App {
  public:
+  /// The App on the robot the options name.
   explicit App(AppOptions opt);
+  /// The App on a robot built elsewhere (opt's backend options are then not used).
+  App(AppOptions opt, Robot robot);
   ~App();
   App(const App&) = delete;
   App& operator=(const App&) = delete;
@@ -113,11 +118,11 @@ class App {
   /// ros); "jobs", the time the jobs (requests) took since the tick before, and the tick's "duration".
   nlohmann::json loop_stats(bool reset = false);
   /// Whether the control loop runs under SCHED_FIFO (paced loops, where permitted).
-  [[nodiscard]] bool realtime() const { return realtime_; }
+  [[nodiscard]] bool realtime() const { return loop_.realtime(); }
 
  private:
   struct DrawingCursor {
-    long epoch = -1;
+    long epoch = -1;  // Simulator::drawing_epoch
     size_t strokes = 0, points = 0;  // strokes seen, points of the last one
   };
   // A recorded trajectory of the pool's values (the last reproduction).
@@ -130,15 +135,10 @@ class App {
   HttpResponse recognize_wav(const std::string& body);
   nlohmann::json precision_json();
   nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);
-  void loop();
   void tick_once();
   void tick_failed(const std::string& what);
   long tick_failures_ = 0;  // loop thread
-  template <class F>
-  auto on_loop(F f) -> decltype(f());
-  /// Queue f for the loop thread without waiting (run here when there is no loop thread).
-  void post(std::function<void()> f);
-  /// on_loop(f), then wait (not on the loop thread) for the demonstrations and calibration motions f
+  /// loop_.run(f), then wait (not on the loop thread) for the demonstrations and calibration motions f
   /// stored: the second value is why one of them could not be stored ("" none), after its undoing.
   template <class F>
   auto on_loop_stored(F f) -> std::pair<decltype(f()), std::string>;
@@ -146,16 +146,15 @@ class App {
   std::string wait_kept(const std::vector<std::shared_future<std::string>>& writes);
   HttpResponse route(const HttpRequest& req);
   void build_routes();
-  /// A job of the simulated teacher (POST /sim/teacher/...): the common checks on the loop (it runs, no
-  /// teacher moves, idle or learning, "pay attention" first), then start on the loop ("" or why it could
-  /// not start; it sets *done when the teacher has finished and fills *writes with what it stored), then
-  /// the wait and the answer: 507 when something could not be stored (refresh, on the loop, updates the
-  /// result), 409 refused, 504 after timeout. what: "demonstration", "calibration motion".
-  using TeacherStart = std::function<std::string(std::shared_ptr<std::promise<nlohmann::json>>,
-                                                 std::shared_ptr<std::vector<std::shared_future<std::string>>>)>;
-  HttpResponse teacher_job(std::chrono::seconds timeout, const std::string& what, const TeacherStart& start,
-                           const std::function<void(nlohmann::json&)>& refresh);
-  void teacher_to_start_pose();  // loop thread, sim: the arm to the teacher's start pose
+  /// Loop thread: "" when the simulated teacher may teach now (idle or learning; "pay attention" first
+  /// when idle), else why not.
+  std::string teachable();
+  /// A teacher job's answer (POST /sim/teacher/...): *result is what its end() made (null if it did
+  /// not run), *writes what it stored; 504 timed out, 507 when something could not be stored (refresh,
+  /// on the loop, updates the result), 409 refused, else 200. what: "demonstration", "calibration motion".
+  using Writes = std::vector<std::shared_future<std::string>>;
+  HttpResponse teacher_answer(const TeacherOutcome& o, const std::string& what, const std::shared_ptr<nlohmann::json>& result,
+                              const std::shared_ptr<Writes>& writes, const std::function<void(nlohmann::json&)>& refresh);
   HttpResponse static_file(const std::string& path) const;
   nlohmann::json state_json();
   /// GET /health: the server is up, the backend it runs, and whether the robot answers.
@@ -165,34 +164,27 @@ class App {
   /// 403 when the request's Host is not allowed, 401 when the token is missing or wrong (nullopt: ok).
   std::optional<HttpResponse> refuse(const HttpRequest& req, bool needs_token) const;
   void finish_reproduction_result();
-  /// The robot's clock (sim: simulated time; ros: steady time since start).
+  /// The robot's clock (the simulator's when it has one, else the robot's).
   double robot_time() const;
-  /// What the pencil drew since the paper was last cleared (sim: the world; ros: lfd-sim-ros's report).
-  std::vector<sim::Stroke> current_strokes();
-  /// Block cells on the paper, the cell below the blue block (if any), the pencil tip on the paper.
-  nlohmann::json scene_json();
   void event(nlohmann::json e);
 
   AppOptions opt_;
   Config cfg_;
-  RosConfig ros_cfg_;
-  RobotModel model_;
+  Robot parts_;                 // the robot, built by the composition root (make_robot)
+  const RobotModel& model_;
+  Backend* const robot_;
+  Simulator* const simulator_;  // the embedded world or lfd-sim-ros (simulator.hpp)
   CommandGrammar grammar_;
   TaskSpacePool pool_;
-  std::unique_ptr<Backend> robot_;
-  sim::SimBackend* sim_ = nullptr;  // the embedded world (backend "sim"), or
-  RosBackend* ros_ = nullptr;       // the robot over ROS (backend "ros")
   std::unique_ptr<TeachingSession> session_;
   Storage storage_;
   std::string token_;
   RouteTable routes_;            // built once in the constructor, for the backend it runs
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
 
-  std::thread thread_;
-  std::atomic<bool> running_{false};
-  std::atomic<bool> realtime_{false};  // the loop thread runs under SCHED_FIFO
-  JobQueue jobs_;                 // for the loop thread (open while it takes them)
-  std::mutex inline_mu_;          // jobs run outside the loop thread run one at a time
+  // The control loop: the simulator and the session ticked; every job on the robot and the session.
+  ControlLoop loop_;
+  std::atomic<bool> running_{false};  // the publisher and the speaker
   struct StateCache {
     std::shared_ptr<const std::string> text;
     long mutations = -1;
@@ -202,20 +194,13 @@ class App {
   mutable std::mutex state_cache_mu_;
   StateCache state_cache_;
   std::atomic<long> mutations_{0};  // requests that may change the state, counted at start and end
-  std::mutex loop_stats_mu_;
-  Histogram tick_late_, tick_woke_, tick_jobs_, tick_duration_;
 
   // Loop-thread state.
-  std::optional<sim::SimulatedTeacher> teacher_;
-  double teacher_start_ = 0;
-  std::function<void()> teacher_done_;
   Mode last_mode_ = Mode::idle;
   nlohmann::json last_reproduction_;
   ModelData data_;
   Recorded recording_;            // the reproduction running now (100 Hz)
   double next_record_ = 0;
-  long drawing_epoch_ = 0;        // counts the clearings of the paper
-  double drawing_since_ = 0;      // ros: ROS time of the last clearing (strokes begun before are old)
   std::atomic<long> skill_version_{0}, recording_version_{0};
 
   // Shared with the publisher and the routes (not loop-thread state).
