@@ -29,9 +29,11 @@ add_library(lfd_server
   src/http.cpp
   src/loop.cpp
   src/routes.cpp
+  src/session_store.cpp
   src/simulator.cpp
   src/storage.cpp
   src/stream.cpp
+  src/views.cpp
 )
 target_include_directories(lfd_server PUBLIC include)
 target_link_libraries(lfd_server PUBLIC lfd_speech lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)

@@ -85,12 +85,12 @@ App::App(AppOptions opt) : App(opt, make_robot(robot_options(opt))) {}
 App::App(AppOptions opt, Robot robot)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), parts_(std::move(robot)), model_(*parts_.model),
       robot_(parts_.backend.get()), simulator_(parts_.simulator.get()), grammar_(cfg_.objects),
-      pool_(TaskSpacePool::full(cfg_.object_names())), storage_(opt_.data_dir),
+      pool_(TaskSpacePool::full(cfg_.object_names())),
       loop_({parts_.loop_speed}, [this] { tick_once(); }, [this](const std::string& what) { tick_failed(what); },
             simulator_->time() ? std::function<double()>([this] { return *simulator_->time(); }) : nullptr),
-      data_(model_) {
+      data_(model_), store_(opt_.data_dir, loop_, [this](const std::string& text) { event({{"type", "said"}, {"text", text}}); }) {
   opt_.backend = parts_.kind;
-  token_ = storage_.token();
+  token_ = store_.token();
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
   // The instruction sentences per task space depend only on the grammar and the pool: found once.
   for (int i = 0; i < pool_.size(); ++i) {
@@ -100,70 +100,21 @@ App::App(AppOptions opt, Robot robot)
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
   build_routes();
-  restore();
-  // Every write goes to the writer thread: the loop never waits for the disk. A demonstration or a
-  // calibration motion whose write fails is undone on the loop (forgotten, said), and the request that
-  // made it waits for its write and answers 507 (on_loop_stored).
-  session_->on_demonstration = [this](const Demonstration& d) {
-    kept_writes_.push_back(writer_.submit([this, d] { storage_.save_demonstration(d); }, [this, id = d.id](const std::string& why) {
-      loop_.post([this, id, why] { session_->discard_demonstration(id, why); });
-    }));
-    event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}});
-  };
-  session_->on_skill = [this](const Skill& s) {
-    // The skill follows from the demonstrations (relearned at start-up); what only it holds, importance
-    // labels and corrections, is lost at a restart if it cannot be stored: said, and in the state.
-    writer_.submit([this, s] { storage_.save_skill(s); }, [this](const std::string& why) {
-      event({{"type", "said"}, {"text", "I could not store the skill: " + why}});
-    });
+  SessionStore::Then then;
+  then.demonstration = [this](const Demonstration& d) { event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}}); };
+  then.skill = [this](const Skill& s) {
     ++skill_version_;
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
-  session_->on_calibration = [this](const std::vector<Demonstration>& motions) {
-    const std::string last = motions.empty() ? "" : motions.back().id;
-    kept_writes_.push_back(writer_.submit([this, motions] { storage_.save_calibration(motions); }, [this, last](const std::string& why) {
-      if (last.empty()) event({{"type", "said"}, {"text", "I could not remove the stored calibration: " + why}});
-      else loop_.post([this, last, why] { session_->discard_calibration_motion(last, why); });
-    }));
-    event({{"type", "calibration"}, {"motions", motions.size()}});
-  };
-  session_->on_forget = [this] {
-    writer_.submit([this] { storage_.forget(); }, [this](const std::string& why) {
-      event({{"type", "said"}, {"text", "I could not remove the stored files: " + why}});
-    });
+  then.calibration = [this](const std::vector<Demonstration>& motions) { event({{"type", "calibration"}, {"motions", motions.size()}}); };
+  then.forget = [this] {
     ++skill_version_;
     event({{"type", "forgotten"}});
   };
+  store_.attach(*session_, pool_, cfg_.learn, std::move(then));
 }
 
 App::~App() { stop(); }
-
-void App::restore() {
-  SessionOptions so;
-  Restored r = storage_.restore(pool_, cfg_.learn, so.n_points);
-  for (const auto& k : r.kept_aside) event({{"type", "said"}, {"text", "I did not use the stored file " + k + "."}});
-  // The calibration first: every skill learned from here on uses its sigma_max.
-  session_->restore_calibration(std::move(r.calibration));
-  LearnOptions learn = cfg_.learn;
-  learn.precision = session_->precision_config();
-  if (r.demonstrations.empty()) {
-    session_->restore(empty_skill(pool_, learn), {}, r.next_demonstration);
-    return;
-  }
-  const Skill* previous = r.skill ? &*r.skill : nullptr;
-  Skill skill = empty_skill(pool_, learn);
-  try {
-    skill = learn_skill(pool_, r.demonstrations, learn, previous);
-  } catch (const std::exception& e) {
-    try {  // the stored labels and corrections may be what does not fit: learn without them
-      skill = learn_skill(pool_, r.demonstrations, learn, nullptr);
-    } catch (const std::exception& e2) {
-      std::fprintf(stderr, "lfd-server: the stored demonstrations do not learn together (%s): starting without a skill\n", e2.what());
-    }
-    std::fprintf(stderr, "lfd-server: the stored skill's labels do not apply (%s)\n", e.what());
-  }
-  session_->restore(std::move(skill), std::move(r.demonstrations), r.next_demonstration);
-}
 
 void App::start() {
   if (running_.exchange(true)) return;
@@ -185,19 +136,11 @@ void App::stop() {
 template <class F>
 auto App::on_loop_stored(F f) -> std::pair<decltype(f()), std::string> {
   auto [result, writes] = loop_.run([&] {
-    kept_writes_.clear();  // what ticks stored is not this request's to wait for
+    store_.forget_kept();  // what ticks stored is not this request's to wait for
     auto r = f();
-    return std::pair{std::move(r), std::exchange(kept_writes_, {})};
+    return std::pair{std::move(r), store_.take()};
   });
-  return {std::move(result), wait_kept(writes)};
-}
-
-std::string App::wait_kept(const std::vector<std::shared_future<std::string>>& writes) {
-  std::string failed;
-  for (const auto& w : writes)
-    if (const std::string why = w.get(); failed.empty()) failed = why;
-  if (!failed.empty()) loop_.run([] {});  // the undoing was queued before the write's result: it has run
-  return failed;
+  return {std::move(result), store_.wait(writes)};
 }
 
 double App::robot_time() const {
@@ -287,27 +230,7 @@ json App::events_since(long since) {
 }
 
 void App::finish_reproduction_result() {
-  const json scene = simulator_->scene();
-  const std::vector<sim::Stroke> strokes = simulator_->strokes();
-  json poly = json::array();
-  for (const auto& s : strokes) {
-    json stroke = json::array();
-    for (const auto& p : s.points) stroke.push_back({100 * p.x(), 100 * p.y()});
-    poly.push_back(stroke);
-  }
-  json r = {{"strokes_cm", poly}, {"time", robot_time()}};
-  if (scene["cells"].contains("blue_block")) r["blue_block"] = scene["cells"]["blue_block"];
-  if (scene.contains("target_cm")) {
-    const Eigen::Vector2d target(scene["target_cm"][0].get<double>() / 100, scene["target_cm"][1].get<double>() / 100);
-    const sim::DrawingMetrics m = sim::drawing_metrics(strokes, target);
-    r["target_cm"] = scene["target_cm"];
-    r["drawn"] = m.drawn;
-    if (m.drawn) {
-      r["d_min_cm"] = 100 * m.d_min;
-      r["d_max_cm"] = 100 * m.d_max;
-      r["length_cm"] = 100 * m.length;
-    }
-  }
+  const json r = reproduction_result(simulator_->scene(), simulator_->strokes(), robot_time());
   last_reproduction_ = r;
   {
     std::lock_guard<std::mutex> lock(views_mu_);
@@ -362,66 +285,15 @@ json App::state_json() {
           {"skill_learned", session_->skill().learned()},
           {"healthy", s.healthy},
           {"status", s.status},
-          {"storage", storage_.status()},
+          {"storage", store_.status()},
           {"calibration", calibration_json()}};
 }
 
 
-// ---- views of the skill: precision and trajectories ---------------------------------------------
-
-namespace {
-
-// Trajectory views are for plots: 1e-5 (0.01 mm, 1e-5 rad) is far below what a plot shows.
-double rounded(double v) { return std::round(v * 1e5) / 1e5; }
-
-json rows_json(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& rows, int col0, int dim) {
-  json out = json::array();
-  for (Eigen::Index r : rows) {
-    json row = json::array();
-    for (int d = 0; d < dim; ++d) row.push_back(rounded(m(r, col0 + d)));
-    out.push_back(std::move(row));
-  }
-  return out;
-}
-
-// `points` rows spread evenly over n (all of them when points <= 0 or >= n).
-std::vector<Eigen::Index> spread(Eigen::Index n, int points) {
-  std::vector<Eigen::Index> rows;
-  if (points <= 0 || points >= n) {
-    for (Eigen::Index i = 0; i < n; ++i) rows.push_back(i);
-  } else {
-    for (int k = 0; k < points; ++k) rows.push_back(std::lround(static_cast<double>(k) * (n - 1) / (points - 1)));
-  }
-  return rows;
-}
-
-}  // namespace
-
-json App::calibration_json() {
-  json sm = json::object(), configured = json::object();
-  for (int k = 0; k < kNumTaskKinds; ++k) {
-    sm[kind_name(static_cast<TaskKind>(k))] = session_->precision_config().kinds[k].sigma_max;
-    configured[kind_name(static_cast<TaskKind>(k))] = cfg_.learn.precision.kinds[k].sigma_max;
-  }
-  return {{"motions", session_->calibration_motions().size()}, {"calibrated", session_->calibrated()},
-          {"recording", session_->mode() == Mode::recording && session_->calibrating()},
-          {"sigma_max", sm}, {"configured", configured}, {"divisor", session_->options().calibration_divisor}};
-}
+json App::calibration_json() { return calibration_view(*session_, cfg_.learn.precision); }
 
 json App::precision_json() {
-  return loop_.run([this] {
-    const Skill& s = session_->skill();
-    json spaces = json::object();
-    if (s.learned())
-      for (int i = 0; i < s.pool.size(); ++i) {
-        const std::string& name = s.pool.spaces()[i].name;
-        spaces[name] = {{"importance", importance_name(s.importance[i])},
-                        {"kind", kind_name(s.pool.spaces()[i].kind)},
-                        {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))},
-                        {"instructions", instructions_.value(name, json::object())}};
-      }
-    return json{{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces}};
-  });
+  return loop_.run([this] { return precision_view(session_->skill(), instructions_); });
 }
 
 json App::trajectories_json(const std::vector<std::string>& names, int points) {
@@ -436,8 +308,7 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
     return c;
   });
   const Skill& s = c.skill;
-  json out = json::object();
-  if (!s.learned()) return out;
+  if (!s.learned()) return json::object();
   std::lock_guard<std::mutex> lock(views_mu_);
   if (aligned_version_ != c.version) {  // align as learn_skill did: DTW to the first demonstration
     aligned_.clear();
@@ -448,36 +319,7 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
     }
     aligned_version_ = c.version;
   }
-  for (const auto& name : names) {
-    const int i = s.pool.index(name);
-    if (i < 0) continue;
-    const TaskSpace& ts = s.pool.spaces()[i];
-    const TrajectoryBand b = trajectory_band(s, i);
-    const auto rows = spread(b.times.size(), points);
-    json times = json::array();
-    for (auto r : rows) times.push_back(rounded(b.times[r]));
-    json demos = json::array();
-    for (const auto& a : aligned_) {
-      if (a.cols() != s.pool.total_dim()) continue;
-      demos.push_back(rows_json(a, spread(a.rows(), points > 0 ? std::min<int>(points, a.rows()) : a.rows()), ts.offset, ts.dim));
-    }
-    json rep = nullptr;
-    if (!last_recording_.times.empty()) {
-      const Eigen::Index n = static_cast<Eigen::Index>(last_recording_.times.size());
-      json rt = json::array(), rv = json::array();
-      for (auto r : spread(n, points)) {
-        rt.push_back(rounded(last_recording_.times[r]));
-        json row = json::array();
-        for (int d = 0; d < ts.dim; ++d) row.push_back(rounded(last_recording_.values[r][ts.offset + d]));
-        rv.push_back(std::move(row));
-      }
-      rep = {{"times", rt}, {"values", rv}};
-    }
-    out[name] = {{"kind", kind_name(ts.kind)}, {"dim", ts.dim}, {"importance", importance_name(s.importance[i])},
-                 {"times", times}, {"mean", rows_json(b.mean, rows, 0, ts.dim)}, {"std", rows_json(b.std, rows, 0, ts.dim)},
-                 {"demonstrations", demos}, {"reproduction", rep}};
-  }
-  return out;
+  return trajectories_view(s, aligned_, last_recording_, names, points);
 }
 
 // ---- the stream ----------------------------------------------------------------------------------
@@ -505,22 +347,7 @@ void App::publish_loop() {
       const Frame f = loop_.run([&] {
         mutations_seen = mutations_.load();
         Frame f{state_json(), nullptr};
-        const std::vector<sim::Stroke> strokes = simulator_->strokes();
-        const long epoch = simulator_->drawing_epoch();
-        const bool reset = cursor.epoch != epoch || strokes.size() < cursor.strokes ||
-                           (cursor.strokes > 0 && strokes[cursor.strokes - 1].points.size() < cursor.points);
-        const size_t first = reset ? 0 : (cursor.strokes > 0 ? cursor.strokes - 1 : 0);
-        json changed = json::array();
-        for (size_t i = first; i < strokes.size(); ++i) {
-          const size_t from = !reset && i + 1 == cursor.strokes ? cursor.points : 0;
-          if (from >= strokes[i].points.size()) continue;
-          json pts = json::array();
-          for (size_t k = from; k < strokes[i].points.size(); ++k)
-            pts.push_back({rounded(100 * strokes[i].points[k].x()), rounded(100 * strokes[i].points[k].y())});
-          changed.push_back({{"index", i}, {"points", pts}});
-        }
-        cursor = {epoch, strokes.size(), strokes.empty() ? 0 : strokes.back().points.size()};
-        if (reset || !changed.empty()) f.drawing = {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
+        f.drawing = drawing_change(simulator_->strokes(), simulator_->drawing_epoch(), cursor);
         return f;
       });
       const auto stamp = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -869,7 +696,7 @@ HttpResponse App::teacher_answer(const TeacherOutcome& o, const std::string& wha
   if (o.kind == TeacherOutcome::timed_out) return error(504, "the " + what + " did not finish");
   if (result->is_null()) return error(409, o.why);  // refused before anything was recorded
   json r = *result;  // end() (or a refused begin()) ran, on the loop, before the outcome came
-  if (const std::string unstored = wait_kept(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
+  if (const std::string unstored = store_.wait(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
     r["accepted"] = false;
     r["reply"] = "I could not store that " + what + ", so I did not keep it: " + unstored;
     loop_.run([&] { refresh(r); });
@@ -904,7 +731,7 @@ void App::build_routes() {
     for (std::string line; std::getline(status, line);)
       for (const char* key : {"Threads", "VmRSS", "VmHWM"})
         if (line.rfind(std::string(key) + ":", 0) == 0) proc[key] = std::stol(line.substr(std::strlen(key) + 1));
-    return json_response(200, {{"loop", loop_stats()}, {"realtime", loop_.realtime()}, {"process", proc}, {"storage", storage_.status()}});
+    return json_response(200, {{"loop", loop_stats()}, {"realtime", loop_.realtime()}, {"process", proc}, {"storage", store_.status()}});
   });
   routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
@@ -1026,9 +853,9 @@ void App::build_routes() {
       return r.accepted ? "" : r.text;
     };
     steps.end = [this, result, writes] {
-      kept_writes_.clear();
+      store_.forget_kept();
       const Reply stop = session_->command("stop demonstration", robot_time());
-      *writes = std::exchange(kept_writes_, {});
+      *writes = store_.take();
       *result = {{"accepted", stop.accepted}, {"reply", stop.text}, {"demonstrations", session_->demonstrations().size()},
                  {"mode", mode_name(session_->mode())}};
     };
@@ -1058,10 +885,9 @@ void App::build_routes() {
         return r.text;
       };
       steps.end = [this, result, writes] {
-        kept_writes_.clear();
+        store_.forget_kept();
         const Reply stop = session_->stop_calibration(robot_time());
-        for (auto& w : kept_writes_) writes->push_back(std::move(w));
-        kept_writes_.clear();
+        for (auto& w : store_.take()) writes->push_back(std::move(w));
         event({{"type", "said"}, {"text", stop.text}});
         *result = {{"accepted", stop.accepted}, {"reply", stop.text}, {"mode", mode_name(session_->mode())}, {"calibration", calibration_json()}};
       };

@@ -21,6 +21,8 @@
 #include "lfd/server/loop.hpp"
 #include "lfd/server/routes.hpp"
 #include "lfd/server/storage.hpp"
+#include "lfd/server/views.hpp"
+#include "fake_backend.hpp"
 #include "sanitized.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
@@ -651,6 +653,185 @@ TEST(Loop, JobQueueTakesJobsOnlyWhileOpenInOrderAndEndsTheWait) {
   ASSERT_EQ(left.size(), 1u);
   left.front()();
   EXPECT_EQ(ran, (std::vector<int>{0, 1, 2, 3, 4}));
+}
+
+// The control loop: jobs from other threads run on its thread, in order, between ticks; a tick that
+// throws is handed to `failed` and the loop ticks on; stopped, jobs run on the caller's thread.
+TEST(Loop, AControlLoopRunsJobsInOrderBetweenTicksAndOutlivesAFailingTick) {
+  std::atomic<long> ticks{0};
+  std::vector<std::string> failures;  // loop thread while it runs
+  std::thread::id loop_thread;
+  ControlLoop loop({0.0}, [&] {
+    loop_thread = std::this_thread::get_id();
+    if (++ticks == 3) throw std::runtime_error("tick three");
+  }, [&](const std::string& what) { failures.push_back(what); });
+  EXPECT_FALSE(loop.paced());
+  EXPECT_EQ(loop.run([] { return 7; }), 7) << "not started: inline";
+  loop.start();
+  std::vector<int> order;
+  for (int k = 0; k < 4; ++k) loop.post([&order, k] { order.push_back(k); });
+  const long at = loop.run([&] { return ticks.load(); });
+  EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3})) << "posted jobs run before a later run() returns, in order";
+  EXPECT_TRUE(loop.run([&] { return std::this_thread::get_id() == loop_thread || ticks == 0; }));
+  // Ticks go on between jobs: wait (by jobs, never by sleeping) until three more ticks ran.
+  for (int i = 0; i < 100000 && loop.run([&] { return ticks.load(); }) < at + 3; ++i) {
+  }
+  EXPECT_GE(ticks.load(), at + 3);
+  EXPECT_THROW(loop.run([]() -> int { throw Error("from a job"); }), Error) << "a job's exception comes back to its caller";
+  EXPECT_EQ(loop.run([&] { return failures; }), std::vector<std::string>{"tick three"});
+  const json stats = loop.stats(true);
+  EXPECT_GT(stats["duration"]["count"].get<long>(), 3);
+  EXPECT_EQ(stats["late"]["count"].get<long>(), 0) << "an unpaced loop has no due times";
+  loop.stop();
+  loop.stop();  // idempotent
+  EXPECT_FALSE(loop.running());
+  const std::thread::id here = std::this_thread::get_id();
+  EXPECT_EQ(loop.run([] { return std::this_thread::get_id(); }), here);
+}
+
+// What the stream sends of the drawing: each point once, the last stroke continued where it was
+// left, and a reset (everything again) when the paper was cleared or what was sent is gone.
+TEST(Views, DrawingChangesCarryEachPointOnceAndResetWhenThePaperIsCleared) {
+  DrawingCursor c;
+  std::vector<sim::Stroke> strokes;
+  json m = drawing_change(strokes, 0, c);
+  ASSERT_FALSE(m.is_null()) << "the first message resets";
+  EXPECT_TRUE(m["reset"].get<bool>());
+  EXPECT_TRUE(m["strokes"].empty());
+  EXPECT_TRUE(drawing_change(strokes, 0, c).is_null()) << "nothing new";
+  strokes.push_back({});
+  strokes[0].points = {{0.01, 0.02}, {0.03, 0.04}};
+  m = drawing_change(strokes, 0, c);
+  EXPECT_FALSE(m["reset"].get<bool>());
+  EXPECT_EQ(m["strokes"], json::parse(R"([{"index":0,"points":[[1.0,2.0],[3.0,4.0]]}])"));
+  strokes[0].points.push_back({0.05, 0.06});
+  strokes.push_back({});
+  strokes[1].points = {{0.10, 0.20}};
+  m = drawing_change(strokes, 0, c);
+  EXPECT_EQ(m["strokes"], json::parse(R"([{"index":0,"points":[[5.0,6.0]]},{"index":1,"points":[[10.0,20.0]]}])"));
+  EXPECT_TRUE(drawing_change(strokes, 0, c).is_null());
+  m = drawing_change(strokes, 1, c);  // cleared (the same strokes again, from a new epoch)
+  EXPECT_TRUE(m["reset"].get<bool>());
+  EXPECT_EQ(m["strokes"].size(), 2u);
+  EXPECT_EQ(m["strokes"][0]["points"].size(), 3u);
+  strokes.pop_back();  // fewer strokes than were sent: a reset
+  m = drawing_change(strokes, 1, c);
+  EXPECT_TRUE(m["reset"].get<bool>());
+  EXPECT_EQ(m["strokes"].size(), 1u);
+}
+
+namespace {
+
+// A robot of the test's own: a FakeBackend whose clock the simulator advances each tick, and a
+// simulator that records what the App asks of it and runs the teacher's steps as the real ones do.
+class FakeSimulator final : public Simulator {
+ public:
+  explicit FakeSimulator(FakeBackend& robot) : robot_(robot) {}
+  std::optional<double> time() const override { return robot_.snapshot.time; }
+  void before_tick() override {
+    robot_.snapshot.time += 0.001;
+    robot_.snapshot.arm_relaxed[0] = robot_.relaxed[0];
+    robot_.snapshot.arm_relaxed[1] = robot_.relaxed[1];
+  }
+  void clear_drawing() override { ++epoch_; }
+  long drawing_epoch() const override { return epoch_; }
+  std::vector<sim::Stroke> strokes() override { return {}; }
+  json scene() override { return {{"cells", cells}, {"pencil_cm", nullptr}}; }
+  std::string place_blocks(ControlLoop& loop, const BlockMoves& moves) override {
+    loop.run([&] {
+      for (const auto& [name, cell] : moves) cells[name] = {cell[0], cell[1]};
+    });
+    return "";
+  }
+  // As the embedded world's teacher: ready and begin in one job with the motion's start (nothing is
+  // recorded before it), end from after_tick when the robot's clock says the second is over.
+  TeacherOutcome demonstrate(ControlLoop& loop, const TeacherSteps& steps, std::chrono::seconds) override {
+    std::promise<void> done;
+    const std::string refused = loop.run([&]() -> std::string {
+      if (std::string why = steps.ready(); !why.empty()) return why;
+      if (std::string why = steps.begin(); !why.empty()) return why;
+      relaxed_during = robot_.relaxed[0];
+      until_ = robot_.snapshot.time + 1.0;  // the teacher moves the hand for a second of the robot's time
+      end_ = [&] {
+        steps.end();
+        done.set_value();
+      };
+      return "";
+    });
+    if (!refused.empty()) return {TeacherOutcome::refused, refused};
+    done.get_future().wait();
+    ++demonstrations;
+    return {TeacherOutcome::done, "taught"};
+  }
+  void after_tick() override {
+    if (end_ && robot_.snapshot.time >= until_ - 1e-9) std::exchange(end_, nullptr)();
+  }
+  json cells = {{"blue_block", {2, 3}}};  // loop thread
+  bool relaxed_during = false;
+  int demonstrations = 0;
+
+ private:
+  FakeBackend& robot_;
+  long epoch_ = 0;
+  double until_ = 0;            // loop thread
+  std::function<void()> end_;  // loop thread
+};
+
+}  // namespace
+
+// The App runs on whatever robot the composition root gives it: a fake backend and simulator here,
+// with the same routes (health names the backend, the scene and the teacher go to the simulator).
+TEST(App, RunsOnTheRobotItIsGiven) {
+  Robot r;
+  r.kind = "fake";
+  r.model = std::make_unique<const RobotModel>(RobotModel::from_urdf_file(LFD_DEFAULT_URDF));
+  auto backend = std::make_unique<FakeBackend>();
+  FakeBackend& fake = *backend;
+  fake.snapshot.joint_names = r.model->joint_names();
+  fake.snapshot.effort = Eigen::VectorXd::Zero(RobotModel::kNq);
+  for (const char* b : {"blue_block", "green_block"}) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(0.6, b[0] == 'b' ? -0.1 : 0.1, 0.75);
+    fake.snapshot.objects[b] = T;
+  }
+  auto sim = std::make_unique<FakeSimulator>(fake);
+  FakeSimulator& fake_sim = *sim;
+  r.backend = std::move(backend);
+  r.simulator = std::move(sim);
+  r.loop_speed = 0;  // unpaced
+  App app(options("fake-robot"), std::move(r));
+  app.start();
+  const HttpRequest base{"GET", "", "", "Bearer " + app.token(), "", "127.0.0.1", ""};
+  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") {
+    HttpRequest q = base;
+    q.method = method;
+    q.path = "/api/v1" + path;
+    q.body = body;
+    return app.handle(q);
+  };
+  const HttpResponse health = call("GET", "/health");
+  EXPECT_EQ(json::parse(health.body)["backend"], "fake");
+  EXPECT_EQ(json::parse(call("GET", "/state").body)["backend"], "fake");
+  EXPECT_EQ(json::parse(call("GET", "/sim/scene").body), json::parse(R"({"blue_block":[2,3]})"));
+  const HttpResponse moved = call("PUT", "/sim/scene", R"({"blue_block": [4, 1]})");
+  EXPECT_EQ(moved.status, 200) << moved.body;
+  EXPECT_EQ(json::parse(moved.body), json::parse(R"({"blue_block":[4,1]})"));
+  EXPECT_EQ(call("PUT", "/sim/scene", R"({"blue_block": [4, 100]})").status, 400) << "checked before the simulator sees it";
+  EXPECT_EQ(call("POST", "/sim/teacher/calibrate").status, 404) << "this simulator makes no calibration motions: no route";
+  const HttpResponse taught = call("POST", "/sim/teacher/demonstrate");
+  ASSERT_EQ(taught.status, 200) << taught.body;
+  const json t = json::parse(taught.body);
+  EXPECT_TRUE(t["accepted"].get<bool>());
+  EXPECT_EQ(t["demonstrations"], 1);
+  EXPECT_EQ(t["teacher"], "taught");
+  EXPECT_EQ(t["mode"], "learning");
+  EXPECT_TRUE(fake_sim.relaxed_during) << "the session relaxed the arm between begin and end";
+  const json demos = json::parse(call("GET", "/demonstrations").body);
+  ASSERT_EQ(demos.size(), 1u);
+  EXPECT_NEAR(demos[0]["duration"].get<double>(), 1.0, 0.0015) << "recorded from begin to end, a tick either way";
+  app.stop();
+  EXPECT_TRUE(fake.relaxed[0]) << "in learning mode the arms stay relaxed for the next demonstration";
+  EXPECT_EQ(fake_sim.demonstrations, 1);
 }
 
 // The pacer: time t is due (t - t0) / speed after the start; after the loop fell behind by more than

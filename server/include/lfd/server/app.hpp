@@ -27,10 +27,11 @@
 #include "lfd/server/loop.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
+#include "lfd/server/session_store.hpp"
 #include "lfd/server/simulator.hpp"
 #include "lfd/server/speech.hpp"
-#include "lfd/server/storage.hpp"
 #include "lfd/server/stream.hpp"
+#include "lfd/server/views.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
 #include "lfd/sim/experiment.hpp"
@@ -121,15 +122,6 @@ class App {
   [[nodiscard]] bool realtime() const { return loop_.realtime(); }
 
  private:
-  struct DrawingCursor {
-    long epoch = -1;  // Simulator::drawing_epoch
-    size_t strokes = 0, points = 0;  // strokes seen, points of the last one
-  };
-  // A recorded trajectory of the pool's values (the last reproduction).
-  struct Recorded {
-    std::vector<double> times;
-    std::vector<Eigen::VectorXd> values;
-  };
   void publish_loop();
   void speech_loop();
   HttpResponse recognize_wav(const std::string& body);
@@ -142,8 +134,6 @@ class App {
   /// stored: the second value is why one of them could not be stored ("" none), after its undoing.
   template <class F>
   auto on_loop_stored(F f) -> std::pair<decltype(f()), std::string>;
-  /// Wait for writes taken from kept_writes_: the first failure ("" none), after its undoing ran.
-  std::string wait_kept(const std::vector<std::shared_future<std::string>>& writes);
   HttpResponse route(const HttpRequest& req);
   void build_routes();
   /// Loop thread: "" when the simulated teacher may teach now (idle or learning; "pay attention" first
@@ -160,7 +150,6 @@ class App {
   /// GET /health: the server is up, the backend it runs, and whether the robot answers.
   nlohmann::json health_json() const;
   nlohmann::json calibration_json();  // loop thread
-  void restore();
   /// 403 when the request's Host is not allowed, 401 when the token is missing or wrong (nullopt: ok).
   std::optional<HttpResponse> refuse(const HttpRequest& req, bool needs_token) const;
   void finish_reproduction_result();
@@ -177,7 +166,6 @@ class App {
   CommandGrammar grammar_;
   TaskSpacePool pool_;
   std::unique_ptr<TeachingSession> session_;
-  Storage storage_;
   std::string token_;
   RouteTable routes_;            // built once in the constructor, for the backend it runs
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
@@ -232,10 +220,9 @@ class App {
   // POST /experiments' runs (their events go to the log above, so it is destroyed before it).
   ExperimentRunner experiments_{model_, [this](nlohmann::json e) { event(std::move(e)); }};
 
-  // Persistence off the loop thread. Declared last: destroyed first, after its queued writes are done
-  // (their undoing then runs inline, with the session still there).
-  StorageWriter writer_;
-  std::vector<std::shared_future<std::string>> kept_writes_;  // loop thread: demonstrations, motions stored by the job running
+  // The session in the data directory, written off the loop thread. Declared last: destroyed first,
+  // after its queued writes are done (their undoing then runs inline, with the session still there).
+  SessionStore store_;
 };
 
 }  // namespace lfd::server
