@@ -323,7 +323,7 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   // Dictation over the stream: the recognised text comes first, then the reply; the command is applied.
   WsClient c(http.port(), app.token(), 0, "&speech=1");  // the robot's replies as audio too
   c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
-  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }, 200));
+  ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));  // the recogniser process loads its model first (seconds under load: hundreds of state frames)
   c.ws.binary(true);
   for (size_t off = 0; off < u.audio.samples.size(); off += 320)
     c.ws.write(net::buffer(u.audio.samples.data() + off, std::min<size_t>(320, u.audio.samples.size() - off) * 2));
