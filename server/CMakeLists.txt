@@ -22,12 +22,16 @@ add_executable(lfd-recognizer src/recognizer_main.cpp)
 target_link_libraries(lfd-recognizer PRIVATE lfd_speech)
 target_compile_definitions(lfd_speech PRIVATE LFD_RECOGNIZER_EXE="$<TARGET_FILE:lfd-recognizer>")
 
+# The paced control loop (ControlLoop), shared by the server and lfd-sim-ros.
+add_library(lfd_loop src/loop.cpp)
+target_include_directories(lfd_loop PUBLIC include)
+target_link_libraries(lfd_loop PUBLIC lfd_core Threads::Threads)
+
 add_library(lfd_server
   src/app.cpp
   src/experiments.cpp
   src/guard.cpp
   src/http.cpp
-  src/loop.cpp
   src/routes.cpp
   src/session_store.cpp
   src/simulator.cpp
@@ -36,7 +40,7 @@ add_library(lfd_server
   src/views.cpp
 )
 target_include_directories(lfd_server PUBLIC include)
-target_link_libraries(lfd_server PUBLIC lfd_speech lfd_sim lfd_ros Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
+target_link_libraries(lfd_server PUBLIC lfd_speech lfd_sim lfd_ros lfd_loop Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 add_dependencies(lfd_server lfd-recognizer)  # whatever links the server can start dictations
 
 # The ros backend and lfd-sim-ros (the simulated PR2 as a ROS robot): Debian's roscpp, plain CMake.
@@ -51,7 +55,7 @@ if(LFD_ROS)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
   target_link_libraries(lfd_ros PUBLIC lfd_core PRIVATE lfd_perception lfd_ros_messages ${OpenCV_LIBS})
   add_executable(lfd-sim-ros src/sim_ros.cpp)
-  target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_ros_messages)
+  target_link_libraries(lfd-sim-ros PRIVATE lfd_ros lfd_sim lfd_loop lfd_ros_messages)
   # ROS1's generated message headers use std::allocator<void>::rebind, which C++20 removed: the two
   # translation units that include them are C++17 (the project's headers they include are C++17 too).
   set_target_properties(lfd_ros lfd-sim-ros PROPERTIES CXX_STANDARD 17)
