@@ -62,6 +62,7 @@
 #include "lfd/error.hpp"
 #include "lfd/server/loop.hpp"
 #include "lfd/server/ros_config.hpp"
+#include "lfd/sim/paper_scene.hpp"
 #include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 
@@ -104,10 +105,11 @@ struct ArmTrajectory {
 };
 
 
-// What lfd-sim-ros reports of its scene on /lfd_sim/drawing: the strokes of the last minute with the
-// ROS wall time each began, the block cells, the pencil tip and the cell below the blue block.
+// What lfd-sim-ros reports of its scene on /lfd_sim/drawing: the paper's scene (sim::paper_scene, as the
+// embedded world's) with the strokes of the last minute, each with the ROS wall time it began.
 json drawing_report(const sim::World& world, const std::vector<double>& stroke_start, double wall) {
-  json report = {{"strokes", json::array()}};
+  json report = sim::paper_scene(world);
+  report["strokes"] = json::array();
   const auto& strokes = world.strokes();
   for (size_t k = 0; k < strokes.size(); ++k) {
     if (wall - stroke_start[k] > 60) continue;
@@ -115,14 +117,7 @@ json drawing_report(const sim::World& world, const std::vector<double>& stroke_s
     for (const auto& p : strokes[k].points) pts.push_back({100 * p.x(), 100 * p.y()});
     report["strokes"].push_back({{"start", stroke_start[k]}, {"points_cm", pts}});
   }
-  for (const char* b : {"blue_block", "green_block"}) report["cells"][b] = world.block_cell(b);
-  const Eigen::Vector2d tip = world.paper().to_paper(world.pencil_tip());
-  report["pencil_cm"] = {100 * tip.x(), 100 * tip.y()};
   report["time"] = wall;
-  if (const auto target = world.target_cell()) {
-    const Eigen::Vector2d t = world.paper().cell_center_paper((*target)[0], (*target)[1]);
-    report["target_cm"] = {100 * t.x(), 100 * t.y()};
-  }
   return report;
 }
 

@@ -7,6 +7,7 @@
 
 #include "lfd/error.hpp"
 #include "lfd/server/ros_backend.hpp"
+#include "lfd/sim/paper_scene.hpp"
 #include "lfd/sim/sim_backend.hpp"
 #include "lfd/sim/teacher.hpp"
 
@@ -42,18 +43,7 @@ class EmbeddedSim final : public Simulator {
   long drawing_epoch() const override { return epoch_; }
   std::vector<sim::Stroke> strokes() override { return robot_.world().strokes(); }
 
-  json scene() override {
-    const sim::World& w = robot_.world();
-    json j = json::object();
-    for (const char* b : {"blue_block", "green_block"}) j["cells"][b] = w.block_cell(b);
-    if (const auto target = w.target_cell()) {
-      const Eigen::Vector2d t = w.paper().cell_center_paper((*target)[0], (*target)[1]);
-      j["target_cm"] = {100 * t.x(), 100 * t.y()};
-    }
-    const Eigen::Vector2d p = w.paper().to_paper(w.pencil_tip());
-    j["pencil_cm"] = {100 * p.x(), 100 * p.y()};
-    return j;
-  }
+  json scene() override { return sim::paper_scene(robot_.world()); }
 
   std::string place_blocks(ControlLoop& loop, const BlockMoves& moves) override {
     loop.run([&] {
