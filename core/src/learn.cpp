@@ -24,6 +24,56 @@ Eigen::MatrixXd resample_rows(const Eigen::MatrixXd& y, int n) {
   return resample_cols(y.transpose(), n).transpose();
 }
 
+// The task spaces the inverse-variance and leave-one-out rules compare: per hand, its unlabelled
+// position-like (position, relative positions) and orientation-like (orientation, alignments) task
+// spaces make a group (2 hand + 0 or 1); -1 for none.
+std::vector<int> concurrent_groups(const Skill& s) {
+  std::vector<int> group(s.pool.size(), -1);
+  if (s.precision_config.selection == SelectionRule::thesis) return group;
+  for (int i = 0; i < s.pool.size(); ++i) {
+    const TaskSpace& ts = s.pool.spaces()[i];
+    const bool pos = ts.kind == TaskKind::position || ts.kind == TaskKind::relative_position;
+    const bool ori = ts.kind == TaskKind::orientation || ts.kind == TaskKind::alignment;
+    if (s.importance[i] == Importance::none && (pos || ori)) group[i] = 2 * static_cast<int>(ts.hand) + (pos ? 0 : 1);
+  }
+  return group;
+}
+
+// Skill::loo_error of the position-like and orientation-like task spaces: for each demonstration j,
+// the ProMP of the others' weights conditioned on j's start (as plan_reproduction conditions on the
+// current state), and per time the squared error of its mean against j (averaged over the task space's
+// dimensions); the root of the mean over j. W: each demonstration's weights (K x D).
+Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::MatrixXd>& W) {
+  const int N = static_cast<int>(W.size()), K = s.basis.num_basis, n = s.n_points;
+  const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(n, 0.0, 1.0));
+  Eigen::MatrixXd err = Eigen::MatrixXd::Zero(n, s.pool.size());
+  for (int i = 0; i < s.pool.size(); ++i) {
+    const TaskSpace& ts = s.pool.spaces()[i];
+    if (ts.kind != TaskKind::position && ts.kind != TaskKind::relative_position && ts.kind != TaskKind::orientation &&
+        ts.kind != TaskKind::alignment)
+      continue;
+    const double prior = s.precision_config.of(ts.kind).prior_std;
+    const double obs = 1e-3 * prior;  // plan_reproduction's observation noise
+    Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
+    for (int j = 0; j < N; ++j) {
+      Eigen::MatrixXd Wi(ts.dim * K, N - 1);
+      for (int k = 0, c = 0; k < N; ++k) {
+        if (k == j) continue;
+        for (int d = 0; d < ts.dim; ++d) Wi.block(d * K, c, K, 1) = W[k].col(ts.offset + d);
+        ++c;
+      }
+      const ProMP others = promp_from_weights(Wi, ts.dim, K, prior * prior);
+      // Demonstration j as its own weights give it (its regression), so that the errors depend only on
+      // the spread of the weights, as sigma does, and not on how far the frame's origin is.
+      const Eigen::MatrixXd held = Phi * W[j].middleCols(ts.offset, ts.dim);
+      const ProMP c = promp_condition(others, Phi.row(0).transpose(), held.row(0).transpose(), obs * obs * Eigen::MatrixXd::Identity(ts.dim, ts.dim));
+      sq += (held - promp_mean(c, Phi)).rowwise().squaredNorm() / static_cast<double>(ts.dim);
+    }
+    err.col(i) = (sq / static_cast<double>(N)).cwiseSqrt();
+  }
+  return err;
+}
+
 }  // namespace
 
 std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, const std::vector<Demonstration>& demos,
@@ -109,6 +159,7 @@ Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& d
     const double prior = opt.precision.of(ts.kind).prior_std;
     s.promps.push_back(promp_from_weights(Wi, ts.dim, K, prior * prior));
   }
+  if (opt.precision.selection == SelectionRule::leave_one_out && N >= 2) s.loo_error = leave_one_out_error(s, W);
   update_precision(s);
   return s;
 }
@@ -144,26 +195,29 @@ void update_precision(Skill& s) {
   const Eigen::MatrixXd sd = task_std(s);
   const Eigen::VectorXd times = s.times();
   s.precision.resize(s.n_points, s.pool.size());
-  // The inverse-variance rule's groups: per hand, its unlabelled position-like (position, relative
-  // positions) and orientation-like (orientation, alignments) task spaces; -1 for none.
-  std::vector<int> group(s.pool.size(), -1);
-  if (s.precision_config.selection == SelectionRule::inverse_variance)
-    for (int i = 0; i < s.pool.size(); ++i) {
-      const TaskSpace& ts = s.pool.spaces()[i];
-      const bool pos = ts.kind == TaskKind::position || ts.kind == TaskKind::relative_position;
-      const bool ori = ts.kind == TaskKind::orientation || ts.kind == TaskKind::alignment;
-      if (s.importance[i] == Importance::none && (pos || ori)) group[i] = 2 * static_cast<int>(ts.hand) + (pos ? 0 : 1);
-    }
-  Eigen::MatrixXd smin = Eigen::MatrixXd::Constant(s.n_points, 4, std::numeric_limits<double>::infinity());
+  // The concurrent task spaces' weights: (e_min / e)^2 within each group, e the spread each frame is
+  // judged by (sigma for inverse_variance, the held-out prediction error for leave_one_out; without
+  // one, as for a single demonstration, no weights: the thesis rule).
+  std::vector<int> group = concurrent_groups(s);
+  const bool loo = s.precision_config.selection == SelectionRule::leave_one_out;
+  if (loo && (s.loo_error.rows() != s.n_points || s.loo_error.cols() != s.pool.size())) group.assign(s.pool.size(), -1);
+  const Eigen::MatrixXd& spread = loo ? s.loo_error : sd;
+  // Spreads below the weights' prior std are not told apart (an error of 1e-11 against 1e-11 plus
+  // rounding is no evidence for one frame).
+  auto floored = [&](int t, int i) { return std::max(spread(t, i), s.precision_config.of(s.pool.spaces()[i].kind).prior_std); };
+  Eigen::MatrixXd emin = Eigen::MatrixXd::Constant(s.n_points, 4, std::numeric_limits<double>::infinity());
   for (int i = 0; i < s.pool.size(); ++i)
-    if (group[i] >= 0) smin.col(group[i]) = smin.col(group[i]).cwiseMin(sd.col(i));
+    if (group[i] >= 0)
+      for (int t = 0; t < s.n_points; ++t) emin(t, group[i]) = std::min(emin(t, group[i]), floored(t, i));
   for (int i = 0; i < s.pool.size(); ++i) {
     const TaskSpace& ts = s.pool.spaces()[i];
     const KindParams& kp = s.precision_config.of(ts.kind);
     Eigen::VectorXd p = precision_trajectory(sd.col(i), kp, s.importance[i]);
-    if (group[i] >= 0)  // (sigma_min / sigma)^2: a product of Gaussians' weights; 1 for the best frame
-      for (int t = 0; t < s.n_points; ++t)
-        if (sd(t, i) > 0) p[t] *= (smin(t, group[i]) / sd(t, i)) * (smin(t, group[i]) / sd(t, i));
+    if (group[i] >= 0)  // (e_min / e)^2: a product of Gaussians' weights; 1 for the best frame
+      for (int t = 0; t < s.n_points; ++t) {
+        const double w = emin(t, group[i]) / floored(t, i);
+        p[t] *= w * w;
+      }
     if (s.importance[i] != Importance::unimportant)
       for (const Correction& c : s.corrections) {
         const int sign = violation_sign(c.verdict.at(i));

@@ -18,11 +18,18 @@ std::optional<Importance> importance_from_name(const std::string& s) {
   return std::nullopt;
 }
 
-const char* selection_name(SelectionRule r) { return r == SelectionRule::thesis ? "thesis" : "inverse_variance"; }
+const char* selection_name(SelectionRule r) {
+  switch (r) {
+    case SelectionRule::inverse_variance: return "inverse_variance";
+    case SelectionRule::leave_one_out: return "leave_one_out";
+    case SelectionRule::thesis: break;
+  }
+  return "thesis";
+}
 SelectionRule selection_from_name(const std::string& s) {
-  if (s == "thesis") return SelectionRule::thesis;
-  if (s == "inverse_variance") return SelectionRule::inverse_variance;
-  throw Error("unknown selection rule '" + s + "'", "thesis (§4.2, the default) or inverse_variance");
+  for (SelectionRule r : {SelectionRule::thesis, SelectionRule::inverse_variance, SelectionRule::leave_one_out})
+    if (s == selection_name(r)) return r;
+  throw Error("unknown selection rule '" + s + "'", "thesis (§4.2, the default), inverse_variance or leave_one_out");
 }
 
 double importance_bias(Importance i, double p_max) {

@@ -129,6 +129,7 @@ json skill_to_json(const Skill& s) {
       js["mu_w"] = to_json(p.mu);
       js["sigma_w"] = to_json(p.sigma);
       js["precision"] = to_json(Eigen::VectorXd(s.precision.col(i)));
+      if (s.loo_error.size() > 0) js["loo_error"] = to_json(Eigen::VectorXd(s.loo_error.col(i)));
     }
     spaces.push_back(std::move(js));
   }
@@ -196,6 +197,12 @@ Skill skill_from_json(const json& j) {
     p.mu = vector_from_json(need(spaces[i], "mu_w", w), w + ".mu_w", dk);
     p.sigma = matrix_from_json(need(spaces[i], "sigma_w", w), w + ".sigma_w", dk, dk);
     s.precision.col(i) = vector_from_json(need(spaces[i], "precision", w), w + ".precision", s.n_points);
+    // Optional (selection leave_one_out): all task spaces have it or none.
+    if (spaces[i].contains("loo_error") != spaces[0].contains("loo_error")) throw Error("skill: " + w + " must have loo_error like the other task spaces");
+    if (spaces[i].contains("loo_error")) {
+      if (s.loo_error.size() == 0) s.loo_error.resize(s.n_points, s.pool.size());
+      s.loo_error.col(i) = vector_from_json(spaces[i]["loo_error"], w + ".loo_error", s.n_points);
+    }
     s.promps.push_back(std::move(p));
   }
   const json& corr = need(j, "corrections", "skill");

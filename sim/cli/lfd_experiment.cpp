@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
          opt.calibrate = v == "calibrated";
        }, "sigma_max from the teacher's random motions (§6.1) or from the config")
       .integer("--calibration-motions", &opt.calibration_motions, 2, 100, "random motions of the calibration (default 6)")
-      .custom("--selection", "inverse_variance|thesis", [&](const std::string& v) { opt.selection_plus = selection_from_name(v); },
+      .custom("--selection", "inverse_variance|leave_one_out|thesis", [&](const std::string& v) { opt.selection_plus = selection_from_name(v); },
               "the auto+ condition's rule");
   try {
     if (const auto code = cli.run(argc, argv)) return *code;

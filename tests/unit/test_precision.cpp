@@ -178,3 +178,79 @@ TEST(Selection, InverseVarianceWeighsConcurrentTaskSpacesAgainstEachOther) {
   EXPECT_EQ(skill_from_text(skill_to_json(b).dump()).precision_config.selection, SelectionRule::inverse_variance);
   EXPECT_THROW((void)selection_from_name("best"), Error);
 }
+
+// Issue 14's second candidate, leave-one-out (PrecisionConfig::selection): each frame is judged by how
+// well the others' ProMP, conditioned on a held-out demonstration's start, predicts it.
+TEST(Selection, LeaveOneOutJudgesEachFrameByItsHeldOutPrediction) {
+  const TaskSpacePool pool = TaskSpacePool::from_names(
+      {"right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"});
+  const int n = 100;
+  auto motions = [&](double blue_spread, int count) {
+    std::vector<Demonstration> out;
+    for (int k = 0; k < count; ++k) {
+      Demonstration d;
+      d.id = "demo-" + std::to_string(k + 1);
+      d.duration = 5.0;
+      d.task_spaces = pool.names();
+      d.values = Eigen::MatrixXd::Zero(n, 9);
+      for (int t = 0; t < n; ++t) {
+        const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;
+        d.values(t, 0) = 0.4 + x;
+        d.values(t, 3) = 0.1 + blue_spread * x;
+        d.values(t, 6) = -0.2 + x;
+        for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
+      }
+      out.push_back(d);
+    }
+    return out;
+  };
+  LearnOptions thesis;
+  thesis.align = false;
+  thesis.precision.of(TaskKind::position).sigma_max = 0.05;
+  thesis.precision.of(TaskKind::relative_position).sigma_max = 0.05;
+  LearnOptions loo = thesis;
+  loo.precision.selection = SelectionRule::leave_one_out;
+  const int t = 50;
+  const double s50 = std::sin(M_PI * t / (n - 1.0));
+  // Two demonstrations: each is predicted by the other alone (its ProMP only the prior's spread, so the
+  // start tells nothing more), 1 cm times the sine apart in one of three dimensions.
+  {
+    const Skill two = learn_skill(pool, motions(1.0, 2), loo);
+    ASSERT_EQ(two.loo_error.rows(), n);
+    EXPECT_NEAR(two.loo_error(t, 0), 0.01 * s50 / std::sqrt(3.0), 0.01 * two.loo_error(t, 0));
+  }
+  // Nothing distinguishes the frames (the object never moved): the thesis rule's precision.
+  {
+    const Skill a = learn_skill(pool, motions(1.0, 4), thesis), b = learn_skill(pool, motions(1.0, 4), loo);
+    EXPECT_LT((a.precision - b.precision).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  // The blue block's frame varies a fifth as much and predicts the held-out demonstrations better: it
+  // keeps its precision, the others lose (e_min / e)^2.
+  const Skill a = learn_skill(pool, motions(0.2, 4), thesis);
+  const Skill b = learn_skill(pool, motions(0.2, 4), loo);
+  EXPECT_LT(b.loo_error(t, 1), 0.25 * b.loo_error(t, 0));
+  EXPECT_NEAR(b.loo_error(t, 2), b.loo_error(t, 0), 1e-12);
+  EXPECT_DOUBLE_EQ(b.precision(t, 1), a.precision(t, 1));
+  for (int i : {0, 2}) {
+    const double w = (b.loo_error(t, 1) / b.loo_error(t, i)) * (b.loo_error(t, 1) / b.loo_error(t, i));
+    EXPECT_NEAR(b.precision(t, i), a.precision(t, i) * w, 1e-9);
+    EXPECT_LT(b.precision(t, i), 0.07 * a.precision(t, i));
+  }
+  // One demonstration predicts nothing: exactly the thesis rule.
+  {
+    const Skill one = learn_skill(pool, motions(0.2, 1), loo), ref = learn_skill(pool, motions(0.2, 1), thesis);
+    EXPECT_EQ(one.loo_error.size(), 0);
+    EXPECT_EQ(one.precision, ref.precision);
+  }
+  // Spoken labels override it; the errors are stored with the skill and give the same precision back.
+  Skill c = b, d = a;
+  set_importance(c, {"green_block", TaskKind::relative_position}, Importance::important);
+  set_importance(d, {"green_block", TaskKind::relative_position}, Importance::important);
+  EXPECT_DOUBLE_EQ(c.precision(t, 2), d.precision(t, 2));
+  Skill back = skill_from_text(skill_to_json(b).dump());
+  EXPECT_EQ(back.precision_config.selection, SelectionRule::leave_one_out);
+  EXPECT_LT((back.loo_error - b.loo_error).cwiseAbs().maxCoeff(), 1e-12);
+  update_precision(back);
+  EXPECT_LT((back.precision - b.precision).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(selection_from_name("leave_one_out"), SelectionRule::leave_one_out);
+}

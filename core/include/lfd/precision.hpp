@@ -30,9 +30,14 @@ struct KindParams {
 ///                     product of Gaussians, so the frame that explains the demonstrations best keeps its
 ///                     precision and the others lose it in proportion. Equal sigmas (the object never
 ///                     moved) leave eq. 4.1's values unchanged; labelled task spaces keep the thesis rule.
-enum class SelectionRule { thesis, inverse_variance };
+///   leave_one_out:    the same groups and weights, but each frame is judged by how well it predicts a
+///                     demonstration it has not seen: for each demonstration, the ProMP of the others
+///                     conditioned on its start (as a reproduction is, eq. 5.3), and the error of that
+///                     prediction (RMS over the held-out demonstrations, per time; Skill::loo_error) takes
+///                     sigma's place in (e_min / e)^2. One demonstration predicts nothing: the thesis rule.
+enum class SelectionRule { thesis, inverse_variance, leave_one_out };
 [[nodiscard]] const char* selection_name(SelectionRule r);
-/// "thesis" or "inverse_variance"; throws lfd::Error naming the accepted ones.
+/// "thesis", "inverse_variance" or "leave_one_out"; throws lfd::Error naming the accepted ones.
 [[nodiscard]] SelectionRule selection_from_name(const std::string& s);
 
 struct PrecisionConfig {

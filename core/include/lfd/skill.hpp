@@ -27,6 +27,10 @@ struct Skill {
   std::vector<ProMP> promps;               // per task space (empty before the first demonstration)
   std::vector<Importance> importance;      // per task space
   Eigen::MatrixXd precision;               // n_points x pool.size()
+  // Selection leave_one_out: per time and task space, the RMS error of predicting each held-out
+  // demonstration (n_points x pool.size(); columns of task spaces it does not compare are 0). Empty
+  // for the other rules and for one demonstration.
+  Eigen::MatrixXd loo_error;
   std::vector<Correction> corrections;
   std::vector<std::string> demonstrations; // ids, in the order learned (the first is the DTW reference)
 
