@@ -57,6 +57,27 @@ std::vector<Violation> judge(const TaskSpacePool& pool, const PrecisionConfig& c
   return out;
 }
 
+std::pair<double, double> adaptive_window(const Eigen::VectorXd& times, const Eigen::VectorXd& spread, double t_cor, double floor) {
+  if (times.size() == 0 || spread.size() != times.size()) throw Error("adaptive_window: times and spread differ in length");
+  Eigen::Index k0 = 0;
+  for (Eigen::Index k = 1; k < times.size(); ++k)
+    if (std::abs(times[k] - t_cor) < std::abs(times[k0] - t_cor)) k0 = k;
+  const double limit = 2 * spread[k0] + floor;
+  Eigen::Index a = k0, b = k0;
+  while (a > 0 && spread[a - 1] <= limit) --a;
+  while (b + 1 < times.size() && spread[b + 1] <= limit) ++b;
+  return {times[a], times[b]};
+}
+
+void window_bias(Eigen::VectorXd& p, const Eigen::VectorXd& times, double a, double b, double bias, double edge, double p_max) {
+  if (p.size() != times.size()) throw Error("window_bias: precision and times differ in length");
+  if (!(edge > 0)) throw Error("window_bias: the edge must be positive", "edge > 0 s");
+  for (int t = 0; t < p.size(); ++t) {
+    const double d = times[t] < a ? a - times[t] : times[t] > b ? times[t] - b : 0.0;
+    p[t] = std::clamp(p[t] + bias * std::exp(-d * d / (2 * edge * edge)), 0.0, p_max);
+  }
+}
+
 void smooth_bias(Eigen::VectorXd& p, const Eigen::VectorXd& times, double t_cor, double bias, double sigma, double p_max) {
   if (p.size() != times.size()) throw Error("smooth_bias: precision and times differ in length");
   if (!(sigma > 0)) throw Error("smooth_bias: sigma must be positive", "sigma > 0 s");

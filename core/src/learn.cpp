@@ -221,7 +221,13 @@ void update_precision(Skill& s) {
     if (s.importance[i] != Importance::unimportant)
       for (const Correction& c : s.corrections) {
         const int sign = violation_sign(c.verdict.at(i));
-        if (sign != 0) smooth_bias(p, times, c.t, sign * kp.p_max, s.precision_config.smoothing_sigma, kp.p_max);
+        if (sign == 0) continue;
+        if (s.precision_config.correction_window == CorrectionWindow::adaptive) {
+          const auto [a, b] = adaptive_window(times, sd.col(i), c.t, kp.prior_std);
+          window_bias(p, times, a, b, sign * kp.p_max, s.precision_config.smoothing_sigma / 10, kp.p_max);
+        } else {
+          smooth_bias(p, times, c.t, sign * kp.p_max, s.precision_config.smoothing_sigma, kp.p_max);
+        }
       }
     s.precision.col(i) = p;
   }

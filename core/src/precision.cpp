@@ -32,6 +32,13 @@ SelectionRule selection_from_name(const std::string& s) {
   throw Error("unknown selection rule '" + s + "'", "thesis (§4.2, the default), inverse_variance or leave_one_out");
 }
 
+const char* correction_window_name(CorrectionWindow w) { return w == CorrectionWindow::adaptive ? "adaptive" : "fixed"; }
+CorrectionWindow correction_window_from_name(const std::string& s) {
+  for (CorrectionWindow w : {CorrectionWindow::fixed, CorrectionWindow::adaptive})
+    if (s == correction_window_name(w)) return w;
+  throw Error("unknown correction window '" + s + "'", "fixed (eq. 4.3, the default) or adaptive");
+}
+
 double importance_bias(Importance i, double p_max) {
   switch (i) {
     case Importance::important: return 0.5 * p_max;

@@ -92,7 +92,8 @@ json precision_config_to_json(const PrecisionConfig& c) {
     kinds[kind_name(static_cast<TaskKind>(k))] = {
         {"p_max", p.p_max}, {"sigma_max", p.sigma_max}, {"prior_std", p.prior_std}, {"violation", p.violation}};
   }
-  return {{"kinds", kinds}, {"smoothing_sigma", c.smoothing_sigma}, {"selection", selection_name(c.selection)}};
+  return {{"kinds", kinds}, {"smoothing_sigma", c.smoothing_sigma}, {"selection", selection_name(c.selection)},
+          {"correction_window", correction_window_name(c.correction_window)}};
 }
 
 PrecisionConfig precision_config_from_json(const json& j) {
@@ -113,8 +114,12 @@ PrecisionConfig precision_config_from_json(const json& j) {
   c.smoothing_sigma = number(j, "smoothing_sigma", "precision");
   if (!(c.smoothing_sigma > 0)) throw Error("skill: precision.smoothing_sigma must be positive");
   if (j.contains("selection")) {  // optional: skills stored before it was added use the thesis's rule
-    if (!j["selection"].is_string()) throw Error("skill: precision.selection must be a string", "thesis or inverse_variance");
+    if (!j["selection"].is_string()) throw Error("skill: precision.selection must be a string", "thesis, inverse_variance or leave_one_out");
     c.selection = selection_from_name(j["selection"].get<std::string>());
+  }
+  if (j.contains("correction_window")) {  // optional as "selection"
+    if (!j["correction_window"].is_string()) throw Error("skill: precision.correction_window must be a string", "fixed or adaptive");
+    c.correction_window = correction_window_from_name(j["correction_window"].get<std::string>());
   }
   return c;
 }

@@ -19,6 +19,7 @@ const char* condition_name(Condition c) {
     case Condition::automatic: return "auto";
     case Condition::spoken: return "spoken";
     case Condition::automatic_plus: return "auto+";
+    case Condition::correction_plus: return "correction+";
     default: return "correction";
   }
 }
@@ -63,9 +64,10 @@ std::vector<Condition> parse_conditions(const std::string& text) {
     else if (c == "spoken") out.push_back(Condition::spoken);
     else if (c == "correction") out.push_back(Condition::correction);
     else if (c == "auto+") out.push_back(Condition::automatic_plus);
-    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+ (comma-separated)");
+    else if (c == "correction+") out.push_back(Condition::correction_plus);
+    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+, correction+ (comma-separated)");
   }
-  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+ (comma-separated)");
+  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+, correction+ (comma-separated)");
   return out;
 }
 
@@ -335,8 +337,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       for (int t = 0; t < opt.trials; ++t) jobs.push_back({c, n, corrections, s, cell, t});
   };
   for (Condition c : opt.conditions) {
-    if (c == Condition::correction) {
-      auto base = std::make_unique<Skill>(learn_skill(pool, demos, learn));
+    if (is_correction(c)) {
+      LearnOptions lc = learn;
+      if (c == Condition::correction_plus) lc.precision.correction_window = CorrectionWindow::adaptive;
+      auto base = std::make_unique<Skill>(learn_skill(pool, demos, lc));
       if (res.precision.empty()) {
         res.precision.push_back(base->precision);
         res.precision_labels.push_back("auto, N = " + std::to_string(opt.max_demos));
@@ -388,8 +392,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       Scene scene;
       std::vector<Stroke> strokes;
       double trial_sim = 0, trial_phys = 0;
-      if (job.condition == Condition::correction) {
-        CorrectionRun run = correction_trial(model, pool, cfg, learn, grammar, *job.skill, job.cell, job.corrections, w.q(), opt);
+      if (is_correction(job.condition)) {
+        LearnOptions lc = learn;
+        lc.precision.correction_window = job.skill->precision_config.correction_window;
+        CorrectionRun run = correction_trial(model, pool, cfg, lc, grammar, *job.skill, job.cell, job.corrections, w.q(), opt);
         scene = std::move(run.scene);
         strokes = std::move(run.strokes);
         r.precision = std::move(run.precision);
@@ -432,14 +438,16 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   for (auto& t : pool_threads) t.join();
   if (failure) std::rethrow_exception(failure);
   check_cancelled();
-  // Fig. 6.6 (b, c): the precision after one and two corrections, of the first test cell's first trial.
-  for (int k = 1; k <= 2; ++k)
-    for (const auto& t : res.trials)
-      if (t.condition == Condition::correction && t.corrections == k && t.precision.size() > 0) {
-        res.precision.push_back(t.precision);
-        res.precision_labels.push_back(k == 1 ? "one correction" : "two corrections");
-        break;
-      }
+  // Fig. 6.6 (b, c): the precision after one and two corrections, of the first test cell's first trial
+  // (and the same with the adaptive window).
+  for (Condition c : {Condition::correction, Condition::correction_plus})
+    for (int k = 1; k <= 2; ++k)
+      for (const auto& t : res.trials)
+        if (t.condition == c && t.corrections == k && t.precision.size() > 0) {
+          res.precision.push_back(t.precision);
+          res.precision_labels.push_back(std::string(k == 1 ? "one correction" : "two corrections") + (c == Condition::correction_plus ? " (adaptive)" : ""));
+          break;
+        }
   res.sim_seconds += sim;
   res.physics_seconds += phys;
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -548,8 +556,8 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
   }
   o << "\n";
   for (Condition c : opt.conditions) {
-    if (c == Condition::correction) {
-      o << "\nCondition correction (N = " << opt.max_demos << "), values in cm, mean over " << opt.trials << " trial(s)\n";
+    if (is_correction(c)) {
+      o << "\nCondition " << condition_name(c) << " (N = " << opt.max_demos << "), values in cm, mean over " << opt.trials << " trial(s)\n";
       for (int which = 0; which < 3; ++which) {
         o << std::string(6, ' ') << metric_name(which) << "\n  pos.  ";
         for (int corr = 1; corr <= 2; ++corr)
@@ -660,7 +668,7 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
   json summary = json::object();
   for (Condition c : opt.conditions) {
     json per = json::array();
-    const bool corr = c == Condition::correction;
+    const bool corr = is_correction(c);
     for (int n = corr ? opt.max_demos : 1; n <= opt.max_demos; ++n)
       for (int k = corr ? 1 : 0; k <= (corr ? 2 : 0); ++k) {
         json e = {{"n", n}, {"corrections", k}};
@@ -689,7 +697,7 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
   // Per cell, as Appendix A and Table 6.3: this run's mean over trials beside the thesis's value.
   json per_cell = json::array();
   for (Condition c : opt.conditions) {
-    const bool corr = c == Condition::correction;
+    const bool corr = is_correction(c);
     for (int n = corr ? opt.max_demos : 1; n <= opt.max_demos; ++n)
       for (int k = corr ? 1 : 0; k <= (corr ? 2 : 0); ++k)
         for (const Cell& cell : opt.test_cells) {

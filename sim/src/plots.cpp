@@ -96,7 +96,7 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
     const int panels = static_cast<int>(opt.test_cells.size()), per_row = std::min(3, panels);
     const int rows = (panels + per_row - 1) / per_row, pw = 200, ph = 260;
     cv::Mat img(rows * ph + 40, per_row * pw + 10, CV_8UC3, kWhite);
-    const bool corr = c == Condition::correction;
+    const bool corr = is_correction(c);
     const std::vector<std::pair<int, cv::Scalar>> series =
         corr ? std::vector<std::pair<int, cv::Scalar>>{{1, kBlue}, {2, kGreen}}
              : std::vector<std::pair<int, cv::Scalar>>{{1, kRed}, {2, kGreen}, {3, kBlue}};
@@ -152,7 +152,7 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
   {
     std::vector<std::pair<Condition, cv::Scalar>> series;
     for (Condition c : opt.conditions)
-      if (c != Condition::correction)
+      if (!is_correction(c))
         series.push_back({c, c == Condition::automatic ? kBlue : c == Condition::spoken ? kGreen : kRed});
     if (!series.empty()) {
       const nlohmann::json j = experiment_json(r, opt);

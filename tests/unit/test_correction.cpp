@@ -1,6 +1,9 @@
+#include <cmath>
 #include <gtest/gtest.h>
 
 #include "lfd/correction.hpp"
+#include "lfd/learn.hpp"
+#include "lfd/skill.hpp"
 #include "lfd/error.hpp"
 
 using namespace lfd;
@@ -75,4 +78,78 @@ TEST(Smoothing, Equation43PeaksAtTheCorrectionWithTheConfiguredWidth) {
   smooth_bias(r, times, 6.0, 100.0, 2.5, 100.0);
   EXPECT_DOUBLE_EQ(r.maxCoeff(), 100.0);
   EXPECT_THROW(smooth_bias(r, times, 6.0, 1.0, 0.0, 100.0), Error);
+}
+
+// Issue 14's adaptive correction window: the stretch around t_cor over which the spread stays at most
+// twice its value there (plus a floor), the full bias inside and a Gaussian edge outside.
+TEST(Smoothing, TheAdaptiveWindowIsWhereTheSpreadStaysAsAtTheCorrection) {
+  Eigen::VectorXd times(10), spread(10);
+  for (int i = 0; i < 10; ++i) times[i] = i;
+  spread << 5, 5, 4, 1, 1, 1.5, 1, 3, 5, 5;
+  EXPECT_EQ(adaptive_window(times, spread, 4.2, 0.0), (std::pair<double, double>{3.0, 6.0}));  // 2 x 1: indices 3..6
+  EXPECT_EQ(adaptive_window(times, spread, 0.0, 0.0), (std::pair<double, double>{0.0, 9.0}));  // 2 x 5: everything
+  EXPECT_EQ(adaptive_window(times, spread, 4.0, 1.0), (std::pair<double, double>{3.0, 7.0}));  // 2 x 1 + 1 takes the 3
+  Eigen::VectorXd p = Eigen::VectorXd::Constant(10, 5.0);
+  window_bias(p, times, 3.0, 6.0, 10.0, 1.0, 12.0);
+  for (int i = 3; i <= 6; ++i) EXPECT_DOUBLE_EQ(p[i], 12.0) << "full bias inside, clamped at p_max";
+  EXPECT_DOUBLE_EQ(p[2], 5.0 + 10.0 * std::exp(-0.5));
+  EXPECT_DOUBLE_EQ(p[7], 5.0 + 10.0 * std::exp(-0.5));
+  EXPECT_DOUBLE_EQ(p[0], 5.0 + 10.0 * std::exp(-4.5));
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(10, 5.0);
+  window_bias(q, times, 3.0, 6.0, -10.0, 1.0, 12.0);
+  EXPECT_DOUBLE_EQ(q[4], 0.0) << "a lowering clamps at 0";
+  EXPECT_THROW(window_bias(q, times, 3.0, 6.0, 1.0, 0.0, 12.0), Error);
+  EXPECT_THROW((void)adaptive_window(times, Eigen::VectorXd(3), 1.0, 0.0), Error);
+}
+
+// In a skill: a correction that raises the blue block's frame, whose demonstrations agree only in the
+// middle of the skill (its spread there a tenth of elsewhere). The fixed window (eq. 4.3, sigma 2.5 s)
+// raises the whole 5 s skill; the adaptive one the middle, where the relation holds, and leaves the
+// rest as it was.
+TEST(Smoothing, AnAdaptiveCorrectionRaisesOnlyThePhaseWhereTheRelationHolds) {
+  const TaskSpacePool pool = TaskSpacePool::from_names({"right_hand.position", "right_hand.relative_position.blue_block"});
+  const int n = 100;
+  std::vector<Demonstration> demos;
+  for (int k = 0; k < 4; ++k) {
+    Demonstration d;
+    d.id = "demo-" + std::to_string(k + 1);
+    d.duration = 5.0;
+    d.task_spaces = pool.names();
+    d.values = Eigen::MatrixXd::Zero(n, 6);
+    for (int t = 0; t < n; ++t) {
+      const double x = 0.02 * (k - 1.5);
+      d.values(t, 0) = 0.4 + x;
+      d.values(t, 3) = 0.1 + (t >= 30 && t <= 70 ? 0.1 : 1.0) * x;
+    }
+    demos.push_back(d);
+  }
+  LearnOptions fixed;
+  fixed.align = false;
+  for (TaskKind k : {TaskKind::position, TaskKind::relative_position}) fixed.precision.of(k).sigma_max = 0.05;
+  LearnOptions adaptive = fixed;
+  adaptive.precision.correction_window = CorrectionWindow::adaptive;
+  Skill a = learn_skill(pool, demos, fixed), b = learn_skill(pool, demos, adaptive);
+  const Eigen::MatrixXd before = a.precision;
+  Correction c;
+  c.t = 2.5;
+  c.desired = c.stopped = Eigen::VectorXd::Zero(pool.total_dim());
+  c.verdict = {Violation::none, Violation::demonstration};  // raise the blue block's frame
+  a.corrections.push_back(c);
+  b.corrections.push_back(c);
+  update_precision(a);
+  update_precision(b);
+  const double p_max = fixed.precision.of(TaskKind::relative_position).p_max;
+  const Eigen::VectorXd times = b.times();
+  const auto [lo, hi] = adaptive_window(times, task_std(b).col(1), 2.5, fixed.precision.of(TaskKind::relative_position).prior_std);
+  EXPECT_NEAR(lo, 30 * 5.0 / 99, 0.2);
+  EXPECT_NEAR(hi, 70 * 5.0 / 99, 0.2);
+  EXPECT_DOUBLE_EQ(b.precision(50, 1), p_max);
+  EXPECT_DOUBLE_EQ(a.precision(50, 1), p_max);
+  for (int t : {5, 95}) {  // 0.25 s and 4.8 s: outside the middle by more than four edges
+    EXPECT_NEAR(b.precision(t, 1), before(t, 1), 1e-3 * p_max) << t;
+    EXPECT_GT(a.precision(t, 1), before(t, 1) + 0.3 * p_max) << t;
+  }
+  EXPECT_EQ(a.precision.col(0), before.col(0)) << "nothing else changes";
+  EXPECT_EQ(skill_from_text(skill_to_json(b).dump()).precision_config.correction_window, CorrectionWindow::adaptive);
+  EXPECT_THROW((void)correction_window_from_name("wide"), Error);
 }

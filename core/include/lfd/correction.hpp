@@ -3,6 +3,7 @@
 // a correction raises or lowers its precision, and the Gaussian temporal smoothing of eq. 4.3 spreads
 // the bias (+-p_max) around the correction time t_cor.
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -45,5 +46,12 @@ struct Correction {
 /// Eq. 4.3: p_t += bias * exp(-(t_cor - t)^2 / (2 sigma^2)), then clamp to [0, p_max].
 /// (The thesis writes 2 sigma; with sigma a standard deviation in seconds the square is meant.)
 void smooth_bias(Eigen::VectorXd& p, const Eigen::VectorXd& times, double t_cor, double bias, double sigma, double p_max);
+
+/// The adaptive window (CorrectionWindow::adaptive): the stretch [a, b] of `times` around t_cor over
+/// which spread (the task space's sigma per time, >= 0) stays at most twice its value at t_cor plus
+/// `floor`; returned as the times a and b.
+[[nodiscard]] std::pair<double, double> adaptive_window(const Eigen::VectorXd& times, const Eigen::VectorXd& spread, double t_cor, double floor);
+/// p_t += bias inside [a, b], bias * exp(-d^2 / (2 edge^2)) at the distance d outside, then clamp to [0, p_max].
+void window_bias(Eigen::VectorXd& p, const Eigen::VectorXd& times, double a, double b, double bias, double edge, double p_max);
 
 }  // namespace lfd

@@ -40,10 +40,22 @@ enum class SelectionRule { thesis, inverse_variance, leave_one_out };
 /// "thesis", "inverse_variance" or "leave_one_out"; throws lfd::Error naming the accepted ones.
 [[nodiscard]] SelectionRule selection_from_name(const std::string& s);
 
+/// Over which stretch of the skill a correction raises or lowers a task space's precision.
+///   fixed:    eq. 4.3, a Gaussian of smoothing_sigma seconds around t_cor (the thesis).
+///   adaptive: the stretch around t_cor over which the task space's spread stays within twice its
+///             spread at t_cor (the phase of the skill in which its relation is as tight, or as loose,
+///             as where it was corrected: the drawing phase for the blue block's frame, the approach
+///             for the start's), full bias inside, a Gaussian edge of smoothing_sigma / 10 outside.
+enum class CorrectionWindow { fixed, adaptive };
+[[nodiscard]] const char* correction_window_name(CorrectionWindow w);
+/// "fixed" or "adaptive"; throws lfd::Error naming the accepted ones.
+[[nodiscard]] CorrectionWindow correction_window_from_name(const std::string& s);
+
 struct PrecisionConfig {
   std::array<KindParams, kNumTaskKinds> kinds{};
   double smoothing_sigma = 2.5;  // s, the Gaussian of eq. 4.3
   SelectionRule selection = SelectionRule::thesis;
+  CorrectionWindow correction_window = CorrectionWindow::fixed;
   [[nodiscard]] const KindParams& of(TaskKind k) const { return kinds[static_cast<int>(k)]; }
   KindParams& of(TaskKind k) { return kinds[static_cast<int>(k)]; }
 };

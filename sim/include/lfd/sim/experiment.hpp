@@ -31,9 +31,13 @@
 namespace lfd::sim {
 
 // automatic_plus ("auto+"): the automatic selection with ExperimentOptions::selection instead of the
-// thesis's rule (issue 14; the thesis's conditions are unchanged).
-enum class Condition { automatic, spoken, correction, automatic_plus };
-[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+"
+// thesis's rule; correction_plus ("correction+"): the correction protocol with the adaptive correction
+// window (PrecisionConfig::correction_window) instead of eq. 4.3's fixed Gaussian (issue 14; the
+// thesis's conditions are unchanged).
+enum class Condition { automatic, spoken, correction, automatic_plus, correction_plus };
+[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+", "correction+"
+/// correction and correction+: one and two corrections at N = max_demos.
+[[nodiscard]] inline bool is_correction(Condition c) { return c == Condition::correction || c == Condition::correction_plus; }
 
 using Cell = std::array<int, 2>;  // (column from the left, row from the top)
 
