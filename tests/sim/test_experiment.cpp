@@ -134,21 +134,42 @@ TEST(Experiment, CellListsAreParsedOrRejected) {
 
 TEST(Experiment, CorrectionConditionAndPlotsAreProduced) {
   ExperimentOptions opt;
-  opt.conditions = {Condition::correction};
+  opt.conditions = {Condition::correction, Condition::correction_plus};
   opt.max_demos = 3;
   opt.test_cells = {{2, 2}};
   opt.trials = 1;
   const ExperimentResult r = run_experiment(pr2(), opt);
-  ASSERT_EQ(r.trials.size(), 2u);  // one and two corrections
+  ASSERT_EQ(r.trials.size(), 4u);  // one and two corrections, with each window
   EXPECT_EQ(r.trials[0].corrections, 1);
   EXPECT_EQ(r.trials[1].corrections, 2);
-  ASSERT_EQ(r.precision.size(), 3u);
+  ASSERT_EQ(r.precision.size(), 5u);  // before, one and two corrections (fixed), one and two (adaptive)
   // Each correction changed the precision somewhere.
   EXPECT_GT((r.precision[1] - r.precision[0]).cwiseAbs().maxCoeff(), 1.0);
   EXPECT_GT((r.precision[2] - r.precision[1]).cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_GT((r.precision[3] - r.precision[0]).cwiseAbs().maxCoeff(), 1.0);
+  // correction+ (issue 14): the adaptive window changes the precision over less of the skill than
+  // eq. 4.3's Gaussian of 2.5 s, which reaches every time step of a 5-6 s skill.
+  auto rows_changed = [&](const Eigen::MatrixXd& after, int col) {
+    int n = 0;
+    for (Eigen::Index t = 0; t < after.rows(); ++t) n += std::abs(after(t, col) - r.precision[0](t, col)) > 1.0;
+    return n;
+  };
+  // Here (N = 3) the lowered frames (the absolute position, the green block's) spread most at the
+  // drawing, where the correction is, so their adaptive window is the whole skill as well; the gripper's
+  // is not.
+  const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  int fixed = 0, adaptive = 0;
+  for (int i = 0; i < pool.size(); ++i) {
+    const int f = rows_changed(r.precision[1], i), a = rows_changed(r.precision[3], i);
+    std::printf("%s: %d (fixed) / %d (adaptive) time steps changed\n", pool.spaces()[i].name.c_str(), f, a);
+    EXPECT_LE(a, f) << pool.spaces()[i].name;
+    fixed += f;
+    adaptive += a;
+  }
+  EXPECT_LT(adaptive, fixed);
   const std::string dir = ::testing::TempDir() + "lfd-plots";
   const auto files = write_plots(r, opt, dir);
-  ASSERT_EQ(files.size(), 2u);  // drawings_correction.png, precision.png
+  ASSERT_EQ(files.size(), 3u);  // drawings_correction.png, drawings_correction+.png, precision.png
   for (const auto& f : files) {
     const cv::Mat img = cv::imread(f);
     ASSERT_FALSE(img.empty()) << f;

@@ -328,7 +328,7 @@ let dminPlot: uPlot | null = null;
 $("experiment-form").addEventListener("submit", async (e) => {
   e.preventDefault();
   const f = e.target as HTMLFormElement;
-  const conditions = ["auto", "spoken", "correction", "auto+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
+  const conditions = ["auto", "spoken", "correction", "auto+", "correction+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
   const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
   const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
   if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
@@ -366,8 +366,9 @@ function showExperiment(result: any) {
     for (const row of rows) {
       const th = thesis(cond, row.n, row.corrections);
       html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${th === undefined ? "—" : th.toFixed(2)}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
-      if (cond !== "correction" && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
-      if (cond !== "correction" && th !== undefined) (curves[`thesis ${cond}`] ??= new Map()).set(row.n, th);
+      const corrections = cond.startsWith("correction");  // one N only: no curve over N
+      if (!corrections && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
+      if (!corrections && th !== undefined) (curves[`thesis ${cond}`] ??= new Map()).set(row.n, th);
     }
   }
   if (result.sigma_max?.position !== undefined)

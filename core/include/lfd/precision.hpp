@@ -43,7 +43,7 @@ enum class SelectionRule { thesis, inverse_variance, leave_one_out };
 /// Over which stretch of the skill a correction raises or lowers a task space's precision.
 ///   fixed:    eq. 4.3, a Gaussian of smoothing_sigma seconds around t_cor (the thesis).
 ///   adaptive: the stretch around t_cor over which the task space's spread stays within twice its
-///             spread at t_cor (the phase of the skill in which its relation is as tight, or as loose,
+///             spread at t_cor plus the kind's prior_std (the phase of the skill in which its relation is as tight, or as loose,
 ///             as where it was corrected: the drawing phase for the blue block's frame, the approach
 ///             for the start's), full bias inside, a Gaussian edge of smoothing_sigma / 10 outside.
 enum class CorrectionWindow { fixed, adaptive };
