@@ -87,6 +87,12 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
   const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
   if (it == demos_.end()) return false;
   demos_.erase(it);
+  relearn_after_change();
+  say("I could not store demonstration " + std::to_string(demonstration_number(id)) + ", so I did not keep it: " + why);
+  return true;
+}
+
+void TeachingSession::relearn_after_change() {
   if (demos_.empty()) {
     Skill empty = empty_skill(pool_, learn_);
     empty.importance = skill_.importance;  // the labels stay for the next demonstration
@@ -96,8 +102,30 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
     dirty_ = true;
     relearn();
   }
-  say("I could not store demonstration " + std::to_string(demonstration_number(id)) + ", so I did not keep it: " + why);
-  return true;
+}
+
+Reply TeachingSession::delete_demonstration(const std::string& id) {
+  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
+  const size_t position = static_cast<size_t>(it - demos_.begin());
+  if (on_delete_demonstration) {
+    try {
+      on_delete_demonstration(*it, position);
+    } catch (const std::exception& e) {
+      return reply(false, std::string("I could not delete that demonstration: ") + e.what());
+    }
+  }
+  demos_.erase(it);
+  relearn_after_change();
+  return reply(true, "I have forgotten demonstration " + std::to_string(demonstration_number(id)) + ".");
+}
+
+void TeachingSession::reinstate_demonstration(Demonstration d, size_t position, const std::string& why) {
+  const std::string id = d.id;
+  demos_.insert(demos_.begin() + static_cast<std::ptrdiff_t>(std::min(position, demos_.size())), std::move(d));
+  relearn_after_change();
+  say("I could not remove demonstration " + std::to_string(demonstration_number(id)) + " from the disk, so I kept it: " + why);
 }
 
 bool TeachingSession::discard_calibration_motion(const std::string& id, const std::string& why) {

@@ -3,6 +3,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -107,6 +108,10 @@ App::App(AppOptions opt, Robot robot)
     event({{"type", "skill"}, {"demonstrations", s.demonstrations.size()}});
   };
   then.calibration = [this](const std::vector<Demonstration>& motions) { event({{"type", "calibration"}, {"motions", motions.size()}}); };
+  then.deleted = [this](const Demonstration& d) {
+    ++skill_version_;  // relearned without it (or empty), also when no skill is left to store
+    event({{"type", "demonstration_deleted"}, {"id", d.id}});
+  };
   then.forget = [this] {
     ++skill_version_;
     event({{"type", "forgotten"}});
@@ -773,6 +778,26 @@ void App::build_routes() {
         list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}});
       return list;
     }));
+  });
+  routes_.add("DELETE", "/demonstrations/", "delete one demonstration (the skill relearns from the others)",
+              [this](const HttpRequest&, const std::string& id) -> HttpResponse {
+    const auto [r, unstored] = on_loop_stored([&]() -> json {
+      const bool known = std::any_of(session_->demonstrations().begin(), session_->demonstrations().end(),
+                                     [&](const Demonstration& d) { return d.id == id; });
+      const Reply rep = session_->delete_demonstration(id);
+      return {{"known", known}, {"accepted", rep.accepted}, {"reply", rep.text}, {"demonstrations", session_->demonstrations().size()},
+              {"mode", mode_name(session_->mode())}};
+    });
+    if (!r["known"].get<bool>()) return error(404, "no demonstration '" + id + "'", "an id from GET /api/v1/demonstrations");
+    if (!unstored.empty()) {
+      json out = r;
+      out["accepted"] = false;
+      out["demonstrations"] = loop_.run([this] { return session_->demonstrations().size(); });
+      return error(507, "I could not remove that demonstration from the disk, so I kept it: " + unstored, out);
+    }
+    if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
+    event({{"type", "said"}, {"text", r["reply"]}});
+    return json_response(200, r);
   });
   // The sigma_max calibration of §6.1: a person moves the relaxed arm at random between start and
   // stop (in learning mode), six times; in sim, POST /sim/teacher/calibrate has the simulated teacher do it.

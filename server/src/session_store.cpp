@@ -33,6 +33,14 @@ void SessionStore::attach(TeachingSession& session, const TaskSpacePool& pool, c
     }));
     if (then.calibration) then.calibration(motions);
   };
+  // A deletion is written like a demonstration (the request waits for it); if it fails the
+  // demonstration comes back.
+  session.on_delete_demonstration = [this, then](const Demonstration& d, size_t position) {
+    kept_.push_back(writer_.submit([this, id = d.id] { storage_.remove_demonstration(id); }, [this, d, position](const std::string& why) {
+      loop_.post([this, d, position, why] { session_->reinstate_demonstration(d, position, why); });
+    }));
+    if (then.deleted) then.deleted(d);
+  };
   session.on_forget = [this, then] {
     writer_.submit([this] { storage_.forget(); }, [this](const std::string& why) { say_("I could not remove the stored files: " + why); });
     if (then.forget) then.forget();

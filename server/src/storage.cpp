@@ -106,6 +106,14 @@ void Storage::save_calibration(const std::vector<Demonstration>& motions) {
   });
 }
 
+void Storage::remove_demonstration(const std::string& id) {
+  write("demonstrations", [&] {
+    std::error_code ec;
+    fs::remove(dir_ / "demonstrations" / (id + ".json"), ec);
+    if (ec) throw Error("cannot remove demonstrations/" + id + ".json: " + ec.message());
+  });
+}
+
 void Storage::forget() {
   write("forget", [&] {
     std::error_code ec;

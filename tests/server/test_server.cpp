@@ -220,6 +220,58 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
   EXPECT_EQ(again.get("/api/v1/skill/precision").j()["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
 }
 
+// Managing demonstrations (issue 18): DELETE /demonstrations/{id} forgets one, the skill relearns from
+// the others with its labels, the file goes, ids are not reused, a restart agrees; refused while the
+// robot reproduces; a removal the disk refuses keeps the demonstration where it was (507).
+TEST(Server, ADeletedDemonstrationLeavesTheSkillTheDiskAndARestart) {
+  const AppOptions opt = options("delete-demo");
+  auto del = [](Server& s, const std::string& id) { return request(s.port, http::verb::delete_, "/api/v1/demonstrations/" + id, "", s.app->token()); };
+  auto skill_demos = [](Server& s) { return s.get("/api/v1/skill").j()["demonstrations"]; };
+  const fs::path demos_dir = fs::path(opt.data_dir) / "demonstrations";
+  {
+    Server s(opt);
+    ASSERT_EQ(s.say("pay attention").j()["accepted"], true);
+    for (const auto& c : std::vector<std::array<int, 2>>{{4, 1}, {2, 3}, {5, 3}, {3, 2}}) {
+      ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {c[0], c[1]}}}.dump()).status, 200);
+      ASSERT_EQ(s.post("/api/v1/sim/teacher/demonstrate", "{}").status, 200);
+    }
+    ASSERT_EQ(s.say("the blue block is very important").j()["accepted"], true);
+    ASSERT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-2","demo-3","demo-4"])"));
+    const Result d = del(s, "demo-2");
+    ASSERT_EQ(d.status, 200) << d.body;
+    EXPECT_EQ(d.j()["demonstrations"], 3);
+    EXPECT_EQ(d.j()["reply"], "I have forgotten demonstration 2.");
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-3","demo-4"])"));
+    EXPECT_EQ(s.get("/api/v1/skill/precision").j()["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
+    EXPECT_FALSE(fs::exists(demos_dir / "demo-2.json"));
+    EXPECT_EQ(del(s, "demo-2").status, 404);
+    EXPECT_EQ(del(s, "no-such-demo").status, 404);
+    // The disk refuses (a directory where the file was): kept, in its place, and said why.
+    fs::remove(demos_dir / "demo-3.json");
+    fs::create_directories(demos_dir / "demo-3.json" / "x");
+    const Result refused = del(s, "demo-3");
+    EXPECT_EQ(refused.status, 507) << refused.body;
+    EXPECT_EQ(refused.j()["detail"]["demonstrations"], 3) << refused.body;
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-3","demo-4"])"));
+    fs::remove_all(demos_dir / "demo-3.json");
+    // A new demonstration takes a new id; none is deleted while the robot draws.
+    ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {1, 3}}}.dump()).status, 200);
+    const Result fifth = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+    ASSERT_EQ(fifth.status, 200) << fifth.body;
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-3","demo-4","demo-5"])"));
+    ASSERT_EQ(s.say("imitate").j()["mode"], "reproducing");
+    EXPECT_EQ(del(s, "demo-1").status, 409);
+    for (int i = 0; i < 600 && s.get("/api/v1/state").j()["mode"] == "reproducing"; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the reproduction ends by itself (poll, as above)
+    ASSERT_EQ(s.get("/api/v1/state").j()["mode"], "learning");
+    EXPECT_EQ(del(s, "demo-3").status, 200) << "demo-3's file was gone: nothing to remove is no error";
+  }
+  Server again(opt);
+  json ids = json::array();
+  for (const auto& d : again.get("/api/v1/demonstrations").j()) ids.push_back(d["id"]);
+  EXPECT_EQ(ids, json::parse(R"(["demo-1","demo-4","demo-5"])"));
+}
+
 // §6.1's calibration over REST: the simulated teacher's six random motions set sigma_max, which the
 // state shows, every later learn uses, and a restart restores from calibration.json; DELETE returns to
 // the config's values. Start and stop by hand (as a person does on the PR2) need learning mode.
@@ -510,7 +562,7 @@ TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
   for (const char* expected : {"GET /api/v1/health", "GET /api/v1/state", "POST /api/v1/commands", "GET /api/v1/skill", "GET /api/v1/skill/precision",
                                "GET /api/v1/skill/trajectories", "GET /api/v1/demonstrations", "GET /api/v1/reproductions/last",
                                "GET /api/v1/sim/scene", "PUT /api/v1/sim/scene", "POST /api/v1/sim/teacher/demonstrate",
-                               "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/calibration"})
+                               "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/calibration", "DELETE /api/v1/demonstrations/{id}"})
     EXPECT_TRUE(paths.count(expected)) << expected;
   for (const auto& r : app.routes().routes()) {
     // Routes that wait for the control loop to finish a motion are answered 503 when it does not run.

@@ -109,6 +109,13 @@ class TeachingSession {
   bool discard_demonstration(const std::string& id, const std::string& why);
   /// The same for a calibration motion (sigma_max follows the motions left).
   bool discard_calibration_motion(const std::string& id, const std::string& why);
+  /// Delete a kept demonstration at the teacher's request (idle or learning): the skill is relearned
+  /// from the others (its labels and corrections kept), on_delete_demonstration is told. Refused
+  /// (nothing changes) for an unknown id or while recording, reproducing or being corrected.
+  Reply delete_demonstration(const std::string& id);
+  /// A deletion whose storing failed later: the demonstration back where it was, the skill relearned,
+  /// the robot says why.
+  void reinstate_demonstration(Demonstration d, size_t position, const std::string& why);
 
   // Persistence hooks: called when a demonstration stops and whenever the skill changes. A
   // demonstration whose hook throws is not kept (the reply says why): it counts only once stored. An
@@ -116,6 +123,9 @@ class TeachingSession {
   std::function<void(const Demonstration&)> on_demonstration;
   std::function<void(const Skill&)> on_skill;
   std::function<void()> on_forget;
+  /// A demonstration deleted (delete_demonstration), with its place in the list; if the hook throws the
+  /// deletion is refused.
+  std::function<void(const Demonstration&, size_t position)> on_delete_demonstration;
   /// Called with every calibration motion so far when one is added or they are reset; a motion whose
   /// hook throws is not kept.
   std::function<void(const std::vector<Demonstration>&)> on_calibration;
@@ -123,6 +133,9 @@ class TeachingSession {
  private:
   Reply reply(bool ok, const std::string& text);
   void say(const std::string& text);
+  /// After the demonstrations changed: the skill relearned from them (an empty skill with the labels
+  /// when there are none).
+  void relearn_after_change();
   bool relearn();
   void finish_reproduction(const std::string& why);
   /// Relax both arms (learning mode): "" done, else why not (then both are held).

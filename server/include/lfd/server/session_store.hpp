@@ -37,6 +37,7 @@ class SessionStore {
     std::function<void(const Skill&)> skill;
     std::function<void(const std::vector<Demonstration>&)> calibration;
     std::function<void()> forget;
+    std::function<void(const Demonstration&)> deleted;
   };
   void attach(TeachingSession& session, const TaskSpacePool& pool, const LearnOptions& learn, Then then);
 

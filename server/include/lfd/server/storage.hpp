@@ -47,6 +47,8 @@ class Storage {
   /// Store the sigma_max calibration's motions as calibration.json (their task-space values; the raw
   /// samples are not needed to calibrate); an empty list removes the file. Throws lfd::Error saying why.
   void save_calibration(const std::vector<Demonstration>& motions);
+  /// Remove one demonstration's file (a missing file is no error); throws lfd::Error saying why.
+  void remove_demonstration(const std::string& id);
   /// Remove the skill and every demonstration (after "forget everything"); the rejected files stay.
   void forget();
 
