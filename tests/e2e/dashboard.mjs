@@ -97,6 +97,12 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("Okay, I keep everything."), null, { timeout: 10000 });
   await page.waitForSelector("#question", { state: "hidden", timeout: 10000 });
   check((await page.textContent("#counts")).includes("2 demonstration(s)"), "clicking \"no\" answers it: the question goes, nothing is forgotten");
+  // The demonstrations list: one row per demonstration, and a click deletes one (the skill relearns).
+  await page.waitForFunction(() => document.querySelectorAll("#demonstrations tbody tr").length === 2, null, { timeout: 10000 });
+  await page.click('#demonstrations button[aria-label="delete demo-1"]');
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelectorAll("#demonstrations tbody tr").length === 1, null, { timeout: 10000 });
+  check((await page.textContent("#transcript")).includes("I have forgotten demonstration 1."), "a demonstration is deleted from the list with a click");
   // The experiment runner: a small spoken experiment, its progress, table and the d_min-against-N plot.
   await page.fill('#experiment-form input[name="demos"]', "2");
   await page.fill('#experiment-form input[name="cells"]', "2,2");
@@ -122,6 +128,6 @@ await run(async () => {
   server = again.proc;
   await again.url;
   await page.waitForSelector("#connection.on", { timeout: 20000 });
-  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("2 demonstration(s), skill learned"), null, { timeout: 10000 });
-  check(true, "after a server restart the view reconnects by itself and shows the stored skill");
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
+  check((await page.textContent("#demonstrations")).includes("demo-2"), "after a server restart the view reconnects by itself and shows the stored skill, without the deleted demonstration");
 }, { browser, page, shot, cleanup: async () => { server.kill("SIGTERM"); rmSync(dataDir, { recursive: true, force: true }); } });

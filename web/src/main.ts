@@ -71,6 +71,37 @@ async function say(text: string) {
   refreshResult();
 }
 
+// The demonstrations kept, each with a button that deletes it (DELETE /demonstrations/ID; the skill
+// relearns from the others). Reloaded whenever the state's count changes.
+async function refreshDemonstrations() {
+  const r = await get("/demonstrations");
+  if (r.status !== 200) return;
+  const list = (await r.json()) as { id: string; duration: number }[];
+  const body = $("demonstrations").querySelector("tbody")!;
+  body.replaceChildren(...list.map((d) => {
+    const tr = document.createElement("tr");
+    tr.dataset.id = d.id;
+    const id = document.createElement("td");
+    id.textContent = d.id;
+    const dur = document.createElement("td");
+    dur.textContent = d.duration.toFixed(2);
+    const cell = document.createElement("td");
+    const del = document.createElement("button");
+    del.textContent = "delete";
+    del.setAttribute("aria-label", `delete ${d.id}`);
+    del.onclick = async () => {
+      del.disabled = true;
+      const { status, json } = await post(`/demonstrations/${encodeURIComponent(d.id)}`, undefined, "DELETE");
+      // The reply comes on the stream as what the robot said (every client sees it); a refusal only here.
+      if (status !== 200) note(`could not delete ${d.id}: ${json.error ?? status}`, "error");
+      void refreshDemonstrations();
+    };
+    cell.appendChild(del);
+    tr.append(id, dur, cell);
+    return tr;
+  }));
+}
+
 // The robot's question ("Did you say ...?", "forget everything?", "Which hand?") with a button per
 // answer: each says its sentence, as typing it would. Redrawn only when the question changes.
 let shownQuestion = "";
@@ -494,6 +525,7 @@ function connect() {
       $("calibration").textContent = `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`;
     }
     showQuestion(state!.question ?? null);
+    if (state!.demonstrations !== lastDemos) void refreshDemonstrations();
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;
