@@ -120,32 +120,41 @@ TEST(Calibration, ReproducesAKnownStdFromSyntheticMotions) {
   EXPECT_THROW((void)calibrate_sigma_max(pool, motions, opt, 0.0), Error);
 }
 
+namespace {
+// Three concurrent frames of the right hand: absolute, relative to the blue block, relative to the
+// green block (fixed: as the hand). In demonstration k (of `count`) the hand is offset by 1 cm times
+// (k - 1.5) times a sine over the skill (~1.3 cm spread for four), the blue block's frame by
+// blue_spread times that; 100 samples over 5 s.
+const TaskSpacePool kConcurrent = TaskSpacePool::from_names(
+    {"right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"});
+std::vector<Demonstration> concurrent_motions(double blue_spread, int count = 4) {
+  std::vector<Demonstration> out;
+  const int n = 100;
+  for (int k = 0; k < count; ++k) {
+    Demonstration d;
+    d.id = "demo-" + std::to_string(k + 1);
+    d.duration = 5.0;
+    d.task_spaces = kConcurrent.names();
+    d.values = Eigen::MatrixXd::Zero(n, 9);
+    for (int t = 0; t < n; ++t) {
+      const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;
+      d.values(t, 0) = 0.4 + x;
+      d.values(t, 3) = 0.1 + blue_spread * x;
+      d.values(t, 6) = -0.2 + x;
+      for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
+    }
+    out.push_back(d);
+  }
+  return out;
+}
+}  // namespace
+
 // Issue 14's inverse-variance selection (PrecisionConfig::selection): among a hand's unlabelled
 // concurrent task spaces, each is scaled by (sigma_min / sigma)^2 at every time; equal spreads (the
 // object never moved) give exactly the thesis's eq. 4.1; labelled task spaces keep the thesis rule.
 TEST(Selection, InverseVarianceWeighsConcurrentTaskSpacesAgainstEachOther) {
-  const TaskSpacePool pool = TaskSpacePool::from_names(
-      {"right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"});
-  auto motions = [&](double blue_spread) {
-    std::vector<Demonstration> out;
-    const int n = 100;
-    for (int k = 0; k < 4; ++k) {
-      Demonstration d;
-      d.id = "demo-" + std::to_string(k + 1);
-      d.duration = 5.0;
-      d.task_spaces = pool.names();
-      d.values = Eigen::MatrixXd::Zero(n, 9);
-      for (int t = 0; t < n; ++t) {
-        const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;  // the hand spreads by ~1.3 cm
-        d.values(t, 0) = 0.4 + x;
-        d.values(t, 3) = 0.1 + blue_spread * x;  // relative to the blue block
-        d.values(t, 6) = -0.2 + x;               // relative to the green block (fixed): as the hand
-        for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
-      }
-      out.push_back(d);
-    }
-    return out;
-  };
+  const TaskSpacePool& pool = kConcurrent;
+  auto motions = [](double blue_spread) { return concurrent_motions(blue_spread); };
   LearnOptions thesis;
   thesis.align = false;
   thesis.precision.of(TaskKind::position).sigma_max = 0.05;
@@ -182,28 +191,9 @@ TEST(Selection, InverseVarianceWeighsConcurrentTaskSpacesAgainstEachOther) {
 // Issue 14's second candidate, leave-one-out (PrecisionConfig::selection): each frame is judged by how
 // well the others' ProMP, conditioned on a held-out demonstration's start, predicts it.
 TEST(Selection, LeaveOneOutJudgesEachFrameByItsHeldOutPrediction) {
-  const TaskSpacePool pool = TaskSpacePool::from_names(
-      {"right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"});
+  const TaskSpacePool& pool = kConcurrent;
   const int n = 100;
-  auto motions = [&](double blue_spread, int count) {
-    std::vector<Demonstration> out;
-    for (int k = 0; k < count; ++k) {
-      Demonstration d;
-      d.id = "demo-" + std::to_string(k + 1);
-      d.duration = 5.0;
-      d.task_spaces = pool.names();
-      d.values = Eigen::MatrixXd::Zero(n, 9);
-      for (int t = 0; t < n; ++t) {
-        const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;
-        d.values(t, 0) = 0.4 + x;
-        d.values(t, 3) = 0.1 + blue_spread * x;
-        d.values(t, 6) = -0.2 + x;
-        for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
-      }
-      out.push_back(d);
-    }
-    return out;
-  };
+  auto motions = [](double blue_spread, int count) { return concurrent_motions(blue_spread, count); };
   LearnOptions thesis;
   thesis.align = false;
   thesis.precision.of(TaskKind::position).sigma_max = 0.05;
