@@ -24,17 +24,23 @@ Eigen::MatrixXd resample_rows(const Eigen::MatrixXd& y, int n) {
   return resample_cols(y.transpose(), n).transpose();
 }
 
+// The quantity a concurrent task space encodes: 0 the hand's position (absolute or relative to an
+// object), 1 its orientation (absolute or aligned with an object); -1 neither.
+int concurrent_quantity(TaskKind k) {
+  if (k == TaskKind::position || k == TaskKind::relative_position) return 0;
+  if (k == TaskKind::orientation || k == TaskKind::alignment) return 1;
+  return -1;
+}
+
 // The task spaces the inverse-variance and leave-one-out rules compare: per hand, its unlabelled
-// position-like (position, relative positions) and orientation-like (orientation, alignments) task
-// spaces make a group (2 hand + 0 or 1); -1 for none.
+// task spaces of one quantity make a group (2 hand + quantity); -1 for none.
 std::vector<int> concurrent_groups(const Skill& s) {
   std::vector<int> group(s.pool.size(), -1);
   if (s.precision_config.selection == SelectionRule::thesis) return group;
   for (int i = 0; i < s.pool.size(); ++i) {
     const TaskSpace& ts = s.pool.spaces()[i];
-    const bool pos = ts.kind == TaskKind::position || ts.kind == TaskKind::relative_position;
-    const bool ori = ts.kind == TaskKind::orientation || ts.kind == TaskKind::alignment;
-    if (s.importance[i] == Importance::none && (pos || ori)) group[i] = 2 * static_cast<int>(ts.hand) + (pos ? 0 : 1);
+    const int q = concurrent_quantity(ts.kind);
+    if (s.importance[i] == Importance::none && q >= 0) group[i] = 2 * static_cast<int>(ts.hand) + q;
   }
   return group;
 }
@@ -49,9 +55,7 @@ Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::Mat
   Eigen::MatrixXd err = Eigen::MatrixXd::Zero(n, s.pool.size());
   for (int i = 0; i < s.pool.size(); ++i) {
     const TaskSpace& ts = s.pool.spaces()[i];
-    if (ts.kind != TaskKind::position && ts.kind != TaskKind::relative_position && ts.kind != TaskKind::orientation &&
-        ts.kind != TaskKind::alignment)
-      continue;
+    if (concurrent_quantity(ts.kind) < 0) continue;
     const double prior = s.precision_config.of(ts.kind).prior_std;
     const double obs = 1e-3 * prior;  // plan_reproduction's observation noise
     Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);

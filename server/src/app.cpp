@@ -69,19 +69,7 @@ BlockMoves block_moves(const json& b) {
 
 }  // namespace
 
-RobotOptions robot_options(const AppOptions& o) {
-  RobotOptions r;
-  r.backend = o.backend;
-  r.ros_config = o.ros_config;
-  r.project_urdf = o.project_urdf;
-  r.ros_wait = o.ros_wait;
-  r.urdf_path = o.urdf_path;
-  r.sim_speed = o.sim_speed;
-  r.truth_poses = o.truth_poses;
-  return r;
-}
-
-App::App(AppOptions opt) : App(opt, make_robot(robot_options(opt))) {}
+App::App(AppOptions opt) : App(opt, make_robot(opt)) {}
 
 App::App(AppOptions opt, Robot robot)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), parts_(std::move(robot)), model_(*parts_.model),

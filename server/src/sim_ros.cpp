@@ -130,7 +130,11 @@ class SimRosNode {
  public:
   SimRosNode(const server::RosConfig& cfg, const RobotModel& model, const sim::SimBackendOptions& bo)
       : cfg_(cfg), model_(model), bo_(bo), robot_(model, bo), world_(robot_.world()), data_(model),
-        loop_({1.0, 0}, [this] { tick(); }, [](const std::string& what) { std::fprintf(stderr, "lfd-sim-ros: a step failed: %s\n", what.c_str()); },
+        loop_({1.0, 0}, [this] { tick(); }, [this](const std::string& what) {
+                // Said the first five times and then every thousandth (at 1 kHz a lasting fault would flood the log).
+                if (step_failures_++ < 5 || step_failures_ % 1000 == 0)
+                  std::fprintf(stderr, "lfd-sim-ros: a step failed (%ld times): %s\n", step_failures_, what.c_str());
+              },
               [this] { return world_.time(); }) {
     loaded_ = {cfg_.arm_controller[0], cfg_.arm_controller[1], cfg_.loose_controller[0], cfg_.loose_controller[1]};
     running_ = {cfg_.arm_controller[0], cfg_.arm_controller[1]};
@@ -562,6 +566,7 @@ class SimRosNode {
   bool cam_stop_ = false;
   std::thread camera_;
 
+  long step_failures_ = 0;  // the loop's thread
   ControlLoop loop_;  // last: built when everything it ticks is
 };
 

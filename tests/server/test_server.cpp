@@ -71,6 +71,16 @@ struct Watcher {
   ~Watcher() { stop(); }
 };
 
+// A request from an authorised client on loopback, and one answered by the App without sockets.
+HttpRequest authorized(const App& app) { return {"GET", "", "", "Bearer " + app.token(), "", "127.0.0.1", ""}; }
+HttpResponse call_app(App& app, const std::string& method, const std::string& path, const std::string& body = "") {
+  HttpRequest r = authorized(app);
+  r.method = method;
+  r.path = "/api/v1" + path;
+  r.body = body;
+  return app.handle(r);
+}
+
 AppOptions options(const std::string& name) {
   AppOptions o;
   o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-server-" + name + "-" + std::to_string(::getpid()))).string();
@@ -547,14 +557,8 @@ TEST(Routes, DispatchIsAPureFunctionOfTheRequestAndTheTable) {
 TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
   AppOptions o = options("routes");
   App app(o);  // not started: jobs run inline
-  const HttpRequest base{"GET", "", "", "Bearer " + app.token(), "", "127.0.0.1", ""};
-  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") {
-    HttpRequest r = base;
-    r.method = method;
-    r.path = "/api/v1" + path;
-    r.body = body;
-    return app.handle(r);
-  };
+  const HttpRequest base = authorized(app);
+  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") { return call_app(app, method, path, body); };
   const json listed = json::parse(call("GET", "/routes").body);
   ASSERT_EQ(listed.size(), app.routes().routes().size());
   std::set<std::string> paths;
@@ -853,14 +857,7 @@ TEST(App, RunsOnTheRobotItIsGiven) {
   r.loop_speed = 0;  // unpaced
   App app(options("fake-robot"), std::move(r));
   app.start();
-  const HttpRequest base{"GET", "", "", "Bearer " + app.token(), "", "127.0.0.1", ""};
-  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") {
-    HttpRequest q = base;
-    q.method = method;
-    q.path = "/api/v1" + path;
-    q.body = body;
-    return app.handle(q);
-  };
+  auto call = [&](const std::string& method, const std::string& path, const std::string& body = "") { return call_app(app, method, path, body); };
   const HttpResponse health = call("GET", "/health");
   EXPECT_EQ(json::parse(health.body)["backend"], "fake");
   EXPECT_EQ(json::parse(call("GET", "/state").body)["backend"], "fake");

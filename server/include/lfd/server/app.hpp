@@ -38,17 +38,11 @@
 
 namespace lfd::server {
 
-struct AppOptions {
-  std::string backend = "sim";     // "sim": the embedded ODE world; "ros": a PR2 (or lfd-sim-ros) over ROS1
-  std::string ros_config = LFD_DEFAULT_ROS_CONFIG;
-  bool project_urdf = false;       // ros: the project's URDF instead of the robot's /robot_description
-  double ros_wait = 5.0;           // ros: s to wait for the master at start for /robot_description
+/// The robot's options (RobotOptions: backend, sim speed, ROS config, URDF ...) and the server's own.
+struct AppOptions : RobotOptions {
   std::string data_dir = "lfd-data";
   std::string web_root;            // static files (the dashboard); empty: none
-  double sim_speed = 1.0;          // simulated seconds per wall second; 0: as fast as possible (tests)
-  bool truth_poses = false;
   std::string config_path = LFD_DEFAULT_CONFIG;
-  std::string urdf_path = LFD_DEFAULT_URDF;
   double stream_rate = 50;         // Hz of state frames on the stream
   std::vector<std::string> allow_hosts;  // Host names served besides IP literals and localhost (--allow-host)
 };
@@ -56,9 +50,6 @@ struct AppOptions {
 /// The options of POST /experiments from its body, validated (lfd::Error names what is wrong and
 /// what is accepted); the rest comes from the server's options.
 [[nodiscard]] sim::ExperimentOptions experiment_options(const nlohmann::json& body, const AppOptions& app);
-
-/// The robot the options name (make_robot's options from the App's).
-[[nodiscard]] RobotOptions robot_options(const AppOptions& o);
 
 class App {
  public:

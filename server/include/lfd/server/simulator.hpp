@@ -100,11 +100,11 @@ std::unique_ptr<Simulator> make_ros_sim(RosBackend& robot, const RosConfig& cfg)
 
 struct RobotOptions {
   std::string backend = "sim";  // "sim": the embedded ODE world; "ros": a PR2 (or lfd-sim-ros) over ROS1
-  std::string ros_config;       // ros: the topics and services (ros/pr2.json)
+  std::string ros_config = LFD_DEFAULT_ROS_CONFIG;  // ros: the topics and services
   bool project_urdf = false;    // ros: the project's URDF instead of the robot's /robot_description
   double ros_wait = 5.0;        // ros: s to wait for the master at start for /robot_description
-  std::string urdf_path;        // the project's URDF
-  double sim_speed = 1.0;       // sim: simulated seconds per wall second; 0: as fast as possible
+  std::string urdf_path = LFD_DEFAULT_URDF;  // the project's URDF
+  double sim_speed = 1.0;       // sim: simulated seconds per wall second; 0: as fast as possible (tests)
   bool truth_poses = false;     // sim: perceive the blocks' true poses (no camera)
 };
 
