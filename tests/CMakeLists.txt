@@ -72,7 +72,11 @@ set_tests_properties(bench_soak_smoke PROPERTIES TIMEOUT 180 LABELS "server")
 add_executable(test_speech speech/test_speech.cpp)
 target_include_directories(test_speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_main)
-gtest_discover_tests(test_speech DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The whole grammar (876 utterances decoded in order: ~490 s on 2 cores, longer on a busy CI host) is the
+# longest test: its COST makes ctest start it first (a clean clone has no cost data), so the others run
+# beside it instead of after it.
+gtest_discover_tests(test_speech TEST_FILTER "Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200 COST 100000)
+gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(lfd-tune-speech speech/tune_speech.cpp)
 target_include_directories(lfd-tune-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-tune-speech PRIVATE lfd_server)
