@@ -571,7 +571,7 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
   ps_set_search(impl_->phones.ps, "phones");
   char threshold[32];
   std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
-  impl_->keyword.init(opt, {{"-kws_threshold", threshold}});
+  impl_->keyword.init(opt, {{"-kws_threshold", threshold}}, opt.keyword_args);
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
   loading.unlock();

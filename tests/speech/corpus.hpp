@@ -145,6 +145,9 @@ struct RealScore {
   std::map<std::string, int> taken_by_risk;            // non-command clips, by the worst risk accepted
   int non_command = 0, any_command = 0, moving_or_confirming = 0;
   std::vector<std::string> notes;  // every miss and every false accept, for the log
+  // "stop" clips: when the spotter fired (the first keyword hypothesis' end, the clip fed in 20 ms chunks
+  // as a stream is), in s after the voice's onset: the recogniser's part of the onset -> halt latency.
+  std::vector<double> spotted_after_onset;
   [[nodiscard]] double recall(const std::string& w) const {
     const auto n = clips.find(w);
     return n == clips.end() || n->second == 0 ? 0 : static_cast<double>(recalled.count(w) ? recalled.at(w) : 0) / n->second;
@@ -159,6 +162,12 @@ struct RealScore {
     }
     ++clips[c.word];
     const std::string name = c.file.substr(c.file.find_last_of('/') + 1);
+    if (c.word == "stop")
+      for (const auto& h : hs)
+        if (h.keyword) {
+          spotted_after_onset.push_back(h.end - voice_onset(c.audio));
+          break;
+        }
     if (command_word(c.word)) {
       if (std::find(accepted.begin(), accepted.end(), c.word) != accepted.end()) ++recalled[c.word];
       else notes.push_back("missed " + c.word + " " + name + ": " + heard);
@@ -185,6 +194,14 @@ struct RealScore {
                   100.0 * moving_or_confirming / std::max(1, non_command));
     std::string out = b;
     for (const auto& [k, v] : taken_by_risk) out += ", " + std::to_string(v) + " " + k;
+    if (!spotted_after_onset.empty()) {
+      std::vector<double> t = spotted_after_onset;
+      std::sort(t.begin(), t.end());
+      auto at = [&](double q) { return 1000 * t[std::min(t.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(t.size()))) - 1)]; };
+      std::snprintf(b, sizeof b, "; spotter fired on %zu of %d \"stop\" clips, onset -> fired p50 %.0f ms, p95 %.0f ms, max %.0f ms", t.size(),
+                    get(clips, "stop"), at(0.5), at(0.95), 1000 * t.back());
+      out += b;
+    }
     return out;
   }
   static int get(const std::map<std::string, int>& m, const std::string& k) { return m.count(k) ? m.at(k) : 0; }

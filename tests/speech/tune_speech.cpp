@@ -6,7 +6,7 @@
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T]
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
-//                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value]
+//                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
 //                         [--real DIR|default] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
 //                         [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
 // --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
@@ -84,18 +84,20 @@ int main(int argc, char** argv) {
       .number("--phone-weight", &o.phone_error_weight, -big, big, "weight of the phone error rate")
       .number("--phone-ref", &o.phone_error_ref, -big, big, "reference phone error rate")
       .number("--max-phone-errors", &o.max_phone_errors, 0, big, "highest phone error rate accepted");
-  auto decoder_arg = [&](bool grammar, bool loop) {
-    return [&o, grammar, loop](const std::string& kv) {
+  auto decoder_arg = [&](bool grammar, bool loop, bool keyword = false) {
+    return [&o, grammar, loop, keyword](const std::string& kv) {
       const size_t eq = kv.find('=');
       if (eq == std::string::npos) throw Error("takes -name=value, not '" + kv + "'", "-name=value");
       const std::pair<std::string, std::string> p{kv.substr(0, eq), kv.substr(eq + 1)};
       if (grammar) o.grammar_args.push_back(p);
       if (loop) o.phone_loop_args.push_back(p);
+      if (keyword) o.keyword_args.push_back(p);
     };
   };
   cli.custom("--arg", "-name=value", decoder_arg(true, true), "a PocketSphinx argument of the grammar and phone-loop decoders")
       .custom("--grammar-arg", "-name=value", decoder_arg(true, false), "... of the grammar decoder only")
-      .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only");
+      .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only")
+      .custom("--kws-arg", "-name=value", decoder_arg(false, false, true), "... of the \"stop\" spotter (e.g. -kws_delay=2)");
   if (const auto code = cli.run(argc, argv)) return *code;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
@@ -106,7 +108,10 @@ int main(int argc, char** argv) {
     for (const Clip& c : real_clips(real)) {
       const auto hs = rec.recognize(c.audio);
       score.add(c, hs, g);
-      nlohmann::json j = {{"set", "real"}, {"word", c.word}, {"speaker", c.speaker}, {"file", c.file}, {"hyps", nlohmann::json::array()}};
+      // onset: where the clip's voice begins (s), for the spotter's delay (a keyword hypothesis' end is
+      // when it fired, fed in 20 ms chunks as a stream is).
+      nlohmann::json j = {{"set", "real"}, {"word", c.word}, {"speaker", c.speaker}, {"file", c.file}, {"onset", voice_onset(c.audio)},
+                          {"hyps", nlohmann::json::array()}};
       std::string text;
       for (const auto& h : hs) {
         j["hyps"].push_back(hypothesis_json(h));

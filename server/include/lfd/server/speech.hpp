@@ -182,8 +182,8 @@ struct SphinxOptions {
   int garbage_words = 300;
   double garbage_coverage = 0.25;  // the out-of-grammar word must span this part of the command's frames (en-us+f3: "million"
                                    // for a whole "the left hand's ... is important" spans 0.11-0.13; the vetoed real clips 0.3 and more)
-  // More PocketSphinx options ("-name", "value") for the grammar decoder and for the phone loop (tuning).
-  std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args;
+  // More PocketSphinx options ("-name", "value") for the grammar decoder, the phone loop and the "stop" spotter (tuning).
+  std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args, keyword_args;
   bool warm_up = true;
   bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
