@@ -341,6 +341,7 @@ std::vector<std::string> frequent_words(const std::string& model_dir, size_t n) 
 
 // Frames of speech before the voice activity detector says "speech" (its -vad_startspeech).
 constexpr int kStartSpeech = 10;
+constexpr long kKeywordAfterSpeech = kSpeechRate * 3 / 10;  // samples: 0.3 s
 
 struct SphinxRecognizer::Impl {
   SphinxOptions opt;
@@ -357,6 +358,7 @@ struct SphinxRecognizer::Impl {
   // ended postspeech frames before the detector said silence.
   long speech_start = 0, speech_end = 0;
   bool keyword_fired = false;  // one hit per stretch of speech
+  long silence_since = -(1L << 40);  // stream sample at which the detector last said silence after speech
   // A rejected utterance waits join_window for more speech: a pause inside a sentence ("the left ...
   // hand") must not split it into two rejected halves.
   struct Pending {
@@ -571,7 +573,7 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
   ps_set_search(impl_->phones.ps, "phones");
   char threshold[32];
   std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
-  impl_->keyword.init(opt, {{"-kws_threshold", threshold}}, opt.keyword_args);
+  impl_->keyword.init(opt, {{"-kws_threshold", threshold}, {"-kws_delay", std::to_string(opt.keyword_delay)}}, opt.keyword_args);
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
   loading.unlock();
@@ -606,6 +608,7 @@ void SphinxRecognizer::reset() {
   m.speaking = false;
   m.keyword_fired = false;
   m.speech_start = m.speech_end = 0;
+  m.silence_since = -(1L << 40);
   m.pending.reset();
   m.restart(0);
   m.keyword.start(0);
@@ -633,16 +636,20 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
       if (m.pending && m.samples - m.pending->closed <= window) m.pending->joining = true;
     }
     if (m.pending && !m.pending->joining && m.samples - m.pending->closed > window) m.flush(out);
-    // The keyword: reported at once, with the time its stretch of speech began.
+    // The keyword: reported at once, with the time its stretch of speech began; only while the voice
+    // detector hears speech or within kKeywordAfterSpeech of its end (real people's "stop", 35 clips:
+    // every one of the 30 spotted was heard as speech; the one background-noise clip of 20 spotted as
+    // "stop" with keyword_delay 0 was not; a slow synthesized "stop" was spotted just after the end).
     int32 score = 0;
     const char* kw = ps_get_hyp(m.keyword.ps, &score);
     if (kw && *kw) {
-      if (!m.keyword_fired) {
+      const bool voiced = speaking || m.speaking || m.samples - m.silence_since <= kKeywordAfterSpeech;
+      if (!m.keyword_fired && voiced) {
         Hypothesis h;
         h.text = h.heard = "stop";
         h.keyword = true;
         h.risk = Risk::halts;
-        h.start = static_cast<double>(speaking || m.speaking ? m.speech_start : std::max(0L, m.samples - 8000L)) / kSpeechRate;
+        h.start = static_cast<double>(m.speech_start) / kSpeechRate;
         h.end = static_cast<double>(m.samples) / kSpeechRate;
         out.push_back(h);
         m.keyword_fired = true;
@@ -654,6 +661,7 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
     }
     // The grammar decoder's end of speech closes the utterance.
     if (m.speaking && !speaking) {
+      m.silence_since = m.samples;
       m.speech_end = m.samples - m.opt.vad_postspeech * 160L;
       m.close_utterance(out);
       m.restart(m.samples);

@@ -6,7 +6,8 @@
 //            stream showing the robot stopped (mode "correcting", arms held);
 //   real_stop: the same with every recording of a person saying "stop" in tests/data/speech-commands-dev
 //            (how many halted the robot, and onset -> halt of those that did).
-//   build/lfd-bench-speech [--quick]     (LFD_BENCH_TRACE=1: every message read while speaking, on stderr)
+//   build/lfd-bench-speech [--quick]     (LFD_BENCH_TRACE=1: every message read while speaking, on stderr;
+//                                         LFD_BENCH_ONLY=TEXT: only the real clips whose file name holds TEXT)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -105,9 +106,17 @@ int main(int argc, char** argv) {
     app.start();
     http.start();
     WsClient c(http.port(), app.token());
-    c.ws.text(true);
-    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
-    if (!c.until([](const json& m) { return m["type"] == "audio_ready"; })) throw std::runtime_error("no audio_ready");
+    // A dictation stream (the recogniser's cepstral mean adapts to the voice and microphone of a stream).
+    auto start_dictation = [&] {
+      c.ws.text(true);
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+      if (!c.until([](const json& m) { return m["type"] == "audio_ready"; })) throw std::runtime_error("no audio_ready");
+    };
+    auto end_dictation = [&] {
+      c.ws.text(true);
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+    };
+    start_dictation();
     // Latency: commands that are accepted in turn (learning mode and back).
     std::vector<double> latency;
     const std::vector<std::string> turns = {"pay attention", "that's all"};
@@ -158,13 +167,21 @@ int main(int argc, char** argv) {
     for (auto& clip : real_clips())
       if (clip.word == "stop") stops.push_back(std::move(clip));
     if (quick) stops.resize(std::min<size_t>(stops.size(), 1));
+    if (const char* only = std::getenv("LFD_BENCH_ONLY"))  // the clips whose file name holds this (a diagnosis)
+      stops.erase(std::remove_if(stops.begin(), stops.end(), [&](const Clip& c) { return c.file.find(only) == std::string::npos; }), stops.end());
+    // Each person dictates on a stream of their own, as at the dashboard: a new stream whenever the speaker
+    // changes (one stream for all speakers carried one microphone's mean into the next person's "stop":
+    // 26 of 35 halted, against 30 of 35 spotted with each clip from the warmed-up mean).
     int real_halted = 0;
     for (size_t i = 0; i < stops.size(); ++i) {
+      if (i == 0 || stops[i].speaker != stops[i - 1].speaker) {
+        end_dictation();
+        start_dictation();
+      }
       const Audio a = pad_clip(resample(stops[i].audio, kSpeechRate), 0.3, 0.8, static_cast<unsigned>(300 + i));
       if (stop_round(a, 0.3 + voice_onset(stops[i].audio), stops[i].file.substr(stops[i].file.find_last_of('/') + 1), real_stop_ms)) ++real_halted;
     }
-    c.ws.text(true);
-    c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+    end_dictation();
     const json out = {{"benchmark", "lfd-bench-speech"},
                       {"recognition", rtf},
                       {"end_of_utterance_to_reply", percentiles(latency, "ms")},

@@ -121,8 +121,12 @@ inline server::Audio pad_clip(const server::Audio& a, double lead, double tail, 
   return out;
 }
 
-/// Where the voice starts in a clip (s): the first 10 ms whose RMS exceeds both 4 times the floor (the
-/// quietest 10 ms) and a tenth of the loudest 10 ms.
+/// Where the voice starts in a clip (s): the start of the stretch of sound that holds the loudest 10 ms,
+/// walking back from it over 10 ms windows louder than 4 times the floor (the 10th percentile of the
+/// windows that are not digital silence) and a thirtieth of the loudest, across quieter gaps of up to
+/// 100 ms (a stop consonant's closure, "s-t-op"). A click or a breath before the word, apart from it by
+/// more than 100 ms, is not its onset (the first rule, the first window above 4 x floor and a tenth of
+/// the loudest, took such clicks for the onset of 4 of the 35 real "stop" clips).
 inline double voice_onset(const server::Audio& a) {
   std::vector<double> rms;
   for (size_t i = 0; i + 160 <= a.samples.size(); i += 160) {
@@ -131,10 +135,24 @@ inline double voice_onset(const server::Audio& a) {
     rms.push_back(std::sqrt(e / 160));
   }
   if (rms.empty()) return 0;
-  const double lo = *std::min_element(rms.begin(), rms.end()), hi = *std::max_element(rms.begin(), rms.end());
-  for (size_t i = 0; i < rms.size(); ++i)
-    if (rms[i] > 4 * lo && rms[i] > 0.1 * hi) return static_cast<double>(i * 160) / a.rate;
-  return 0;
+  std::vector<double> sounding;
+  for (double r : rms)
+    if (r > 0) sounding.push_back(r);
+  if (sounding.empty()) return 0;
+  std::sort(sounding.begin(), sounding.end());
+  const double floor = sounding[sounding.size() / 10], hi = sounding.back();
+  const double threshold = std::max(4 * floor, hi / 30);
+  const size_t peak = static_cast<size_t>(std::max_element(rms.begin(), rms.end()) - rms.begin());
+  size_t onset = peak;
+  for (size_t j = peak, gap = 0; j-- > 0 && gap < 10;) {
+    if (rms[j] > threshold) {
+      onset = j;
+      gap = 0;
+    } else {
+      ++gap;
+    }
+  }
+  return static_cast<double>(onset * 160) / a.rate;
 }
 
 /// What became of the real recordings: per word, how many clips; of the command words (stop, yes, no)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include <signal.h>
@@ -145,11 +146,11 @@ TEST(Speech, RealPeopleRecordings) {
   for (const auto& n : score.notes) std::printf("  %s\n", n.c_str());
   std::printf("%s\n", score.summary().c_str());
   EXPECT_EQ(score.clips["stop"], 35);
-  EXPECT_GE(score.recalled["stop"], 31);  // 88.6 % (grammar or spotter)
+  EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
   EXPECT_GE(score.recalled["yes"], 28);   // of 41: 68.3 %
   EXPECT_GE(score.recalled["no"], 31);    // of 51: 60.8 %
   EXPECT_EQ(score.non_command, 214);
-  EXPECT_LE(score.any_command, 6);            // 2.8 %: "stop" 4 times ("off" twice, "up", "house"), "no" once ("go")
+  EXPECT_LE(score.any_command, 7);            // 3.3 %: "stop" 5 times ("off" three times, "up", "house"), "no" once ("go")
   EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: one "left" after a pause as "move left"
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
@@ -258,6 +259,31 @@ TEST(Speech, TwoStopsInARowAreTwoCommands) {
   y.start = 1.6;
   EXPECT_FALSE(same_utterance(x, y));
   EXPECT_FALSE(same_utterance(y, x));
+}
+
+// The onset the stop latency is measured from (lfd-bench-speech, lfd-tune-speech --real): a word made
+// of a click, silence, a fricative, a closure and a vowel, in a noise floor, with digital silence after.
+TEST(Speech, TheVoiceOnsetIsTheStartOfTheStretchHoldingTheLoudestSound) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> floor(0, 20), fricative(0, 400);
+  Audio a{kSpeechRate, std::vector<int16_t>(kSpeechRate)};
+  auto at = [](double s) { return static_cast<size_t>(s * kSpeechRate); };
+  for (size_t k = 0; k < a.samples.size(); ++k) {
+    const double t = static_cast<double>(k) / kSpeechRate;
+    double x = floor(rng);
+    if (t < 0.02) x += 3000 * std::sin(2 * M_PI * 900 * t);                  // a click as the clip starts
+    if (t >= 0.40 && t < 0.48) x += fricative(rng);                          // "s"
+    if (t >= 0.53 && t < 0.80) x += 8000 * std::sin(2 * M_PI * 220 * t);     // "o", after a 50 ms closure ("t")
+    a.samples[k] = static_cast<int16_t>(t >= 0.9 ? 0 : x);                   // digital silence at the end
+  }
+  EXPECT_NEAR(voice_onset(a), 0.40, 0.011);
+  // A closure longer than 100 ms parts the stretches: the "s" is then a sound of its own.
+  for (size_t k = at(0.48); k < at(0.60); ++k) a.samples[k] = static_cast<int16_t>(floor(rng));
+  EXPECT_NEAR(voice_onset(a), 0.60, 0.011);
+  // The voice from the first sample on; silence only.
+  for (size_t k = 0; k < at(0.6); ++k) a.samples[k] = static_cast<int16_t>(8000 * std::sin(2 * M_PI * 220 * static_cast<double>(k) / kSpeechRate));
+  EXPECT_NEAR(voice_onset(a), 0.0, 1e-9);
+  EXPECT_EQ(voice_onset(Audio{kSpeechRate, std::vector<int16_t>(kSpeechRate, 0)}), 0.0);
 }
 
 TEST(Speech, PhoneErrorRateIsTheEditDistancePerExpectedPhone) {

@@ -4,7 +4,7 @@
 // were measured with it.
 //   build/lfd-tune-speech [--set in|oog|all] [--postspeech N] [--vad X] [--reject M] [--reject-short M]
 //                         [--reject-slope S] [--join S] [--every N] [--only SENTENCE] [--calibration]
-//                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T]
+//                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T] [--kws-delay F]
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
 //                         [--real DIR|default] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
       .number("--warp", &o.warp, 0, 10, "frequency warp")
       .action("--carry-mean", [&] { o.fresh_mean_per_stream = false; }, "keep the cepstral mean between streams")
       .number("--kws", &o.keyword_threshold, 0, 1, "the \"stop\" spotter's threshold")
+      .integer("--kws-delay", &o.keyword_delay, 0, 100, "frames the spotter waits for a better end of \"stop\"")
       .number("--phone-weight", &o.phone_error_weight, -big, big, "weight of the phone error rate")
       .number("--phone-ref", &o.phone_error_ref, -big, big, "reference phone error rate")
       .number("--max-phone-errors", &o.max_phone_errors, 0, big, "highest phone error rate accepted");

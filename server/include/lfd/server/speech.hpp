@@ -163,6 +163,11 @@ struct SphinxOptions {
                                      // 1e-10 spotted 67 of 78, 1e-12 71, 1e-15 75, 1e-20 77 (the grammar heard all 78);
                                      // false alarms in the 924 corpus utterances without "stop": 0, 3, 7 (1e-12: m3's
                                      // "start demonstration/recording", said where a spotted stop is not applied)
+  int keyword_delay = 0;             // frames the spotter waits for a better-scoring end of "stop" before it reports
+                                     // one (PocketSphinx's -kws_delay, default 10). Real people's "stop" (lfd-tune-speech
+                                     // --real default, the 35 clips): with 10, spotted in 25, voice onset -> fired p50
+                                     // 530 ms, p95 860 ms; with 0, in 30, p50 300, p95 450 ms (the same 6 of 214
+                                     // non-command clips halt; 1: 370 / 520 ms)
   double warp = 1.0;                 // front-end frequency warp (-warp_type inverse_linear), 1: none. Measured with
                                      // lfd-tune-speech --warp: 1.1 helps the tests' en-us+f3 (15 errors of 292 for 17)
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
