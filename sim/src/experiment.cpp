@@ -1,10 +1,12 @@
 #include "lfd/sim/experiment.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -505,9 +507,16 @@ Stat across_cells(const ExperimentResult& r, const ExperimentOptions& opt, Condi
 const thesis::Table* thesis_table(Condition c, int which) {
   static const thesis::Table* const kAuto[] = {&thesis::kAutoDmin, &thesis::kAutoDmax, &thesis::kAutoLength};
   static const thesis::Table* const kSpoken[] = {&thesis::kSpokenDmin, &thesis::kSpokenDmax, &thesis::kSpokenLength};
-  if (c == Condition::automatic) return kAuto[which];
+  // auto+ is compared with the thesis's automatic condition, which it improves on.
+  if (c == Condition::automatic || c == Condition::automatic_plus) return kAuto[which];
   if (c == Condition::spoken) return kSpoken[which];
   return nullptr;
+}
+// The faithful condition an improvement is printed beside, when the same run has it.
+std::optional<Condition> baseline(const ExperimentOptions& opt, Condition c) {
+  const Condition b = c == Condition::automatic_plus ? Condition::automatic : c == Condition::correction_plus ? Condition::correction : c;
+  if (b == c || std::find(opt.conditions.begin(), opt.conditions.end(), b) == opt.conditions.end()) return std::nullopt;
+  return b;
 }
 const thesis::CorrectionTable& thesis_corrections(int which) {
   static const thesis::CorrectionTable* const k[] = {&thesis::kCorrectionDmin, &thesis::kCorrectionDmax, &thesis::kCorrectionLength};
@@ -578,6 +587,11 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
               o << buf;
             }
           }
+        if (const auto b = baseline(opt, c)) {
+          o << "\n  corr. ";  // the faithful correction condition (the row's width is the thesis row's)
+          for (int corr = 1; corr <= 2; ++corr)
+            for (const Cell& cell : opt.test_cells) o << "  " << fmt(cell_stat(r, *b, opt.max_demos, corr, cell, which));
+        }
         o << "\n  mean  ";
         for (int corr = 1; corr <= 2; ++corr) o << "  " << corr << " correction(s): " << fmt(across_cells(r, opt, c, opt.max_demos, corr, which));
         if (thesis_cells(opt) && opt.max_demos == 10) {
@@ -612,6 +626,12 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
         for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(cell_stat(r, c, n, 0, cell, which));
         o << "\n";
         if (th && thesis_row(cell) >= 0) thesis_line("   thesis  ", th->cells[thesis_row(cell)]);
+        if (const auto b = baseline(opt, c)) {
+          std::snprintf(buf, sizeof buf, "   %-8s", condition_name(*b));
+          o << buf;
+          for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(cell_stat(r, *b, n, 0, cell, which));
+          o << "\n";
+        }
       }
       o << "  mean    ";
       for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(across_cells(r, opt, c, n, 0, which));
@@ -625,6 +645,12 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
       if (th && thesis_cells(opt)) {
         thesis_line("  thesis  ", th->mean);
         thesis_line("  t.sigma ", th->sigma);
+      }
+      if (const auto b = baseline(opt, c)) {
+        std::snprintf(buf, sizeof buf, "  %-8s", condition_name(*b));
+        o << buf;
+        for (int n = 1; n <= opt.max_demos; ++n) o << "  " << fmt(across_cells(r, opt, *b, n, 0, which));
+        o << "\n";
       }
     }
   }

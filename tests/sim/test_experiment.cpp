@@ -71,6 +71,15 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   EXPECT_NE(tables.find("Condition spoken"), std::string::npos);
   EXPECT_NE(tables.find("thesis"), std::string::npos);
   EXPECT_NE(tables.find("sigma_max calibrated"), std::string::npos);
+  // auto+ is printed beside the thesis's automatic values and this run's faithful auto, per cell.
+  const std::string plus = tables.substr(tables.find("Condition auto+"));
+  const size_t cell = plus.find("(1,1)"), thesis = plus.find("   thesis", cell), faithful = plus.find("   auto ", cell);
+  ASSERT_NE(cell, std::string::npos);
+  EXPECT_NE(thesis, std::string::npos);
+  EXPECT_NE(plus.find("15.05", thesis), std::string::npos) << "the thesis's automatic (1,1) at N = 1";
+  EXPECT_NE(faithful, std::string::npos);
+  for (const auto& e : j["per_cell"])
+    if (e["condition"] == "auto+" && e["n"] == 1 && e["cell"] == nlohmann::json{1, 1}) EXPECT_DOUBLE_EQ(e["d_min_thesis_cm"].get<double>(), 15.05);
 }
 
 TEST(Experiment, UnknownTeacherIsAClearError) {
