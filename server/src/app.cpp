@@ -225,6 +225,7 @@ json App::events_since(long since) {
 void App::finish_reproduction_result() {
   const json r = reproduction_result(simulator_->scene(), simulator_->strokes(), robot_time());
   last_reproduction_ = r;
+  ++reproductions_;
   {
     std::lock_guard<std::mutex> lock(views_mu_);
     last_recording_ = std::move(recording_);
@@ -276,6 +277,7 @@ json App::state_json() {
           {"target_cm", scene.contains("target_cm") ? scene["target_cm"] : json(nullptr)},  // sim::target_cell's, the one rule
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
+          {"reproductions", reproductions_},  // finished since the server started: GET /reproductions/last has one when > 0
           {"healthy", s.healthy},
           {"status", s.status},
           {"storage", store_.status()},

@@ -163,10 +163,13 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
                           "the blue block is very important"})
       ASSERT_EQ(s.say(t).j()["accepted"], true) << t;
     ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {2, 2}}}.dump()).status, 200);  // not a training cell
+    // The state counts the finished reproductions (the dashboard asks for the last only when there is one).
+    EXPECT_EQ(s.get("/api/v1/state").j()["reproductions"], 0);
     const Result im = s.say("imitate");
     ASSERT_EQ(im.j()["mode"], "reproducing") << im.body;
     for (int i = 0; i < 600 && s.get("/api/v1/state").j()["mode"] == "reproducing"; ++i)
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    EXPECT_EQ(s.get("/api/v1/state").j()["reproductions"], 1);
     const Result last = s.get("/api/v1/reproductions/last");
     ASSERT_EQ(last.status, 200) << last.body;
     ASSERT_EQ(last.j()["drawn"], true) << last.body;

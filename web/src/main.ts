@@ -15,6 +15,7 @@ const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as 
 type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
+  reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
   backend?: string; healthy?: boolean; status?: string;
   question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
@@ -68,7 +69,6 @@ async function say(text: string) {
   if (status === 200 && typeof json.reply === "string") note(`robot: ${json.reply}`, json.accepted ? "robot" : "refused");
   else if (status === 422) note(`not understood; did you mean: ${(json.suggestions ?? []).join(" | ")}`, "error");
   else note(`error ${status}: ${json.error ?? ""}`, "error");
-  refreshResult();
 }
 
 // The demonstrations kept, each with a button that deletes it (DELETE /demonstrations/ID; the skill
@@ -473,11 +473,11 @@ function playReply(wavBase64: string) {
 }
 
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
-let lastMode = "", lastDemos = -1, retry = 500;
+let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500;
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; refreshResult(); };
+  ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; lastReproductions = -1; };
   ws.onclose = () => {
     if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
     $("connection").textContent = "offline";
@@ -493,7 +493,7 @@ function connect() {
         const e = msg.event;
         if (typeof e?.type !== "string") return;
         if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
-        if (e.type === "reproduction") { note("robot: reproduction finished", "robot"); refreshResult(); }
+        if (e.type === "reproduction") note("robot: reproduction finished", "robot");
         if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
         return;
       }
@@ -526,6 +526,8 @@ function connect() {
     }
     showQuestion(state!.question ?? null);
     if (state!.demonstrations !== lastDemos) void refreshDemonstrations();
+    if ((state!.reproductions ?? 0) > 0 && state!.reproductions !== lastReproductions) void refreshResult();
+    lastReproductions = state!.reproductions ?? 0;
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;

@@ -177,6 +177,7 @@ class App {
   // Loop-thread state.
   Mode last_mode_ = Mode::idle;
   nlohmann::json last_reproduction_;
+  long reproductions_ = 0;  // finished since the start (the state's "reproductions"; loop thread)
   ModelData data_;
   Recorded recording_;            // the reproduction running now (100 Hz)
   double next_record_ = 0;
