@@ -131,7 +131,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
   const double rejected = 1.0 - static_cast<double>(accepted.size()) / cases.size();
   std::printf("out of grammar: %.1f %% rejected (%zu of %zu taken for a command)\n", 100 * rejected, accepted.size(), cases.size());
   for (const auto& a : accepted) std::printf("  %s\n", a.c_str());
-  EXPECT_GE(rejected, 0.90);  // measured 93.1 % (97.9 % on the calibration sentences)
+  EXPECT_GE(rejected, 0.90);  // measured 91.7 %, 6 of 72 (the README's list; 97.9 % on the calibration sentences)
 }
 
 // Recordings of real people (tests/data/speech-commands-dev: Speech Commands v0.02 test clips, CC BY
