@@ -14,10 +14,10 @@ let server = start(0);
 const url = await server.url;
 server = server.proc;
 const { browser, page } = await launchBrowser();
-// Requests the dashboard makes on its own that fail: none in normal use (the last reproduction is asked
-// for only once the state says there is one; it used to answer 404 after every command).
+// Requests that find nothing: none in normal use (the last reproduction is asked for only once the state
+// says there is one, it used to answer 404 after every command; the page names its icon).
 const failedRequests = [];
-page.on("response", (r) => { if (r.status() === 404 && r.url().includes("/reproductions/last")) failedRequests.push(r.url()); });
+page.on("response", (r) => { if (r.status() === 404) failedRequests.push(r.url()); });
 await run(async () => {
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
@@ -122,7 +122,8 @@ await run(async () => {
   check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
-  check(failedRequests.length === 0, `no GET /reproductions/last answered 404 (${failedRequests.length})`);
+  check(failedRequests.length === 0, `no request answered 404 (${failedRequests.join(", ") || "none"})`);
+  check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
   // Restart the server on the same port and data dir: the view goes offline, reconnects by itself and
   // shows the stored demonstrations and skill.
   const stopped = new Promise((r) => server.on("exit", r));
