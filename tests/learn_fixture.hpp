@@ -26,4 +26,17 @@ inline std::vector<Demonstration> drawing_demos(const TaskSpacePool& pool, int n
   return out;
 }
 
+/// A demonstration given by its task-space values alone (no robot): n rows over `duration` s, the pool's
+/// total_dim columns, zero but where fill(t, row) writes (row: a writable view of row t).
+template <class Fill>
+Demonstration values_demonstration(const std::string& id, const TaskSpacePool& pool, int n, double duration, Fill fill) {
+  Demonstration d;
+  d.id = id;
+  d.duration = duration;
+  d.task_spaces = pool.names();
+  d.values = Eigen::MatrixXd::Zero(n, pool.total_dim());
+  for (int t = 0; t < n; ++t) fill(t, d.values.row(t));
+  return d;
+}
+
 }  // namespace lfd::test

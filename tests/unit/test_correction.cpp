@@ -1,6 +1,7 @@
 #include <cmath>
 #include <gtest/gtest.h>
 
+#include "learn_fixture.hpp"
 #include "lfd/correction.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/skill.hpp"
@@ -110,19 +111,12 @@ TEST(Smoothing, AnAdaptiveCorrectionRaisesOnlyThePhaseWhereTheRelationHolds) {
   const TaskSpacePool pool = TaskSpacePool::from_names({"right_hand.position", "right_hand.relative_position.blue_block"});
   const int n = 100;
   std::vector<Demonstration> demos;
-  for (int k = 0; k < 4; ++k) {
-    Demonstration d;
-    d.id = "demo-" + std::to_string(k + 1);
-    d.duration = 5.0;
-    d.task_spaces = pool.names();
-    d.values = Eigen::MatrixXd::Zero(n, 6);
-    for (int t = 0; t < n; ++t) {
+  for (int k = 0; k < 4; ++k)
+    demos.push_back(lfd::test::values_demonstration("demo-" + std::to_string(k + 1), pool, n, 5.0, [&](int t, auto row) {
       const double x = 0.02 * (k - 1.5);
-      d.values(t, 0) = 0.4 + x;
-      d.values(t, 3) = 0.1 + (t >= 30 && t <= 70 ? 0.1 : 1.0) * x;
-    }
-    demos.push_back(d);
-  }
+      row(0) = 0.4 + x;
+      row(3) = 0.1 + (t >= 30 && t <= 70 ? 0.1 : 1.0) * x;
+    }));
   LearnOptions fixed;
   fixed.align = false;
   for (TaskKind k : {TaskKind::position, TaskKind::relative_position}) fixed.precision.of(k).sigma_max = 0.05;

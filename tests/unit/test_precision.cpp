@@ -1,6 +1,7 @@
 #include <cmath>
 #include <gtest/gtest.h>
 
+#include "learn_fixture.hpp"
 #include "lfd/error.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/skill.hpp"
@@ -93,18 +94,11 @@ TEST(Calibration, ReproducesAKnownStdFromSyntheticMotions) {
   const int n = 200;
   std::vector<Demonstration> motions;
   const double a[] = {0.1, 0.2, 0.3}, b[] = {0.1, 0.1, 0.4};
-  for (int k = 0; k < 3; ++k) {
-    Demonstration d;
-    d.id = "motion-" + std::to_string(k + 1);
-    d.duration = 5.0 + k;  // each resampled over its own duration
-    d.task_spaces = pool.names();
-    d.values = Eigen::MatrixXd::Zero(n, 4);
-    for (int t = 0; t < n; ++t) {
-      d.values(t, 0) = a[k] * std::sin(M_PI * t / (n - 1.0));
-      d.values(t, 3) = b[k];
-    }
-    motions.push_back(d);
-  }
+  for (int k = 0; k < 3; ++k)  // each resampled over its own duration
+    motions.push_back(lfd::test::values_demonstration("motion-" + std::to_string(k + 1), pool, n, 5.0 + k, [&](int t, auto row) {
+      row(0) = a[k] * std::sin(M_PI * t / (n - 1.0));
+      row(3) = b[k];
+    }));
   const auto s = calibrate_sigma_max(pool, motions, opt, 5.0);
   EXPECT_NEAR(s[static_cast<int>(TaskKind::position)], 0.1 / std::sqrt(3.0) / 5.0, 2e-4);
   EXPECT_NEAR(s[static_cast<int>(TaskKind::gripper)], std::sqrt(0.03) / 5.0, 2e-4);
@@ -130,21 +124,14 @@ const TaskSpacePool kConcurrent = TaskSpacePool::from_names(
 std::vector<Demonstration> concurrent_motions(double blue_spread, int count = 4) {
   std::vector<Demonstration> out;
   const int n = 100;
-  for (int k = 0; k < count; ++k) {
-    Demonstration d;
-    d.id = "demo-" + std::to_string(k + 1);
-    d.duration = 5.0;
-    d.task_spaces = kConcurrent.names();
-    d.values = Eigen::MatrixXd::Zero(n, 9);
-    for (int t = 0; t < n; ++t) {
+  for (int k = 0; k < count; ++k)
+    out.push_back(lfd::test::values_demonstration("demo-" + std::to_string(k + 1), kConcurrent, n, 5.0, [&](int t, auto row) {
       const double s = std::sin(M_PI * t / (n - 1.0)), x = 0.01 * (k - 1.5) * s;
-      d.values(t, 0) = 0.4 + x;
-      d.values(t, 3) = 0.1 + blue_spread * x;
-      d.values(t, 6) = -0.2 + x;
-      for (int c : {2, 5, 8}) d.values(t, c) = 0.05 * s;
-    }
-    out.push_back(d);
-  }
+      row(0) = 0.4 + x;
+      row(3) = 0.1 + blue_spread * x;
+      row(6) = -0.2 + x;
+      for (int c : {2, 5, 8}) row(c) = 0.05 * s;
+    }));
   return out;
 }
 }  // namespace
