@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
   cli.custom("--arg", "-name=value", decoder_arg(true, true), "a PocketSphinx argument of the grammar and phone-loop decoders")
       .custom("--grammar-arg", "-name=value", decoder_arg(true, false), "... of the grammar decoder only")
       .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only")
-      .custom("--kws-arg", "-name=value", decoder_arg(false, false, true), "... of the \"stop\" spotter (e.g. -kws_delay=2)");
+      .custom("--kws-arg", "-name=value", decoder_arg(false, false, true), "... of the \"stop\" spotter (e.g. -kws_plp=1e-2)");
   if (const auto code = cli.run(argc, argv)) return *code;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);

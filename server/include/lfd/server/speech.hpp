@@ -166,8 +166,9 @@ struct SphinxOptions {
   int keyword_delay = 0;             // frames the spotter waits for a better-scoring end of "stop" before it reports
                                      // one (PocketSphinx's -kws_delay, default 10). Real people's "stop" (lfd-tune-speech
                                      // --real default, the 35 clips): with 10, spotted in 25, voice onset -> fired p50
-                                     // 530 ms, p95 860 ms; with 0, in 30, p50 300, p95 450 ms (the same 6 of 214
-                                     // non-command clips halt; 1: 370 / 520 ms)
+                                     // 530 ms, p95 860 ms; with 0, in 30, p50 300, p95 450 ms (1: 370 / 520 ms); of
+                                     // the 214 non-command clips 5 halt with 0 and the voice-detector gate in feed(),
+                                     // 4 with 10
   double warp = 1.0;                 // front-end frequency warp (-warp_type inverse_linear), 1: none. Measured with
                                      // lfd-tune-speech --warp: 1.1 helps the tests' en-us+f3 (15 errors of 292 for 17)
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
