@@ -578,12 +578,16 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
   ps_set_search(impl_->keyword.ps, "stop");
   loading.unlock();
   if (opt.warm_up) {
-    // Two warm-up utterances with a noise floor: the first one after ps_init is unreliable.
-    Audio w = resample(synthesize("pay attention", "en-us", 160), kSpeechRate);
-    w.samples.insert(w.samples.begin(), 4000, 0);
-    w.samples.insert(w.samples.end(), 8000, 0);
-    w = add_noise(w, 30, 1);
-    for (int i = 0; i < 2; ++i) (void)recognize(w);
+    // Two warm-up utterances with a noise floor: the first one after ps_init is unreliable. Synthesized
+    // once per process: espeak-ng's output depends on what it spoke before, and every recogniser of a
+    // process (and one in a process of its own) must start from the same warmed-up mean.
+    static const Audio warm = [] {
+      Audio w = resample(synthesize("pay attention", "en-us", 160), kSpeechRate);
+      w.samples.insert(w.samples.begin(), 4000, 0);
+      w.samples.insert(w.samples.end(), 8000, 0);
+      return add_noise(w, 30, 1);
+    }();
+    for (int i = 0; i < 2; ++i) (void)recognize(warm);
   }
   if (opt.fresh_mean_per_stream)
     for (Decoder* d : {&impl_->grammar, &impl_->phones, &impl_->keyword}) d->save_mean();
