@@ -36,6 +36,7 @@ add_library(lfd_server
   src/session_store.cpp
   src/simulator.cpp
   src/storage.cpp
+  src/worker.cpp
   src/stream.cpp
   src/views.cpp
 )

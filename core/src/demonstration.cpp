@@ -117,6 +117,8 @@ Eigen::Isometry3d pose_from_json(const json& j, const std::string& what) {
   return T;
 }
 
+Demonstration without_samples(const Demonstration& d) { return {d.id, {}, d.duration, d.task_spaces, d.values}; }
+
 json to_json(const Demonstration& d) {
   json samples = json::array();
   for (const auto& s : d.samples) {

@@ -164,11 +164,13 @@ Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& d
     s.promps.push_back(promp_from_weights(Wi, ts.dim, K, prior * prior));
   }
   if (opt.precision.selection == SelectionRule::leave_one_out && N >= 2) s.loo_error = leave_one_out_error(s, W);
+  s.std_dev = task_std(s);
   update_precision(s);
   return s;
 }
 
 Eigen::MatrixXd task_std(const Skill& s) {
+  if (s.std_dev.rows() == s.n_points && s.std_dev.cols() == s.pool.size() && s.learned()) return s.std_dev;
   const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(s.n_points, 0.0, 1.0));
   Eigen::MatrixXd out(s.n_points, s.pool.size());
   for (int i = 0; i < s.pool.size(); ++i) out.col(i) = promp_mean_variance(s.promps[i], Phi).cwiseMax(0.0).cwiseSqrt();

@@ -1,12 +1,71 @@
 #include "lfd/session.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cmath>
 
 #include "lfd/error.hpp"
 
 namespace lfd {
+
+// A computation on copies of the session's data, handed to learn_runner and run once by whoever
+// claims it first: the runner's thread, or the session when it cannot wait for the queue.
+struct TeachingSession::Background {
+  std::atomic<bool> claimed{false};
+  std::promise<void> promise;
+  std::shared_future<void> done = promise.get_future().share();
+  std::string error;  // why it gave no result ("" it did)
+  virtual ~Background() = default;
+  virtual void compute() = 0;
+  void run() {
+    if (claimed.exchange(true)) return;
+    try {
+      compute();
+    } catch (const std::exception& e) {
+      error = *e.what() ? e.what() : "unknown error";
+    }
+    promise.set_value();
+  }
+  [[nodiscard]] bool ready() const { return done.wait_for(std::chrono::seconds(0)) == std::future_status::ready; }
+  /// Wait for the result, running the computation here if no thread has started it.
+  void finish() {
+    run();
+    done.wait();
+  }
+};
+
+// The skill learned from the demonstrations.
+struct TeachingSession::PendingLearn : Background {
+  TaskSpacePool pool;
+  std::vector<Demonstration> demos;
+  LearnOptions opt;
+  Skill labels;             // the importance labels and corrections when it was started
+  long labels_version = 0;  // TeachingSession::labels_version_ then
+  std::optional<Skill> skill;
+  void compute() override { skill = learn_skill(pool, demos, opt, &labels); }
+};
+
+// sigma_max from the calibration motions (§6.1).
+struct TeachingSession::PendingCalibration : Background {
+  TaskSpacePool pool;
+  std::vector<Demonstration> motions;
+  LearnOptions opt;  // with the configured precision
+  double divisor = 5;
+  bool notify = false;  // the skill's hook is told of the new precision
+  std::array<double, kNumTaskKinds> sigma_max{};
+  void compute() override { sigma_max = calibrate_sigma_max(pool, motions, opt, divisor); }
+};
+
+namespace {
+// What learning and calibration read of a demonstration: not its raw samples (most of its bytes).
+std::vector<Demonstration> values_of(const std::vector<Demonstration>& demos) {
+  std::vector<Demonstration> out;
+  out.reserve(demos.size());
+  for (const Demonstration& d : demos) out.push_back(without_samples(d));
+  return out;
+}
+}  // namespace
 
 const char* mode_name(Mode m) {
   static constexpr const char* names[] = {"idle", "learning", "recording", "reproducing", "correcting", "teleoperation"};
@@ -21,14 +80,36 @@ TeachingSession::TeachingSession(const RobotModel& model, Backend& backend, Task
   configured_ = learn_.precision;
 }
 
+void TeachingSession::submit(const std::shared_ptr<Background>& job) {
+  if (learn_runner) learn_runner([job] { job->run(); });
+  else job->run();
+}
+
 void TeachingSession::apply_calibration(bool notify) {
-  learn_.precision = configured_;
-  if (calibrated()) {
-    const auto sm = calibrate_sigma_max(pool_, calibration_, learn_, opt_.calibration_divisor);
-    for (int k = 0; k < kNumTaskKinds; ++k) learn_.precision.kinds[k].sigma_max = sm[k];
+  calibration_job_.reset();  // computed from other motions: dropped
+  if (!calibrated()) {
+    apply_sigma_max(nullptr, notify);
+    return;
   }
+  auto job = std::make_shared<PendingCalibration>();
+  job->pool = pool_;
+  job->motions = values_of(calibration_);
+  job->opt = learn_;
+  job->opt.precision = configured_;
+  job->divisor = opt_.calibration_divisor;
+  job->notify = notify;
+  calibration_job_ = job;
+  submit(job);
+  finish_background();
+}
+
+void TeachingSession::apply_sigma_max(const std::array<double, kNumTaskKinds>* sigma_max, bool notify) {
+  learn_.precision = configured_;
+  if (sigma_max)
+    for (int k = 0; k < kNumTaskKinds; ++k) learn_.precision.kinds[k].sigma_max = (*sigma_max)[k];
   skill_.precision_config = learn_.precision;
   update_precision(skill_);
+  ++labels_version_;  // a learning under way gets this precision too
   if (notify && on_skill && skill_.learned()) on_skill(skill_);
 }
 
@@ -64,10 +145,15 @@ Reply TeachingSession::stop_calibration(double now) {
   apply_calibration(true);
   const int n = static_cast<int>(calibration_.size());
   if (n < 2) return reply(true, "I have recorded calibration motion 1. I need at least one more.");
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "I have recorded calibration motion %d: positions now count as variable from %.1f cm on.", n,
-                100 * learn_.precision.of(TaskKind::position).sigma_max);
-  return reply(true, buf);
+  // Computed on the learn_runner's thread: said when it is done (finish_background).
+  if (calibration_job_) return reply(true, "I have recorded calibration motion " + std::to_string(n) + ".");
+  return reply(true, "I have recorded calibration motion " + std::to_string(n) + ": " + variable_from() + ".");
+}
+
+std::string TeachingSession::variable_from() const {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "positions now count as variable from %.1f cm on", 100 * learn_.precision.of(TaskKind::position).sigma_max);
+  return buf;
 }
 
 void TeachingSession::reset_calibration() {
@@ -81,6 +167,7 @@ void TeachingSession::restore_calibration(std::vector<Demonstration> motions) {
     if (m.task_spaces != pool_.names()) throw Error("calibration motion '" + m.id + "' was recorded with another task-space pool");
   calibration_ = std::move(motions);
   apply_calibration(false);
+  finish_background(true);  // at start-up: before the first learning
 }
 
 bool TeachingSession::discard_demonstration(const std::string& id, const std::string& why) {
@@ -93,6 +180,7 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
 }
 
 void TeachingSession::relearn_after_change() {
+  learning_.reset();  // learned from other demonstrations than these: dropped
   if (demos_.empty()) {
     Skill empty = empty_skill(pool_, learn_);
     empty.importance = skill_.importance;  // the labels stay for the next demonstration
@@ -142,6 +230,7 @@ void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos, int
   skill_ = std::move(skill);
   demos_ = std::move(demos);
   dirty_ = false;
+  learning_.reset();
   next_demo_ = std::max(next_demo_, next_demonstration);
   for (const auto& d : demos_) next_demo_ = std::max(next_demo_, demonstration_number(d.id) + 1);
 }
@@ -170,10 +259,61 @@ Reply TeachingSession::reply(bool ok, const std::string& text) {
 
 Reply TeachingSession::command(const std::string& text, double now) { return apply(grammar_.parse(text), now); }
 
-bool TeachingSession::relearn() {
+bool TeachingSession::relearn(bool wait) {
   if (!dirty_ && skill_.learned()) return true;
   if (demos_.empty()) return false;
-  skill_ = learn_skill(pool_, demos_, learn_, &skill_);
+  if (dirty_ && !learning_) {
+    auto job = std::make_shared<PendingLearn>();
+    job->pool = pool_;
+    job->demos = values_of(demos_);
+    job->opt = learn_;
+    job->labels.pool = pool_;
+    job->labels.importance = skill_.importance;
+    job->labels.corrections = skill_.corrections;
+    job->labels_version = labels_version_;
+    learning_ = job;
+    submit(job);
+  }
+  finish_background(wait);
+  return wait ? !dirty_ && skill_.learned() : skill_.learned() || learning_;
+}
+
+std::vector<std::shared_future<void>> TeachingSession::background() const {
+  std::vector<std::shared_future<void>> out;
+  if (calibration_job_) out.push_back(calibration_job_->done);
+  if (learning_) out.push_back(learning_->done);
+  return out;
+}
+
+bool TeachingSession::finish_background(bool wait) {
+  // The calibration first: a learning finished after it takes its sigma_max.
+  if (calibration_job_ && (wait || calibration_job_->ready())) {
+    const std::shared_ptr<PendingCalibration> job = std::move(calibration_job_);
+    job->finish();
+    if (job->error.empty()) {
+      apply_sigma_max(&job->sigma_max, job->notify);
+      if (learn_runner) say("Calibrated: " + variable_from() + ".");
+    } else {
+      say("I could not calibrate from the motions: " + job->error);
+    }
+  }
+  if (!learning_) return !dirty_;
+  if (wait) learning_->finish();  // still queued: here and now; else it runs, and this waits for its end
+  else if (!learning_->ready()) return false;
+  const std::shared_ptr<PendingLearn> job = std::move(learning_);
+  if (!job->error.empty()) {
+    say("I could not learn from the demonstrations: " + job->error);
+    dirty_ = false;  // not again until they change
+    return false;
+  }
+  Skill s = std::move(*job->skill);
+  if (job->labels_version != labels_version_) {  // labelled, corrected or calibrated meanwhile: those apply
+    s.importance = skill_.importance;
+    s.corrections = skill_.corrections;
+    s.precision_config = learn_.precision;
+    update_precision(s);
+  }
+  skill_ = std::move(s);
   dirty_ = false;
   if (on_skill) on_skill(skill_);
   return true;
@@ -201,7 +341,7 @@ void TeachingSession::finish_reproduction(const std::string& why) {
 }
 
 Reply TeachingSession::start_reproduction(double now) {
-  if (!relearn()) return reply(false, "I have not learned anything yet. Show me first.");
+  if (!relearn(true) && !skill_.learned()) return reply(false, "I have not learned anything yet. Show me first.");
   const RobotSnapshot s = backend_.state();
   if (!s.healthy) return reply(false, "I cannot move now: " + s.status);
   scene_ = s.objects;
@@ -343,8 +483,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
         }
       }
       ++next_demo_;  // ids are never reused, not even after "forget everything"
-      dirty_ = true;
-      relearn();  // the skill (and its precision) follows every demonstration at once
+      relearn_after_change();  // the skill (and its precision) follows every demonstration at once
       return reply(true, "I have recorded demonstration " + std::to_string(n) + ".");
     }
     case CommandType::forget_everything:
@@ -357,6 +496,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       demos_.clear();
       skill_ = empty_skill(pool_, learn_);
       dirty_ = false;
+      learning_.reset();
       may_start_ = mode_ == Mode::learning;
       if (on_forget) on_forget();
       return reply(true, "I have forgotten everything.");
@@ -372,6 +512,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       std::vector<std::string> names;
       try {
         names = set_importance(skill_, c.selection, c.importance);
+        ++labels_version_;
       } catch (const Error& e) {
         return reply(false, e.what());
       }
@@ -399,6 +540,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       std::string text = "Continuing.";
       if (!correction_->examples.empty()) {
         (void)add_correction(skill_, *correction_);
+        ++labels_version_;
         if (on_skill) on_skill(skill_);
         for (int i = 0; i < pool_.size(); ++i) {
           if (plan_->active[i]) plan_->precision.col(i) = skill_.precision.col(i);
@@ -443,6 +585,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
 }
 
 void TeachingSession::tick(double now) {
+  finish_background();  // a learning done on the learn_runner's thread becomes the skill here
   if (mode_ != Mode::reproducing) ref_time_.reset();
   if (forget_deadline_ && now > *forget_deadline_) {
     forget_deadline_.reset();

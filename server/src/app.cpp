@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <tuple>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -81,6 +82,7 @@ App::App(AppOptions opt, Robot robot)
   opt_.backend = parts_.kind;
   token_ = store_.token();
   session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
+  session_->learn_runner = [this](std::function<void()> job) { learner_.submit(std::move(job)); };
   // The instruction sentences per task space depend only on the grammar and the pool: found once.
   for (int i = 0; i < pool_.size(); ++i) {
     json& in = instructions_[pool_.spaces()[i].name] = json::object();
@@ -128,12 +130,23 @@ void App::stop() {
 
 template <class F>
 auto App::on_loop_stored(F f) -> std::pair<decltype(f()), std::string> {
-  auto [result, writes] = loop_.run([&] {
+  auto [result, writes, learning] = loop_.run([&] {
     store_.forget_kept();  // what ticks stored is not this request's to wait for
     auto r = f();
-    return std::pair{std::move(r), store_.take()};
+    return std::tuple{std::move(r), store_.take(), session_->background()};
   });
-  return {std::move(result), store_.wait(writes)};
+  await_background(learning);
+  std::string unstored = store_.wait(writes);
+  if (!unstored.empty()) await_pending();  // what its undoing relearned
+  return {std::move(result), std::move(unstored)};
+}
+
+void App::await_pending() { await_background(loop_.run([this] { return session_->background(); })); }
+
+void App::await_background(const std::vector<std::shared_future<void>>& jobs) {
+  if (jobs.empty()) return;
+  for (const auto& j : jobs) j.wait();
+  loop_.run([this] { session_->finish_background(); });
 }
 
 double App::robot_time() const {
@@ -692,6 +705,7 @@ HttpResponse App::teacher_answer(const TeacherOutcome& o, const std::string& wha
   if (result->is_null()) return error(409, o.why);  // refused before anything was recorded
   json r = *result;  // end() (or a refused begin()) ran, on the loop, before the outcome came
   if (const std::string unstored = store_.wait(*writes); !unstored.empty()) {  // 507: it could not be stored (nothing was kept)
+    await_pending();  // what its undoing relearned
     r["accepted"] = false;
     r["reply"] = "I could not store that " + what + ", so I did not keep it: " + unstored;
     loop_.run([&] { refresh(r); });
@@ -811,10 +825,8 @@ void App::build_routes() {
       event({{"type", "said"}, {"text", rep.text}});
       return {{"accepted", rep.accepted}, {"reply", rep.text}, {"mode", mode_name(rep.mode)}, {"calibration", calibration_json()}};
     });
-    if (!unstored.empty()) {
-      r["calibration"] = loop_.run([this] { return calibration_json(); });
-      return error(507, "I could not store that motion, so I did not keep it: " + unstored, r);
-    }
+    r["calibration"] = loop_.run([this] { return calibration_json(); });  // sigma_max as computed off the loop
+    if (!unstored.empty()) return error(507, "I could not store that motion, so I did not keep it: " + unstored, r);
     if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
     return json_response(200, r);
   };
@@ -875,6 +887,7 @@ void App::build_routes() {
                  {"mode", mode_name(session_->mode())}};
     };
     const TeacherOutcome o = simulator_->demonstrate(loop_, steps, std::chrono::seconds(120));
+    await_pending();  // what it learned, in its answer
     return teacher_answer(o, "demonstration", result, writes, [this](json& r) { r["demonstrations"] = session_->demonstrations().size(); });
   });
   if (simulator_->makes_calibration_motions())
@@ -913,6 +926,8 @@ void App::build_routes() {
         o = simulator_->calibration_motion(loop_, steps, std::max(left, std::chrono::seconds(1)));
         if (o.kind != TeacherOutcome::done || !(*result)["accepted"].get<bool>()) break;
       }
+      await_pending();  // sigma_max, computed off the loop
+      if (o.kind != TeacherOutcome::timed_out && result->is_object()) (*result)["calibration"] = loop_.run([this] { return calibration_json(); });
       return teacher_answer(o, "calibration motion", result, writes, [this](json& r) { r["calibration"] = calibration_json(); });
     });
 }

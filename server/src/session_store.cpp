@@ -27,7 +27,9 @@ void SessionStore::attach(TeachingSession& session, const TaskSpacePool& pool, c
   };
   session.on_calibration = [this, then](const std::vector<Demonstration>& motions) {
     const std::string last = motions.empty() ? "" : motions.back().id;
-    kept_.push_back(writer_.submit([this, motions] { storage_.save_calibration(motions); }, [this, last](const std::string& why) {
+    std::vector<Demonstration> stored;  // calibration.json keeps no samples: not copied (5-10 ms for six motions)
+    for (const auto& m : motions) stored.push_back(without_samples(m));
+    kept_.push_back(writer_.submit([this, stored = std::move(stored)] { storage_.save_calibration(stored); }, [this, last](const std::string& why) {
       if (last.empty()) say_("I could not remove the stored calibration: " + why);
       else loop_.post([this, last, why] { session_->discard_calibration_motion(last, why); });
     }));

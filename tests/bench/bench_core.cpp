@@ -66,6 +66,19 @@ void BM_LearnSkill(benchmark::State& state) {
 }
 BENCHMARK(BM_LearnSkill)->Unit(benchmark::kMillisecond);
 
+// What a spoken label ("the blue block is very important") or a new sigma_max costs the thread that
+// applies it: the precision of a learned skill recomputed (eq. 4.1, 4.2, 4.3).
+void BM_UpdatePrecision(benchmark::State& state) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+  Skill s = learn_skill(pool, demos(), cfg.learn);
+  for (auto _ : state) {
+    update_precision(s);
+    benchmark::DoNotOptimize(s.precision.data());
+  }
+}
+BENCHMARK(BM_UpdatePrecision)->Unit(benchmark::kMillisecond);
+
 void BM_ControllerTick(benchmark::State& state) {
   const Config cfg = load_config();
   const TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});

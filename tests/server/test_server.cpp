@@ -593,7 +593,7 @@ TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
 
 // Writes leave the caller at once, run in order on one other thread, undo before their result is known,
 // and are all done when the writer ends.
-TEST(StorageWriter, WritesRunInOrderOffTheCallersThreadAndFailuresUndoFirst) {
+TEST(SerialWorker, WritesRunInOrderOffTheCallersThreadAndFailuresUndoFirst) {
   std::vector<int> order;
   std::mutex mu;
   std::promise<void> release;
@@ -604,7 +604,7 @@ TEST(StorageWriter, WritesRunInOrderOffTheCallersThreadAndFailuresUndoFirst) {
   bool undone_before_result = false;
   std::atomic<bool> undone{false};
   {
-    StorageWriter w;
+    SerialWorker w;
     results.push_back(w.submit([&] {
       released.wait();  // a write stalled in the kernel
       std::lock_guard<std::mutex> lock(mu);

@@ -27,10 +27,16 @@ struct SessionFixture : ::testing::Test {
   }
   // A person's demonstration: the fake robot's joints follow synthetic samples while recording.
   void demonstrate(unsigned seed) {
+    ASSERT_TRUE(say("start demonstration").accepted);
+    move(seed);
+    ASSERT_TRUE(say("stop demonstration").accepted);
+    robot.snapshot.q = synthetic_start_posture();
+  }
+  // The fake robot's joints follow a synthetic drawing motion, ticking the session.
+  void move(unsigned seed) {
     std::mt19937 rng(seed);
     const Scene scene = robot.snapshot.objects;
     const auto samples = synthetic_drawing_samples(pr2(), scene, scene.at("blue_block").translation() + Eigen::Vector3d(-0.06, 0, 0), rng);
-    ASSERT_TRUE(say("start demonstration").accepted);
     const double t0 = now;
     for (const auto& s : samples) {
       while (now < t0 + s.t) {
@@ -39,8 +45,6 @@ struct SessionFixture : ::testing::Test {
       }
       robot.snapshot.q = s.q;
     }
-    ASSERT_TRUE(say("stop demonstration").accepted);
-    robot.snapshot.q = synthetic_start_posture();
   }
 };
 }  // namespace
@@ -103,6 +107,122 @@ TEST_F(SessionFixture, DemonstrationsAreRecordedAt100HzAndNeedNewDemonstrationBe
   demonstrate(2);
   EXPECT_EQ(session.demonstrations().size(), 2u);
   EXPECT_FALSE(say("stop demonstration").accepted);  // not recording
+}
+
+// Learning on another thread (the server's learn_runner): the command and the ticks never wait for
+// it; its result becomes the skill in the tick after its job ran, with the labels the skill has then; a
+// result overtaken by newer demonstrations is dropped; a reproduction that needs the skill runs the
+// queued job itself. Every skill equals the one learned at once from the same demonstrations and labels.
+TEST_F(SessionFixture, LearningOnAnotherThreadNeverHoldsATickAndFollowsTheLatestDemonstrations) {
+  std::vector<std::function<void()>> queued;
+  session.learn_runner = [&](std::function<void()> job) { queued.push_back(std::move(job)); };
+  auto learned_at_once = [&] {
+    Skill labels;
+    labels.pool = pool;
+    labels.importance = session.skill().importance;
+    labels.corrections = session.skill().corrections;
+    return learn_skill(pool, session.demonstrations(), cfg.learn, &labels);
+  };
+  auto expect_same = [&](const Skill& a, const Skill& b) {
+    EXPECT_EQ(a.demonstrations, b.demonstrations);
+    EXPECT_EQ(a.importance, b.importance);
+    ASSERT_EQ(a.precision.rows(), b.precision.rows());
+    EXPECT_EQ(a.precision, b.precision);  // the same arithmetic: bit for bit
+  };
+  say("pay attention");
+  demonstrate(1);
+  ASSERT_EQ(queued.size(), 1u);
+  EXPECT_FALSE(session.skill().learned());  // the command returned before the learning
+  ASSERT_EQ(session.background().size(), 1u);
+  run(0.01);
+  EXPECT_FALSE(session.skill().learned());
+  EXPECT_EQ(skills_saved, 0);
+  queued[0]();
+  run(0.002);
+  ASSERT_TRUE(session.skill().learned());
+  EXPECT_TRUE(session.background().empty());
+  EXPECT_EQ(skills_saved, 1);
+  expect_same(session.skill(), learned_at_once());
+
+  // Two demonstrations while the first of their learnings waits: only the latest counts.
+  say("new demonstration");
+  demonstrate(2);
+  say("new demonstration");
+  demonstrate(3);
+  ASSERT_EQ(queued.size(), 3u);
+  queued[1]();
+  run(0.002);
+  EXPECT_EQ(session.skill().demonstrations, std::vector<std::string>{"demo-1"});  // overtaken: dropped
+  EXPECT_EQ(skills_saved, 1);
+  // A label given while the learning runs applies to its result.
+  EXPECT_TRUE(say("the blue block is very important").accepted);
+  queued[2]();
+  run(0.002);
+  EXPECT_EQ(session.skill().demonstrations.size(), 3u);
+  EXPECT_EQ(skills_saved, 3);  // the label (on the old skill), then the new skill
+  bool blue_very_important = false;
+  for (int i = 0; i < pool.size(); ++i)
+    if (pool.spaces()[i].name.find("blue_block") != std::string::npos)
+      blue_very_important = blue_very_important || session.skill().importance[i] == Importance::very_important;
+  EXPECT_TRUE(blue_very_important);
+  expect_same(session.skill(), learned_at_once());
+
+  // "imitate" while the learning of a fourth demonstration is queued: the session learns it itself and
+  // reproduces the skill of all four; the queued job then finds nothing to do.
+  say("new demonstration");
+  demonstrate(4);
+  ASSERT_EQ(queued.size(), 4u);
+  const Reply r = say("imitate");
+  ASSERT_TRUE(r.accepted) << r.text;
+  EXPECT_EQ(r.mode, Mode::reproducing);
+  EXPECT_EQ(session.skill().demonstrations.size(), 4u);
+  expect_same(session.skill(), learned_at_once());
+  const int saved = skills_saved;
+  queued[3]();
+  run(0.01);
+  EXPECT_EQ(skills_saved, saved);
+  EXPECT_EQ(session.skill().demonstrations.size(), 4u);
+}
+
+// sigma_max computed on another thread: the motion's command returns at once, sigma_max applies in a
+// tick (said), also to a skill whose learning finished before it, which then equals the skill learned
+// at once with the calibrated sigma_max.
+TEST_F(SessionFixture, CalibratingOnAnotherThreadAppliesSigmaMaxInATickAlsoToTheSkillLearnedMeanwhile) {
+  std::vector<std::function<void()>> queued;
+  session.learn_runner = [&](std::function<void()> job) { queued.push_back(std::move(job)); };
+  const double configured = session.precision_config().of(TaskKind::position).sigma_max;
+  say("pay attention");
+  for (unsigned seed : {11u, 12u}) {
+    ASSERT_TRUE(session.start_calibration(now).accepted);
+    move(seed);
+    const Reply r = session.stop_calibration(now);
+    ASSERT_TRUE(r.accepted) << r.text;
+    EXPECT_EQ(r.text, seed == 11 ? "I have recorded calibration motion 1. I need at least one more." : "I have recorded calibration motion 2.");
+  }
+  ASSERT_EQ(queued.size(), 1u);  // one motion calibrates nothing
+  EXPECT_EQ(session.precision_config().of(TaskKind::position).sigma_max, configured);
+  say("new demonstration");
+  demonstrate(1);
+  ASSERT_EQ(queued.size(), 2u);
+  EXPECT_EQ(session.background().size(), 2u);
+  queued[1]();  // the learning, before the calibration
+  run(0.002);
+  ASSERT_TRUE(session.skill().learned());
+  EXPECT_EQ(session.skill().precision_config.of(TaskKind::position).sigma_max, configured);
+  (void)session.take_events();
+  queued[0]();
+  run(0.002);
+  EXPECT_TRUE(session.background().empty());
+  LearnOptions calibrated = cfg.learn;
+  const auto sm = calibrate_sigma_max(pool, session.calibration_motions(), cfg.learn, session.options().calibration_divisor);
+  for (int k = 0; k < kNumTaskKinds; ++k) calibrated.precision.kinds[k].sigma_max = sm[k];
+  EXPECT_EQ(session.precision_config().of(TaskKind::position).sigma_max, sm[static_cast<int>(TaskKind::position)]);
+  EXPECT_NE(sm[static_cast<int>(TaskKind::position)], configured);
+  const auto said = session.take_events();
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].rfind("Calibrated: positions now count as variable from ", 0), 0u) << said[0];
+  const Skill direct = learn_skill(pool, session.demonstrations(), calibrated);
+  EXPECT_EQ(session.skill().precision, direct.precision);
 }
 
 // The server stores off the control thread: a demonstration whose write failed later is undone, and the

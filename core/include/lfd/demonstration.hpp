@@ -35,6 +35,10 @@ struct Demonstration {
 [[nodiscard]] Demonstration make_demonstration(const std::string& id, const RobotModel& model, const TaskSpacePool& pool,
                                                std::vector<Sample> samples, int n_points = 1000);
 
+/// The demonstration without its raw samples (what learning, calibration and calibration.json use:
+/// copying it costs a small part of copying the samples with their scenes).
+[[nodiscard]] Demonstration without_samples(const Demonstration& d);
+
 nlohmann::json to_json(const Demonstration& d);
 /// Throws lfd::Error naming the missing or malformed field.
 [[nodiscard]] Demonstration demonstration_from_json(const nlohmann::json& j);

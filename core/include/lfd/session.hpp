@@ -5,7 +5,10 @@
 // and a Backend, so it is tested without sockets or physics. The owner calls tick() at the control
 // rate from one thread and command() from the same thread (the server queues commands into it).
 #include <functional>
+#include <array>
 #include <deque>
+#include <future>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,6 +84,22 @@ class TeachingSession {
   /// Replies the robot said on its own (a reproduction finished, a confirmation expired), oldest first.
   std::vector<std::string> take_events();
 
+  /// Where learning and calibrating run. Learning (learn_skill: DTW and regression) takes tens of
+  /// milliseconds for a few demonstrations, and sigma_max from six calibration motions about 20 ms, far
+  /// longer than a control tick, so an owner with a control loop hands these jobs to another thread:
+  /// learn_runner(job) must run job() once, on any thread, soon. Empty (the default): a job runs at
+  /// once, inside the command that needs it. A result is applied in the next tick() (or
+  /// finish_background()): a skill with the labels, corrections and sigma_max the skill has then, a
+  /// sigma_max to the skill then ("Calibrated: ..." is said). A result overtaken by a newer change of
+  /// the demonstrations (or motions) is dropped. A reproduction that needs the skill while its learning
+  /// waits in the queue runs the job itself (or waits for its end when it already runs).
+  std::function<void(std::function<void()> job)> learn_runner;
+  /// The jobs not yet applied (each future ready when its job is done; none when nothing is pending).
+  [[nodiscard]] std::vector<std::shared_future<void>> background() const;
+  /// Apply the results of the jobs that are done (wait: run or wait for them first). True when the
+  /// skill is up to date with the demonstrations afterwards.
+  bool finish_background(bool wait = false);
+
   /// Restore persisted data (at start-up): the skill and the demonstrations it was learned from; new
   /// demonstrations are numbered from next_demonstration on (and above every restored id).
   void restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration = 1);
@@ -136,7 +155,16 @@ class TeachingSession {
   /// After the demonstrations changed: the skill relearned from them (an empty skill with the labels
   /// when there are none).
   void relearn_after_change();
-  bool relearn();
+  /// The skill follows the demonstrations: a learning started if it is not up to date (and none runs
+  /// for them), and with wait, finished. True: the skill is learned (with wait: from every demonstration).
+  bool relearn(bool wait = false);
+  struct Background;
+  struct PendingLearn;
+  struct PendingCalibration;
+  void submit(const std::shared_ptr<Background>& job);
+  /// sigma_max of every kind (the configured ones without), the skill's precision recomputed.
+  void apply_sigma_max(const std::array<double, kNumTaskKinds>* sigma_max, bool notify);
+  [[nodiscard]] std::string variable_from() const;  // "positions now count as variable from 2.3 cm on"
   void finish_reproduction(const std::string& why);
   /// Relax both arms (learning mode): "" done, else why not (then both are held).
   std::string relax_arms();
@@ -158,6 +186,9 @@ class TeachingSession {
   PrecisionConfig configured_;              // the precision parameters before any calibration
   bool calibrating_ = false;                // the recording is a calibration motion
   bool dirty_ = false;              // demonstrations not yet learned
+  std::shared_ptr<PendingLearn> learning_;  // the latest learning started, until applied
+  std::shared_ptr<PendingCalibration> calibration_job_;  // the latest sigma_max computation, until applied
+  long labels_version_ = 0;  // counts changes of the skill's labels, corrections and sigma_max
   int next_demo_ = 1;               // the number of the next demonstration's id ("demo-N")
   bool may_start_ = false;          // "start demonstration" allowed (first, or after "new demonstration")
   std::optional<double> forget_deadline_;

@@ -33,6 +33,10 @@ struct Skill {
   Eigen::MatrixXd loo_error;
   std::vector<Correction> corrections;
   std::vector<std::string> demonstrations; // ids, in the order learned (the first is the DTW reference)
+  // task_std() of the ProMPs, kept by learn_skill (a label, a correction or a new sigma_max recomputes
+  // the precision from it without the ProMPs' variance: 3 ms of a 3.2 ms update for 14 task spaces).
+  // Not stored; whoever changes promps clears it (empty: task_std() computes it).
+  Eigen::MatrixXd std_dev;
 
   [[nodiscard]] bool learned() const { return !promps.empty(); }
   /// Times of the precision rows: n_points values from 0 to duration.

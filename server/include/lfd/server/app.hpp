@@ -32,6 +32,7 @@
 #include "lfd/server/speech.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/server/views.hpp"
+#include "lfd/server/worker.hpp"
 #include "lfd/config.hpp"
 #include "lfd/session.hpp"
 #include "lfd/sim/experiment.hpp"
@@ -125,6 +126,12 @@ class App {
   /// stored: the second value is why one of them could not be stored ("" none), after its undoing.
   template <class F>
   auto on_loop_stored(F f) -> std::pair<decltype(f()), std::string>;
+  /// Wait (not on the loop thread) for the learning and calibrating a request started, then apply
+  /// their results (on the loop, unless a tick already has): the request's answer, and every request
+  /// after it, sees the skill and sigma_max that follow from it, while the loop kept ticking meanwhile.
+  void await_background(const std::vector<std::shared_future<void>>& jobs);
+  /// The same for whatever the session has pending now.
+  void await_pending();
   HttpResponse route(const HttpRequest& req);
   void build_routes();
   /// Loop thread: "" when the simulated teacher may teach now (idle or learning; "pay attention" first
@@ -157,6 +164,7 @@ class App {
   CommandGrammar grammar_;
   TaskSpacePool pool_;
   std::unique_ptr<TeachingSession> session_;
+  SerialWorker learner_;  // the session's learning (DTW, regression), off the control loop
   std::string token_;
   RouteTable routes_;            // built once in the constructor, for the backend it runs
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}

@@ -13,6 +13,7 @@
 #include "lfd/config.hpp"
 #include "lfd/server/loop.hpp"
 #include "lfd/server/storage.hpp"
+#include "lfd/server/worker.hpp"
 #include "lfd/session.hpp"
 
 namespace lfd::server {
@@ -60,7 +61,7 @@ class SessionStore {
   Say say_;
   TeachingSession* session_ = nullptr;
   Writes kept_;          // loop thread
-  StorageWriter writer_;  // last: destroyed first, after its queued writes (their undoing runs inline)
+  SerialWorker writer_;  // last: destroyed first, after its queued writes (their undoing runs inline)
 };
 
 }  // namespace lfd::server

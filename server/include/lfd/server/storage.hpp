@@ -6,14 +6,10 @@
 // until a write of that kind of file succeeds again). At start-up every file that cannot be used (unparseable, wrong sizes,
 // another task-space pool, not learnable) is kept aside as NAME.rejected with NAME.rejected.why, never
 // fatal and never deleted. Thread-safe.
-#include <condition_variable>
-#include <deque>
 #include <filesystem>
 #include <functional>
-#include <future>
 #include <map>
 #include <mutex>
-#include <thread>
 #include <optional>
 #include <string>
 #include <vector>
@@ -68,41 +64,6 @@ class Storage {
   std::filesystem::path dir_;
   mutable std::mutex mu_;
   std::map<std::string, std::string> failures_;  // kind of file -> why its last write failed
-};
-
-/// Writes on a thread of their own, done one at a time in the order they were queued, so that whoever
-/// queues them (the control loop) never waits for the disk (a write of a demonstration with its fsyncs
-/// takes 5-50 ms on a laptop's disk, and seconds on a stalled network mount). Thread-safe.
-class StorageWriter {
- public:
-  StorageWriter();
-  ~StorageWriter();  // does every queued write, then ends
-  StorageWriter(const StorageWriter&) = delete;
-  StorageWriter& operator=(const StorageWriter&) = delete;
-
-  /// Queue a write. The future gives "" once it succeeded, or why it failed (the exception's text);
-  /// on_failure(why) runs on the writer thread before the future is ready.
-  std::shared_future<std::string> submit(std::function<void()> write, std::function<void(const std::string&)> on_failure = {});
-  /// Do every queued write, then end the thread; later submits run on the caller's thread. Idempotent.
-  void stop();
-  /// Writes queued and not finished.
-  [[nodiscard]] size_t pending() const;
-
- private:
-  struct Job {
-    std::function<void()> write;
-    std::function<void(const std::string&)> on_failure;
-    std::promise<std::string> done;
-  };
-  static void run(Job& j);
-  void loop();
-
-  mutable std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<Job> jobs_;
-  size_t running_ = 0;
-  bool stopping_ = false;
-  std::thread thread_;
 };
 
 }  // namespace lfd::server
