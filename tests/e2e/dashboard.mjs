@@ -18,6 +18,8 @@ const { browser, page } = await launchBrowser();
 // says there is one, it used to answer 404 after every command; the page names its icon).
 const failedRequests = [];
 page.on("response", (r) => { if (r.status() === 404) failedRequests.push(r.url()); });
+let scenePuts = 0;  // PUT /sim/scene requests the page sent
+page.on("request", (r) => { if (r.method() === "PUT" && r.url().includes("/sim/scene")) scenePuts++; });
 await run(async () => {
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
@@ -106,7 +108,9 @@ await run(async () => {
   await page.click('#demonstrations button[aria-label="delete demo-1"]');
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelectorAll("#demonstrations tbody tr").length === 1, null, { timeout: 10000 });
-  check((await page.textContent("#transcript")).includes("I have forgotten demonstration 1."), "a demonstration is deleted from the list with a click");
+  // The reply comes once the skill is relearned from the others (off the control loop).
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("I have forgotten demonstration 1."), null, { timeout: 10000 });
+  check(true, "a demonstration is deleted from the list with a click");
   // The experiment runner: a small spoken experiment, its progress, table and the d_min-against-N plot.
   await page.fill('#experiment-form input[name="demos"]', "2");
   await page.fill('#experiment-form input[name="cells"]', "2,2");
@@ -130,10 +134,35 @@ await run(async () => {
   server.kill("SIGTERM");
   await stopped;
   await page.waitForSelector("#connection.off", { timeout: 10000 });
+  // Offline: the banner says why, every control is disabled, the blocks cannot be dragged (nothing
+  // would move them), and nothing throws (a page error fails this test).
+  await page.waitForFunction(() => document.querySelector("#offline").textContent.includes("does not answer"), null, { timeout: 10000 });
+  check(await page.isVisible("#offline"), `offline, the banner says why: ${await page.textContent("#offline")}`);
+  const offlineControls = await page.evaluate(() => [...document.querySelectorAll("main button, main input, main select")].filter((e) => !e.disabled).map((e) => e.id || e.textContent));
+  check(offlineControls.length === 0, `offline, every control is disabled (enabled: ${offlineControls.join(", ") || "none"})`);
+  const putsBefore = scenePuts;
+  box = await page.locator("#scene").boundingBox();
+  await page.mouse.move(...at(4, 1));
+  await page.mouse.down();
+  await page.mouse.move(...at(2, 2), { steps: 5 });
+  await page.mouse.up();
+  check(scenePuts === putsBefore, "offline, a block cannot be dragged");
   const again = start(new URL(url).port);
   server = again.proc;
   await again.url;
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
   check((await page.textContent("#demonstrations")).includes("demo-2"), "after a server restart the view reconnects by itself and shows the stored skill, without the deleted demonstration");
+  check(!(await page.isVisible("#offline")) && await page.isEnabled("#command") && await page.isEnabled("#teacher"), "online again, the banner goes and the controls are enabled");
+  // Restarted with another data directory (another token): the banner says the token is refused.
+  const gone = new Promise((r) => server.on("exit", r));
+  server.kill("SIGTERM");
+  await gone;
+  const otherDir = mkdtempSync(join(tmpdir(), "lfd-e2e-other-"));
+  const other = startServer(serverBin, ["--port", new URL(url).port, "--sim-speed", "0", "--data-dir", otherDir, "--web-root", webRoot]);
+  server = other.proc;
+  await other.url;
+  await page.waitForFunction(() => document.querySelector("#offline").textContent.includes("token"), null, { timeout: 20000 });
+  check(true, `a server with another token: ${await page.textContent("#offline")}`);
+  rmSync(otherDir, { recursive: true, force: true });
 }, { browser, page, shot, cleanup: async () => { server.kill("SIGTERM"); rmSync(dataDir, { recursive: true, force: true }); } });

@@ -48,12 +48,18 @@ function note(text: string, cls = "") {
   t.scrollTop = t.scrollHeight;  // the list scrolls, never the page
 }
 
-// Every /api/v1 route but /health needs the token (the page got it in its URL).
+// Every /api/v1 route but /health needs the token (the page got it in its URL). A request the server
+// never answered (it is down, the network is gone) is a 503 with the reason, never an exception.
 const authorized = { Authorization: `Bearer ${token}` };
-function get(path: string): Promise<Response> { return fetch(api(path), { headers: authorized }); }
+const UNREACHABLE = "the server does not answer";
+function unreachable(): Response {
+  return new Response(JSON.stringify({ error: UNREACHABLE }), { status: 503, headers: { "Content-Type": "application/json" } });
+}
+function get(path: string): Promise<Response> { return fetch(api(path), { headers: authorized }).catch(unreachable); }
 
 async function post(path: string, body: unknown, method = "POST"): Promise<{ status: number; json: any }> {
-  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", ...authorized }, body: body === undefined ? undefined : JSON.stringify(body) });
+  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", ...authorized }, body: body === undefined ? undefined : JSON.stringify(body) })
+    .catch(unreachable);
   let json: any = null;
   try { json = await r.json(); } catch { json = { error: "no JSON in the answer" }; }
   return { status: r.status, json };
@@ -67,6 +73,7 @@ async function say(text: string) {
   historyAt = history.length;
   const { status, json } = await post("/commands", { text });
   if (status === 200 && typeof json.reply === "string") note(`robot: ${json.reply}`, json.accepted ? "robot" : "refused");
+  else if (json?.error === UNREACHABLE) note(`not sent: ${UNREACHABLE}`, "error");
   else if (status === 422) note(`not understood; did you mean: ${(json.suggestions ?? []).join(" | ")}`, "error");
   else note(`error ${status}: ${json.error ?? ""}`, "error");
 }
@@ -215,7 +222,7 @@ function drawScene() {
 }
 
 canvas.addEventListener("mousedown", (e) => {
-  if (!state) return;
+  if (!state || !online) return;  // offline the blocks stay where the server last had them
   const cell = cellAt(e.offsetX, e.offsetY);
   for (const [name, c] of Object.entries(state.scene)) if (cell && c[0] === cell[0] && c[1] === cell[1]) drag = { block: name, x: e.offsetX, y: e.offsetY };
 });
@@ -472,16 +479,48 @@ function playReply(wavBase64: string) {
   a.play().catch(() => { /* autoplay may be refused until the page was clicked */ });
 }
 
+// ---- online and offline -------------------------------------------------------------------------
+// Offline (the stream closed), every control of the page is disabled, the scene greyed, and the banner
+// says why and what to do; online again, the controls the page disabled come back.
+let online = false;
+function setOnline(on: boolean, why = "") {
+  online = on;
+  document.body.classList.toggle("offline", !on);
+  $("connection").textContent = on ? "online" : "offline";
+  $("connection").className = `badge ${on ? "on" : "off"}`;
+  $("offline").hidden = on;
+  if (!on) {
+    $("offline").textContent = why;
+    $("robot").textContent = "robot ?";  // not known until the server answers again
+    $("robot").className = "badge unknown";
+  }
+  document.querySelectorAll<HTMLButtonElement | HTMLInputElement | HTMLSelectElement>("main button, main input, main select").forEach((el) => {
+    if (!on && !el.disabled) { el.disabled = true; el.dataset.offline = "1"; }
+    if (on && el.dataset.offline) { el.disabled = false; delete el.dataset.offline; }
+  });
+  drawScene();
+}
+// Why the stream is closed: the server is down (or elsewhere), or it no longer takes this page's token.
+async function whyOffline(): Promise<string> {
+  const where = location.host;
+  const up = await fetch(api("/health")).then((r) => r.ok).catch(() => false);
+  if (!up) return `Offline: the server at ${where} does not answer. Retrying every few seconds; if it was started on another port, open the address it printed.`;
+  const s = await get("/state");
+  if (s.status === 401) return `Offline: the server at ${where} does not accept this page's token (it was started with another data directory?). Open the address it printed (…?token=…).`;
+  if (s.status === 403) return `Offline: the server at ${where} refuses this page's address (${location.hostname}); start it with --allow-host ${location.hostname} or open it by the address it printed.`;
+  return `Offline: the stream from ${where} closed; reconnecting.`;
+}
+
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
 let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500;
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => { $("connection").textContent = "online"; $("connection").className = "badge on"; retry = 500; lastReproductions = -1; };
+  ws.onopen = () => { setOnline(true); retry = 500; lastReproductions = -1; };
   ws.onclose = () => {
     if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
-    $("connection").textContent = "offline";
-    $("connection").className = "badge off";
+    setOnline(false, "Offline: the stream closed; finding out why…");
+    void whyOffline().then((why) => { if (!online) setOnline(false, why); });
     setTimeout(connect, retry);
     retry = Math.min(retry * 2, 5000);
   };
@@ -535,6 +574,6 @@ function connect() {
     drawScene();
   };
 }
+setOnline(false, "Connecting to the server…");
 connect();
-drawScene();
 get("/experiments").then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});
