@@ -128,6 +128,11 @@ await run(async () => {
   check(true, `screenshot ${shot}`);
   check(failedRequests.length === 0, `no request answered 404 (${failedRequests.join(", ") || "none"})`);
   check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
+  // A reload keeps the transcript: the server's events fill it (commands with their replies).
+  await page.reload();
+  await page.waitForSelector("#connection.on", { timeout: 20000 });
+  await page.waitForFunction(() => { const t = document.querySelector("#transcript").textContent; return t.includes("you: pay attention") && t.includes("You have my attention."); }, null, { timeout: 10000 });
+  check(true, "after a reload the transcript shows the session's earlier commands and replies");
   // Restart the server on the same port and data dir: the view goes offline, reconnects by itself and
   // shows the stored demonstrations and skill.
   const stopped = new Promise((r) => server.on("exit", r));
@@ -154,6 +159,13 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
   check((await page.textContent("#demonstrations")).includes("demo-2"), "after a server restart the view reconnects by itself and shows the stored skill, without the deleted demonstration");
   check(!(await page.isVisible("#offline")) && await page.isEnabled("#command") && await page.isEnabled("#teacher"), "online again, the banner goes and the controls are enabled");
+  // "forget everything": the skill's views go with it (no old trajectory plot, no task-space rows).
+  await page.waitForFunction(() => document.querySelectorAll("#trajectories canvas").length > 0, null, { timeout: 10000 });
+  await say("forget everything");
+  await page.click('#question-answers button[data-answer="yes"]');
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("0 demonstration(s), skill not learned"), null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelectorAll("#trajectories canvas").length === 0 && document.querySelector("#task-spaces").textContent.includes("nothing learned yet"), null, { timeout: 10000 });
+  check(true, "after \"forget everything\" the trajectory plot and the task-space table are empty");
   // Restarted with another data directory (another token): the banner says the token is refused.
   const gone = new Promise((r) => server.on("exit", r));
   server.kill("SIGTERM");

@@ -333,7 +333,11 @@ dimSelect.addEventListener("change", plotTrajectory);
 
 function plotTrajectory() {
   const t = trajectories[spaceSelect.value];
-  if (!t || !t.times.length) return;
+  if (!t || !t.times.length) {  // nothing learned (e.g. after "forget everything"): no old skill's plot
+    if (trajPlot) { trajPlot.destroy(); trajPlot = null; }
+    if (!Object.keys(trajectories).length) { spaceSelect.replaceChildren(); dimSelect.replaceChildren(); }
+    return;
+  }
   const d = Number(dimSelect.value || 0);
   const xs = t.times;
   const col = (rows: number[][]) => rows.map((r) => r[d]);
@@ -511,12 +515,50 @@ async function whyOffline(): Promise<string> {
   return `Offline: the stream from ${where} closed; reconnecting.`;
 }
 
+// ---- the transcript of what happened before the page was (re)loaded ------------------------------
+// At the first connection the server's recent events (GET /events, the last 500) fill the transcript:
+// commands with their replies and what the robot said. Stream events arriving meanwhile wait for them.
+let backfilled = false;
+let heldEvents: any[] | null = null;
+function showEvent(e: any) {
+  if (typeof e?.type !== "string") return;
+  if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
+  if (e.type === "reproduction") note("robot: reproduction finished", "robot");
+  if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
+}
+async function backfill() {
+  let upTo = -1;
+  const r = await get("/events?since=0");
+  const list: any[] = r.status === 200 ? await r.json().catch(() => []) : [];
+  if (Array.isArray(list) && list.length) {
+    note("— earlier in this session —", "past");
+    for (const e of list) {
+      if (typeof e?.seq === "number") upTo = Math.max(upTo, e.seq);
+      if (e?.type === "command" && typeof e.text === "string") {
+        note(`${e.spoken ? "heard" : "you"}: ${e.text}`, "past");
+        if (typeof e.result?.reply === "string") note(`robot: ${e.result.reply}`, "past");
+      } else if ((e?.type === "said" && typeof e.text === "string") || e?.type === "reproduction") {
+        note(e.type === "said" ? `robot: ${e.text}` : "robot: reproduction finished", "past");
+      }
+    }
+    note("— now —", "past");
+  }
+  const held = heldEvents ?? [];
+  heldEvents = null;
+  for (const e of held) if (!(typeof e?.seq === "number" && e.seq <= upTo)) showEvent(e);
+}
+
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
 let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500;
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
-  ws.onopen = () => { setOnline(true); retry = 500; lastReproductions = -1; };
+  ws.onopen = () => {
+    setOnline(true);
+    retry = 500;
+    lastReproductions = -1;
+    if (!backfilled) { backfilled = true; heldEvents = []; void backfill(); }
+  };
   ws.onclose = () => {
     if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
     setOnline(false, "Offline: the stream closed; finding out why…");
@@ -528,14 +570,10 @@ function connect() {
     let msg: any;
     try { msg = JSON.parse(ev.data); } catch { return; }
     switch (msg?.type) {
-      case "event": {
-        const e = msg.event;
-        if (typeof e?.type !== "string") return;
-        if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
-        if (e.type === "reproduction") note("robot: reproduction finished", "robot");
-        if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
+      case "event":
+        if (heldEvents) heldEvents.push(msg.event);  // after the earlier ones
+        else showEvent(msg.event);
         return;
-      }
       case "precision": if (isPrecision(msg.precision)) showPrecision(msg.precision); return;
       case "trajectories": if (typeof msg.task_spaces === "object" && msg.task_spaces) showTrajectories(msg.task_spaces); return;
       case "drawing": applyDrawing(msg); return;
