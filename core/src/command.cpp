@@ -258,6 +258,33 @@ std::optional<Instruction> CommandGrammar::instruction(const TaskSpacePool& pool
   return best;
 }
 
+std::vector<InstructionGroup> CommandGrammar::instruction_groups(const TaskSpacePool& pool) const {
+  std::vector<InstructionGroup> groups;
+  std::map<std::vector<int>, size_t> index;  // the task spaces addressed -> its group
+  for (const auto& sentence : sentences_) {
+    const Command& c = table_.at(normalise(sentence));
+    if (c.type != CommandType::select_task_space) continue;
+    std::vector<int> hit;
+    try {
+      hit = select(pool, c.selection);
+    } catch (const Error&) {
+      continue;  // a subject this pool does not have
+    }
+    std::sort(hit.begin(), hit.end());
+    auto [it, added] = index.emplace(hit, groups.size());
+    if (added) {
+      InstructionGroup g;
+      size_t verb = sentence.rfind(" is ");
+      if (verb == std::string::npos) verb = sentence.rfind(" are ");
+      g.subject = sentence.substr(0, verb);  // the whole sentence when it has neither
+      for (int i : hit) g.task_spaces.push_back(pool.spaces()[i].name);
+      groups.push_back(std::move(g));
+    }
+    groups[it->second].sentences.emplace(c.importance, sentence);  // the first of each level
+  }
+  return groups;
+}
+
 std::string CommandGrammar::jsgf() const {
   std::string g = "#JSGF V1.0;\ngrammar lfd;\n\n";
   std::vector<std::string> top;

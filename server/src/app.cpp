@@ -90,6 +90,7 @@ App::App(AppOptions opt, Robot robot)
       if (const auto found = grammar_.instruction(pool_, i, imp))
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
+  instruction_groups_ = instruction_groups_view(grammar_, pool_);
   build_routes();
   SessionStore::Then then;
   then.demonstration = [this](const Demonstration& d) { event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}}); };
@@ -301,7 +302,7 @@ json App::state_json() {
 json App::calibration_json() { return calibration_view(*session_, cfg_.learn.precision); }
 
 json App::precision_json() {
-  return loop_.run([this] { return precision_view(session_->skill(), instructions_); });
+  return loop_.run([this] { return precision_view(session_->skill(), instructions_, instruction_groups_); });
 }
 
 json App::trajectories_json(const std::vector<std::string>& names, int points) {

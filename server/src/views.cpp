@@ -37,7 +37,17 @@ std::vector<Eigen::Index> spread(Eigen::Index n, int points) {
 
 }  // namespace
 
-json precision_view(const Skill& s, const json& instructions) {
+json instruction_groups_view(const CommandGrammar& grammar, const TaskSpacePool& pool) {
+  json out = json::array();
+  for (const auto& g : grammar.instruction_groups(pool)) {
+    json sentences = json::object();
+    for (const auto& [imp, sentence] : g.sentences) sentences[importance_name(imp)] = sentence;
+    out.push_back({{"subject", g.subject}, {"task_spaces", g.task_spaces}, {"sentences", sentences}});
+  }
+  return out;
+}
+
+json precision_view(const Skill& s, const json& instructions, const json& groups) {
   json spaces = json::object();
   if (s.learned())
     for (int i = 0; i < s.pool.size(); ++i) {
@@ -47,7 +57,8 @@ json precision_view(const Skill& s, const json& instructions) {
                       {"precision", to_json(Eigen::VectorXd(s.precision.col(i)))},
                       {"instructions", instructions.value(name, json::object())}};
     }
-  return {{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces}};
+  return {{"learned", s.learned()}, {"times", s.learned() ? to_json(s.times()) : json::array()}, {"task_spaces", spaces},
+          {"instruction_groups", groups}};
 }
 
 json calibration_view(const TeachingSession& session, const PrecisionConfig& configured) {

@@ -72,8 +72,20 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector('#task-spaces tr[data-space="right_hand.position"] td:nth-child(2)')?.textContent === "unimportant", null, { timeout: 10000 });
   check(true, "the task-space table's button says the instruction and the table shows the new importance");
   await say("the green block is unimportant");
-  await say("the blue block is very important");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("the green block is unimportant."));
+  // The thesis's selection from the instruction list: pointing at "the blue block" marks the four task
+  // spaces it sets (both hands' relative position and alignment), and its button says the sentence.
+  const blueRow = page.locator("#instructions tbody tr", { has: page.locator("td:first-child", { hasText: /^the blue block$/ }) });
+  await blueRow.locator("td").nth(1).hover();  // then across its buttons and back: the row stays marked
+  await blueRow.locator("button.important").hover();
+  await blueRow.locator("td").nth(1).hover();
+  const marked = await page.evaluate(() => [...document.querySelectorAll("#task-spaces tr.addressed")].map((tr) => tr.dataset.space).sort());
+  check(marked.length === 4 && marked.includes("right_hand.relative_position.blue_block") && marked.includes("left_hand.alignment.blue_block"),
+    `pointing at "the blue block" marks the task spaces it sets (${marked.join(", ")})`);
+  await blueRow.locator("button.very_important").click();
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("the blue block is very important."));
+  await page.waitForFunction(() => document.querySelector('#task-spaces tr[data-space="right_hand.relative_position.blue_block"] td:nth-child(2)')?.textContent === "very important", null, { timeout: 10000 });
+  check(true, "the instruction list's button says \"the blue block is very important\" and the table shows it");
   // A cell not used in the demonstrations (cell centres at 25 + (c - 0.5) * 50 px on the canvas).
   await dragBlock([4, 1], [3, 2]);
   check(true, "dragging the blue block moves it to another cell");

@@ -1,3 +1,4 @@
+#include <set>
 #include <map>
 #include <gtest/gtest.h>
 
@@ -112,6 +113,43 @@ TEST(Command, AnInstructionForEveryTaskSpaceAndLevel) {
   EXPECT_EQ(pos->task_spaces, std::vector<std::string>{"right_hand.position"});
   // No sentence for the importance "none" (it is not something a teacher says).
   EXPECT_FALSE(grammar().instruction(pool, 0, Importance::none));
+}
+
+// The dashboard's instruction list: every selection the grammar can say, each once, with the task
+// spaces its sentences address (checked by parsing them) and a sentence for every level; the thesis's
+// spoken selection ("the blue block is very important") is among them, addressing the blue block's four.
+TEST(Command, EverySelectionTheGrammarCanSayOnceWithItsTaskSpaces) {
+  const Config cfg = load_config();
+  const TaskSpacePool pool = TaskSpacePool::full(cfg.object_names());
+  const auto groups = grammar().instruction_groups(pool);
+  ASSERT_FALSE(groups.empty());
+  std::set<std::vector<std::string>> seen;
+  const InstructionGroup* blue = nullptr;
+  for (const auto& g : groups) {
+    EXPECT_TRUE(seen.insert(g.task_spaces).second) << g.subject << ": two groups address the same task spaces";
+    ASSERT_EQ(g.sentences.size(), 3u) << g.subject;
+    for (const auto& [imp, sentence] : g.sentences) {
+      const Command c = grammar().parse(sentence);
+      EXPECT_EQ(c.importance, imp) << sentence;
+      std::vector<std::string> names;
+      for (int k : select(pool, c.selection)) names.push_back(pool.spaces()[k].name);
+      std::sort(names.begin(), names.end());
+      std::vector<std::string> expected = g.task_spaces;
+      std::sort(expected.begin(), expected.end());
+      EXPECT_EQ(names, expected) << sentence;
+      EXPECT_EQ(sentence.rfind(g.subject + " ", 0), 0u) << sentence;
+    }
+    if (g.subject == "the blue block") blue = &g;
+  }
+  ASSERT_NE(blue, nullptr);
+  EXPECT_EQ(blue->sentences.at(Importance::very_important), "the blue block is very important");
+  EXPECT_EQ(blue->task_spaces.size(), 4u);  // both hands' relative position and alignment
+  // Every per-task-space instruction is one of the groups.
+  for (int i = 0; i < pool.size(); ++i) {
+    const auto in = grammar().instruction(pool, i, Importance::important);
+    EXPECT_TRUE(std::any_of(groups.begin(), groups.end(), [&](const InstructionGroup& g) { return g.sentences.at(Importance::important) == in->sentence; }))
+        << in->sentence;
+  }
 }
 
 // What a wrongly heard command costs decides how strictly dictation accepts it: every sentence of the

@@ -23,7 +23,8 @@ interface State { mode: string; scene: Record<string, Cell>; demonstrations: num
 interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
 interface Instruction { sentence: string; task_spaces: string[]; }
 interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
-interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; }
+interface InstructionGroup { subject: string; task_spaces: string[]; sentences: Record<string, string>; }
+interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; instruction_groups?: InstructionGroup[]; }
 interface Trajectory {
   kind: string; dim: number; importance: string; times: number[]; mean: number[][]; std: number[][];
   demonstrations: number[][][]; reproduction: { times: number[]; values: number[][] } | null;
@@ -268,7 +269,56 @@ const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block
 const LEVELS: [string, string][] = [["important", "imp."], ["very_important", "very imp."], ["unimportant", "unimp."]];
 const short = (name: string) => name.replace("right_hand", "r").replace("left_hand", "l").replace("relative_position", "rel").replace("position", "pos").replace("_block", "");
 
+// The task-space rows an instruction sets, marked while the pointer (or the keyboard's focus) is on it.
+let addressed: string[] | null = null;  // kept when the table is drawn again meanwhile
+function markAddressed(spaces: string[] | null) {
+  addressed = spaces;
+  $("task-spaces").querySelectorAll<HTMLTableRowElement>("tbody tr").forEach((tr) => tr.classList.toggle("addressed", !!spaces && spaces.includes(tr.dataset.space ?? "")));
+}
+function hoverMarks(el: HTMLElement, spaces: string[]) {
+  el.addEventListener("mouseenter", () => markAddressed(spaces));
+  el.addEventListener("mouseleave", () => markAddressed(null));
+  el.addEventListener("focusin", () => markAddressed(spaces));
+  el.addEventListener("focusout", () => markAddressed(null));
+}
+// marks: the button marks its task spaces itself (in the task-space table; an instruction row marks them
+// for its buttons, and a button's leaving must not unmark its row).
+function levelButton(level: string, label: string, sentence: string, spaces: string[], current: boolean, marks: boolean): HTMLButtonElement {
+  const b = document.createElement("button");
+  b.textContent = label;
+  b.className = `level ${level}` + (current ? " current" : "");
+  b.dataset.level = level;
+  b.setAttribute("aria-label", `say "${sentence}"`);
+  b.title = `says "${sentence}" (sets ${spaces.length === 1 ? spaces[0] : `${spaces.length} task spaces: ${spaces.join(", ")}`})`;
+  b.addEventListener("click", () => void say(sentence));
+  if (marks) hoverMarks(b, spaces);
+  return b;
+}
+// Every selection the grammar can say (the thesis's "the blue block is very important" among them),
+// once, with the number of task spaces it sets; pointing at a row marks them in the task-space table.
+let shownGroups = "";
+function showInstructionGroups(groups: InstructionGroup[]) {
+  const key = JSON.stringify(groups);
+  if (key === shownGroups) return;
+  shownGroups = key;
+  const body = $("instructions").querySelector("tbody")!;
+  body.replaceChildren(...groups.map((g) => {
+    const tr = document.createElement("tr");
+    const subject = document.createElement("td");
+    subject.textContent = g.subject;
+    const sets = document.createElement("td");
+    sets.textContent = g.task_spaces.length === 1 ? g.task_spaces[0] : `${g.task_spaces.length} task spaces`;
+    sets.title = g.task_spaces.join(", ");
+    const td = document.createElement("td");
+    for (const [level, label] of LEVELS) if (g.sentences[level]) td.appendChild(levelButton(level, label, g.sentences[level], g.task_spaces, false, false));
+    tr.append(subject, sets, td);
+    hoverMarks(tr, g.task_spaces);
+    return tr;
+  }));
+}
+
 function showPrecision(p: Precision) {
+  if (Array.isArray(p.instruction_groups)) showInstructionGroups(p.instruction_groups);
   const body = $("task-spaces").querySelector("tbody")!;
   body.replaceChildren();
   if (!p.learned) {
@@ -288,17 +338,12 @@ function showPrecision(p: Precision) {
     for (const [level, label] of LEVELS) {
       const ins = ts.instructions?.[level];
       if (!ins) continue;
-      const b = document.createElement("button");
-      b.textContent = label;
-      b.className = `level ${level}` + (ts.importance === level ? " current" : "");
-      b.dataset.level = level;
-      b.title = `says "${ins.sentence}" (${ins.task_spaces.join(", ")})`;
-      b.addEventListener("click", () => void say(ins.sentence));
-      td.appendChild(b);
+      td.appendChild(levelButton(level, label, ins.sentence, ins.task_spaces, ts.importance === level, true));
     }
     tr.appendChild(td);
     body.appendChild(tr);
   }
+  markAddressed(addressed);
   const shown = PLOTTED.filter((n) => p.task_spaces[n]);
   const data: uPlot.AlignedData = [p.times, ...shown.map((n) => p.task_spaces[n].precision)];
   const series: uPlot.Series[] = [{ label: "t [s]" }, ...shown.map((n, i) => ({

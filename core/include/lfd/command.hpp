@@ -60,6 +60,14 @@ struct Instruction {
   std::vector<std::string> task_spaces;
 };
 
+/// Every task-space selection the grammar can say: the words before the level ("the blue block", "the
+/// right hand's relative position"), the task spaces it addresses, and a sentence per level.
+struct InstructionGroup {
+  std::string subject;
+  std::vector<std::string> task_spaces;
+  std::map<Importance, std::string> sentences;
+};
+
 class CommandGrammar {
  public:
   static constexpr size_t kMaxLength = 500;  // characters of a text parse() considers
@@ -84,6 +92,9 @@ class CommandGrammar {
   /// task spaces as possible (the dashboard's importance controls say exactly this, so a click and the
   /// spoken sentence are the same instruction). Empty when no sentence addresses that task space.
   [[nodiscard]] std::optional<Instruction> instruction(const TaskSpacePool& pool, int index, Importance imp) const;
+  /// Every distinct selection of the pool's task spaces the grammar can say, in canonical order (the first
+  /// sentence of each meaning; two selections that address the same task spaces are one group).
+  [[nodiscard]] std::vector<InstructionGroup> instruction_groups(const TaskSpacePool& pool) const;
 
   /// Lowercase, punctuation removed (apostrophes kept), single spaces.
   [[nodiscard]] static std::string normalise(const std::string& text);

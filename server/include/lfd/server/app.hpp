@@ -168,6 +168,7 @@ class App {
   std::string token_;
   RouteTable routes_;            // built once in the constructor, for the backend it runs
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
+  nlohmann::json instruction_groups_;  // every selection the grammar can say (instruction_groups_view)
 
   // The control loop: the simulator and the session ticked; every job on the robot and the session.
   ControlLoop loop_;

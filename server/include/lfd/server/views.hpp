@@ -21,7 +21,10 @@ struct Recorded {
 
 /// GET /skill/precision: per task space its importance, kind, precision over the skill's times and
 /// the sentences that set its importance (instructions: task space -> level -> {"sentence", ...}).
-nlohmann::json precision_view(const Skill& s, const nlohmann::json& instructions);
+/// groups: instruction_groups_view (every selection the grammar can say, with its task spaces).
+nlohmann::json precision_view(const Skill& s, const nlohmann::json& instructions, const nlohmann::json& groups);
+/// [{"subject", "task_spaces", "sentences": {level: sentence}}] of CommandGrammar::instruction_groups.
+nlohmann::json instruction_groups_view(const CommandGrammar& grammar, const TaskSpacePool& pool);
 
 /// GET /calibration: the motions recorded, sigma_max per kind (calibrated and configured), the divisor.
 nlohmann::json calibration_view(const TeachingSession& session, const PrecisionConfig& configured);
