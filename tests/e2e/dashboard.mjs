@@ -56,7 +56,9 @@ await run(async () => {
   check(smCm > 2 && smCm < 15, `sigma_max is calibrated and shown: ${calibration}`);
   // Two demonstrations, the blue block on (2,3) and then on (4,1), as a person would vary the scene.
   await page.click("#teacher");
+  check(await page.isDisabled("#teacher"), "the teacher's button is disabled while it demonstrates (a second click would be refused)");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 1"), null, { timeout: 60000 });
+  await page.waitForFunction(() => !document.querySelector("#teacher").disabled, null, { timeout: 10000 });
   await dragBlock([2, 3], [4, 1]);
   await page.click("#teacher");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 2"), null, { timeout: 60000 });

@@ -147,23 +147,42 @@ input.addEventListener("keydown", (e) => {
   input.value = history[historyAt] ?? "";
 });
 document.querySelectorAll<HTMLButtonElement>("button[data-say]").forEach((b) => b.addEventListener("click", () => void say(b.dataset.say!)));
-$("teacher").addEventListener("click", async () => {
+// A button whose request takes a while (the teacher's demonstration, a calibration) is disabled until
+// its answer: a second click could only be refused (409). A refusal says the robot's reason.
+async function whileBusy(b: HTMLButtonElement, work: () => Promise<void>) {
+  b.disabled = true;
+  b.setAttribute("aria-busy", "true");
+  try {
+    await work();
+  } finally {
+    b.removeAttribute("aria-busy");
+    if (online) b.disabled = false;
+    else b.dataset.offline = "1";  // enabled again with the others when the stream is back
+  }
+}
+function noteAnswer(status: number, json: any) {
+  if (status === 200) note(`robot: ${json.reply}`, "robot");
+  else if (json?.error === UNREACHABLE) note(`not sent: ${UNREACHABLE}`, "error");
+  else if (status === 409) note(`robot: ${json.error ?? json.reply ?? "not now"}`, "refused");
+  else note(`error ${status}: ${json.error ?? json.reply ?? ""}`, "error");
+}
+$("teacher").addEventListener("click", () => void whileBusy($("teacher"), async () => {
   note("teacher: demonstrating in the current scene ...");
   const { status, json } = await post("/sim/teacher/demonstrate", {});
-  note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
-});
+  noteAnswer(status, json);
+}));
 
 // The sigma_max calibration of §6.1: by the simulated teacher, or motion by motion by a person.
-$("calibrate").addEventListener("click", async () => {
+$("calibrate").addEventListener("click", () => void whileBusy($("calibrate"), async () => {
   note("teacher: moving the arm and hand at random six times (calibration) ...");
   const { status, json } = await post("/sim/teacher/calibrate", {});
-  note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? ""}`, status === 200 ? "robot" : "error");
-});
+  noteAnswer(status, json);
+}));
 for (const [id, route] of [["calib-start", "/calibration/start"], ["calib-stop", "/calibration/stop"]] as const)
-  $(id).addEventListener("click", async () => {
+  $(id).addEventListener("click", () => void whileBusy($(id), async () => {
     const { status, json } = await post(route, {});
-    note(status === 200 ? `robot: ${json.reply}` : `error ${status}: ${json.error ?? json.reply ?? ""}`, status === 200 ? "robot" : "error");
-  });
+    noteAnswer(status, json);
+  }));
 
 get("/grammar").then((r) => r.json()).then((g) => {
   const list = $("sentences");
