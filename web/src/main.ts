@@ -213,6 +213,13 @@ function drawScene() {
   ctx.strokeStyle = "#bbb";
   for (let r = 0; r <= ROWS; ++r) { ctx.beginPath(); ctx.moveTo(M, M + r * CELL_CM * PX); ctx.lineTo(M + COLS * CELL_CM * PX, M + r * CELL_CM * PX); ctx.stroke(); }
   for (let c = 0; c <= COLS; ++c) { ctx.beginPath(); ctx.moveTo(M + c * CELL_CM * PX, M); ctx.lineTo(M + c * CELL_CM * PX, M + ROWS * CELL_CM * PX); ctx.stroke(); }
+  // Column numbers above, row numbers at the left: cells are named (column,row), as the robot says them.
+  ctx.fillStyle = "#555";
+  ctx.font = "12px system-ui, sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
+  for (let c = 1; c <= COLS; ++c) ctx.fillText(`${c}`, M + (c - 0.5) * CELL_CM * PX, M / 2);
+  for (let r = 1; r <= ROWS; ++r) ctx.fillText(`${r}`, M / 2, M + (r - 0.5) * CELL_CM * PX);
   if (!state) return;
   for (const [name, cell] of Object.entries(state.scene)) {
     ctx.fillStyle = name === "blue_block" ? "#64b5f6" : "#81c784";
@@ -368,13 +375,18 @@ function showPrecision(p: Precision) {
   const series: uPlot.Series[] = [{ label: "t [s]" }, ...shown.map((n, i) => ({
     label: `${short(n)} (${p.task_spaces[n].importance.replace("_", " ")})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
   if (precisionPlot) precisionPlot.destroy();
-  precisionPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } } }, data, $("precision"));
+  // Precision is eq. 4.1's p(t), from 0 (free) to p_max (the configured maximum, 100): no unit.
+  precisionPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } },
+    axes: [{ label: "t [s] (the skill's time)" }, { label: "precision p(t), 0 … p_max" }] }, data, $("precision"));
 }
 
 // ---- trajectories -------------------------------------------------------------------------------
 let trajectories: Record<string, Trajectory> = {};
 let trajPlot: uPlot | null = null;
 const spaceSelect = $<HTMLSelectElement>("traj-space"), dimSelect = $<HTMLSelectElement>("traj-dim");
+// Units of each kind's values: positions in metres (relative: in the object's frame), the orientation a
+// unit quaternion, alignment dot products of the gripper's and the object's axes, the gripper's gap.
+const UNITS: Record<string, string> = { position: " [m]", relative_position: " [m]", orientation: " (quaternion)", alignment: " (cos)", gripper: " [m]" };
 const DIM_NAMES: Record<string, string[]> = { position: ["x", "y", "z"], relative_position: ["x", "y", "z"], orientation: ["w", "x", "y", "z"], alignment: ["x·x", "y·y", "z·z"], gripper: ["opening"] };
 
 function showTrajectories(all: Record<string, Trajectory>) {
@@ -425,7 +437,9 @@ function plotTrajectory() {
     { label: "reproduction", stroke: "#d32f2f", width: 2 },
   ];
   if (trajPlot) trajPlot.destroy();
-  trajPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } }, legend: { show: false } }, data as uPlot.AlignedData, $("trajectories"));
+  const unit = UNITS[t.kind] ?? "";
+  trajPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } }, legend: { show: false },
+    axes: [{ label: "t [s] (the skill's time)" }, { label: `${DIM_NAMES[t.kind]?.[d] ?? d}${unit}` }] }, data as uPlot.AlignedData, $("trajectories"));
 }
 
 // ---- the experiment runner ------------------------------------------------------------------------
