@@ -140,6 +140,12 @@ await run(async () => {
   check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
+  // A phone's width: one column, nothing wider than the screen (tables and plots scroll in their box).
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.waitForFunction(() => window.innerWidth === 390);
+  const narrow = await page.evaluate(() => document.documentElement.scrollWidth);
+  check(narrow <= 390, `at 390 px the page is ${narrow} px wide`);
+  await page.setViewportSize({ width: 1200, height: 900 });
   check(failedRequests.length === 0, `no request answered 404 (${failedRequests.join(", ") || "none"})`);
   check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
   // A reload keeps the transcript: the server's events fill it (commands with their replies).

@@ -290,6 +290,8 @@ async function refreshResult() {
 }
 
 // ---- precision and the task-space table ---------------------------------------------------------
+// A plot as wide as its box allows, at most 460 px (a phone's column is narrower).
+const plotWidth = (box: HTMLElement) => Math.max(240, Math.min(460, box.clientWidth || 460));
 let precisionPlot: uPlot | null = null;
 const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
 const LEVELS: [string, string][] = [["important", "imp."], ["very_important", "very imp."], ["unimportant", "unimp."]];
@@ -376,7 +378,7 @@ function showPrecision(p: Precision) {
     label: `${short(n)} (${p.task_spaces[n].importance.replace("_", " ")})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
   if (precisionPlot) precisionPlot.destroy();
   // Precision is eq. 4.1's p(t), from 0 (free) to p_max (the configured maximum, 100): no unit.
-  precisionPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } },
+  precisionPlot = new uPlot({ width: plotWidth($("precision")), height: 240, series, scales: { x: { time: false } },
     axes: [{ label: "t [s] (the skill's time)" }, { label: "precision p(t), 0 … p_max" }] }, data, $("precision"));
 }
 
@@ -438,7 +440,7 @@ function plotTrajectory() {
   ];
   if (trajPlot) trajPlot.destroy();
   const unit = UNITS[t.kind] ?? "";
-  trajPlot = new uPlot({ width: 460, height: 240, series, scales: { x: { time: false } }, legend: { show: false },
+  trajPlot = new uPlot({ width: plotWidth($("trajectories")), height: 240, series, scales: { x: { time: false } }, legend: { show: false },
     axes: [{ label: "t [s] (the skill's time)" }, { label: `${DIM_NAMES[t.kind]?.[d] ?? d}${unit}` }] }, data as uPlot.AlignedData, $("trajectories"));
 }
 
@@ -502,7 +504,7 @@ function showExperiment(result: any) {
   const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : "#1976d2");
   const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
     dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
-  dminPlot = new uPlot({ width: 460, height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
+  dminPlot = new uPlot({ width: plotWidth($("experiment-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
     axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
 }
 
@@ -608,17 +610,18 @@ async function backfill() {
   let upTo = -1;
   const r = await get("/events?since=0");
   const list: any[] = r.status === 200 ? await r.json().catch(() => []) : [];
-  if (Array.isArray(list) && list.length) {
+  const past: string[] = [];
+  for (const e of Array.isArray(list) ? list : []) {
+    if (typeof e?.seq === "number") upTo = Math.max(upTo, e.seq);
+    if (e?.type === "command" && typeof e.text === "string") {
+      past.push(`${e.spoken ? "heard" : "you"}: ${e.text}`);
+      if (typeof e.result?.reply === "string") past.push(`robot: ${e.result.reply}`);
+    } else if (e?.type === "said" && typeof e.text === "string") past.push(`robot: ${e.text}`);
+    else if (e?.type === "reproduction") past.push("robot: reproduction finished");
+  }
+  if (past.length) {
     note("— earlier in this session —", "past");
-    for (const e of list) {
-      if (typeof e?.seq === "number") upTo = Math.max(upTo, e.seq);
-      if (e?.type === "command" && typeof e.text === "string") {
-        note(`${e.spoken ? "heard" : "you"}: ${e.text}`, "past");
-        if (typeof e.result?.reply === "string") note(`robot: ${e.result.reply}`, "past");
-      } else if ((e?.type === "said" && typeof e.text === "string") || e?.type === "reproduction") {
-        note(e.type === "said" ? `robot: ${e.text}` : "robot: reproduction finished", "past");
-      }
-    }
+    for (const line of past) note(line, "past");
     note("— now —", "past");
   }
   const held = heldEvents ?? [];
