@@ -146,6 +146,17 @@ await run(async () => {
   const narrow = await page.evaluate(() => document.documentElement.scrollWidth);
   check(narrow <= 390, `at 390 px the page is ${narrow} px wide`);
   await page.setViewportSize({ width: 1200, height: 900 });
+  // The scene without a mouse: focus, B picks up the blue block, two arrows, Enter puts it down.
+  const blueAt = await page.evaluate(() => document.querySelector("#scene").getAttribute("aria-label").match(/blue block at \((\d),(\d)\)/).slice(1).map(Number));
+  await page.focus("#scene");
+  await page.keyboard.press("b");
+  await page.keyboard.press(blueAt[0] < 5 ? "ArrowRight" : "ArrowLeft");
+  await page.keyboard.press(blueAt[1] < 6 ? "ArrowDown" : "ArrowUp");
+  await page.keyboard.press("Enter");
+  const movedTo = [blueAt[0] + (blueAt[0] < 5 ? 1 : -1), blueAt[1] + (blueAt[1] < 6 ? 1 : -1)];
+  await page.waitForFunction((t) => document.querySelector("#transcript").textContent.includes(t), `blue block moved to (${movedTo[0]},${movedTo[1]})`, { timeout: 10000 });
+  await page.waitForFunction((t) => document.querySelector("#scene").getAttribute("aria-label").includes(t), `blue block at (${movedTo[0]},${movedTo[1]})`, { timeout: 10000 });
+  check(true, `the keyboard moves the blue block from (${blueAt}) to (${movedTo}), and the scene's label says where it is`);
   check(failedRequests.length === 0, `no request answered 404 (${failedRequests.join(", ") || "none"})`);
   check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
   // A reload keeps the transcript: the server's events fill it (commands with their replies).

@@ -209,6 +209,7 @@ function cellAt(x: number, y: number): Cell | null {
 const toPx = (p: Point): Point => [M + p[1] * PX, M + p[0] * PX];  // paper (x down rows, y along columns)
 
 function drawScene() {
+  describeScene();
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   ctx.strokeStyle = "#bbb";
   for (let r = 0; r <= ROWS; ++r) { ctx.beginPath(); ctx.moveTo(M, M + r * CELL_CM * PX); ctx.lineTo(M + COLS * CELL_CM * PX, M + r * CELL_CM * PX); ctx.stroke(); }
@@ -254,14 +255,47 @@ canvas.addEventListener("mousedown", (e) => {
   for (const [name, c] of Object.entries(state.scene)) if (cell && c[0] === cell[0] && c[1] === cell[1]) drag = { block: name, x: e.offsetX, y: e.offsetY };
 });
 canvas.addEventListener("mousemove", (e) => { if (drag) { drag.x = e.offsetX; drag.y = e.offsetY; drawScene(); } });
+async function placeBlock(block: string, cell: Cell) {
+  const { status, json } = await post("/sim/scene", { [block]: cell }, "PUT");
+  if (status !== 200) note(`cannot move the ${block.replace("_", " ")}: ${json.error}`, "error");
+  else note(`${block.replace("_", " ")} moved to (${cell[0]},${cell[1]})`);
+}
 canvas.addEventListener("mouseup", async (e) => {
   if (!drag) return;
   const cell = cellAt(e.offsetX, e.offsetY), block = drag.block;
   drag = null;
   if (!cell) return drawScene();
-  const { status, json } = await post("/sim/scene", { [block]: cell }, "PUT");
-  if (status !== 200) note(`cannot move the ${block.replace("_", " ")}: ${json.error}`, "error");
-  else note(`${block.replace("_", " ")} moved to (${cell[0]},${cell[1]})`);
+  await placeBlock(block, cell);
+});
+// Without a mouse: the scene takes the focus (Tab); B or G picks up the blue or green block, the arrow
+// keys move it a cell, Enter puts it there, Escape puts it back.
+const pixelOf = (c: Cell) => ({ x: M + (c[0] - 0.5) * CELL_CM * PX, y: M + (c[1] - 0.5) * CELL_CM * PX });
+function describeScene() {
+  const where = state ? Object.entries(state.scene).map(([n, c]) => `${n.replace("_", " ")} at (${c[0]},${c[1]})`).join(", ") : "not known yet";
+  canvas.setAttribute("aria-label", `Scene: ${where}. Keys: B or G picks up the blue or green block, arrows move it, Enter puts it down, Escape cancels.`);
+}
+canvas.addEventListener("keydown", (e) => {
+  if (!state || !online) return;
+  const pick: Record<string, string> = { b: "blue_block", g: "green_block" };
+  const key = e.key.toLowerCase();
+  if (pick[key] && state.scene[pick[key]]) {
+    drag = { block: pick[key], ...pixelOf(state.scene[pick[key]]) };
+  } else if (drag && e.key.startsWith("Arrow")) {
+    const c = cellAt(drag.x, drag.y) ?? state.scene[drag.block];
+    const d: Record<string, Cell> = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
+    const next: Cell = [Math.min(COLS, Math.max(1, c[0] + d[e.key][0])), Math.min(ROWS, Math.max(1, c[1] + d[e.key][1]))];
+    drag = { block: drag.block, ...pixelOf(next) };
+  } else if (drag && e.key === "Enter") {
+    const block = drag.block, cell = cellAt(drag.x, drag.y);
+    drag = null;
+    if (cell) void placeBlock(block, cell);
+  } else if (drag && e.key === "Escape") {
+    drag = null;
+  } else {
+    return;
+  }
+  e.preventDefault();
+  drawScene();
 });
 
 function applyDrawing(msg: any) {
