@@ -7,10 +7,9 @@
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
+import { $, api, get, note, plotWidth, post, token, UNREACHABLE } from "./common";
+import { refreshExperiment } from "./experiments";
 
-const token = new URLSearchParams(location.search).get("token") ?? "";
-const api = (path: string) => `/api/v1${path}`;
-const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
 
 type Cell = [number, number];
 type Point = [number, number];
@@ -40,31 +39,7 @@ function isPrecision(x: unknown): x is Precision {
 }
 
 // ---- transcript and commands -------------------------------------------------------------------
-function note(text: string, cls = "") {
-  const li = document.createElement("li");
-  li.textContent = text;
-  if (cls) li.className = cls;
-  const t = $("transcript");
-  t.appendChild(li);
-  t.scrollTop = t.scrollHeight;  // the list scrolls, never the page
-}
 
-// Every /api/v1 route but /health needs the token (the page got it in its URL). A request the server
-// never answered (it is down, the network is gone) is a 503 with the reason, never an exception.
-const authorized = { Authorization: `Bearer ${token}` };
-const UNREACHABLE = "the server does not answer";
-function unreachable(): Response {
-  return new Response(JSON.stringify({ error: UNREACHABLE }), { status: 503, headers: { "Content-Type": "application/json" } });
-}
-function get(path: string): Promise<Response> { return fetch(api(path), { headers: authorized }).catch(unreachable); }
-
-async function post(path: string, body: unknown, method = "POST"): Promise<{ status: number; json: any }> {
-  const r = await fetch(api(path), { method, headers: { "Content-Type": "application/json", ...authorized }, body: body === undefined ? undefined : JSON.stringify(body) })
-    .catch(unreachable);
-  let json: any = null;
-  try { json = await r.json(); } catch { json = { error: "no JSON in the answer" }; }
-  return { status: r.status, json };
-}
 
 const history: string[] = [];
 let historyAt = 0;
@@ -324,8 +299,6 @@ async function refreshResult() {
 }
 
 // ---- precision and the task-space table ---------------------------------------------------------
-// A plot as wide as its box allows, at most 460 px (a phone's column is narrower).
-const plotWidth = (box: HTMLElement) => Math.max(240, Math.min(460, box.clientWidth || 460));
 let precisionPlot: uPlot | null = null;
 const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
 const LEVELS: [string, string][] = [["important", "imp."], ["very_important", "very imp."], ["unimportant", "unimp."]];
@@ -476,70 +449,6 @@ function plotTrajectory() {
   const unit = UNITS[t.kind] ?? "";
   trajPlot = new uPlot({ width: plotWidth($("trajectories")), height: 240, series, scales: { x: { time: false } }, legend: { show: false },
     axes: [{ label: "t [s] (the skill's time)" }, { label: `${DIM_NAMES[t.kind]?.[d] ?? d}${unit}` }] }, data as uPlot.AlignedData, $("trajectories"));
-}
-
-// ---- the experiment runner ------------------------------------------------------------------------
-let experimentId = "";
-let dminPlot: uPlot | null = null;
-$("experiment-form").addEventListener("submit", async (e) => {
-  e.preventDefault();
-  const f = e.target as HTMLFormElement;
-  const conditions = ["auto", "spoken", "correction", "auto+", "correction+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
-  const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
-  const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
-  if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
-  experimentId = json.id;
-  $("experiment-status").textContent = `${json.id} running`;
-  $<HTMLButtonElement>("experiment-cancel").disabled = false;
-});
-$("experiment-cancel").addEventListener("click", () => { if (experimentId) void post(`/experiments/${experimentId}`, undefined, "DELETE"); });
-
-async function refreshExperiment(id: string) {
-  const r = await get(`/experiments/${id}`);
-  if (r.status !== 200) return;
-  const e = await r.json();
-  experimentId = id;
-  const bar = $<HTMLProgressElement>("experiment-progress");
-  bar.max = Math.max(1, e.total);
-  bar.value = e.done;
-  $("experiment-status").textContent = `${e.id} ${e.status}: ${e.done}/${e.total} reproductions, ${e.elapsed_s.toFixed(1)} s` + (e.error ? ` (${e.error})` : "");
-  $<HTMLButtonElement>("experiment-cancel").disabled = e.status !== "running";
-  if (e.status === "done") showExperiment(e.result);
-}
-
-function showExperiment(result: any) {
-  const table = $<HTMLTableElement>("experiment-table");
-  const fmt = (row: any, m: string) => row[`${m}_mean_cm`] === undefined ? "—" : `${row[`${m}_mean_cm`].toFixed(2)} ± ${(row[`${m}_sigma_cm`] ?? 0).toFixed(2)}`;
-  // The thesis's d_min over the same cells (Appendix A, Table 6.3): the mean of its per-cell values.
-  const thesis = (cond: string, n: number, k: number): number | undefined => {
-    const v = ((result.per_cell ?? []) as any[]).filter((e) => e.condition === cond && e.n === n && e.corrections === k && e.d_min_thesis_cm !== undefined)
-      .map((e) => e.d_min_thesis_cm as number);
-    return v.length ? v.reduce((a, b) => a + b, 0) / v.length : undefined;
-  };
-  let html = "<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>d_min [cm]</th><th>thesis d_min [cm]</th><th>d_max [cm]</th><th>l [cm]</th><th>not drawn</th></tr></thead><tbody>";
-  const curves: Record<string, Map<number, number>> = {};
-  for (const [cond, rows] of Object.entries(result.summary as Record<string, any[]>)) {
-    for (const row of rows) {
-      const th = thesis(cond, row.n, row.corrections);
-      html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${th === undefined ? "—" : th.toFixed(2)}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
-      const corrections = cond.startsWith("correction");  // one N only: no curve over N
-      if (!corrections && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
-      if (!corrections && th !== undefined) (curves[`thesis ${cond}`] ??= new Map()).set(row.n, th);
-    }
-  }
-  if (result.sigma_max?.position !== undefined)
-    html += `<caption>teacher ${result.options?.teacher ?? "?"}, σ_max positions ${(100 * result.sigma_max.position).toFixed(1)} cm (${result.calibrated ? "calibrated" : "the config's"}); thesis: the same cells' values of Appendix A / Table 6.3</caption>`;
-  table.innerHTML = html + "</tbody>";
-  const ns = [...new Set(Object.values(curves).flatMap((m) => [...m.keys()]))].sort((a, b) => a - b);
-  if (dminPlot) { dminPlot.destroy(); dminPlot = null; }
-  if (!ns.length) return;
-  const conds = Object.keys(curves);
-  const data = [ns, ...conds.map((c) => ns.map((n) => curves[c].get(n) ?? null))] as uPlot.AlignedData;
-  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : "#1976d2");
-  const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
-    dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
-  dminPlot = new uPlot({ width: plotWidth($("experiment-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
-    axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
 }
 
 // ---- voice: push-to-talk and hands-free dictation, spoken replies --------------------------------

@@ -1,0 +1,69 @@
+// The experiment runner of the dashboard: the form that starts a run of the thesis's §6 (POST
+// /experiments), its progress, table of d_min / d_max / l per condition and N beside the thesis's, and
+// the d_min-against-N plot.
+import uPlot from "uplot";
+import { $, get, plotWidth, post } from "./common";
+
+let experimentId = "";
+let dminPlot: uPlot | null = null;
+$("experiment-form").addEventListener("submit", async (e) => {
+  e.preventDefault();
+  const f = e.target as HTMLFormElement;
+  const conditions = ["auto", "spoken", "correction", "auto+", "correction+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
+  const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
+  const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
+  if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
+  experimentId = json.id;
+  $("experiment-status").textContent = `${json.id} running`;
+  $<HTMLButtonElement>("experiment-cancel").disabled = false;
+});
+$("experiment-cancel").addEventListener("click", () => { if (experimentId) void post(`/experiments/${experimentId}`, undefined, "DELETE"); });
+
+export async function refreshExperiment(id: string) {
+  const r = await get(`/experiments/${id}`);
+  if (r.status !== 200) return;
+  const e = await r.json();
+  experimentId = id;
+  const bar = $<HTMLProgressElement>("experiment-progress");
+  bar.max = Math.max(1, e.total);
+  bar.value = e.done;
+  $("experiment-status").textContent = `${e.id} ${e.status}: ${e.done}/${e.total} reproductions, ${e.elapsed_s.toFixed(1)} s` + (e.error ? ` (${e.error})` : "");
+  $<HTMLButtonElement>("experiment-cancel").disabled = e.status !== "running";
+  if (e.status === "done") showExperiment(e.result);
+}
+
+function showExperiment(result: any) {
+  const table = $<HTMLTableElement>("experiment-table");
+  const fmt = (row: any, m: string) => row[`${m}_mean_cm`] === undefined ? "—" : `${row[`${m}_mean_cm`].toFixed(2)} ± ${(row[`${m}_sigma_cm`] ?? 0).toFixed(2)}`;
+  // The thesis's d_min over the same cells (Appendix A, Table 6.3): the mean of its per-cell values.
+  const thesis = (cond: string, n: number, k: number): number | undefined => {
+    const v = ((result.per_cell ?? []) as any[]).filter((e) => e.condition === cond && e.n === n && e.corrections === k && e.d_min_thesis_cm !== undefined)
+      .map((e) => e.d_min_thesis_cm as number);
+    return v.length ? v.reduce((a, b) => a + b, 0) / v.length : undefined;
+  };
+  let html = "<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>d_min [cm]</th><th>thesis d_min [cm]</th><th>d_max [cm]</th><th>l [cm]</th><th>not drawn</th></tr></thead><tbody>";
+  const curves: Record<string, Map<number, number>> = {};
+  for (const [cond, rows] of Object.entries(result.summary as Record<string, any[]>)) {
+    for (const row of rows) {
+      const th = thesis(cond, row.n, row.corrections);
+      html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${th === undefined ? "—" : th.toFixed(2)}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
+      const corrections = cond.startsWith("correction");  // one N only: no curve over N
+      if (!corrections && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
+      if (!corrections && th !== undefined) (curves[`thesis ${cond}`] ??= new Map()).set(row.n, th);
+    }
+  }
+  if (result.sigma_max?.position !== undefined)
+    html += `<caption>teacher ${result.options?.teacher ?? "?"}, σ_max positions ${(100 * result.sigma_max.position).toFixed(1)} cm (${result.calibrated ? "calibrated" : "the config's"}); thesis: the same cells' values of Appendix A / Table 6.3</caption>`;
+  table.innerHTML = html + "</tbody>";
+  const ns = [...new Set(Object.values(curves).flatMap((m) => [...m.keys()]))].sort((a, b) => a - b);
+  if (dminPlot) { dminPlot.destroy(); dminPlot = null; }
+  if (!ns.length) return;
+  const conds = Object.keys(curves);
+  const data = [ns, ...conds.map((c) => ns.map((n) => curves[c].get(n) ?? null))] as uPlot.AlignedData;
+  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : "#1976d2");
+  const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
+    dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
+  dminPlot = new uPlot({ width: plotWidth($("experiment-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
+    axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
+}
+
