@@ -108,6 +108,7 @@ App::App(AppOptions opt, Robot robot)
     event({{"type", "forgotten"}});
   };
   store_.attach(*session_, pool_, cfg_.learn, std::move(then));
+  last_reproduction_ = store_.restored_reproduction();  // GET /reproductions/last has it after a restart
 }
 
 App::~App() { stop(); }
@@ -239,6 +240,7 @@ json App::events_since(long since) {
 void App::finish_reproduction_result() {
   const json r = reproduction_result(simulator_->scene(), simulator_->strokes(), robot_time());
   last_reproduction_ = r;
+  store_.store_reproduction(r);
   ++reproductions_;
   {
     std::lock_guard<std::mutex> lock(views_mu_);
@@ -291,7 +293,8 @@ json App::state_json() {
           {"target_cm", scene.contains("target_cm") ? scene["target_cm"] : json(nullptr)},  // sim::target_cell's, the one rule
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
-          {"reproductions", reproductions_},  // finished since the server started: GET /reproductions/last has one when > 0
+          {"reproductions", reproductions_},  // finished since the server started
+          {"has_reproduction", !last_reproduction_.is_null()},  // GET /reproductions/last has one (also from before a restart)
           {"healthy", s.healthy},
           {"status", s.status},
           {"storage", store_.status()},

@@ -49,6 +49,11 @@ void SessionStore::attach(TeachingSession& session, const TaskSpacePool& pool, c
   };
 }
 
+void SessionStore::store_reproduction(nlohmann::json result) {
+  writer_.submit([this, r = std::move(result)] { storage_.save_reproduction(r); },
+                 [this](const std::string& why) { say_("I could not store the last reproduction: " + why); });
+}
+
 std::string SessionStore::wait(const Writes& writes) {
   std::string failed;
   for (const auto& w : writes)
@@ -61,6 +66,7 @@ void SessionStore::restore(TeachingSession& session, const TaskSpacePool& pool, 
   SessionOptions so;
   Restored r = storage_.restore(pool, configured, so.n_points);
   for (const auto& k : r.kept_aside) say_("I did not use the stored file " + k + ".");
+  restored_reproduction_ = std::move(r.last_reproduction);
   // The calibration first: every skill learned from here on uses its sigma_max.
   session.restore_calibration(std::move(r.calibration));
   LearnOptions learn = configured;

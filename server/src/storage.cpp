@@ -103,6 +103,12 @@ void Storage::save_calibration(const std::vector<Demonstration>& motions) {
   });
 }
 
+void Storage::save_reproduction(const json& result) {
+  write("reproduction", [&] {
+    write_file_atomic((dir_ / "last_reproduction.json").string(), json{{"format_version", 1}, {"result", result}}.dump());
+  });
+}
+
 void Storage::remove_demonstration(const std::string& id) {
   write("demonstrations", [&] {
     std::error_code ec;
@@ -183,6 +189,19 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
       r.calibration = std::move(motions);
     } catch (const std::exception& e) {
       keep_aside(cp, e.what(), r);
+    }
+  }
+  const fs::path rp = dir_ / "last_reproduction.json";
+  if (fs::exists(rp, ec)) {
+    try {
+      json j = json::parse(read_text(rp, kMaxFile));
+      if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("result") || !j["result"].is_object() ||
+          !j["result"].contains("drawn") || !j["result"]["drawn"].is_boolean() || !j["result"].contains("strokes_cm") ||
+          !j["result"]["strokes_cm"].is_array())
+        throw Error("not a reproduction file (format_version 1 with a result that has drawn and strokes_cm)");
+      r.last_reproduction = std::move(j["result"]);
+    } catch (const std::exception& e) {
+      keep_aside(rp, e.what(), r);
     }
   }
   std::vector<std::pair<int, Demonstration>> found;

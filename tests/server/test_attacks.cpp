@@ -598,6 +598,7 @@ TEST(Attack, BadFilesAreKeptAsideAndIdsAreNeverReused) {
   json skill = json::parse(std::ifstream(fs::path(o.data_dir) / "skill.json"));
   skill["n_points"] = 2e9;
   std::ofstream(fs::path(o.data_dir) / "skill.json") << skill.dump();
+  std::ofstream(fs::path(o.data_dir) / "last_reproduction.json") << R"({"format_version": 1, "result": {"drawn": "yes"}})";
   Server s(o);
   const json list = s.get("/api/v1/demonstrations").j();
   ASSERT_EQ(list.size(), 2u) << list.dump();
@@ -606,6 +607,8 @@ TEST(Attack, BadFilesAreKeptAsideAndIdsAreNeverReused) {
   EXPECT_TRUE(fs::exists(demos / "demo-2.json.rejected"));
   EXPECT_TRUE(fs::exists(demos / "demo-9.json.rejected"));
   EXPECT_TRUE(fs::exists(fs::path(o.data_dir) / "skill.json.rejected"));
+  EXPECT_TRUE(fs::exists(fs::path(o.data_dir) / "last_reproduction.json.rejected"));
+  EXPECT_EQ(s.get("/api/v1/reproductions/last").status, 404) << "an unusable result is not served";
   std::stringstream why;
   why << std::ifstream(demos / "demo-2.json.rejected.why").rdbuf();
   EXPECT_NE(why.str().find("points"), std::string::npos) << why.str();

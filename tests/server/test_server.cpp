@@ -140,6 +140,7 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
 
 TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
   const AppOptions opt = options("session");
+  json last_d_min, last_strokes;  // the last reproduction, as a restart must give it back
   {
     Server s(opt);
     // A dashboard watching the stream all along.
@@ -174,6 +175,8 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
     ASSERT_EQ(last.status, 200) << last.body;
     ASSERT_EQ(last.j()["drawn"], true) << last.body;
     EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.0) << last.body;  // README: spoken selection within 1 cm
+    last_d_min = last.j()["d_min_cm"];
+    last_strokes = last.j()["strokes_cm"];
     const json prec = s.get("/api/v1/skill/precision").j();
     EXPECT_EQ(prec["task_spaces"]["right_hand.position"]["importance"], "unimportant");
     // Trajectories: mean and band, the three aligned demonstrations and the last reproduction.
@@ -225,11 +228,17 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
     EXPECT_GT(watcher.drawn_points_before_result, 0);
     EXPECT_TRUE(watcher.result_seen);
   }
-  // Restart on the same data dir: the skill and the demonstrations are back.
+  // Restart on the same data dir: the skill, the demonstrations and the last reproduction are back.
   Server again(opt);
   EXPECT_EQ(again.get("/api/v1/demonstrations").j().size(), 3u);
   const json st = again.get("/api/v1/state").j();
   EXPECT_EQ(st["skill_learned"], true);
+  EXPECT_EQ(st["reproductions"], 0);
+  EXPECT_EQ(st["has_reproduction"], true);
+  const Result kept = again.get("/api/v1/reproductions/last");
+  ASSERT_EQ(kept.status, 200) << kept.body;
+  EXPECT_EQ(kept.j()["d_min_cm"], last_d_min);
+  EXPECT_EQ(kept.j()["strokes_cm"], last_strokes);
   EXPECT_EQ(again.get("/api/v1/skill/precision").j()["task_spaces"]["right_hand.relative_position.blue_block"]["importance"], "very_important");
 }
 

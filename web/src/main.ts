@@ -15,6 +15,7 @@ type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
+  has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
   backend?: string; healthy?: boolean; status?: string;
   question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
@@ -627,7 +628,7 @@ function connect() {
     }
     showQuestion(state!.question ?? null);
     if (state!.demonstrations !== lastDemos) void refreshDemonstrations();
-    if ((state!.reproductions ?? 0) > 0 && state!.reproductions !== lastReproductions) void refreshResult();
+    if ((state!.has_reproduction || (state!.reproductions ?? 0) > 0) && state!.reproductions !== lastReproductions) void refreshResult();
     lastReproductions = state!.reproductions ?? 0;
     if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
       lastMode = state!.mode;

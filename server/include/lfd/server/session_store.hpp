@@ -50,6 +50,10 @@ class SessionStore {
   std::string wait(const Writes& writes);
 
   [[nodiscard]] std::string token() { return storage_.token(); }
+  /// Loop thread: keep the last reproduction's result (written off the loop; a failure is said).
+  void store_reproduction(nlohmann::json result);
+  /// The last reproduction's result found at start-up (null if none).
+  [[nodiscard]] const nlohmann::json& restored_reproduction() const { return restored_reproduction_; }
   /// "ok" or "read-only: <why>" (Storage::status).
   [[nodiscard]] std::string status() const { return storage_.status(); }
 
@@ -61,6 +65,7 @@ class SessionStore {
   Say say_;
   TeachingSession* session_ = nullptr;
   Writes kept_;          // loop thread
+  nlohmann::json restored_reproduction_;
   SerialWorker writer_;  // last: destroyed first, after its queued writes (their undoing runs inline)
 };
 

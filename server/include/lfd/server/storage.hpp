@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "lfd/demonstration.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/skill.hpp"
@@ -26,6 +28,7 @@ struct Restored {
   int next_demonstration = 1;                 // above every id ever used in the directory
   std::vector<std::string> kept_aside;        // "file: why" for every file put aside
   std::vector<Demonstration> calibration;     // the sigma_max calibration's random motions (§6.1), if usable
+  nlohmann::json last_reproduction;           // the last reproduction's result (GET /reproductions/last), null if none
 };
 
 class Storage {
@@ -43,6 +46,8 @@ class Storage {
   /// Store the sigma_max calibration's motions as calibration.json (their task-space values; the raw
   /// samples are not needed to calibrate); an empty list removes the file. Throws lfd::Error saying why.
   void save_calibration(const std::vector<Demonstration>& motions);
+  /// The last reproduction's result (last_reproduction.json), kept across restarts.
+  void save_reproduction(const nlohmann::json& result);
   /// Remove one demonstration's file (a missing file is no error); throws lfd::Error saying why.
   void remove_demonstration(const std::string& id);
   /// Remove the skill and every demonstration (after "forget everything"); the rejected files stay.
