@@ -49,6 +49,10 @@ Config config_from_json(const json& j) {
     c.learn.dtw.band = num(j["dtw"], "band", c.learn.dtw.band, "dtw");
     c.learn.dtw.max_points = static_cast<int>(num(j["dtw"], "max_points", c.learn.dtw.max_points, "dtw"));
   }
+  if (j.contains("timing")) {
+    if (!j["timing"].is_string()) throw Error("config: 'timing' must be a string", "\"reference\" or \"phase\"");
+    c.learn.timing = timing_from_name(j["timing"].get<std::string>());
+  }
   if (!j.contains("precision")) throw Error("config: missing 'precision' (p_max, sigma_max per task-map kind)");
   c.learn.precision = precision_config_from_json(j["precision"]);
   if (j.contains("controller")) {

@@ -81,7 +81,7 @@ Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::Mat
 }  // namespace
 
 std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, const std::vector<Demonstration>& demos,
-                                                  const DtwOptions& opt) {
+                                                  const DtwOptions& opt, std::vector<Eigen::VectorXd>* warps) {
   if (demos.empty()) throw Error("no demonstrations to align", "at least one demonstration");
   const int D = pool.total_dim();
   const int n = static_cast<int>(demos[0].values.rows());
@@ -89,6 +89,7 @@ std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, con
   out.reserve(demos.size());
   for (const auto& d : demos) out.push_back(resample_rows(d.values, n));
   for (size_t k = 1; k < out.size(); ++k) match_quaternion_signs(pool, out[0], out[k]);
+  if (warps) warps->assign(out.size(), Eigen::VectorXd::LinSpaced(n, 0.0, n - 1.0));
   if (out.size() == 1) return out;
   // Normalise each dimension by its standard deviation over all demonstrations; constant ones drop out.
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(D), sq = Eigen::VectorXd::Zero(D);
@@ -108,8 +109,72 @@ std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, con
   for (size_t k = 1; k < out.size(); ++k) {
     const Eigen::VectorXd w = dtw_warp(ref, features(out[k]), opt);
     out[k] = sample_rows(out[k], w);
+    if (warps) (*warps)[k] = w;
   }
   return out;
+}
+
+namespace {
+// Gaussian smoothing of a sequence (sigma in samples), the kernel renormalised at the ends.
+Eigen::VectorXd smooth_sequence(const Eigen::VectorXd& x, double sigma) {
+  const int n = static_cast<int>(x.size());
+  if (!(sigma > 0) || n < 3) return x;
+  const int h = static_cast<int>(std::ceil(3 * sigma));
+  Eigen::VectorXd kernel(2 * h + 1);
+  for (int d = -h; d <= h; ++d) kernel[d + h] = std::exp(-0.5 * d * d / (sigma * sigma));
+  Eigen::VectorXd y(n);
+  for (int i = 0; i < n; ++i) {
+    double sum = 0, wsum = 0;
+    for (int d = std::max(-h, -i); d <= std::min(h, n - 1 - i); ++d) {
+      sum += kernel[d + h] * x[i + d];
+      wsum += kernel[d + h];
+    }
+    y[i] = sum / wsum;
+  }
+  return y;
+}
+
+// d/dz of a sequence sampled at z = i / (n - 1) (central differences, one-sided at the ends).
+Eigen::VectorXd phase_derivative(const Eigen::VectorXd& x) {
+  const Eigen::Index n = x.size();
+  Eigen::VectorXd d(n);
+  const double dz = 1.0 / static_cast<double>(n - 1);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index a = std::max<Eigen::Index>(0, i - 1), b = std::min<Eigen::Index>(n - 1, i + 1);
+    d[i] = (x[b] - x[a]) / (static_cast<double>(b - a) * dz);
+  }
+  return d;
+}
+
+constexpr double kTimingSmoothing = 0.02;  // phase_rate's and the speed ratio's Gaussian, as a fraction of the phase
+}  // namespace
+
+Eigen::VectorXd phase_rate_from_warps(const std::vector<Eigen::VectorXd>& warps, const std::vector<double>& durations) {
+  if (warps.empty() || warps.size() != durations.size()) throw Error("phase_rate_from_warps: one warp and one duration per demonstration");
+  const Eigen::Index n = warps[0].size();
+  if (n < 2) throw Error("phase_rate_from_warps: a warp needs at least two rows");
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(n);
+  double mean_duration = 0;
+  for (size_t k = 0; k < warps.size(); ++k) {
+    if (warps[k].size() != n) throw Error("phase_rate_from_warps: warps of different lengths");
+    tau += warps[k] * (durations[k] / static_cast<double>(n - 1));
+    mean_duration += durations[k];
+  }
+  const double N = static_cast<double>(warps.size());
+  tau /= N;
+  mean_duration /= N;
+  if (!(mean_duration > 0)) return Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd rate = smooth_sequence(phase_derivative(tau), kTimingSmoothing * static_cast<double>(n - 1));
+  // Floored and integrated (trapezoid, as the plan does) to the mean duration; the scaling can take a
+  // floored stretch below the floor again, so both are repeated until they agree.
+  const double floor = 0.2 * mean_duration;
+  for (int it = 0; it < 50; ++it) {
+    rate = rate.cwiseMax(floor);
+    const double integral = (rate.sum() - 0.5 * (rate[0] + rate[n - 1])) / static_cast<double>(n - 1);
+    rate *= mean_duration / integral;
+    if (rate.minCoeff() >= floor * (1 - 1e-9)) break;
+  }
+  return rate;
 }
 
 Skill empty_skill(const TaskSpacePool& pool, const LearnOptions& opt) {
@@ -117,6 +182,7 @@ Skill empty_skill(const TaskSpacePool& pool, const LearnOptions& opt) {
   s.pool = pool;
   s.basis = opt.basis;
   s.precision_config = opt.precision;
+  s.timing = opt.timing;
   s.importance.assign(pool.size(), Importance::none);
   return s;
 }
@@ -137,18 +203,23 @@ Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& d
   const int n = static_cast<int>(demos[0].values.rows());
   s.n_points = n;
   std::vector<Eigen::MatrixXd> aligned;
+  std::vector<Eigen::VectorXd> warps;
   if (opt.align) {
-    aligned = align_demonstrations(pool, demos, opt.dtw);
+    aligned = align_demonstrations(pool, demos, opt.dtw, &warps);
   } else {
     for (const auto& d : demos) aligned.push_back(resample_rows(d.values, n));
     for (size_t k = 1; k < aligned.size(); ++k) match_quaternion_signs(pool, aligned[0], aligned[k]);
+    warps.assign(demos.size(), Eigen::VectorXd::LinSpaced(n, 0.0, n - 1.0));
   }
   double dur = 0;
+  std::vector<double> durations;
   for (const auto& d : demos) {
     dur += d.duration;
+    durations.push_back(d.duration);
     s.demonstrations.push_back(d.id);
   }
   s.duration = dur / static_cast<double>(demos.size());
+  s.phase_rate = phase_rate_from_warps(warps, durations);
 
   const int K = opt.basis.num_basis;
   const Eigen::MatrixXd Phi = basis_matrix(opt.basis, Eigen::VectorXd::LinSpaced(n, 0.0, 1.0));
@@ -267,6 +338,42 @@ TrajectoryBand trajectory_band(const Skill& s, int i) {
   return b;
 }
 
+Eigen::VectorXd phase_timing(const Skill& s, const Eigen::MatrixXd& dy_dz, const Eigen::MatrixXd& precision,
+                             const std::vector<char>& active) {
+  const int n = s.n_points;
+  if (s.phase_rate.size() != n || dy_dz.rows() != n || precision.rows() != n)
+    throw Error("phase_timing: the skill has no phase rate of its n_points (learn it again)");
+  const Eigen::MatrixXd d1 = [&] {
+    Eigen::MatrixXd a, b;
+    basis_derivatives(s.basis, Eigen::VectorXd::LinSpaced(n, 0.0, 1.0), a, b);
+    return a;
+  }();
+  // The skill's speed: the largest |dy/dz| of any hand's mean position (absolute or relative). A tenth
+  // of it is added to both speeds: a hand the demonstrations kept still (the left one, here), or a
+  // pause, does not stretch the time for a millimetre of difference.
+  std::vector<Eigen::VectorXd> mean_speed(s.pool.size());
+  double skill_speed = 0;
+  for (int i = 0; i < s.pool.size(); ++i) {
+    if (!active[i] || concurrent_quantity(s.pool.spaces()[i].kind) != 0) continue;
+    mean_speed[i] = promp_mean(s.promps[i], d1).rowwise().norm();
+    skill_speed = std::max(skill_speed, mean_speed[i].maxCoeff());
+  }
+  const double e = 0.1 * skill_speed + 1e-9;
+  Eigen::VectorXd num = Eigen::VectorXd::Zero(n), den = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < s.pool.size(); ++i) {
+    if (mean_speed[i].size() == 0) continue;
+    const TaskSpace& ts = s.pool.spaces()[i];
+    const Eigen::VectorXd plan_speed = dy_dz.middleCols(ts.offset, ts.dim).rowwise().norm();
+    const Eigen::VectorXd r = (plan_speed.array() + e) / (mean_speed[i].array() + e);
+    num += precision.col(i).cwiseProduct(r);
+    den += precision.col(i);
+  }
+  Eigen::VectorXd ratio(n);
+  for (int k = 0; k < n; ++k) ratio[k] = den[k] > 1e-9 ? num[k] / den[k] : 1.0;
+  ratio = smooth_sequence(ratio, kTimingSmoothing * (n - 1)).cwiseMax(0.5).cwiseMin(4.0);
+  return s.phase_rate.cwiseProduct(ratio);
+}
+
 ReproductionPlan plan_reproduction(const Skill& s, const Eigen::VectorXd& y0_in, const std::vector<char>& available,
                                    double obs_std) {
   if (!s.learned()) throw Error("there is no learned skill to reproduce", "at least one demonstration, then imitate");
@@ -278,8 +385,10 @@ ReproductionPlan plan_reproduction(const Skill& s, const Eigen::VectorXd& y0_in,
   Eigen::MatrixXd d1, d2;
   basis_derivatives(s.basis, z, d1, d2);
   const double T = std::max(s.duration, 1e-3);
+  const bool phase = s.timing == Timing::phase && s.phase_rate.size() == n && s.duration > 0;
   ReproductionPlan plan;
   plan.duration = s.duration;
+  plan.skill_duration = s.duration;
   plan.times = s.times();
   plan.y.resize(n, D);
   plan.yd.resize(n, D);
@@ -300,11 +409,45 @@ ReproductionPlan plan_reproduction(const Skill& s, const Eigen::VectorXd& y0_in,
       plan.precision.col(i).setZero();
     }
     plan.y.middleCols(ts.offset, ts.dim) = promp_mean(c, Phi);
-    plan.yd.middleCols(ts.offset, ts.dim) = promp_mean(c, d1) / T;
-    plan.ydd.middleCols(ts.offset, ts.dim) = promp_mean(c, d2) / (T * T);
+    // In the phase z first; divided by dt/dz below.
+    plan.yd.middleCols(ts.offset, ts.dim) = promp_mean(c, d1);
+    plan.ydd.middleCols(ts.offset, ts.dim) = promp_mean(c, d2);
+  }
+  if (!phase) {
+    plan.yd /= T;
+    plan.ydd /= T * T;
+    return plan;
+  }
+  // Timing::phase: g = dt/dz; t(z) its integral; yd = y_z / g, ydd = y_zz / g^2 - y_z g_z / g^3.
+  const Eigen::VectorXd g = phase_timing(s, plan.yd, plan.precision, plan.active);
+  const Eigen::VectorXd gz = phase_derivative(g);
+  plan.uniform = false;
+  plan.times.resize(n);
+  plan.times[0] = 0;
+  for (int k = 1; k < n; ++k) plan.times[k] = plan.times[k - 1] + 0.5 * (g[k - 1] + g[k]) / (n - 1);
+  plan.duration = plan.times[n - 1];
+  for (int k = 0; k < n; ++k) {
+    plan.ydd.row(k) = plan.ydd.row(k) / (g[k] * g[k]) - plan.yd.row(k) * (gz[k] / (g[k] * g[k] * g[k]));
+    plan.yd.row(k) /= g[k];
   }
   return plan;
 }
+
+namespace {
+// The row and fraction of reproduction time t (0 <= t < duration).
+std::pair<int, double> plan_row(const ReproductionPlan& plan, double t) {
+  const int n = static_cast<int>(plan.times.size());
+  if (plan.uniform) {
+    const double s = std::max(0.0, t) / plan.duration * (n - 1);
+    const int i0 = std::min(static_cast<int>(s), n - 2);
+    return {i0, s - i0};
+  }
+  const double* b = plan.times.data();
+  const int i0 = std::clamp(static_cast<int>(std::upper_bound(b, b + n, std::max(0.0, t)) - b) - 1, 0, n - 2);
+  const double span = plan.times[i0 + 1] - plan.times[i0];
+  return {i0, span > 0 ? std::clamp((t - plan.times[i0]) / span, 0.0, 1.0) : 0.0};
+}
+}  // namespace
 
 void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out) {
   const int n = static_cast<int>(plan.times.size());
@@ -315,13 +458,29 @@ void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out) {
     out.precision = plan.precision.row(n - 1).transpose();
     return;
   }
-  const double s = std::max(0.0, t) / plan.duration * (n - 1);
-  const int i0 = std::min(static_cast<int>(s), n - 2);
-  const double f = s - i0;
+  const auto [i0, f] = plan_row(plan, t);
   out.y = ((1 - f) * plan.y.row(i0) + f * plan.y.row(i0 + 1)).transpose();
   out.yd = ((1 - f) * plan.yd.row(i0) + f * plan.yd.row(i0 + 1)).transpose();
   out.ydd = ((1 - f) * plan.ydd.row(i0) + f * plan.ydd.row(i0 + 1)).transpose();
   out.precision = ((1 - f) * plan.precision.row(i0) + f * plan.precision.row(i0 + 1)).transpose();
+}
+
+double skill_time_at(const ReproductionPlan& plan, double t) {
+  if (plan.uniform) return std::clamp(t, 0.0, plan.duration);
+  const int n = static_cast<int>(plan.times.size());
+  if (n < 2 || t >= plan.duration) return plan.skill_duration;
+  const auto [i0, f] = plan_row(plan, t);
+  return (i0 + f) / (n - 1) * plan.skill_duration;
+}
+
+double reproduction_time_at(const ReproductionPlan& plan, double skill_t) {
+  if (plan.uniform) return std::clamp(skill_t, 0.0, plan.duration);
+  const int n = static_cast<int>(plan.times.size());
+  if (n < 2 || !(plan.skill_duration > 0)) return 0.0;
+  const double r = std::clamp(skill_t / plan.skill_duration, 0.0, 1.0) * (n - 1);
+  const int i0 = std::min(static_cast<int>(r), n - 2);
+  const double f = r - i0;
+  return (1 - f) * plan.times[i0] + f * plan.times[i0 + 1];
 }
 
 }  // namespace lfd

@@ -411,8 +411,8 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
         for (const auto& [t, qt] : q_history_)
           if (t <= at + 1e-9) q = qt;
       Correction corr;
-      corr.t = std::min(t_cor_, plan_->duration);
-      targets_at(*plan_, corr.t, targets_);
+      targets_at(*plan_, std::min(t_cor_, plan_->duration), targets_);
+      corr.t = skill_time_at(*plan_, t_cor_);  // the skill's time (differs from t_cor_ with Timing::phase)
       corr.desired = targets_.y;
       PoolValues pv;
       evaluate(model_, data_, pool_, q, scene_, &targets_.y, pv, false);

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -20,6 +21,13 @@ namespace lfd {
 using nlohmann::json;
 
 Eigen::VectorXd Skill::times() const { return Eigen::VectorXd::LinSpaced(n_points, 0.0, duration); }
+
+const char* timing_name(Timing t) { return t == Timing::phase ? "phase" : "reference"; }
+Timing timing_from_name(const std::string& s) {
+  for (Timing t : {Timing::reference, Timing::phase})
+    if (s == timing_name(t)) return t;
+  throw Error("unknown timing '" + s + "'", "reference or phase");
+}
 
 namespace {
 
@@ -147,6 +155,8 @@ json skill_to_json(const Skill& s) {
           {"precision_config", precision_config_to_json(s.precision_config)},
           {"n_points", s.n_points},
           {"duration", s.duration},
+          {"timing", s.learned() ? json{{"rule", timing_name(s.timing)}, {"phase_rate", to_json(s.phase_rate)}}
+                                 : json{{"rule", timing_name(s.timing)}}},
           {"task_spaces", spaces},
           {"corrections", corr},
           {"demonstrations", s.demonstrations}};
@@ -210,6 +220,16 @@ Skill skill_from_json(const json& j) {
     }
     s.promps.push_back(std::move(p));
   }
+  // Optional (skills written before it: the reference timing with an even phase rate).
+  if (j.contains("timing")) {
+    const json& t = j["timing"];
+    s.timing = timing_from_name(text(t, "rule", "timing"));
+    if (t.contains("phase_rate")) {
+      s.phase_rate = vector_from_json(t["phase_rate"], "timing.phase_rate", s.n_points);
+      if ((s.phase_rate.array() <= 0).any()) throw Error("skill: timing.phase_rate must be positive", "seconds per unit phase > 0");
+    }
+  }
+  if (learned && s.phase_rate.size() == 0) s.phase_rate = Eigen::VectorXd::Constant(s.n_points, std::max(s.duration, 1e-3));
   const json& corr = need(j, "corrections", "skill");
   if (!corr.is_array()) throw Error("skill: 'corrections' must be an array");
   for (size_t k = 0; k < corr.size(); ++k)

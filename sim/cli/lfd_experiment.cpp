@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   std::string json_path, plots, urdf = LFD_DEFAULT_URDF;
   bool have_condition = false;
   Options cli("lfd-experiment", "--condition C [options]: the drawing experiment of thesis §6 in simulation");
-  cli.custom("--condition", "auto|spoken|correction|auto+|correction+[,...]", [&](const std::string& v) {
+  cli.custom("--condition", "auto|spoken|correction|auto+|correction+|spoken+[,...]", [&](const std::string& v) {
        opt.conditions = parse_conditions(v);
        have_condition = true;
      }, "the conditions to run (comma-separated)")

@@ -22,6 +22,7 @@ const char* condition_name(Condition c) {
     case Condition::spoken: return "spoken";
     case Condition::automatic_plus: return "auto+";
     case Condition::correction_plus: return "correction+";
+    case Condition::spoken_plus: return "spoken+";
     default: return "correction";
   }
 }
@@ -67,9 +68,10 @@ std::vector<Condition> parse_conditions(const std::string& text) {
     else if (c == "correction") out.push_back(Condition::correction);
     else if (c == "auto+") out.push_back(Condition::automatic_plus);
     else if (c == "correction+") out.push_back(Condition::correction_plus);
-    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+, correction+ (comma-separated)");
+    else if (c == "spoken+") out.push_back(Condition::spoken_plus);
+    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+, correction+, spoken+ (comma-separated)");
   }
-  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+, correction+ (comma-separated)");
+  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+, correction+, spoken+ (comma-separated)");
   return out;
 }
 
@@ -240,10 +242,11 @@ CorrectionRun correction_trial(const RobotModel& model, const TaskSpacePool& poo
     const double t_cor = k == 0 ? t_low : std::max(0.0, t_low - 2.0);
     from_start();
     say("imitate");
-    while (session.mode() == Mode::reproducing && *session.reproduction_time(w.time()) < t_cor) step();
+    // t_cor is the skill's time (the reproduction's own differs with Timing::phase).
+    while (session.mode() == Mode::reproducing && skill_time_at(*session.plan(), *session.reproduction_time(w.time())) < t_cor) step();
     if (session.mode() != Mode::reproducing) throw Error("correction protocol: the reproduction ended before the correction time");
     ControlTargets tg;
-    targets_at(*session.plan(), t_cor, tg);
+    targets_at(*session.plan(), reproduction_time_at(*session.plan(), t_cor), tg);
     say("stop");
     const Scene scene = robot.state().objects;
     if (!scene.count("blue_block")) throw Error("correction protocol: the camera does not see the blue block");
@@ -355,10 +358,11 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     }
     LearnOptions lc = learn;
     if (c == Condition::automatic_plus) lc.precision.selection = opt.selection_plus;
+    if (c == Condition::spoken_plus) lc.timing = Timing::phase;
     for (int n = 1; n <= opt.max_demos; ++n) {
       check_cancelled();
       auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), lc));
-      if (c == Condition::spoken) apply_spoken_selection(*s, grammar);
+      if (c == Condition::spoken || c == Condition::spoken_plus) apply_spoken_selection(*s, grammar);
       if (n == opt.max_demos && c == Condition::automatic && res.precision.empty()) {
         res.precision.push_back(s->precision);
         res.precision_labels.push_back("auto, N = " + std::to_string(n));
@@ -406,7 +410,14 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       } else {
         scene = seen(w, opt, opt.seed * 131u + static_cast<unsigned>(j));
         // A cancelled run stops within a tick (its results are thrown away).
-        reproduce(w, pool, *job.skill, cfg.controller, scene, 0.5, [&](double, const ReproductionPlan&) { return !(opt.cancelled && opt.cancelled()); });
+        const auto& limits = w.model().limits();
+        r.peak_speed = 0;
+        reproduce(w, pool, *job.skill, cfg.controller, scene, 0.5, [&](double, const ReproductionPlan&) {
+          const Eigen::VectorXd& qd = w.qd();
+          for (Eigen::Index i = 0; i < qd.size() && i < static_cast<Eigen::Index>(limits.size()); ++i)
+            if (limits[i].velocity > 0) r.peak_speed = std::max(r.peak_speed, std::abs(qd[i]) / limits[i].velocity);
+          return !(opt.cancelled && opt.cancelled());
+        });
         strokes = w.strokes();
         trial_sim = w.time();
         trial_phys = w.physics_seconds();
@@ -476,8 +487,14 @@ Stat stat(const std::vector<double>& v, int missing) {
   return s;
 }
 
-double metric(const DrawingMetrics& m, int which) { return which == 0 ? m.d_min : which == 1 ? m.d_max : m.length; }
-const char* metric_name(int which) { return which == 0 ? "d_min" : which == 1 ? "d_max" : "l"; }
+// 0 d_min, 1 d_max, 2 l (m), 3 the peak joint speed (fraction of its limit); printed x 100 (cm, %).
+double metric(const TrialResult& t, int which) {
+  const DrawingMetrics& m = t.metrics;
+  return which == 0 ? m.d_min : which == 1 ? m.d_max : which == 2 ? m.length : t.peak_speed;
+}
+const char* metric_name(int which) { return which == 0 ? "d_min" : which == 1 ? "d_max" : which == 2 ? "l" : "peak_speed"; }
+// The metrics of a condition: the peak speed only where it was measured.
+int metrics_of(Condition c) { return is_correction(c) ? 3 : 4; }
 
 // Mean over the trials of one cell (cm), or nothing when no trial drew.
 Stat cell_stat(const ExperimentResult& r, Condition c, int n, int corr, const Cell& cell, int which) {
@@ -485,7 +502,7 @@ Stat cell_stat(const ExperimentResult& r, Condition c, int n, int corr, const Ce
   int missing = 0;
   for (const auto& t : r.trials)
     if (t.condition == c && t.n == n && t.corrections == corr && t.cell == cell) {
-      if (t.metrics.drawn) v.push_back(100 * metric(t.metrics, which));
+      if (t.metrics.drawn) v.push_back(100 * metric(t, which));
       else ++missing;
     }
   return stat(v, missing);
@@ -508,13 +525,15 @@ const thesis::Table* thesis_table(Condition c, int which) {
   static const thesis::Table* const kAuto[] = {&thesis::kAutoDmin, &thesis::kAutoDmax, &thesis::kAutoLength};
   static const thesis::Table* const kSpoken[] = {&thesis::kSpokenDmin, &thesis::kSpokenDmax, &thesis::kSpokenLength};
   // auto+ is compared with the thesis's automatic condition, which it improves on.
-  if (c == Condition::automatic || c == Condition::automatic_plus) return kAuto[which];
-  if (c == Condition::spoken) return kSpoken[which];
+  if (which <= 2 && (c == Condition::automatic || c == Condition::automatic_plus)) return kAuto[which];
+  if (which > 2) return nullptr;
+  if (c == Condition::spoken || c == Condition::spoken_plus) return kSpoken[which];
   return nullptr;
 }
 // The faithful condition an improvement is printed beside, when the same run has it.
 std::optional<Condition> baseline(const ExperimentOptions& opt, Condition c) {
-  const Condition b = c == Condition::automatic_plus ? Condition::automatic : c == Condition::correction_plus ? Condition::correction : c;
+  const Condition b = c == Condition::automatic_plus ? Condition::automatic : c == Condition::correction_plus ? Condition::correction
+                    : c == Condition::spoken_plus ? Condition::spoken : c;
   if (b == c || std::find(opt.conditions.begin(), opt.conditions.end(), b) == opt.conditions.end()) return std::nullopt;
   return b;
 }
@@ -604,8 +623,8 @@ std::string format_tables(const ExperimentResult& r, const ExperimentOptions& op
     }
     o << "\nCondition " << condition_name(c) << ": values in cm, per cell the mean over " << opt.trials
       << " trial(s); mean and sigma over cells (* = some trials drew nothing, none = no trial drew)\n";
-    for (int which = 0; which < 3; ++which) {
-      o << metric_name(which) << "\n  N       ";
+    for (int which = 0; which < metrics_of(c); ++which) {
+      o << metric_name(which) << (which == 3 ? " (the fastest joint's peak speed, % of its velocity limit)" : "") << "\n  N       ";
       for (int n = 1; n <= opt.max_demos; ++n) {
         std::snprintf(buf, sizeof buf, "%9d", n);
         o << buf;
@@ -689,6 +708,7 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
       j["d_max_cm"] = 100 * t.metrics.d_max;
       j["length_cm"] = 100 * t.metrics.length;
     }
+    if (t.peak_speed >= 0) j["peak_speed_pct"] = 100 * t.peak_speed;
     trials.push_back(std::move(j));
   }
   json summary = json::object();
@@ -698,14 +718,15 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
     for (int n = corr ? opt.max_demos : 1; n <= opt.max_demos; ++n)
       for (int k = corr ? 1 : 0; k <= (corr ? 2 : 0); ++k) {
         json e = {{"n", n}, {"corrections", k}};
-        for (int which = 0; which < 3; ++which) {
+        for (int which = 0; which < metrics_of(c); ++which) {
           const Stat s = across_cells(r, opt, c, n, k, which);
           const std::string name = metric_name(which);
           e[name + "_cells_drawn"] = s.n;
           e[name + "_trials_not_drawn"] = s.missing;
+          const std::string unit = which == 3 ? "_pct" : "_cm";
           if (s.n) {
-            e[name + "_mean_cm"] = s.mean;
-            e[name + "_sigma_cm"] = s.sd;
+            e[name + "_mean" + unit] = s.mean;
+            e[name + "_sigma" + unit] = s.sd;
           }
           if (thesis_cells(opt)) {
             if (const thesis::Table* th = thesis_table(c, which)) {
@@ -729,10 +750,10 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
         for (const Cell& cell : opt.test_cells) {
           json e = {{"condition", condition_name(c)}, {"n", n}, {"corrections", k}, {"cell", {cell[0], cell[1]}}};
           const int row = thesis_row(cell);
-          for (int which = 0; which < 3; ++which) {
+          for (int which = 0; which < metrics_of(c); ++which) {
             const std::string name = metric_name(which);
             const Stat s = cell_stat(r, c, n, k, cell, which);
-            if (s.n) e[name + "_cm"] = s.mean;
+            if (s.n) e[name + (which == 3 ? "_pct" : "_cm")] = s.mean;
             if (row >= 0) {
               if (const thesis::Table* th = thesis_table(c, which)) e[name + "_thesis_cm"] = th->cells[row][n - 1];
               else if (corr && n == 10) e[name + "_thesis_cm"] = thesis_corrections(which).cells[k - 1][row];

@@ -82,6 +82,38 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
     if (e["condition"] == "auto+" && e["n"] == 1 && e["cell"] == nlohmann::json{1, 1}) EXPECT_DOUBLE_EQ(e["d_min_thesis_cm"].get<double>(), 15.05);
 }
 
+// spoken+ (issue 14's phase timing): the same spoken selection and the same paths, timed by the
+// demonstrations' mean timing and their speed along the planned path. On the far cells where the
+// reference timing drives a joint to its velocity limit (N = 4: 101-102 %), the phase timing keeps
+// every joint below it (83-91 %), and the peak joint speeds of N = 2..4 are lower (by 10 % here).
+TEST(Experiment, PhaseTimingKeepsTheJointsBelowTheirVelocityLimits) {
+  ExperimentOptions opt;
+  opt.conditions = {Condition::spoken, Condition::spoken_plus};
+  opt.max_demos = 4;
+  opt.test_cells = {{2, 5}, {3, 4}};
+  opt.trials = 1;
+  const ExperimentResult r = run_experiment(pr2(), opt);
+  ASSERT_EQ(r.trials.size(), 16u);
+  double sum[2] = {0, 0}, peak[2] = {0, 0};
+  for (const auto& t : r.trials) {
+    ASSERT_GE(t.peak_speed, 0.0) << "measured";
+    const int k = t.condition == Condition::spoken_plus;
+    std::printf("%s N=%d (%d,%d): peak joint speed %.0f %% of its limit, d_min %.2f cm, l %.2f cm\n", condition_name(t.condition), t.n,
+                t.cell[0], t.cell[1], 100 * t.peak_speed, 100 * t.metrics.d_min, 100 * t.metrics.length);
+    if (t.n >= 2) sum[k] += t.peak_speed;
+    peak[k] = std::max(peak[k], t.peak_speed);
+  }
+  EXPECT_GE(peak[0], 1.0) << "the reference timing reaches a velocity limit";
+  EXPECT_LT(peak[1], 0.95) << "the phase timing stays below every one";
+  EXPECT_LT(sum[1], 0.95 * sum[0]);
+  const auto j = experiment_json(r, opt);
+  EXPECT_TRUE(j["summary"]["spoken+"][3].contains("peak_speed_mean_pct"));
+  const std::string tables = format_tables(r, opt);
+  const std::string plus = tables.substr(tables.find("Condition spoken+"));
+  EXPECT_NE(plus.find("   spoken "), std::string::npos) << "printed beside the faithful spoken condition";
+  EXPECT_NE(plus.find("peak_speed"), std::string::npos);
+}
+
 TEST(Experiment, UnknownTeacherIsAClearError) {
   ExperimentOptions opt;
   opt.teacher = "robotic";

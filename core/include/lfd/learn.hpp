@@ -24,6 +24,7 @@ struct LearnOptions {
   DtwOptions dtw{0.0, 250};
   bool align = true;           // false skips DTW (demonstrations are then only resampled)
   PrecisionConfig precision;
+  Timing timing = Timing::reference;  // how a reproduction's time follows the skill (skill.hpp)
 };
 
 /// Learn a skill from demonstrations (all of the pool's task spaces). Importance labels and
@@ -35,10 +36,20 @@ struct LearnOptions {
 /// An empty (unlearned) skill with the pool and options, all importance labels none.
 [[nodiscard]] Skill empty_skill(const TaskSpacePool& pool, const LearnOptions& opt);
 
-/// Aligned demonstrations (n_points x total_dim each), the first unchanged.
+/// Aligned demonstrations (n_points x total_dim each), the first unchanged. warps (if given) gets, per
+/// demonstration, the fractional row of its values matched to each row of the first (the DTW path as a
+/// function; the first's is the identity).
 [[nodiscard]] std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool,
                                                                 const std::vector<Demonstration>& demos,
-                                                                const DtwOptions& opt);
+                                                                const DtwOptions& opt,
+                                                                std::vector<Eigen::VectorXd>* warps = nullptr);
+
+/// Skill::phase_rate from the DTW paths: demonstration k is at time w_k(i) / (n - 1) * duration_k when the
+/// reference is at row i; the mean of those times over the demonstrations, differentiated in the phase
+/// z = i / (n - 1) and smoothed (a Gaussian of 2 % of the phase), at least a fifth of the mean rate and
+/// integrating to the mean duration. warps and durations: one per demonstration.
+[[nodiscard]] Eigen::VectorXd phase_rate_from_warps(const std::vector<Eigen::VectorXd>& warps,
+                                                    const std::vector<double>& durations);
 
 /// Recompute skill.precision from the ProMPs, the importance labels and the corrections.
 void update_precision(Skill& skill);
@@ -71,8 +82,10 @@ struct TrajectoryBand {
 [[nodiscard]] TrajectoryBand trajectory_band(const Skill& skill, int task_space);
 
 struct ReproductionPlan {
-  double duration = 0;
-  Eigen::VectorXd times;            // (n)
+  double duration = 0;              // s, the reproduction's (the skill's with Timing::reference)
+  double skill_duration = 0;        // s, the skill's: row i is the skill's time i / (n - 1) * skill_duration
+  bool uniform = true;              // times equally spaced (Timing::reference)
+  Eigen::VectorXd times;            // (n) reproduction time of each row, increasing from 0 to duration
   Eigen::MatrixXd y, yd, ydd;       // (n x total_dim)
   Eigen::MatrixXd precision;        // (n x pool.size()), zero for unavailable task spaces
   std::vector<char> active;         // per task space
@@ -80,10 +93,28 @@ struct ReproductionPlan {
 
 /// \param y0 current pool values (total_dim); \param available per task space (objects seen);
 /// \param obs_std observation noise std of the conditioning, as a fraction of each kind's prior_std.
+/// The rows are the skill's phase in both timings; with skill.timing == Timing::phase (and a phase_rate)
+/// their times are phase_timing()'s and yd, ydd the derivatives in that time.
 [[nodiscard]] ReproductionPlan plan_reproduction(const Skill& skill, const Eigen::VectorXd& y0,
                                                  const std::vector<char>& available, double obs_std = 1e-3);
 
+/// Timing::phase: the reproduction's time per unit phase, dt/dz (n), z = i / (n - 1). The demonstrations'
+/// mean timing (skill.phase_rate) stretched where the plan must cover more way than the demonstrations
+/// did at that phase and shortened where less: per position-like task space (the hand's position,
+/// absolute or relative to an object; objects keep still during a reproduction, so its speed is the
+/// hand's), r_i(z) = (|dy_plan/dz| + e_i) / (|dy_mean/dz| + e_i), the plan's against the skill's
+/// unconditioned mean, e_i a tenth of the mean's largest |dy/dz| (pauses do not count); r(z) is their mean
+/// weighted by the plan's precision, smoothed like phase_rate, clamped to [1/2, 4] (1 where no such task
+/// space has precision). So the hand moves at the demonstrations' speed profile along the planned path.
+/// dy_dz: the plan's y differentiated in z (n x total_dim).
+[[nodiscard]] Eigen::VectorXd phase_timing(const Skill& skill, const Eigen::MatrixXd& dy_dz, const Eigen::MatrixXd& precision,
+                                           const std::vector<char>& active);
+
 /// Targets at time t (clamped to [0, duration]; after the end the final state with zero velocity).
 void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out);
+
+/// The skill's time (what corrections and the precision rows refer to) at reproduction time t, and back.
+[[nodiscard]] double skill_time_at(const ReproductionPlan& plan, double t);
+[[nodiscard]] double reproduction_time_at(const ReproductionPlan& plan, double skill_t);
 
 }  // namespace lfd

@@ -15,6 +15,18 @@
 
 namespace lfd {
 
+/// How a reproduction's time follows the skill's phase.
+///   reference: the thesis: every demonstration is warped onto the first's timing (DTW), and the skill
+///              is played over the mean duration at that timing.
+///   phase:     the demonstrations' mean timing per phase (from the DTW paths, Skill::phase_rate),
+///              stretched where the planned path is longer than the demonstrated one at that phase, so a
+///              far target is reached at the demonstrations' speed, not by compressing the motion
+///              (phase_timing() in learn.hpp).
+enum class Timing { reference, phase };
+[[nodiscard]] const char* timing_name(Timing t);
+/// "reference" or "phase"; throws lfd::Error naming the accepted ones.
+[[nodiscard]] Timing timing_from_name(const std::string& s);
+
 struct Skill {
   static constexpr int kFormatVersion = 1;
   static constexpr int kMaxPoints = 100000;  // n_points accepted from a file
@@ -31,6 +43,11 @@ struct Skill {
   // demonstration (n_points x pool.size(); columns of task spaces it does not compare are 0). Empty
   // for the other rules and for one demonstration.
   Eigen::MatrixXd loo_error;
+  Timing timing = Timing::reference;
+  // The demonstrations' mean time per unit phase (n_points; s): d/dz of the mean over demonstrations of
+  // the time at which each is at the reference's row z (n - 1) (phase_rate_from_warps). Integrates to
+  // duration. Empty before the first demonstration.
+  Eigen::VectorXd phase_rate;
   std::vector<Correction> corrections;
   std::vector<std::string> demonstrations; // ids, in the order learned (the first is the DTW reference)
   // task_std() of the ProMPs, kept by learn_skill (a label, a correction or a new sigma_max recomputes

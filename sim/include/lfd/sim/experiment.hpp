@@ -34,8 +34,10 @@ namespace lfd::sim {
 // thesis's rule; correction_plus ("correction+"): the correction protocol with the adaptive correction
 // window (PrecisionConfig::correction_window) instead of eq. 4.3's fixed Gaussian (issue 14; the
 // thesis's conditions are unchanged).
-enum class Condition { automatic, spoken, correction, automatic_plus, correction_plus };
-[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+", "correction+"
+// spoken_plus ("spoken+"): the spoken selection with the phase timing (Timing::phase) instead of the
+// reference demonstration's.
+enum class Condition { automatic, spoken, correction, automatic_plus, correction_plus, spoken_plus };
+[[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+", "correction+", "spoken+"
 /// correction and correction+: one and two corrections at N = max_demos.
 [[nodiscard]] inline bool is_correction(Condition c) { return c == Condition::correction || c == Condition::correction_plus; }
 
@@ -82,6 +84,9 @@ struct TrialResult {
   Cell cell{};        // the blue block's cell
   int trial = 0;
   DrawingMetrics metrics;
+  // The largest |joint velocity| / its velocity limit of any joint during the reproduction (-1 where not
+  // measured: the correction conditions, whose reproductions run through the session).
+  double peak_speed = -1;
   std::vector<Stroke> strokes;
   std::vector<std::string> undetected;  // blocks the camera did not see: their task spaces were off
   Eigen::MatrixXd precision;            // corrections: the corrected skill's precision (n_points x pool)
