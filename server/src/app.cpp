@@ -170,7 +170,7 @@ void App::tick_once() {
     const RobotSnapshot s = robot_->state();
     PoolValues pv;
     evaluate(model_, data_, pool_, s.q, s.objects, recording_.values.empty() ? nullptr : &recording_.values.back(), pv, false);
-    recording_.times.push_back(*t);
+    recording_.times.push_back(skill_time_at(*session_->plan(), *t));  // on the skill's time axis, as its band
     recording_.values.push_back(pv.y);
     next_record_ = now + 0.01;
   }
@@ -291,6 +291,7 @@ json App::state_json() {
           {"base_pose", {s.base_pose.x(), s.base_pose.y(), s.base_pose.z()}},
           {"pencil_cm", scene["pencil_cm"]},
           {"target_cm", scene.contains("target_cm") ? scene["target_cm"] : json(nullptr)},  // sim::target_cell's, the one rule
+          {"geometry", scene.contains("geometry") ? scene["geometry"] : json(nullptr)},  // paper, table, blocks (the 3D view)
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"reproductions", reproductions_},  // finished since the server started
@@ -745,6 +746,9 @@ void App::build_routes() {
       for (const char* key : {"Threads", "VmRSS", "VmHWM"})
         if (line.rfind(std::string(key) + ":", 0) == 0) proc[key] = std::stol(line.substr(std::strlen(key) + 1));
     return json_response(200, {{"loop", loop_stats()}, {"realtime", loop_.realtime()}, {"process", proc}, {"storage", store_.status()}});
+  });
+  routes_.add("GET", "/robot/urdf", "the robot's URDF as the server uses it (the 3D view)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    return {200, "application/xml", parts_.urdf};
   });
   routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});

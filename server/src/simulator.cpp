@@ -1,5 +1,8 @@
 #include "lfd/server/simulator.hpp"
 
+#include <fstream>
+#include <iterator>
+
 #include <cstdio>
 #include <future>
 #include <random>
@@ -145,6 +148,7 @@ class RosSim final : public Simulator {
     json j = json::object();
     j["cells"] = d && d->contains("cells") ? (*d)["cells"] : json::object();
     if (d && d->contains("target_cm")) j["target_cm"] = (*d)["target_cm"];
+    if (d && d->contains("geometry")) j["geometry"] = (*d)["geometry"];
     j["pencil_cm"] = d && d->contains("pencil_cm") ? (*d)["pencil_cm"] : json(nullptr);
     return j;
   }
@@ -194,13 +198,19 @@ class RosSim final : public Simulator {
 
 // The robot model: for a ROS robot its own /robot_description unless told otherwise; the project's
 // URDF when there is none (then said on stderr, and the robot must match it).
-RobotModel load_model(const RobotOptions& o, const RosConfig& rc) {
+RobotModel load_model(const RobotOptions& o, const RosConfig& rc, std::string& urdf) {
   if (o.backend == "ros" && !o.project_urdf) {
-    if (const auto urdf = RosBackend::robot_description(rc, o.ros_wait)) return RobotModel::from_urdf_string(*urdf);
+    if (const auto text = RosBackend::robot_description(rc, o.ros_wait)) {
+      urdf = *text;
+      return RobotModel::from_urdf_string(urdf);
+    }
     std::fprintf(stderr, "lfd-server: no %s from a ROS master within %.0f s: using the project's URDF %s (start with --project-urdf to "
                          "skip the wait); still connecting\n", rc.robot_description.c_str(), o.ros_wait, o.urdf_path.c_str());
   }
-  return RobotModel::from_urdf_file(o.urdf_path);
+  RobotModel m = RobotModel::from_urdf_file(o.urdf_path);  // names the file when it cannot be read
+  std::ifstream in(o.urdf_path, std::ios::binary);
+  urdf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return m;
 }
 
 }  // namespace
@@ -214,14 +224,14 @@ Robot make_robot(const RobotOptions& o) {
   r.kind = o.backend;
   if (o.backend == "ros") {
     const RosConfig rc = load_ros_config(o.ros_config);
-    r.model = std::make_unique<const RobotModel>(load_model(o, rc));
+    r.model = std::make_unique<const RobotModel>(load_model(o, rc, r.urdf));
     auto ros = std::make_unique<RosBackend>(*r.model, rc);
     r.simulator = make_ros_sim(*ros, rc);
     r.backend = std::move(ros);
     r.loop_speed = 1.0;  // a real robot (or lfd-sim-ros) runs on the wall clock
     return r;
   }
-  r.model = std::make_unique<const RobotModel>(load_model(o, RosConfig{}));
+  r.model = std::make_unique<const RobotModel>(load_model(o, RosConfig{}, r.urdf));
   sim::SimBackendOptions bo;
   bo.truth_poses = o.truth_poses;
   bo.async_perception = o.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop

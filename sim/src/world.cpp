@@ -221,7 +221,7 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   for (int h = 0; h < 2; ++h) m.hand_force[h] = m.hand_torque[h] = Eigen::Vector3d::Zero();
   m.feedback.resize(64);
 
-  m.table = dCreateBox(m.space, 0.6, 0.8, 0.05);  // clear of the shoulders; the paper is 0.30 x 0.25
+  m.table = dCreateBox(m.space, TableBox::kSize[0], TableBox::kSize[1], TableBox::kSize[2]);  // clear of the shoulders; the paper is 0.30 x 0.25
   for (const char* b : {"green_block", "blue_block"})
     m.blocks[b] = dCreateBox(m.space, opt.block_size, opt.block_size, opt.block_size);
   blocks_["green_block"] = {1, 6};
@@ -252,7 +252,7 @@ void World::update_scene_geoms() {
   paper_.pose = room_to_base * paper_room;
   dMatrix3 R;
   // Table: its top is the paper plane, centred under the paper.
-  const Eigen::Vector3d table_c = paper_.pose * Eigen::Vector3d(0.15, 0.125, -0.025);
+  const Eigen::Vector3d table_c = paper_.pose * TableBox::center_paper();
   to_ode(paper_.pose.linear(), R);
   dGeomSetPosition(m.table, table_c.x(), table_c.y(), table_c.z());
   dGeomSetRotation(m.table, R);

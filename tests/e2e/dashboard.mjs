@@ -104,6 +104,41 @@ await run(async () => {
     let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i] > 150 && d[i + 1] < 120 && d[i + 2] < 120) n++; return n;
   });
   check(red >= 3, `the drawn line is shown (${red} red pixels)`);
+  // The PR2 in 3D: the robot of the server's URDF with the stream's joint values, the blocks where the
+  // robot perceives them, the paper and the paths; the top-view preset looks down on the table.
+  await page.waitForFunction(() => window.lfd3d?.robot && window.lfd3d.jointNames().length >= 14, null, { timeout: 20000 });
+  const frames0 = await page.evaluate(() => window.lfd3d.frames);
+  await page.waitForFunction((f) => window.lfd3d.frames > f + 10, frames0, { timeout: 10000 });
+  const joints = await page.evaluate(() => {
+    const v = window.lfd3d, s = v.lastState;
+    let n = 0, worst = 0;
+    s.joint_names.forEach((j, i) => { const x = v.jointValue(j); if (x !== undefined) { n++; worst = Math.max(worst, Math.abs(x - s.q[i])); } });
+    return { n, worst, urdf: v.jointNames().length };
+  });
+  check(joints.n >= 14 && joints.worst < 1e-9, `the 3D robot (${joints.urdf} joints from the URDF) has the stream's ${joints.n} joint values (worst ${joints.worst})`);
+  const blockOff = await page.evaluate(() => {
+    const v = window.lfd3d, p = v.blockPosition("blue_block"), o = v.lastState.objects.blue_block;
+    return p && o ? Math.hypot(p[0] - o[0], p[1] - o[1], p[2] - o[2]) : -1;
+  });
+  check(blockOff >= 0 && blockOff < 1e-6, `the 3D blue block is where the robot perceives it (${blockOff} m)`);
+  await page.click("#view-top");
+  await page.locator("#view3d").scrollIntoViewIfNeeded();
+  const pixels = await page.evaluate(async () => {
+    await new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)));
+    const c = window.lfd3d.renderer.domElement, img = document.createElement("canvas");
+    img.width = c.width; img.height = c.height;
+    const x = img.getContext("2d"); x.drawImage(c, 0, 0);
+    const d = x.getImageData(0, 0, c.width, c.height).data;
+    let blue = 0, green = 0, paper = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] < 90 && d[i + 1] > 100 && d[i + 2] > 180) blue++;
+      if (d[i] < 120 && d[i + 1] > 130 && d[i + 2] < 120) green++;
+      if (d[i] > 235 && d[i + 1] > 235 && d[i + 2] > 220 && d[i + 2] < 250) paper++;
+    }
+    return { blue, green, paper };
+  });
+  check(pixels.blue > 20 && pixels.green > 20 && pixels.paper > 500, `the top view shows both blocks on the paper (${JSON.stringify(pixels)} pixels)`);
+  await page.click("#view-side");
   // The trajectories panel: demonstrations, band and the reproduction, for the blue block's task space.
   await page.waitForFunction(() => document.querySelector("#traj-space").value === "right_hand.relative_position.blue_block", null, { timeout: 10000 });
   check((await page.locator("#trajectories canvas").count()) > 0, "the trajectories plot is drawn");

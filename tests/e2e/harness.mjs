@@ -24,7 +24,9 @@ export const check = (ok, what) => { console.log(`${ok ? "ok" : "FAILED"}: ${wha
 export async function launchBrowser(extraArgs = []) {
   const browser = await chromium.launch({
     executablePath: "/usr/bin/chromium", headless: true,
-    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run", ...extraArgs],
+    // WebGL (the dashboard's 3D view) without a GPU: Chromium's software renderer, SwiftShader.
+    args: ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+      "--use-angle=swiftshader", "--enable-unsafe-swiftshader", ...extraArgs],
   });
   const page = await browser.newPage({ viewport: { width: 1200, height: 900 } });
   page.on("pageerror", (e) => check(false, `page error: ${e}`));

@@ -578,18 +578,24 @@ TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
   for (const char* expected : {"GET /api/v1/health", "GET /api/v1/state", "POST /api/v1/commands", "GET /api/v1/skill", "GET /api/v1/skill/precision",
                                "GET /api/v1/skill/trajectories", "GET /api/v1/demonstrations", "GET /api/v1/reproductions/last",
                                "GET /api/v1/sim/scene", "PUT /api/v1/sim/scene", "POST /api/v1/sim/teacher/demonstrate",
-                               "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/calibration", "DELETE /api/v1/demonstrations/{id}"})
+                               "GET /api/v1/experiments", "POST /api/v1/experiments", "GET /api/v1/calibration", "DELETE /api/v1/demonstrations/{id}",
+                               "GET /api/v1/robot/urdf"})
     EXPECT_TRUE(paths.count(expected)) << expected;
   for (const auto& r : app.routes().routes()) {
     // Routes that wait for the control loop to finish a motion are answered 503 when it does not run.
     const std::string path = r.path + (r.prefix ? "exp-0" : "");
     const HttpResponse out = call(r.method, path, r.method == "GET" || r.method == "DELETE" ? "" : "{}");
-    const json j = json::parse(out.body);
+    const json j = out.content_type == "application/json" ? json::parse(out.body) : json();
     EXPECT_FALSE(j.is_object() && j.value("error", "").rfind("no route", 0) == 0) << r.method << " " << path << ": " << out.body;
     EXPECT_NE(out.status, 405) << r.method << " " << path;
     EXPECT_LT(out.status, 500 + (out.status == 503 || out.status == 504 ? 100 : 0)) << r.method << " " << path << ": " << out.body;
   }
   EXPECT_EQ(call("GET", "/health").status, 200);
+  // The 3D view's robot: the URDF the model was built from, as XML.
+  const HttpResponse urdf = call("GET", "/robot/urdf");
+  EXPECT_EQ(urdf.status, 200);
+  EXPECT_EQ(urdf.content_type, "application/xml");
+  EXPECT_EQ(RobotModel::from_urdf_string(urdf.body).joint_names(), RobotModel::from_urdf_file(LFD_DEFAULT_URDF).joint_names());
   EXPECT_EQ(call("PATCH", "/state").status, 405);
   HttpRequest anonymous = base;
   anonymous.authorization.clear();

@@ -9,7 +9,7 @@ let dminPlot: uPlot | null = null;
 $("experiment-form").addEventListener("submit", async (e) => {
   e.preventDefault();
   const f = e.target as HTMLFormElement;
-  const conditions = ["auto", "spoken", "correction", "auto+", "correction+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
+  const conditions = ["auto", "spoken", "correction", "auto+", "correction+", "spoken+"].filter((c) => (f.elements.namedItem(c) as HTMLInputElement).checked);
   const value = (n: string) => (f.elements.namedItem(n) as HTMLInputElement).value;
   const { status, json } = await post("/experiments", { conditions, demos: Number(value("demos")), trials: Number(value("trials")), test_cells: value("cells") });
   if (status !== 202) { $("experiment-status").textContent = `${json.error}${json.detail ? ` (${typeof json.detail === "string" ? json.detail : JSON.stringify(json.detail)})` : ""}`; return; }
@@ -41,12 +41,12 @@ function showExperiment(result: any) {
       .map((e) => e.d_min_thesis_cm as number);
     return v.length ? v.reduce((a, b) => a + b, 0) / v.length : undefined;
   };
-  let html = "<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>d_min [cm]</th><th>thesis d_min [cm]</th><th>d_max [cm]</th><th>l [cm]</th><th>not drawn</th></tr></thead><tbody>";
+  let html = "<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>d_min [cm]</th><th>thesis d_min [cm]</th><th>d_max [cm]</th><th>l [cm]</th><th title='the fastest joint’s peak speed during the reproduction, % of its velocity limit'>peak joint speed [% of limit]</th><th>not drawn</th></tr></thead><tbody>";
   const curves: Record<string, Map<number, number>> = {};
   for (const [cond, rows] of Object.entries(result.summary as Record<string, any[]>)) {
     for (const row of rows) {
       const th = thesis(cond, row.n, row.corrections);
-      html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${th === undefined ? "—" : th.toFixed(2)}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
+      html += `<tr><td>${cond}</td><td>${row.n}</td><td>${row.corrections}</td><td>${fmt(row, "d_min")}</td><td>${th === undefined ? "—" : th.toFixed(2)}</td><td>${fmt(row, "d_max")}</td><td>${fmt(row, "l")}</td><td>${row.peak_speed_mean_pct === undefined ? "—" : row.peak_speed_mean_pct.toFixed(0)}</td><td>${row.d_min_trials_not_drawn}</td></tr>`;
       const corrections = cond.startsWith("correction");  // one N only: no curve over N
       if (!corrections && row.d_min_mean_cm !== undefined) (curves[cond] ??= new Map()).set(row.n, row.d_min_mean_cm);
       if (!corrections && th !== undefined) (curves[`thesis ${cond}`] ??= new Map()).set(row.n, th);
@@ -60,7 +60,7 @@ function showExperiment(result: any) {
   if (!ns.length) return;
   const conds = Object.keys(curves);
   const data = [ns, ...conds.map((c) => ns.map((n) => curves[c].get(n) ?? null))] as uPlot.AlignedData;
-  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : "#1976d2");
+  const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : c.endsWith("spoken+") ? "#7b1fa2" : "#1976d2");
   const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
     dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
   dminPlot = new uPlot({ width: plotWidth($("experiment-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },

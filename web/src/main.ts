@@ -9,11 +9,13 @@ import "uplot/dist/uPlot.min.css";
 import "./style.css";
 import { $, api, get, note, plotWidth, post, token, UNREACHABLE } from "./common";
 import { refreshExperiment } from "./experiments";
+import type { RobotView } from "./robot3d";
 
 
 type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
+  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any;  // the 3D view's
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
@@ -282,6 +284,7 @@ function applyDrawing(msg: any) {
     while (strokes.length <= s.index) strokes.push([]);
     strokes[s.index].push(...(s.points as Point[]));
   }
+  view3d?.setStrokes(strokes);
   drawScene();
 }
 
@@ -401,6 +404,8 @@ const DIM_NAMES: Record<string, string[]> = { position: ["x", "y", "z"], relativ
 
 function showTrajectories(all: Record<string, Trajectory>) {
   trajectories = all;
+  const hand = all["right_hand.position"];  // the 3D view's hand paths (base frame)
+  view3d?.setPaths(hand?.demonstrations ?? [], hand?.mean ?? null, hand?.reproduction?.values ?? null);
   const names = Object.keys(all);
   const chosen = spaceSelect.value && all[spaceSelect.value] ? spaceSelect.value : (all["right_hand.relative_position.blue_block"] ? "right_hand.relative_position.blue_block" : names[0]);
   spaceSelect.replaceChildren(...names.map((n) => new Option(n, n, false, n === chosen)));
@@ -634,9 +639,34 @@ function connect() {
       lastMode = state!.mode;
       lastDemos = state!.demonstrations;
     }
+    view3d?.update(state!);
     drawScene();
   };
 }
+
+// ---- the PR2 in 3D ------------------------------------------------------------------------------
+let view3d: RobotView | null = null;
+// three.js is a chunk of its own: the rest of the dashboard does not wait for it.
+import("./robot3d").then(async ({ RobotView }) => {
+  try {
+    view3d = new RobotView($("view3d"));
+  } catch (e) {  // no WebGL: the 2D scene still works
+    $("view3d").textContent = `no 3D view: ${e}`;
+    return;
+  }
+  (window as any).lfd3d = view3d;  // for the browser test
+  $("view-top").addEventListener("click", () => view3d?.topView());
+  $("view-side").addEventListener("click", () => view3d?.sideView());
+  if (strokes.length) view3d.setStrokes(strokes);
+  const hand = trajectories["right_hand.position"];
+  if (hand) view3d.setPaths(hand.demonstrations, hand.mean, hand.reproduction?.values ?? null);
+  try {
+    await view3d.load();
+    if (state) view3d.update(state);
+  } catch (e) {
+    note(`could not load the robot's URDF: ${e}`, "error");
+  }
+}).catch((e) => note(`could not load the 3D view: ${e}`, "error"));
 setOnline(false, "Connecting to the server…");
 connect();
 get("/experiments").then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});

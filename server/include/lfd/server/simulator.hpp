@@ -112,6 +112,7 @@ struct RobotOptions {
 struct Robot {
   std::string kind;  // the backend's name, "sim" or "ros" (GET /health, the state)
   std::unique_ptr<const RobotModel> model;
+  std::string urdf;                      // the URDF text the model was built from (GET /robot/urdf)
   std::unique_ptr<Backend> backend;
   std::unique_ptr<Simulator> simulator;  // never null for the backends above
   double loop_speed = 1.0;               // the control loop's pace (ControlLoop::Options::speed)

@@ -44,6 +44,13 @@ struct Paper {
   [[nodiscard]] Eigen::Vector2d to_paper(const Eigen::Vector3d& p) const { return (pose.inverse() * p).head<2>(); }
 };
 
+/// The table: a box whose top is the paper plane, centred under the paper (paper coordinates).
+struct TableBox {
+  static constexpr double kSize[3] = {0.6, 0.8, 0.05};  // m along the paper's x, y, z
+  /// Its centre in paper coordinates.
+  [[nodiscard]] static Eigen::Vector3d center_paper() { return {0.15, 0.125, -kSize[2] / 2}; }
+};
+
 struct WorldOptions {
   double dt = 0.001;           // s
   double torso = 0.0;          // m, fixed torso lift (low: the head camera is nearer the paper)
