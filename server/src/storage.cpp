@@ -17,9 +17,7 @@ namespace lfd::server {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-
-std::string read_text(const fs::path& p, uintmax_t max_bytes) {
+std::string read_text_file(const fs::path& p, uintmax_t max_bytes) {
   std::error_code ec;
   const auto size = fs::file_size(p, ec);
   if (ec) throw Error("cannot read: " + ec.message());
@@ -30,6 +28,10 @@ std::string read_text(const fs::path& p, uintmax_t max_bytes) {
   ss << in.rdbuf();
   return ss.str();
 }
+
+namespace {
+
+std::string read_text(const fs::path& p, uintmax_t max_bytes) { return read_text_file(p, max_bytes); }
 
 constexpr uintmax_t kMaxFile = 256u << 20;  // a demonstration of 10 minutes at 100 Hz is ~30 MB
 
@@ -135,7 +137,7 @@ std::string Storage::status() const {
   return failures_.empty() ? "ok" : "read-only: " + failures_.begin()->second;
 }
 
-void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r) {
+std::string keep_file_aside(const fs::path& p, const std::string& why) {
   fs::path to = p;
   to += ".rejected";
   std::error_code ec;
@@ -154,8 +156,10 @@ void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r)
     } catch (const std::exception&) {
     }
   }
-  r.kept_aside.push_back(what);
+  return what;
 }
+
+void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r) { r.kept_aside.push_back(keep_file_aside(p, why)); }
 
 Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, int n_points) {
   Restored r;

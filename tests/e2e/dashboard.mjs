@@ -2,7 +2,7 @@
 // lfd-server on loopback: commands typed, the mode changes, the simulated teacher demonstrates, a
 // block is dragged to a new cell, "imitate" draws, the precision plot and the drawn line appear.
 // Usage: node dashboard.mjs <lfd-server> <web/dist> <screenshot.png>
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { check, launchBrowser, run, startServer } from "./harness.mjs";
@@ -173,6 +173,11 @@ await run(async () => {
   check((await page.textContent("#experiment-table caption")).includes("σ_max"), "the table says which teacher and sigma_max it used");
   check((await page.locator("#experiment-plot canvas").count()) > 0, "the d_min-against-N plot is drawn");
   check((await page.getAttribute("#experiment-progress", "value")) === "2", "the progress bar is full");
+  // Its trials as CSV, downloaded with the page's token: a header and a row per reproduction.
+  const [download] = await Promise.all([page.waitForEvent("download", { timeout: 10000 }), page.click("#experiment-csv")]);
+  const csvLines = readFileSync(await download.path(), "utf8").trim().split("\n");
+  check(csvLines[0].startsWith("condition,n,corrections,column,row,trial,drawn,d_min_cm") && csvLines.length === 3 && csvLines[1].startsWith("spoken,1,0,2,2,0,"),
+    `the experiment's CSV downloads (${csvLines.length - 1} rows: ${csvLines[1]})`);
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
   // A phone's width: one column, nothing wider than the screen (tables and plots scroll in their box).

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <boost/asio/connect.hpp>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/error.hpp"
+#include "lfd/server/experiments.hpp"
 #include "lfd/server/http.hpp"
 #include "lfd/server/loop.hpp"
 #include "lfd/server/routes.hpp"
@@ -496,6 +498,54 @@ TEST(Server, ExperimentRunner) {
   for (int i = 0; i < 300 && s.get("/api/v1/experiments/" + big_id).j()["status"] == "running"; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(s.get("/api/v1/experiments/" + big_id).j()["status"], "cancelled");
+  // Every trial as CSV: a header and a row per reproduction, the JSON's values.
+  const Result csv = s.get("/api/v1/experiments/" + id + ".csv");
+  ASSERT_EQ(csv.status, 200) << csv.body;
+  std::istringstream lines(csv.body);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "condition,n,corrections,column,row,trial,drawn,d_min_cm,d_max_cm,length_cm,peak_speed_pct");
+  const json& trials = e["result"]["trials"];
+  size_t rows = 0;
+  for (; std::getline(lines, line); ++rows) {
+    ASSERT_LT(rows, trials.size());
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 8u) << line;
+    EXPECT_EQ(f[0], "spoken");
+    EXPECT_EQ(std::stoi(f[1]), trials[rows]["n"].get<int>());
+    EXPECT_EQ(f[3] + "," + f[4], "2,2");
+    EXPECT_NEAR(std::stod(f[7]), trials[rows]["d_min_cm"].get<double>(), 1e-8) << line;
+  }
+  EXPECT_EQ(rows, trials.size());
+  EXPECT_EQ(s.get("/api/v1/experiments/" + big_id + ".csv").status, 409) << "a cancelled run has no results";
+  EXPECT_EQ(s.get("/api/v1/experiments/exp-99.csv").status, 404);
+  // Kept across a restart: the ended runs are files of the data directory, which a new runner (the next
+  // server's) reads back; a file it cannot use is kept aside, and new ids go on above every one seen.
+  const fs::path dir = fs::path(opt.data_dir) / "experiments";
+  ASSERT_TRUE(fs::exists(dir / (id + ".json")));
+  write_file_atomic((dir / "exp-7.json").string(), "{\"id\": \"exp-7\", \"status\": \"done\"");
+  const RobotModel model = RobotModel::from_urdf_file(LFD_DEFAULT_URDF);
+  ExperimentRunner again(model, [](json) {}, dir);
+  const json listed = json::parse(again.list().body);
+  ASSERT_EQ(listed.size(), 2u) << listed.dump();
+  EXPECT_EQ(listed[0]["id"], id);
+  EXPECT_EQ(listed[1]["id"], big_id);
+  EXPECT_EQ(listed[1]["status"], "cancelled");
+  const json back = json::parse(again.get(id).body);
+  EXPECT_EQ(back["result"], e["result"]);
+  EXPECT_EQ(back["tables"], e["tables"]);
+  EXPECT_EQ(again.get(id + ".csv").body, csv.body);
+  ASSERT_EQ(again.kept_aside().size(), 1u);
+  EXPECT_NE(again.kept_aside()[0].find("exp-7.json"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "exp-7.json.rejected"));
+  sim::ExperimentOptions tiny;
+  tiny.max_demos = 1;
+  const HttpResponse next = again.start(json::object(), tiny);
+  ASSERT_EQ(next.status, 202);
+  EXPECT_EQ(json::parse(next.body)["id"], "exp-8");
+  again.stop();
 }
 
 TEST(Server, IdleConnectionsAreClosed) {

@@ -18,6 +18,16 @@ $("experiment-form").addEventListener("submit", async (e) => {
   $<HTMLButtonElement>("experiment-cancel").disabled = false;
 });
 $("experiment-cancel").addEventListener("click", () => { if (experimentId) void post(`/experiments/${experimentId}`, undefined, "DELETE"); });
+// Every trial of the shown experiment as CSV (GET /experiments/{id}.csv, with the page's token).
+$("experiment-csv").addEventListener("click", async () => {
+  const r = await get(`/experiments/${experimentId}.csv`);
+  if (r.status !== 200) { $("experiment-status").textContent = `no CSV: ${(await r.json()).error ?? r.status}`; return; }
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(await r.blob());
+  a.download = `${experimentId}.csv`;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+});
 
 export async function refreshExperiment(id: string) {
   const r = await get(`/experiments/${id}`);
@@ -29,6 +39,7 @@ export async function refreshExperiment(id: string) {
   bar.value = e.done;
   $("experiment-status").textContent = `${e.id} ${e.status}: ${e.done}/${e.total} reproductions, ${e.elapsed_s.toFixed(1)} s` + (e.error ? ` (${e.error})` : "");
   $<HTMLButtonElement>("experiment-cancel").disabled = e.status !== "running";
+  $<HTMLButtonElement>("experiment-csv").disabled = e.status !== "done";
   if (e.status === "done") showExperiment(e.result);
 }
 

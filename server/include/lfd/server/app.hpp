@@ -219,7 +219,7 @@ class App {
   long next_seq_ = 1;
 
   // POST /experiments' runs (their events go to the log above, so it is destroyed before it).
-  ExperimentRunner experiments_{model_, [this](nlohmann::json e) { event(std::move(e)); }};
+  ExperimentRunner experiments_{model_, [this](nlohmann::json e) { event(std::move(e)); }, std::filesystem::path(opt_.data_dir) / "experiments"};
 
   // The session in the data directory, written off the loop thread. Declared last: destroyed first,
   // after its queued writes are done (their undoing then runs inline, with the session still there).

@@ -31,6 +31,12 @@ struct Restored {
   nlohmann::json last_reproduction;           // the last reproduction's result (GET /reproductions/last), null if none
 };
 
+/// The whole file, at most max_bytes (lfd::Error saying why not).
+[[nodiscard]] std::string read_text_file(const std::filesystem::path& p, uintmax_t max_bytes);
+/// A file that cannot be used, kept aside as NAME.rejected (or .rejected.2, ...) with the reason in
+/// NAME.rejected.why, never deleted; returns "NAME: why" (also printed).
+std::string keep_file_aside(const std::filesystem::path& p, const std::string& why);
+
 class Storage {
  public:
   /// Creates the directory and demonstrations/ (0700) if needed; throws lfd::Error when it cannot.
