@@ -361,6 +361,15 @@ TEST(Attack, TwoHundredStreamClientsCostLittle) {
   AppOptions o = options("idle-streams");
   o.sim_speed = 1;  // real time: the simulation takes a few per cent of a core
   Server s(o);
+  auto cpu = [](const rusage& r) { return r.ru_utime.tv_sec + r.ru_stime.tv_sec + 1e-6 * (r.ru_utime.tv_usec + r.ru_stime.tv_usec); };
+  // The server alone first (the real-time simulation and its camera: what it costs without clients
+  // depends on the host), so that what is compared is what the clients cost.
+  rusage i0{}, i1{};
+  getrusage(RUSAGE_SELF, &i0);
+  const auto idle_t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  getrusage(RUSAGE_SELF, &i1);
+  const double alone = (cpu(i1) - cpu(i0)) / std::chrono::duration<double>(std::chrono::steady_clock::now() - idle_t0).count();
   std::vector<std::unique_ptr<WsClient>> clients;
   for (int i = 0; i < 200; ++i) clients.push_back(std::make_unique<WsClient>(s.port, s.app->token()));
   ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 200; }));
@@ -393,12 +402,11 @@ TEST(Attack, TwoHundredStreamClientsCostLittle) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   go = false;
   drain.join();
-  auto cpu = [](const rusage& r) { return r.ru_utime.tv_sec + r.ru_stime.tv_sec + 1e-6 * (r.ru_utime.tv_usec + r.ru_stime.tv_usec); };
   const double cores = (cpu(r1) - cpu(r0) - (reader1 - reader0)) / wall;  // the server's share
-  std::printf("200 stream clients at 50 Hz: the server takes %.2f cores (real-time simulation included); the clients' reader %.2f\n", cores,
-              (reader1 - reader0) / wall);
+  std::printf("200 stream clients at 50 Hz: the server takes %.2f cores, %.2f without clients (its real-time simulation); the clients' "
+              "reader %.2f\n", cores, alone, (reader1 - reader0) / wall);
   if (!kSanitized) {
-    EXPECT_LT(cores, 0.5);
+    EXPECT_LT(cores - alone, 0.5) << "what 200 idle dashboards cost the server (a polling loop took a core)";
   }
   EXPECT_EQ(s.http->stats()["streams"], 200);
   EXPECT_TRUE(s.alive());
