@@ -292,6 +292,7 @@ json App::state_json() {
           {"pencil_cm", scene["pencil_cm"]},
           {"target_cm", scene.contains("target_cm") ? scene["target_cm"] : json(nullptr)},  // sim::target_cell's, the one rule
           {"geometry", scene.contains("geometry") ? scene["geometry"] : json(nullptr)},  // paper, table, blocks (the 3D view)
+          {"true_objects", scene.contains("true_objects") ? scene["true_objects"] : json(nullptr)},  // sim: where the blocks really are
           {"demonstrations", session_->demonstrations().size()},
           {"skill_learned", session_->skill().learned()},
           {"reproductions", reproductions_},  // finished since the server started
@@ -790,6 +791,29 @@ void App::build_routes() {
         list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}});
       return list;
     }));
+  });
+  routes_.add("GET", "/demonstrations/", "one demonstration's recorded joint positions over time (?rate=HZ, 25 by default; the 3D view's replay)",
+              [this](const HttpRequest& req, const std::string& id) -> HttpResponse {
+    const std::string rate_text = query_param(req.query, "rate").value_or("25");
+    char* end = nullptr;
+    const double rate = std::strtod(rate_text.c_str(), &end);
+    if (end == rate_text.c_str() || *end || !(rate >= 1 && rate <= 100)) return error(400, "rate must be a number of Hz, 1 .. 100", "/demonstrations/demo-1?rate=25");
+    const json out = loop_.run([&]() -> json {
+      for (const auto& d : session_->demonstrations()) {
+        if (d.id != id) continue;
+        json samples = json::array();
+        double next = -1;
+        for (const auto& smp : d.samples) {
+          if (smp.t + 1e-9 < next && &smp != &d.samples.back()) continue;
+          samples.push_back({{"t", smp.t}, {"q", to_json(smp.q)}});
+          next = smp.t + 1.0 / rate;
+        }
+        return {{"id", d.id}, {"duration", d.duration}, {"joint_names", model_.joint_names()}, {"samples", samples}};
+      }
+      return nullptr;
+    });
+    if (out.is_null()) return error(404, "no demonstration '" + id + "'", "an id from GET /api/v1/demonstrations");
+    return json_response(200, out);
   });
   routes_.add("DELETE", "/demonstrations/", "delete one demonstration (the skill relearns from the others)",
               [this](const HttpRequest&, const std::string& id) -> HttpResponse {

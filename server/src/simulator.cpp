@@ -148,7 +148,8 @@ class RosSim final : public Simulator {
     json j = json::object();
     j["cells"] = d && d->contains("cells") ? (*d)["cells"] : json::object();
     if (d && d->contains("target_cm")) j["target_cm"] = (*d)["target_cm"];
-    if (d && d->contains("geometry")) j["geometry"] = (*d)["geometry"];
+    for (const char* k : {"geometry", "true_objects"})
+      if (d && d->contains(k)) j[k] = (*d)[k];
     j["pencil_cm"] = d && d->contains("pencil_cm") ? (*d)["pencil_cm"] : json(nullptr);
     return j;
   }

@@ -257,11 +257,18 @@ void World::update_scene_geoms() {
   dGeomSetPosition(m.table, table_c.x(), table_c.y(), table_c.z());
   dGeomSetRotation(m.table, R);
   for (auto& [name, g] : m.blocks) {
-    const auto cell = blocks_.at(name);
-    const Eigen::Vector3d c = paper_.cell_center(cell[0], cell[1]) + Eigen::Vector3d(0, 0, opt_.block_size / 2);
+    const Eigen::Vector3d c = block_pose(name).translation();
     dGeomSetPosition(g, c.x(), c.y(), c.z());
     dGeomSetRotation(g, R);
   }
+}
+
+Eigen::Isometry3d World::block_pose(const std::string& name) const {
+  const auto cell = block_cell(name);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = paper_.pose.linear();
+  T.translation() = paper_.cell_center(cell[0], cell[1]) + Eigen::Vector3d(0, 0, opt_.block_size / 2);
+  return T;
 }
 
 void World::place_block(const std::string& name, int col, int row) { place_blocks({{name, {col, row}}}); }

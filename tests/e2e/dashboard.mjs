@@ -121,6 +121,24 @@ await run(async () => {
     return p && o ? Math.hypot(p[0] - o[0], p[1] - o[1], p[2] - o[2]) : -1;
   });
   check(blockOff >= 0 && blockOff < 1e-6, `the 3D blue block is where the robot perceives it (${blockOff} m)`);
+  // The simulator's truth on request: a wireframe where the block really is, a few mm from the camera's.
+  await page.check("#view-truth");
+  const truthOff = await page.evaluate(() => {
+    const v = window.lfd3d, t = v.truePosition("blue_block"), p = v.blockPosition("blue_block");
+    return t && p ? Math.hypot(t[0] - p[0], t[1] - p[1], t[2] - p[2]) : -1;
+  });
+  check(truthOff >= 0 && truthOff < 0.01, `"true poses" shows the simulator's blue block ${(1000 * truthOff).toFixed(1)} mm from the perceived one`);
+  await page.uncheck("#view-truth");
+  // A demonstration replayed in 3D: the recorded arm at its own pace, ending at its last recorded joints,
+  // and the live joints back afterwards.
+  const token = new URL(url).searchParams.get("token");
+  const recorded = await (await fetch(new URL("/api/v1/demonstrations/demo-1?rate=50", url), { headers: { Authorization: `Bearer ${token}` } })).json();
+  await page.click('#demonstrations button[aria-label="replay demo-1 in the 3D view"]');
+  await page.waitForFunction(() => window.lfd3d.lastReplay?.id === "demo-1", null, { timeout: 30000 });
+  const replay = await page.evaluate(() => window.lfd3d.lastReplay);
+  const lastQ = recorded.samples[recorded.samples.length - 1].q;
+  check(replay.frames > 20 && replay.lastQ.every((x, i) => Math.abs(x - lastQ[i]) < 1e-12) && recorded.samples.length > 100,
+    `demo-1 replayed in 3D (${recorded.samples.length} samples at 50 Hz, ${replay.frames} frames, ending at its last recorded joints)`);
   await page.click("#view-top");
   await page.locator("#view3d").scrollIntoViewIfNeeded();
   const pixels = await page.evaluate(async () => {

@@ -156,6 +156,23 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
       EXPECT_EQ(d.j()["accepted"], true) << d.body;
     }
     EXPECT_EQ(s.get("/api/v1/demonstrations").j().size(), 3u);
+    // One demonstration's recorded joints (the 3D view's replay): thinned to the rate asked, first and
+    // last sample kept, in the model's joint order.
+    const json listed = s.get("/api/v1/demonstrations").j();
+    const Result one = s.get("/api/v1/demonstrations/demo-2?rate=10");
+    ASSERT_EQ(one.status, 200) << one.body;
+    const json rec = one.j();
+    EXPECT_EQ(rec["joint_names"].size(), 16u);
+    const json& smp = rec["samples"];
+    const double duration = rec["duration"].get<double>();
+    EXPECT_DOUBLE_EQ(duration, listed[1]["duration"].get<double>());
+    EXPECT_NEAR(smp.size(), duration * 10 + 1, 2.0);
+    EXPECT_NEAR(smp.back()["t"].get<double>() - smp.front()["t"].get<double>(), duration, 1e-9);
+    for (size_t k = 1; k + 1 < smp.size(); ++k) EXPECT_NEAR(smp[k]["t"].get<double>() - smp[k - 1]["t"].get<double>(), 0.1, 0.011);
+    EXPECT_EQ(smp[0]["q"].size(), 16u);
+    EXPECT_EQ(s.get("/api/v1/demonstrations/demo-9").status, 404);
+    EXPECT_EQ(s.get("/api/v1/demonstrations/demo-2?rate=0").status, 400);
+    EXPECT_EQ(s.get("/api/v1/demonstrations/demo-2?rate=fast").status, 400);
     // The task-space table's control for the right hand's position says the sentence a teacher says.
     const json table = s.get("/api/v1/skill/precision").j();
     const json control = table["task_spaces"]["right_hand.position"]["instructions"]["unimportant"];

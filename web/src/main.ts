@@ -15,7 +15,7 @@ import type { RobotView } from "./robot3d";
 type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
-  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any;  // the 3D view's
+  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
@@ -57,8 +57,9 @@ async function say(text: string) {
   else note(`error ${status}: ${json.error ?? ""}`, "error");
 }
 
-// The demonstrations kept, each with a button that deletes it (DELETE /demonstrations/ID; the skill
-// relearns from the others). Reloaded whenever the state's count changes.
+// The demonstrations kept, each with a button that replays it in the 3D view (GET /demonstrations/ID)
+// and one that deletes it (DELETE /demonstrations/ID; the skill relearns from the others). Reloaded
+// whenever the state's count changes.
 async function refreshDemonstrations() {
   const r = await get("/demonstrations");
   if (r.status !== 200) return;
@@ -82,7 +83,25 @@ async function refreshDemonstrations() {
       if (status !== 200) note(`could not delete ${d.id}: ${json.error ?? status}`, "error");
       void refreshDemonstrations();
     };
-    cell.appendChild(del);
+    // Replay it in the 3D view: the arm as it was moved, at the demonstration's own pace.
+    const play = document.createElement("button");
+    play.textContent = "replay";
+    play.setAttribute("aria-label", `replay ${d.id} in the 3D view`);
+    play.onclick = async () => {
+      if (!view3d) return note("no 3D view to replay in", "error");
+      play.disabled = true;
+      try {
+        const r = await get(`/demonstrations/${encodeURIComponent(d.id)}?rate=50`);
+        const rec = await r.json();
+        if (r.status !== 200) return note(`cannot replay ${d.id}: ${rec.error ?? r.status}`, "error");
+        $("view3d").scrollIntoView({ block: "nearest" });
+        await view3d.replay(d.id, rec.joint_names, rec.samples, (t) => { play.textContent = `${t.toFixed(1)} s`; });
+      } finally {
+        play.textContent = "replay";
+        play.disabled = !online;
+      }
+    };
+    cell.append(play, " ", del);
     tr.append(id, dur, cell);
     return tr;
   }));
@@ -657,6 +676,7 @@ import("./robot3d").then(async ({ RobotView }) => {
   (window as any).lfd3d = view3d;  // for the browser test
   $("view-top").addEventListener("click", () => view3d?.topView());
   $("view-side").addEventListener("click", () => view3d?.sideView());
+  $<HTMLInputElement>("view-truth").addEventListener("change", (e) => view3d?.setShowTruth((e.target as HTMLInputElement).checked));
   if (strokes.length) view3d.setStrokes(strokes);
   const hand = trajectories["right_hand.position"];
   if (hand) view3d.setPaths(hand.demonstrations, hand.mean, hand.reproduction?.values ?? null);

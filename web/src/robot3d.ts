@@ -10,7 +10,8 @@ import { get } from "./common";
 
 type Pose = number[];  // [x, y, z, qw, qx, qy, qz]
 export interface Geometry { paper: Pose; cols: number; rows: number; cell_m: number; table: { center_paper: number[]; size_m: number[] }; block_m: number; }
-export interface View3dState { joint_names?: string[]; q?: number[]; objects?: Record<string, Pose>; geometry?: Geometry | null; pencil_cm?: number[] | null; target_cm?: number[] | null; }
+export interface View3dState { joint_names?: string[]; q?: number[]; objects?: Record<string, Pose>; geometry?: Geometry | null; pencil_cm?: number[] | null; target_cm?: number[] | null;
+  true_objects?: Record<string, Pose> | null; }  // sim: where the blocks really are
 
 const BLOCK_COLOURS: Record<string, number> = { blue_block: 0x1e88e5, green_block: 0x43a047 };
 
@@ -28,6 +29,11 @@ export class RobotView {
   lastState: View3dState | null = null;
   private paper = new THREE.Group();        // in the paper's frame
   private blocks = new Map<string, THREE.Mesh>();
+  private truth = new Map<string, THREE.LineSegments>();  // the simulator's true block poses, as wireframes
+  showTruth = false;
+  // A demonstration replayed (its recorded joints over its own time; live joints wait meanwhile).
+  replaying: { id: string; frames: number; lastQ: number[] } | null = null;
+  lastReplay: { id: string; frames: number; lastQ: number[] } | null = null;
   private geometryKey = "";
   private tip: THREE.Mesh;
   private target: THREE.Mesh;
@@ -99,6 +105,48 @@ export class RobotView {
     return j ? Number(j.jointValue[0]) : undefined;
   }
 
+  /// Replay a recorded demonstration's joints (samples of t, q in joint_names' order) at their own pace;
+  /// resolves when it has ended (or another replay took over).
+  replay(id: string, jointNames: string[], samples: { t: number; q: number[] }[], onTime?: (t: number) => void): Promise<void> {
+    if (!this.robot || !samples.length) return Promise.resolve();
+    const run = { id, frames: 0, lastQ: samples[0].q };
+    this.replaying = run;
+    const t0 = performance.now();
+    return new Promise((done) => {
+      const step = () => {
+        if (this.replaying !== run) return done();
+        const t = (performance.now() - t0) / 1000 + samples[0].t;
+        let k = 0;
+        while (k + 1 < samples.length && samples[k + 1].t <= t) ++k;
+        run.lastQ = samples[k].q;
+        jointNames.forEach((n, i) => { if (this.robot!.joints[n] && Number.isFinite(samples[k].q[i])) this.robot!.setJointValue(n, samples[k].q[i]); });
+        ++run.frames;
+        onTime?.(samples[k].t - samples[0].t);
+        this.renderer.render(this.scene, this.camera);
+        if (k + 1 < samples.length) { requestAnimationFrame(step); return; }
+        this.lastReplay = run;
+        this.replaying = null;
+        this.lastKey = "";  // the live state again
+        if (this.lastState) this.update(this.lastState);
+        done();
+      };
+      requestAnimationFrame(step);
+    });
+  }
+
+  /// The simulator's true block poses beside the perceived ones (wireframes), on or off.
+  setShowTruth(on: boolean): void {
+    this.showTruth = on;
+    if (this.lastState) { this.lastKey = ""; this.update(this.lastState); }
+  }
+  /// Where the true pose's wireframe is drawn (base frame, m), or null when hidden.
+  truePosition(name: string): number[] | null {
+    const t = this.truth.get(name);
+    if (!t || !t.visible) return null;
+    const p = new THREE.Vector3().setFromMatrixPosition(t.matrix);
+    return [p.x, p.y, p.z];
+  }
+
   /// Where a block is drawn (base frame, m), or null.
   blockPosition(name: string): number[] | null {
     const b = this.blocks.get(name);
@@ -110,10 +158,10 @@ export class RobotView {
   update(s: View3dState): void {
     ++this.frames;
     this.lastState = s;
-    const key = JSON.stringify([s.q, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot]);
+    const key = JSON.stringify([s.q, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot, this.showTruth && s.true_objects]);
     if (key === this.lastKey) return;  // nothing moved
     this.lastKey = key;
-    if (this.robot && s.joint_names && s.q)
+    if (this.robot && s.joint_names && s.q && !this.replaying)
       s.joint_names.forEach((n, i) => { if (this.robot!.joints[n] && Number.isFinite(s.q![i])) this.robot!.setJointValue(n, s.q![i]); });
     if (s.geometry) this.setGeometry(s.geometry);
     for (const [name, pose] of Object.entries(s.objects ?? {})) {
@@ -130,6 +178,18 @@ export class RobotView {
       b.visible = true;
     }
     for (const [name, b] of this.blocks) if (!s.objects?.[name]) b.visible = false;  // not seen now
+    for (const [name, pose] of Object.entries(s.true_objects ?? {})) {
+      let t = this.truth.get(name);
+      if (!t) {
+        const size = (s.geometry?.block_m ?? 0.04) * 1.02;
+        t = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(size, size, size)), new THREE.LineBasicMaterial({ color: 0x212121 }));
+        t.matrixAutoUpdate = false;
+        this.truth.set(name, t);
+        this.scene.add(t);
+      }
+      t.matrix.copy(toMatrix(pose));
+    }
+    for (const [name, t] of this.truth) t.visible = this.showTruth && !!s.true_objects?.[name];
     const cm = (p: number[]) => new THREE.Vector3(p[0] / 100, p[1] / 100, 0.0015);
     this.tip.visible = !!s.pencil_cm;
     if (s.pencil_cm) this.tip.position.copy(cm(s.pencil_cm));

@@ -4,7 +4,8 @@
 // "target_cm": [x, y] (the centre of target_cell(), the cell below the blue block; absent when the
 // blue block is on the last row), "geometry": {"paper": [x, y, z, qw, qx, qy, qz] (its frame in the base
 // frame: origin at the far-left corner, x down the rows, y along the columns), "cols", "rows", "cell_m",
-// "table": {"center_paper": [x, y, z], "size_m": [x, y, z]}, "block_m"} (what the 3D view draws)}.
+// "table": {"center_paper": [x, y, z], "size_m": [x, y, z]}, "block_m"} (what the 3D view draws), "true_objects":
+// {block: pose} (where the simulator really has them, beside what the camera perceives)}.
 #include <nlohmann/json.hpp>
 
 #include "lfd/demonstration.hpp"
@@ -26,6 +27,7 @@ namespace lfd::sim {
   j["geometry"] = {{"paper", pose_to_json(paper.pose)}, {"cols", paper.cols}, {"rows", paper.rows}, {"cell_m", paper.cell},
                    {"table", {{"center_paper", {tc.x(), tc.y(), tc.z()}}, {"size_m", {TableBox::kSize[0], TableBox::kSize[1], TableBox::kSize[2]}}}},
                    {"block_m", w.options().block_size}};
+  for (const char* b : {"blue_block", "green_block"}) j["true_objects"][b] = pose_to_json(w.block_pose(b));
   return j;
 }
 

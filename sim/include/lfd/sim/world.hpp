@@ -92,6 +92,8 @@ class World {
   /// first bad name, cell or collision, and then nothing has moved.
   void place_blocks(const std::vector<std::pair<std::string, std::array<int, 2>>>& moves);
   [[nodiscard]] std::array<int, 2> block_cell(const std::string& name) const;
+  /// Where a block really is (base frame): on its cell, sitting on the paper, aligned with it.
+  [[nodiscard]] Eigen::Isometry3d block_pose(const std::string& name) const;
   /// target_cell() of the blue block where it is now.
   [[nodiscard]] std::optional<std::array<int, 2>> target_cell() const { return sim::target_cell(paper_, block_cell("blue_block")); }
 
