@@ -7,6 +7,12 @@
 
 namespace lfd::test {
 
+/// What the learning tests start from: the project's config and the full task-space pool of the two blocks.
+struct LearningTest : ::testing::Test {
+  Config cfg = load_config();
+  TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+};
+
 inline Scene drawing_scene(double bx, double by) {
   return {{"blue_block", pose(bx, by, 0.60)}, {"green_block", pose(0.62, -0.05, 0.60)}};
 }

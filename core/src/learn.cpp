@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "lfd/error.hpp"
 
@@ -211,14 +212,12 @@ Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& d
     for (size_t k = 1; k < aligned.size(); ++k) match_quaternion_signs(pool, aligned[0], aligned[k]);
     warps.assign(demos.size(), Eigen::VectorXd::LinSpaced(n, 0.0, n - 1.0));
   }
-  double dur = 0;
   std::vector<double> durations;
   for (const auto& d : demos) {
-    dur += d.duration;
     durations.push_back(d.duration);
     s.demonstrations.push_back(d.id);
   }
-  s.duration = dur / static_cast<double>(demos.size());
+  s.duration = std::accumulate(durations.begin(), durations.end(), 0.0) / static_cast<double>(demos.size());
   s.phase_rate = phase_rate_from_warps(warps, durations);
 
   const int K = opt.basis.num_basis;
@@ -339,15 +338,10 @@ TrajectoryBand trajectory_band(const Skill& s, int i) {
 }
 
 Eigen::VectorXd phase_timing(const Skill& s, const Eigen::MatrixXd& dy_dz, const Eigen::MatrixXd& precision,
-                             const std::vector<char>& active) {
+                             const std::vector<char>& active, const Eigen::MatrixXd& d1) {
   const int n = s.n_points;
-  if (s.phase_rate.size() != n || dy_dz.rows() != n || precision.rows() != n)
+  if (s.phase_rate.size() != n || dy_dz.rows() != n || precision.rows() != n || d1.rows() != n)
     throw Error("phase_timing: the skill has no phase rate of its n_points (learn it again)");
-  const Eigen::MatrixXd d1 = [&] {
-    Eigen::MatrixXd a, b;
-    basis_derivatives(s.basis, Eigen::VectorXd::LinSpaced(n, 0.0, 1.0), a, b);
-    return a;
-  }();
   // The skill's speed: the largest |dy/dz| of any hand's mean position (absolute or relative). A tenth
   // of it is added to both speeds: a hand the demonstrations kept still (the left one, here), or a
   // pause, does not stretch the time for a millimetre of difference.
@@ -419,7 +413,7 @@ ReproductionPlan plan_reproduction(const Skill& s, const Eigen::VectorXd& y0_in,
     return plan;
   }
   // Timing::phase: g = dt/dz; t(z) its integral; yd = y_z / g, ydd = y_zz / g^2 - y_z g_z / g^3.
-  const Eigen::VectorXd g = phase_timing(s, plan.yd, plan.precision, plan.active);
+  const Eigen::VectorXd g = phase_timing(s, plan.yd, plan.precision, plan.active, d1);
   const Eigen::VectorXd gz = phase_derivative(g);
   plan.uniform = false;
   plan.times.resize(n);

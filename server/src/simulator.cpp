@@ -208,10 +208,10 @@ RobotModel load_model(const RobotOptions& o, const RosConfig& rc, std::string& u
     std::fprintf(stderr, "lfd-server: no %s from a ROS master within %.0f s: using the project's URDF %s (start with --project-urdf to "
                          "skip the wait); still connecting\n", rc.robot_description.c_str(), o.ros_wait, o.urdf_path.c_str());
   }
-  RobotModel m = RobotModel::from_urdf_file(o.urdf_path);  // names the file when it cannot be read
-  std::ifstream in(o.urdf_path, std::ios::binary);
+  std::ifstream in(o.urdf_path, std::ios::binary);  // read once: the model and GET /robot/urdf share the text
+  if (!in) throw Error("cannot read URDF file '" + o.urdf_path + "'", "a readable URDF file");
   urdf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return m;
+  return RobotModel::from_urdf_string(urdf);
 }
 
 }  // namespace

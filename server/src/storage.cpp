@@ -31,8 +31,6 @@ std::string read_text_file(const fs::path& p, uintmax_t max_bytes) {
 
 namespace {
 
-std::string read_text(const fs::path& p, uintmax_t max_bytes) { return read_text_file(p, max_bytes); }
-
 constexpr uintmax_t kMaxFile = 256u << 20;  // a demonstration of 10 minutes at 100 Hz is ~30 MB
 
 }  // namespace
@@ -50,7 +48,7 @@ std::string Storage::token() {
   std::error_code ec;
   if (fs::exists(tp, ec)) {
     try {
-      t = read_text(tp, 4096);
+      t = read_text_file(tp, 4096);
     } catch (const Error&) {
       t.clear();
     }
@@ -167,7 +165,7 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
   std::error_code ec;
   if (fs::exists(sp, ec)) {
     try {
-      Skill s = skill_from_text(read_text(sp, kMaxFile));
+      Skill s = skill_from_text(read_text_file(sp, kMaxFile));
       if (s.pool.names() != pool.names()) throw Error("learned with another task-space pool");
       if (s.learned() && s.n_points != n_points) throw Error("has " + std::to_string(s.n_points) + " points", std::to_string(n_points));
       r.skill = std::move(s);
@@ -178,7 +176,7 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
   const fs::path cp = dir_ / "calibration.json";
   if (fs::exists(cp, ec)) {
     try {
-      const json j = json::parse(read_text(cp, kMaxFile));
+      const json j = json::parse(read_text_file(cp, kMaxFile));
       if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("motions") || !j["motions"].is_array())
         throw Error("not a calibration file (format_version 1 with a motions array)");
       std::vector<Demonstration> motions;
@@ -198,7 +196,7 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
   const fs::path rp = dir_ / "last_reproduction.json";
   if (fs::exists(rp, ec)) {
     try {
-      json j = json::parse(read_text(rp, kMaxFile));
+      json j = json::parse(read_text_file(rp, kMaxFile));
       if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("result") || !j["result"].is_object() ||
           !j["result"].contains("drawn") || !j["result"]["drawn"].is_boolean() || !j["result"].contains("strokes_cm") ||
           !j["result"]["strokes_cm"].is_array())
@@ -218,7 +216,7 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
   }
   for (const auto& p : files) {
     try {
-      Demonstration d = demonstration_from_json(json::parse(read_text(p, kMaxFile)));
+      Demonstration d = demonstration_from_json(json::parse(read_text_file(p, kMaxFile)));
       if (d.id != p.stem().string()) throw Error("its id '" + d.id + "' is not its file name");
       if (demonstration_number(d.id) <= 0) throw Error("its id '" + d.id + "' is not demo-N");
       if (d.task_spaces != pool.names()) throw Error("recorded with another task-space pool");

@@ -6,9 +6,7 @@ using namespace lfd;
 using namespace lfd::test;
 
 namespace {
-struct LearnFixture : ::testing::Test {
-  Config cfg = load_config();
-  TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+struct LearnFixture : LearningTest {
   int idx(const std::string& n) const { return pool.index(n); }
   // Eq. 4.1 for a task space whose demonstrations all agree: only the weight prior is left, so
   // sigma_t = prior_std |phi_t| and p_t = p_max (1 - sigma_t / sigma_max).

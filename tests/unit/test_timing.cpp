@@ -11,9 +11,7 @@ using namespace lfd::test;
 
 namespace {
 
-struct TimingFixture : ::testing::Test {
-  Config cfg = load_config();
-  TaskSpacePool pool = TaskSpacePool::full({"blue_block", "green_block"});
+struct TimingFixture : LearningTest {
   int hand = pool.index("right_hand.position");
   int rel = pool.index("right_hand.relative_position.blue_block");
 
@@ -37,12 +35,12 @@ struct TimingFixture : ::testing::Test {
   }
   // Largest |dx/dt| of the hand's x over the plan's rows.
   double peak_speed(const ReproductionPlan& p) const { return p.yd.col(pool.spaces()[hand].offset).cwiseAbs().maxCoeff(); }
+  // Where the skill's mean starts (every task space).
   static Eigen::VectorXd start_of(const Skill& s) {
-    const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::Zero(1));
     Eigen::VectorXd y(s.pool.total_dim());
     for (int i = 0; i < s.pool.size(); ++i) {
       const TaskSpace& ts = s.pool.spaces()[i];
-      y.segment(ts.offset, ts.dim) = promp_mean(s.promps[i], Phi).row(0).transpose();
+      y.segment(ts.offset, ts.dim) = trajectory_band(s, i).mean.row(0).transpose();
     }
     return y;
   }

@@ -106,9 +106,10 @@ struct ReproductionPlan {
 /// unconditioned mean, e_i a tenth of the mean's largest |dy/dz| (pauses do not count); r(z) is their mean
 /// weighted by the plan's precision, smoothed like phase_rate, clamped to [1/2, 4] (1 where no such task
 /// space has precision). So the hand moves at the demonstrations' speed profile along the planned path.
-/// dy_dz: the plan's y differentiated in z (n x total_dim).
+/// dy_dz: the plan's y differentiated in z (n x total_dim); d1: the basis' derivatives at the n rows
+/// (basis_derivatives, as the plan has them).
 [[nodiscard]] Eigen::VectorXd phase_timing(const Skill& skill, const Eigen::MatrixXd& dy_dz, const Eigen::MatrixXd& precision,
-                                           const std::vector<char>& active);
+                                           const std::vector<char>& active, const Eigen::MatrixXd& d1);
 
 /// Targets at time t (clamped to [0, duration]; after the end the final state with zero velocity).
 void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out);
