@@ -45,7 +45,7 @@ add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --d
 find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
-set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 240)
+set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480)
 
 add_executable(test_server_crash server/test_crash.cpp)
 target_include_directories(test_server_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -178,13 +178,30 @@ await run(async () => {
   // The reply comes once the skill is relearned from the others (off the control loop).
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("I have forgotten demonstration 1."), null, { timeout: 10000 });
   check(true, "a demonstration is deleted from the list with a click");
+  // An idle robot costs the page nothing: 50 stream frames later, no picture drawn again and no layout
+  // (each used to redraw the 3D view, the scene and four texts: more than a core of software GL here).
+  const cdp = await page.context().newCDPSession(page);
+  await cdp.send("Performance.enable");
+  const layouts = async () => (await cdp.send("Performance.getMetrics")).metrics.find((m) => m.name === "LayoutCount").value;
+  // (after 25 frames for the relearned skill's plots, which come a few frames after the reply)
+  const settle = await page.evaluate(() => window.lfd3d.frames);
+  await page.waitForFunction((f) => window.lfd3d.frames >= f + 25, settle, { timeout: 20000 });
+  const idle0 = await page.evaluate(() => ({ frames: window.lfd3d.frames, renders: window.lfd3d.renders }));
+  const layouts0 = await layouts();
+  await page.waitForFunction((f) => window.lfd3d.frames >= f + 50, idle0.frames, { timeout: 20000 });
+  const idle1 = await page.evaluate(() => ({ frames: window.lfd3d.frames, renders: window.lfd3d.renders }));
+  const idleLayouts = (await layouts()) - layouts0;
+  check(idle1.renders - idle0.renders <= 1 && idleLayouts <= 1,
+    `an idle robot is not drawn again (${idle1.frames - idle0.frames} stream frames: ${idle1.renders - idle0.renders} 3D pictures, ${idleLayouts} layouts)`);
+  await cdp.detach();
   // The experiment runner: a small spoken experiment, its progress, table and the d_min-against-N plot.
   await page.fill('#experiment-form input[name="demos"]', "2");
   await page.fill('#experiment-form input[name="cells"]', "2,2");
+  const experimentStart = Date.now();
   await page.click("#experiment-start");
-  await page.waitForFunction(() => document.querySelector("#experiment-status").textContent.includes("done"), null, { timeout: 120000 });
+  await page.waitForFunction(() => document.querySelector("#experiment-status").textContent.includes("done"), null, { timeout: 240000 });
   const rows = await page.locator("#experiment-table tbody tr").count();
-  check(rows === 2, `the experiment's table has a row per N (${rows})`);
+  check(rows === 2, `the experiment's table has a row per N (${rows}; it ran ${((Date.now() - experimentStart) / 1000).toFixed(0)} s)`);
   // Beside this run's d_min, the thesis's for the same cell (Table A.2: spoken, (2,2), N = 1: 0.55 cm).
   const firstRow = await page.locator("#experiment-table tbody tr").first().locator("td").allTextContents();
   check(firstRow[4] === "0.55", `the thesis's d_min is beside this run's (${firstRow.join(" | ")})`);

@@ -3,6 +3,12 @@
 export const token = new URLSearchParams(location.search).get("token") ?? "";
 export const api = (path: string) => `/api/v1${path}`;
 export const $ = <T extends HTMLElement>(id: string) => document.getElementById(id) as T;
+// A text that comes with every stream frame: written only when it changed (the same string written again
+// 50 times a second still costs a layout and a paint each time).
+export function setText(id: string, text: string): void {
+  const e = document.getElementById(id);
+  if (e && e.textContent !== text) e.textContent = text;
+}
 
 // Every /api/v1 route but /health needs the token (the page got it in its URL). A request the server
 // never answered (it is down, the network is gone) is a 503 with the reason, never an exception.

@@ -7,7 +7,7 @@
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
-import { $, api, get, note, plotWidth, post, token, UNREACHABLE } from "./common";
+import { $, api, get, note, plotWidth, post, setText, token, UNREACHABLE } from "./common";
 import { refreshExperiment } from "./experiments";
 import type { RobotView } from "./robot3d";
 
@@ -598,7 +598,7 @@ async function backfill() {
 }
 
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
-let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500;
+let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500, drawnScene = "";
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
@@ -639,16 +639,17 @@ function connect() {
     }
     if (!isState(msg.state)) return;
     state = msg.state;
-    $("mode").textContent = state!.mode;
+    setText("mode", state!.mode);
     // The robot's health: a lost ROS robot (or no master yet) says why.
     const healthy = state!.healthy !== false;
-    $("robot").textContent = `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`;
-    $("robot").className = `badge ${healthy ? "on" : "off"}`;
-    $("counts").textContent = `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`;
+    setText("robot", `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`);
+    const badge = `badge ${healthy ? "on" : "off"}`;
+    if ($("robot").className !== badge) $("robot").className = badge;
+    setText("counts", `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`);
     const cal = state!.calibration;
     if (cal) {
       const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));
-      $("calibration").textContent = `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`;
+      setText("calibration", `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`);
     }
     showQuestion(state!.question ?? null);
     if (state!.demonstrations !== lastDemos) void refreshDemonstrations();
@@ -659,7 +660,9 @@ function connect() {
       lastDemos = state!.demonstrations;
     }
     view3d?.update(state!);
-    drawScene();
+    // The 2D scene again only when what it shows moved (blocks, target, pencil to 0.1 mm).
+    const sceneKey = JSON.stringify([state!.scene, state!.target_cm, state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
+    if (sceneKey !== drawnScene) { drawnScene = sceneKey; drawScene(); }
   };
 }
 

@@ -26,6 +26,7 @@ export class RobotView {
   readonly controls: OrbitControls;
   robot: URDFRobot | null = null;
   frames = 0;  // states applied (the browser test reads it, and lastState)
+  renders = 0;  // pictures drawn (an idle robot draws none: the browser test counts them)
   lastState: View3dState | null = null;
   private paper = new THREE.Group();        // in the paper's frame
   private blocks = new Map<string, THREE.Mesh>();
@@ -158,9 +159,9 @@ export class RobotView {
   update(s: View3dState): void {
     ++this.frames;
     this.lastState = s;
-    const key = JSON.stringify([s.q, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot, this.showTruth && s.true_objects]);
-    if (key === this.lastKey) return;  // nothing moved
-    this.lastKey = key;
+    // Rounded to what a screen can show (0.5 mrad, 0.5 mm): an idle arm's servo jitter is not drawn again.
+    const key = JSON.stringify([s.q, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot, this.showTruth && s.true_objects],
+      (_k, v) => (typeof v === "number" ? Math.round(v * 2000) : v));
     if (this.robot && s.joint_names && s.q && !this.replaying)
       s.joint_names.forEach((n, i) => { if (this.robot!.joints[n] && Number.isFinite(s.q![i])) this.robot!.setJointValue(n, s.q![i]); });
     if (s.geometry) this.setGeometry(s.geometry);
@@ -195,6 +196,8 @@ export class RobotView {
     if (s.pencil_cm) this.tip.position.copy(cm(s.pencil_cm));
     this.target.visible = !!s.target_cm;
     if (s.target_cm) this.target.position.copy(cm(s.target_cm));
+    if (key === this.lastKey) return;  // nothing moved that a picture would show
+    this.lastKey = key;
     this.render();
   }
 
@@ -298,6 +301,7 @@ export class RobotView {
     this.pending = true;
     requestAnimationFrame(() => {
       this.pending = false;
+      ++this.renders;
       this.renderer.render(this.scene, this.camera);
     });
   }
