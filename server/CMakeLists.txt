@@ -13,7 +13,7 @@ endforeach()
 
 # Speech (recognition, synthesis, dictation, the recogniser's process): core's grammar and the speech
 # packages only, so that lfd-recognizer carries no server nor simulator.
-add_library(lfd_speech src/speech.cpp src/dictation.cpp src/recognizer_process.cpp)
+add_library(lfd_speech src/speech.cpp src/adapt.cpp src/dictation.cpp src/recognizer_process.cpp)
 target_include_directories(lfd_speech PUBLIC include)
 target_include_directories(lfd_speech PRIVATE ${LFD_SPEECH_INCLUDES})
 target_link_libraries(lfd_speech PUBLIC lfd_core PRIVATE ${SPEECH_LIBRARIES})

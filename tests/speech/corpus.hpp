@@ -171,7 +171,8 @@ struct RealScore {
     return n == clips.end() || n->second == 0 ? 0 : static_cast<double>(recalled.count(w) ? recalled.at(w) : 0) / n->second;
   }
   [[nodiscard]] static bool command_word(const std::string& w) { return w == "stop" || w == "yes" || w == "no"; }
-  void add(const Clip& c, const std::vector<server::Hypothesis>& hs, const CommandGrammar& g) {
+  /// `lead`: s of audio fed before the clip (its hypotheses' times count from the start of that).
+  void add(const Clip& c, const std::vector<server::Hypothesis>& hs, const CommandGrammar& g, double lead = 0) {
     std::vector<std::string> accepted;
     std::string heard;
     for (const auto& h : hs) {
@@ -183,7 +184,7 @@ struct RealScore {
     if (c.word == "stop")
       for (const auto& h : hs)
         if (h.keyword) {
-          spotted_after_onset.push_back(h.end - voice_onset(c.audio));
+          spotted_after_onset.push_back(h.end - lead - voice_onset(c.audio));
           break;
         }
     if (command_word(c.word)) {

@@ -27,7 +27,10 @@
 #include "lfd/cli.hpp"
 #include "lfd/command.hpp"
 #include "lfd/config.hpp"
+#include <unistd.h>
+
 #include "lfd/error.hpp"
+#include "lfd/server/adapt.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -44,6 +47,9 @@ int main(int argc, char** argv) {
   std::string only;  // decode this sentence only
   std::string voices_given;  // comma-separated espeak-ng voices instead of the set's own
   std::string real;          // --real DIR: the recordings of people in DIR's class folders instead
+  double pad_lead = 0, pad_tail = 0;  // --pad: s of the clip's own noise floor before and after it
+  std::string enrol;                  // --enrol VOICE: adapt to this voice, then compare
+  long enrol_n = 20;
   long every_n = 1;
   const double big = 1e9;
   lfd::Options cli("lfd-tune-speech", "[options]: decode the speech corpora with given recogniser settings (one JSON line per utterance)");
@@ -59,6 +65,10 @@ int main(int argc, char** argv) {
       .flag("--calibration", &calibration, "the calibration voices and sentences instead of the tests'")
       .text("--voices", &voices_given, "V1,V2", "espeak-ng voices instead of the set's own")
       .text("--real", &real, "DIR|default", "recordings of people (class folders) instead")
+      .text("--enrol", &enrol, "VOICE", "adapt to an espeak-ng voice from its first --enrol-n sentences, then decode the rest with and without")
+      .integer("--enrol-n", &enrol_n, 1, 1000, "sentences of the enrolment (every k-th of the grammar's)")
+      .number("--pad-lead", &pad_lead, 0, 10, "s of the clip's own noise floor fed before each real clip")
+      .number("--pad-tail", &pad_tail, 0, 10, "... and after it")
       .action("--no-batch-cmn", [&] { o.batch_cmn = false; }, "no whole-utterance second pass")
       .number("--cmn-pad", &o.batch_cmn_pad, 0, 10, "s of audio around an utterance in the second pass")
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
@@ -102,16 +112,56 @@ int main(int argc, char** argv) {
   if (const auto code = cli.run(argc, argv)) return *code;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
+  if (!enrol.empty()) {
+    // The enrolment reads every k-th sentence of the grammar at 160 words/min; the others, at 140 and 175,
+    // are the held-back test.
+    const auto& all = g.sentences();
+    const size_t k = std::max<size_t>(1, all.size() / static_cast<size_t>(enrol_n));
+    std::vector<EnrolmentUtterance> utts;
+    std::vector<std::string> rest;
+    for (size_t i = 0; i < all.size(); ++i) {
+      if (i % k == 0 && utts.size() < static_cast<size_t>(enrol_n)) utts.push_back({all[i], make_utterance(all[i], enrol, 160, 9000 + static_cast<unsigned>(i)).audio});
+      else if (i % every == 0) rest.push_back(all[i]);
+    }
+    const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-enrol-" + std::to_string(::getpid()))).string();
+    const Adaptation ad = adapt_speaker(o, utts, dir);
+    std::fprintf(stderr, "enrolled %s from %d of %zu utterances (%.1f s): %s\n", enrol.c_str(), ad.utterances, utts.size(), ad.seconds, ad.mllr.c_str());
+    SphinxOptions adapted = o;
+    adapted.mllr = ad.mllr;
+    SphinxRecognizer before(g, o), after(g, adapted);
+    size_t n = 0, err_before = 0, err_after = 0;
+    auto text_of = [](const std::vector<Hypothesis>& hs) {
+      std::string t;
+      for (const auto& h : hs)
+        if (!h.keyword && !h.rejected()) t += (t.empty() ? "" : " ") + h.text;
+      return t;
+    };
+    unsigned seed = 20000;
+    for (const auto& sentence : rest)
+      for (int wpm : {140, 175}) {
+        const Utterance u = make_utterance(sentence, enrol, wpm, seed++);
+        const std::string a = text_of(before.recognize(u.audio)), b = text_of(after.recognize(u.audio));
+        ++n;
+        const bool ea = CommandGrammar::normalise(a) != CommandGrammar::normalise(sentence), eb = CommandGrammar::normalise(b) != CommandGrammar::normalise(sentence);
+        err_before += ea;
+        err_after += eb;
+        std::printf("%s\n", nlohmann::json{{"sentence", sentence}, {"wpm", wpm}, {"without", a}, {"with", b}}.dump().c_str());
+        std::fflush(stdout);
+      }
+    std::fprintf(stderr, "%s, %zu held-back utterances: %zu errors without the adaptation, %zu with\n", enrol.c_str(), n, err_before, err_after);
+    std::filesystem::remove_all(dir);
+    return 0;
+  }
   if (!real.empty()) {
     if (real == "default") real = real_speech_dir();
     SphinxRecognizer rec(g, o);
     RealScore score;
     for (const Clip& c : real_clips(real)) {
-      const auto hs = rec.recognize(c.audio);
-      score.add(c, hs, g);
+      const auto hs = rec.recognize(pad_lead + pad_tail > 0 ? pad_clip(c.audio, pad_lead, pad_tail, 300) : c.audio);
+      score.add(c, hs, g, pad_lead);
       // onset: where the clip's voice begins (s), for the spotter's delay (a keyword hypothesis' end is
       // when it fired, fed in 20 ms chunks as a stream is).
-      nlohmann::json j = {{"set", "real"}, {"word", c.word}, {"speaker", c.speaker}, {"file", c.file}, {"onset", voice_onset(c.audio)},
+      nlohmann::json j = {{"set", "real"}, {"word", c.word}, {"speaker", c.speaker}, {"file", c.file}, {"onset", pad_lead + voice_onset(c.audio)},
                           {"hyps", nlohmann::json::array()}};
       std::string text;
       for (const auto& h : hs) {

@@ -188,6 +188,9 @@ struct SphinxOptions {
   int garbage_words = 300;
   double garbage_coverage = 0.25;  // the out-of-grammar word must span this part of the command's frames (en-us+f3: "million"
                                    // for a whole "the left hand's ... is important" spans 0.11-0.13; the vetoed real clips 0.3 and more)
+  // A speaker's MLLR transform of the model's means (adapt_speaker, lfd/server/adapt.hpp; "": none): every
+  // decoder (grammar, phone loop, verifier, spotter) uses it.
+  std::string mllr;
   // More PocketSphinx options ("-name", "value") for the grammar decoder, the phone loop and the "stop" spotter (tuning).
   std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args, keyword_args;
   bool warm_up = true;
