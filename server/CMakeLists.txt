@@ -29,6 +29,7 @@ target_link_libraries(lfd_loop PUBLIC lfd_core Threads::Threads)
 
 add_library(lfd_server
   src/app.cpp
+  src/speakers.cpp
   src/experiments.cpp
   src/guard.cpp
   src/http.cpp

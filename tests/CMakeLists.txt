@@ -11,7 +11,7 @@ foreach(t ${LFD_UNIT_TESTS})
 endforeach()
 
 # The server's own tests (also run under the sanitizers).
-add_executable(test_server server/test_server.cpp)
+add_executable(test_server server/test_server.cpp server/test_speakers.cpp)
 target_include_directories(test_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "server")
@@ -86,6 +86,9 @@ target_link_libraries(make-speech-wav PRIVATE lfd_server)
 add_test(NAME e2e_speech COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-speech.png)
 set_tests_properties(e2e_speech PROPERTIES TIMEOUT 120)
+add_test(NAME e2e_enrolment COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/enrolment.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-enrolment.png)
+set_tests_properties(e2e_enrolment PROPERTIES TIMEOUT 240)
 
 # Speech figures (recognition real-time factor, end of utterance -> reply, "stop" onset -> halt): JSON.
 add_executable(lfd-bench-speech bench/bench_speech.cpp)

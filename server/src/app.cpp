@@ -560,16 +560,50 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
 }
 
 std::unique_ptr<Dictation> App::dictation(int nice) {
-  return std::make_unique<Dictation>(std::make_unique<RecognizerProcess>(cfg_.objects, nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+  return std::make_unique<Dictation>(std::make_unique<RecognizerProcess>(cfg_.objects, nice, speakers_.active_mllr()), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
     return apply_heard(h, seconds_ago, duplicate_stop);
   });
+}
+
+HttpResponse App::speaker_route(const HttpRequest& req, const std::string& rest) {
+  const size_t slash = rest.find('/');
+  const std::string name = rest.substr(0, slash), what = slash == std::string::npos ? "" : rest.substr(slash + 1);
+  SpeakerStore::check_name(name);
+  if (what == "adapt") {
+    if (speakers_.busy()) return error_response(409, "another speaker is being adapted", "wait until that adaptation ends");
+    const Adaptation a = speakers_.adapt(name, 5);
+    event({{"type", "speaker"}, {"name", name}, {"utterances", a.utterances}});
+    return json_response(200, {{"name", name}, {"utterances", a.utterances}, {"seconds", a.seconds}, {"active", name}});
+  }
+  if (what.rfind("recordings/", 0) == 0) {
+    const std::string k = what.substr(11);
+    if (k.empty() || k.size() > 3 || !std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      return error_response(400, "'" + k.substr(0, 20) + "' is not a prompt's number", "0.." + std::to_string(speakers_.prompts().size() - 1));
+    const size_t n = std::stoul(k);
+    const Audio a = parse_wav(req.body);
+    speakers_.record(name, n, a);
+    // What the recogniser (as adapted now) made of it: the dashboard shows it beside the prompt.
+    const HttpResponse heard = recognize_wav(req.body);
+    json out = {{"name", name}, {"prompt", n}, {"text", speakers_.prompts()[n]}, {"seconds", a.seconds()}};
+    if (heard.status == 200) {
+      const json h = json::parse(heard.body);
+      out["heard"] = h.value("heard", "");
+      out["recognized"] = h["text"];
+    }
+    return json_response(200, out);
+  }
+  return error_response(404, "no such speaker route '" + rest.substr(0, 80) + "'", "POST /speakers/{name}/recordings/{k} or /speakers/{name}/adapt");
 }
 
 HttpResponse App::recognize_wav(const std::string& body) {
   const Audio a = parse_wav(body);
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
-  if (!file_rec_) file_rec_ = std::make_unique<RecognizerProcess>(cfg_.objects);
+  if (const std::string mllr = speakers_.active_mllr(); !file_rec_ || mllr != file_rec_mllr_) {  // another speaker chosen
+    file_rec_.reset();
+    file_rec_ = std::make_unique<RecognizerProcess>(cfg_.objects, 0, mllr);
+    file_rec_mllr_ = mllr;
+  }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Hypothesis> hs;
   try {
@@ -877,6 +911,22 @@ void App::build_routes() {
   });
   routes_.add("POST", "/speech/recognize", "a WAV file transcribed", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     return recognize_wav(req.body);
+  });
+  // Enrolment: the prompts read, the adaptation made from them, which speaker dictation is adapted to.
+  routes_.add("GET", "/speakers", "enrolled speakers, the enrolment prompts and the active speaker",
+              [this](const HttpRequest&, const std::string&) { return json_response(200, speakers_.list()); });
+  routes_.add("POST", "/speakers/", "{name}/recordings/{k}: a WAV of enrolment prompt k (what was heard comes back); {name}/adapt: adapt to them",
+              [this](const HttpRequest& req, const std::string& rest) { return speaker_route(req, rest); });
+  routes_.add("PUT", "/speakers/active", "{\"name\": NAME or null}: the speaker dictation is adapted to", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    const json b = body_json(req);
+    if (!b.is_object() || !b.contains("name") || !(b["name"].is_string() || b["name"].is_null()))
+      return error_response(400, "the body needs \"name\": a speaker's name or null", speakers_.list()["speakers"]);
+    speakers_.choose(b["name"].is_null() ? "" : b["name"].get<std::string>());
+    return json_response(200, {{"active", b["name"]}});
+  });
+  routes_.add("DELETE", "/speakers/", "{name}: forget a speaker's recordings and adaptation", [this](const HttpRequest&, const std::string& name) -> HttpResponse {
+    speakers_.remove(name);
+    return json_response(200, {{"removed", name}});
   });
   routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) { return experiments_.list(); });
   routes_.add("GET", "/experiments/", "one experiment with its result",

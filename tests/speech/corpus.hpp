@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "lfd/command.hpp"
+#include "lfd/server/adapt.hpp"
+#include "lfd/server/speakers.hpp"
 #include "lfd/server/speech.hpp"
 
 namespace lfd::test {
@@ -59,6 +61,38 @@ inline const std::vector<std::string>& out_of_grammar() {
       "show me the kitchen",     "write a letter to anna",   "the cat is sleeping",      "thank you very much",
   };
   return v;
+}
+
+// ---- enrolment (speaker adaptation) -------------------------------------------------------------
+
+/// A voice's enrolment and its held-back test: the server's enrolment prompts (n of the grammar's
+/// sentences) read at 160 words/min to adapt to; every `every`-th of the other sentences at 140 and 175
+/// words/min to measure on.
+struct EnrolmentSplit {
+  std::vector<server::EnrolmentUtterance> enrol;
+  std::vector<Utterance> held_back;
+};
+inline EnrolmentSplit enrolment_split(const CommandGrammar& g, const std::string& voice, size_t n, size_t every = 1) {
+  const auto prompts = server::enrolment_prompts(g, n);
+  const auto& all = g.sentences();
+  EnrolmentSplit out;
+  unsigned seed = 20000;
+  for (size_t i = 0; i < all.size(); ++i) {
+    if (std::find(prompts.begin(), prompts.end(), all[i]) != prompts.end()) {
+      out.enrol.push_back({all[i], make_utterance(all[i], voice, 160, 9000 + static_cast<unsigned>(i)).audio});
+    } else if (i % std::max<size_t>(1, every) == 0) {
+      for (int wpm : {140, 175}) out.held_back.push_back(make_utterance(all[i], voice, wpm, seed++));
+    }
+  }
+  return out;
+}
+
+/// The commands a recogniser accepted in a recording (the spotter's hits left out), joined by spaces.
+inline std::string accepted_text(const std::vector<server::Hypothesis>& hs) {
+  std::string t;
+  for (const auto& h : hs)
+    if (!h.keyword && !h.rejected()) t += (t.empty() ? "" : " ") + h.text;
+  return t;
 }
 
 // ---- real recordings (tests/data/speech-commands-dev: Speech Commands v0.02, CC BY 4.0) --------------

@@ -582,13 +582,13 @@ TEST(Speech, ADictationWhoseRecogniserDiesSaysSoOnce) {
 // A recogniser process that cannot start is a clear error, not a hang.
 TEST(Speech, ARecogniserThatCannotStartIsAnError) {
   try {
-    RecognizerProcess p(load_config().objects, 0, "/nonexistent/lfd-recognizer");
+    RecognizerProcess p(load_config().objects, 0, "", "/nonexistent/lfd-recognizer");
     FAIL() << "started";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/lfd-recognizer"), std::string::npos) << e.what();
   }
   try {
-    RecognizerProcess p(load_config().objects, 0, "/bin/true");  // ends without answering
+    RecognizerProcess p(load_config().objects, 0, "", "/bin/true");  // ends without answering
     FAIL() << "started";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("exited with status 0"), std::string::npos) << e.what();
@@ -646,4 +646,124 @@ TEST(Speech, AHypothesisCrossesAProcessWhole) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("malformed hypothesis"), std::string::npos) << e.what();
   }
+}
+
+// Enrolment: a voice the model fits badly (espeak-ng's en-us+f3) reads 20 sentences of the grammar; the
+// MLLR transform adapted to them (adapt_speaker: sphinxtrain's bw and mllr_solve) makes fewer errors on
+// the same voice's other sentences, at other speeds, than the bare model (lfd-tune-speech --enrol
+// en-us+f3 --every 3, the same utterances: 4 errors of 84 without, 0 with).
+TEST(Speech, EnrolmentAdaptsTheModelToTheVoice) {
+  const EnrolmentSplit split = enrolment_split(grammar(), "en-us+f3", 20, 3);
+  const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-enrol-test-" + std::to_string(::getpid()))).string();
+  const Adaptation ad = adapt_speaker(SphinxOptions{}, split.enrol, dir);
+  EXPECT_EQ(ad.utterances, 20);
+  ASSERT_TRUE(std::filesystem::exists(ad.mllr));
+  EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(dir) / "work")) << "the work files are removed";
+  SphinxOptions adapted;
+  adapted.mllr = ad.mllr;
+  SphinxRecognizer before(grammar()), after(grammar(), adapted);
+  size_t err_before = 0, err_after = 0;
+  for (const Utterance& u : split.held_back) {
+    const std::string a = accepted_text(before.recognize(u.audio)), b = accepted_text(after.recognize(u.audio));
+    if (CommandGrammar::normalise(a) != CommandGrammar::normalise(u.sentence)) {
+      ++err_before;
+      std::printf("  without: \"%s\" at %d heard \"%s\"\n", u.sentence.c_str(), u.wpm, a.c_str());
+    }
+    if (CommandGrammar::normalise(b) != CommandGrammar::normalise(u.sentence)) {
+      ++err_after;
+      std::printf("  with:    \"%s\" at %d heard \"%s\"\n", u.sentence.c_str(), u.wpm, b.c_str());
+    }
+  }
+  std::printf("%zu held-back utterances: %zu errors without the adaptation, %zu with\n", split.held_back.size(), err_before, err_after);
+  EXPECT_LT(err_after, err_before);
+  std::filesystem::remove_all(dir);
+}
+
+// What cannot be adapted to is a clear error, never a transform made of nothing.
+TEST(Speech, AnEnrolmentThatCannotBeUsedSaysWhy) {
+  const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-enrol-bad-" + std::to_string(::getpid()))).string();
+  auto why = [&](const std::vector<EnrolmentUtterance>& u) {
+    try {
+      (void)adapt_speaker(SphinxOptions{}, u, dir);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(why({}).find("no utterance"), std::string::npos);
+  const Audio a = make_utterance("stop", "en-us", 160, 5).audio;
+  EXPECT_NE(why({{"stop zzyzxq", a}}).find("no word 'zzyzxq'"), std::string::npos);
+  EXPECT_NE(why({{"...", a}}).find("has no words"), std::string::npos);
+  EXPECT_NE(why({{"stop", Audio{kSpeechRate, std::vector<int16_t>(800)}}}).find("s long"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// Enrolment over REST, as the dashboard does it: the prompts, a recording of each (what was heard comes
+// back), the adaptation (kept in the data directory, the active speaker across a restart), dictation and
+// POST /speech/recognize with it; every mistake a clear 4xx.
+TEST(Speech, AnEnrolmentOverRestAdaptsTheServersDictation) {
+  AppOptions o;
+  o.data_dir = ::testing::TempDir() + "/lfd-enrol-rest-" + std::to_string(::getpid());
+  o.sim_speed = 0;
+  std::filesystem::remove_all(o.data_dir);
+  std::vector<std::string> prompts;
+  {
+    RunningServer s(o);
+    const json list = s.get("/api/v1/speakers").j();
+    prompts = list["prompts"].get<std::vector<std::string>>();
+    ASSERT_EQ(prompts.size(), 20u);
+    EXPECT_EQ(prompts, enrolment_prompts(grammar()));
+    EXPECT_TRUE(list["active"].is_null());
+    EXPECT_TRUE(list["speakers"].empty());
+    // Mistakes: a bad name, a prompt that does not exist, not audio, too few recordings, an unknown speaker.
+    const std::string wav = wav_bytes(make_utterance(prompts[0], "en-us+m3", 160, 40).audio);
+    EXPECT_EQ(s.post("/api/v1/speakers/Bob!/recordings/0", wav).status, 400);
+    const Result r99 = s.post("/api/v1/speakers/bob/recordings/99", wav);
+    EXPECT_EQ(r99.status, 400);
+    EXPECT_NE(r99.body.find("no prompt 99"), std::string::npos) << r99.body;
+    EXPECT_EQ(s.post("/api/v1/speakers/bob/recordings/x", wav).status, 400);
+    EXPECT_EQ(s.post("/api/v1/speakers/bob/recordings/0", "not audio").status, 400);
+    EXPECT_EQ(s.put("/api/v1/speakers/active", R"({"name": "bob"})").status, 400);  // not adapted
+    EXPECT_EQ(s.put("/api/v1/speakers/active", R"({"who": "bob"})").status, 400);
+    // Six prompts read by one voice: each answer says what the recogniser heard.
+    for (size_t k = 0; k < 6; ++k) {
+      const Result r = s.post("/api/v1/speakers/bob/recordings/" + std::to_string(k), wav_bytes(make_utterance(prompts[k], "en-us+m3", 160, 41 + k).audio));
+      ASSERT_EQ(r.status, 200) << r.body;
+      EXPECT_EQ(r.j()["text"], prompts[k]);
+      EXPECT_TRUE(r.j().contains("heard")) << r.body;
+      if (k == 3) {  // too few yet
+        const Result early = s.post("/api/v1/speakers/bob/adapt", "");
+        EXPECT_EQ(early.status, 400);
+        EXPECT_NE(early.body.find("4 of the prompts"), std::string::npos) << early.body;
+      }
+    }
+    const Result ad = s.post("/api/v1/speakers/bob/adapt", "");
+    ASSERT_EQ(ad.status, 200) << ad.body;
+    EXPECT_EQ(ad.j()["utterances"], 6);
+    EXPECT_EQ(ad.j()["active"], "bob");
+    EXPECT_TRUE(std::filesystem::exists(o.data_dir + "/speakers/bob/mllr_matrix"));
+    // Recognition with the adaptation (its recogniser process starts with the transform).
+    const Result rec = s.post("/api/v1/speech/recognize", wav_bytes(make_utterance("pay attention", "en-us+m3", 150, 60).audio));
+    ASSERT_EQ(rec.status, 200) << rec.body;
+    EXPECT_EQ(rec.j()["text"], "pay attention") << rec.body;
+  }
+  {
+    RunningServer s(o);  // restarted: the speaker, the recordings and the choice are kept
+    const json list = s.get("/api/v1/speakers").j();
+    EXPECT_EQ(list["active"], "bob");
+    ASSERT_EQ(list["speakers"].size(), 1u);
+    EXPECT_EQ(list["speakers"][0]["adapted"], true);
+    EXPECT_EQ(list["speakers"][0]["recorded"], json({0, 1, 2, 3, 4, 5}));
+    EXPECT_EQ(list["speakers"][0]["utterances"], 6);
+    // Dictation starts with the active speaker's transform.
+    WsClient c(s.port, s.app->token(), 0, "");
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+    EXPECT_EQ(s.put("/api/v1/speakers/active", R"({"name": null})").status, 200);
+    EXPECT_TRUE(s.get("/api/v1/speakers").j()["active"].is_null());
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 200);
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 400);
+    EXPECT_TRUE(s.get("/api/v1/speakers").j()["speakers"].empty());
+  }
+  std::filesystem::remove_all(o.data_dir);
 }

@@ -113,42 +113,22 @@ int main(int argc, char** argv) {
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
   if (!enrol.empty()) {
-    // The enrolment reads every k-th sentence of the grammar at 160 words/min; the others, at 140 and 175,
-    // are the held-back test.
-    const auto& all = g.sentences();
-    const size_t k = std::max<size_t>(1, all.size() / static_cast<size_t>(enrol_n));
-    std::vector<EnrolmentUtterance> utts;
-    std::vector<std::string> rest;
-    for (size_t i = 0; i < all.size(); ++i) {
-      if (i % k == 0 && utts.size() < static_cast<size_t>(enrol_n)) utts.push_back({all[i], make_utterance(all[i], enrol, 160, 9000 + static_cast<unsigned>(i)).audio});
-      else if (i % every == 0) rest.push_back(all[i]);
-    }
+    const EnrolmentSplit split = enrolment_split(g, enrol, static_cast<size_t>(enrol_n), every);
     const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-enrol-" + std::to_string(::getpid()))).string();
-    const Adaptation ad = adapt_speaker(o, utts, dir);
-    std::fprintf(stderr, "enrolled %s from %d of %zu utterances (%.1f s): %s\n", enrol.c_str(), ad.utterances, utts.size(), ad.seconds, ad.mllr.c_str());
+    const Adaptation ad = adapt_speaker(o, split.enrol, dir);
+    std::fprintf(stderr, "enrolled %s from %d of %zu utterances (%.1f s): %s\n", enrol.c_str(), ad.utterances, split.enrol.size(), ad.seconds, ad.mllr.c_str());
     SphinxOptions adapted = o;
     adapted.mllr = ad.mllr;
     SphinxRecognizer before(g, o), after(g, adapted);
-    size_t n = 0, err_before = 0, err_after = 0;
-    auto text_of = [](const std::vector<Hypothesis>& hs) {
-      std::string t;
-      for (const auto& h : hs)
-        if (!h.keyword && !h.rejected()) t += (t.empty() ? "" : " ") + h.text;
-      return t;
-    };
-    unsigned seed = 20000;
-    for (const auto& sentence : rest)
-      for (int wpm : {140, 175}) {
-        const Utterance u = make_utterance(sentence, enrol, wpm, seed++);
-        const std::string a = text_of(before.recognize(u.audio)), b = text_of(after.recognize(u.audio));
-        ++n;
-        const bool ea = CommandGrammar::normalise(a) != CommandGrammar::normalise(sentence), eb = CommandGrammar::normalise(b) != CommandGrammar::normalise(sentence);
-        err_before += ea;
-        err_after += eb;
-        std::printf("%s\n", nlohmann::json{{"sentence", sentence}, {"wpm", wpm}, {"without", a}, {"with", b}}.dump().c_str());
-        std::fflush(stdout);
-      }
-    std::fprintf(stderr, "%s, %zu held-back utterances: %zu errors without the adaptation, %zu with\n", enrol.c_str(), n, err_before, err_after);
+    size_t err_before = 0, err_after = 0;
+    for (const Utterance& u : split.held_back) {
+      const std::string a = accepted_text(before.recognize(u.audio)), b = accepted_text(after.recognize(u.audio));
+      err_before += CommandGrammar::normalise(a) != CommandGrammar::normalise(u.sentence);
+      err_after += CommandGrammar::normalise(b) != CommandGrammar::normalise(u.sentence);
+      std::printf("%s\n", nlohmann::json{{"sentence", u.sentence}, {"wpm", u.wpm}, {"without", a}, {"with", b}}.dump().c_str());
+      std::fflush(stdout);
+    }
+    std::fprintf(stderr, "%s, %zu held-back utterances: %zu errors without the adaptation, %zu with\n", enrol.c_str(), split.held_back.size(), err_before, err_after);
     std::filesystem::remove_all(dir);
     return 0;
   }

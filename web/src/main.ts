@@ -8,6 +8,8 @@ import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
 import { $, api, get, note, plotWidth, post, setText, token, UNREACHABLE } from "./common";
+import { levelDb, onMic, openMic } from "./mic";
+import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
 import type { RobotView } from "./robot3d";
 
@@ -481,25 +483,12 @@ function plotTrajectory() {
 // frames between {"type": "audio_start"} and {"type": "audio_end"}; the server's recogniser answers
 // with {"type": "recognized"} (shown before it is applied) and {"type": "reply"}.
 let ws: WebSocket | null = null;
-let mic: { ctx: AudioContext; node: AudioWorkletNode; stream: MediaStream } | null = null;
 let sending = false;
 const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
-
-async function openMic() {
-  if (mic) return mic;
-  const stream = await navigator.mediaDevices.getUserMedia({ audio: { channelCount: 1, echoCancellation: true, noiseSuppression: false } });
-  const ctx = new AudioContext();
-  await ctx.audioWorklet.addModule("./mic-worklet.js");
-  const node = new AudioWorkletNode(ctx, "mic-processor");
-  node.port.onmessage = (e) => {
-    const { pcm, rms } = e.data as { pcm: ArrayBuffer; rms: number };
-    $<HTMLMeterElement>("level").value = Math.max(-60, 20 * Math.log10(rms + 1e-9));
-    if (sending && ws?.readyState === WebSocket.OPEN) ws.send(pcm);
-  };
-  ctx.createMediaStreamSource(stream).connect(node);
-  mic = { ctx, node, stream };
-  return mic;
-}
+onMic((pcm, rms) => {
+  $<HTMLMeterElement>("level").value = levelDb(rms);
+  if (sending && ws?.readyState === WebSocket.OPEN) ws.send(pcm);
+});
 async function startTalking() {
   try {
     await openMic();
@@ -693,3 +682,4 @@ import("./robot3d").then(async ({ RobotView }) => {
 setOnline(false, "Connecting to the server…");
 connect();
 get("/experiments").then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});
+startEnrolment();

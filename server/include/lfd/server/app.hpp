@@ -29,6 +29,7 @@
 #include "lfd/server/routes.hpp"
 #include "lfd/server/session_store.hpp"
 #include "lfd/server/simulator.hpp"
+#include "lfd/server/speakers.hpp"
 #include "lfd/server/speech.hpp"
 #include "lfd/server/stream.hpp"
 #include "lfd/server/views.hpp"
@@ -212,6 +213,8 @@ class App {
   std::deque<std::string> to_speak_;
   std::mutex file_rec_mu_;
   std::unique_ptr<Recognizer> file_rec_;
+  std::string file_rec_mllr_;  // the speaker's adaptation file_rec_ was started with
+  HttpResponse speaker_route(const HttpRequest& req, const std::string& rest);
 
 
   std::mutex events_mu_;
@@ -224,6 +227,10 @@ class App {
   // The session in the data directory, written off the loop thread. Declared last: destroyed first,
   // after its queued writes are done (their undoing then runs inline, with the session still there).
   SessionStore store_;
+  // Enrolled speakers (speakers.hpp): dictations and file_rec_ use the active one's adaptation. After
+  // store_, which makes the data directory (0700); it holds nothing that runs.
+  SpeakerStore speakers_{std::filesystem::path(opt_.data_dir) / "speakers", enrolment_prompts(grammar_),
+                         [](const std::vector<EnrolmentUtterance>& u, const std::string& dir) { return adapt_speaker(SphinxOptions{}, u, dir); }};
 };
 
 }  // namespace lfd::server
