@@ -148,7 +148,7 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_EQ(score.clips["stop"], 35);
   EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
   EXPECT_GE(score.recalled["yes"], 28);   // of 41: 68.3 %
-  EXPECT_GE(score.recalled["no"], 31);    // of 51: 60.8 %
+  EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
   EXPECT_LE(score.any_command, 7);            // 3.3 %: "stop" 5 times ("off" three times, "up", "house"), "no" once ("go")
   EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: one "left" after a pause as "move left"

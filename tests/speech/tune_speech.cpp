@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   std::string real;          // --real DIR: the recordings of people in DIR's class folders instead
   double pad_lead = 0, pad_tail = 0;  // --pad: s of the clip's own noise floor before and after it
   std::string enrol;                  // --enrol VOICE: adapt to this voice, then compare
+  std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
   long enrol_n = 20;
   long every_n = 1;
   const double big = 1e9;
@@ -66,6 +67,8 @@ int main(int argc, char** argv) {
       .text("--voices", &voices_given, "V1,V2", "espeak-ng voices instead of the set's own")
       .text("--real", &real, "DIR|default", "recordings of people (class folders) instead")
       .text("--enrol", &enrol, "VOICE", "adapt to an espeak-ng voice from its first --enrol-n sentences, then decode the rest with and without")
+      .text("--mllr", &o.mllr, "FILE", "a speaker's adaptation (an MLLR transform)")
+      .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
       .integer("--enrol-n", &enrol_n, 1, 1000, "sentences of the enrolment (every k-th of the grammar's)")
       .number("--pad-lead", &pad_lead, 0, 10, "s of the clip's own noise floor fed before each real clip")
       .number("--pad-tail", &pad_tail, 0, 10, "... and after it")
@@ -134,9 +137,36 @@ int main(int argc, char** argv) {
   }
   if (!real.empty()) {
     if (real == "default") real = real_speech_dir();
+    std::vector<Clip> clips = real_clips(real);
+    if (!fold.empty()) {
+      // Speakers split by their id (a hash already): fold K of N is scored, the others adapted to.
+      const size_t slash = fold.find('/');
+      const unsigned long k = std::stoul(fold.substr(0, slash)), n = std::stoul(fold.substr(slash + 1));
+      auto in_fold = [&](const Clip& c) { return !c.speaker.empty() && std::stoul(c.speaker, nullptr, 16) % n == k; };
+      std::vector<EnrolmentUtterance> utts;
+      for (const Clip& c : clips) {
+        if (c.speaker.empty() || in_fold(c)) continue;
+        std::string word = c.word;
+        if (word == "_unknown_") {
+          const std::string name = c.file.substr(c.file.find_last_of('/') + 1);
+          word = name.substr(0, name.find('_'));
+        }
+        utts.push_back({word, c.audio});
+      }
+      const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-fold-" + std::to_string(::getpid()))).string();
+      const Adaptation ad = adapt_speaker(o, utts, dir);
+      std::fprintf(stderr, "adapted to %d of %zu clips of the other folds' speakers (%.0f s)\n", ad.utterances, utts.size(), ad.seconds);
+      clips.erase(std::remove_if(clips.begin(), clips.end(), [&](const Clip& c) { return !in_fold(c) && !c.speaker.empty(); }), clips.end());
+      // The fold's clips without the adaptation first (the baseline), then with it below.
+      SphinxRecognizer bare(g, o);
+      RealScore before;
+      for (const Clip& c : clips) before.add(c, bare.recognize(c.audio), g);
+      std::fprintf(stderr, "fold %s without the adaptation: %s\n", fold.c_str(), before.summary().c_str());
+      o.mllr = ad.mllr;
+    }
     SphinxRecognizer rec(g, o);
     RealScore score;
-    for (const Clip& c : real_clips(real)) {
+    for (const Clip& c : clips) {
       const auto hs = rec.recognize(pad_lead + pad_tail > 0 ? pad_clip(c.audio, pad_lead, pad_tail, 300) : c.audio);
       score.add(c, hs, g, pad_lead);
       // onset: where the clip's voice begins (s), for the spotter's delay (a keyword hypothesis' end is

@@ -143,6 +143,12 @@ struct SphinxOptions {
     // which command it was is the competing hypothesis a score margin cannot see (en-us+f1's "very
     // important" heard as "unimportant" had good margins and phone error rates alike).
     bool ask_when_heard_otherwise = false;
+    // Whether an out-of-grammar word that differs from the one-word command heard only in its vowels
+    // ("now", "new" for "no": the same consonants in the same order) vetoes it too. Real speakers' vowels
+    // vary with their accent far more than their consonants; on the real recordings the verifier heard
+    // "now" or "new" for 10 of the 15 "no" it vetoed (9 accepted now), and never for a clip that was not "no" ("go",
+    // "though", "oh": other consonants, still vetoed).
+    bool veto_vowel_variants = true;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; 4 of 214
@@ -152,7 +158,8 @@ struct SphinxOptions {
   // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
   // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
   // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true}, {true, 0, true}, {true, -10, false}}};
+  // "no" (harmless) is not vetoed by a word that differs from it only in its vowels.
+  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true}, {true, 0, true}, {true, -10, false, false}}};
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
     if (rule.veto_out_of_grammar && out_of_grammar) return false;
