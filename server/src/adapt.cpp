@@ -238,6 +238,18 @@ Adaptation adapt_speaker(const SphinxOptions& o, const std::vector<EnrolmentUtte
   if (result.utterances <= 0) throw Error("no enrolment utterance could be aligned to its words", "recordings of the sentences shown");
   const std::string matrix = (work / "mllr_matrix").string();
   run_tool(tools + "/mllr_solve", {"-meanfn", model + "/means", "-varfn", model + "/variances", "-outmllrfn", matrix, "-accumdir", work.string()}, log);
+  // The transform must load where the recogniser will load it (a decoder with it), before it replaces
+  // a speaker's earlier one: a broken file would leave that speaker without dictation.
+  {
+    SphinxOptions check = fo;
+    check.mllr = matrix;
+    detail::Decoder with;
+    try {
+      with.init(check, {});
+    } catch (const Error& e) {
+      throw Error(std::string("the adaptation made a transform PocketSphinx cannot load: ") + e.what(), "recordings of the sentences shown");
+    }
+  }
   fs::create_directories(out_dir);
   const fs::path final_path = out_dir / "mllr_matrix";
   fs::rename(matrix, final_path);

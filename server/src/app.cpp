@@ -559,8 +559,21 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
   return out;
 }
 
+std::unique_ptr<Recognizer> App::recognizer(int nice, std::string* mllr_used) {
+  const std::string mllr = speakers_.active_mllr();
+  if (mllr_used) *mllr_used = mllr;
+  if (!mllr.empty()) {
+    try {
+      return std::make_unique<RecognizerProcess>(cfg_.objects, nice, mllr);
+    } catch (const Error& e) {  // a transform that no longer loads must not take dictation away
+      event({{"type", "said"}, {"text", "I cannot use the adaptation to " + speakers_.active() + "'s voice (" + e.what() + "); I listen without it."}});
+    }
+  }
+  return std::make_unique<RecognizerProcess>(cfg_.objects, nice);
+}
+
 std::unique_ptr<Dictation> App::dictation(int nice) {
-  return std::make_unique<Dictation>(std::make_unique<RecognizerProcess>(cfg_.objects, nice, speakers_.active_mllr()), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+  return std::make_unique<Dictation>(recognizer(nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
     return apply_heard(h, seconds_ago, duplicate_stop);
   });
 }
@@ -599,10 +612,9 @@ HttpResponse App::recognize_wav(const std::string& body) {
   const Audio a = parse_wav(body);
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
-  if (const std::string mllr = speakers_.active_mllr(); !file_rec_ || mllr != file_rec_mllr_) {  // another speaker chosen
+  if (!file_rec_ || speakers_.active_mllr() != file_rec_mllr_) {  // none yet, or another speaker chosen
     file_rec_.reset();
-    file_rec_ = std::make_unique<RecognizerProcess>(cfg_.objects, 0, mllr);
-    file_rec_mllr_ = mllr;
+    file_rec_ = recognizer(0, &file_rec_mllr_);
   }
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Hypothesis> hs;

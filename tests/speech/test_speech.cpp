@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <mutex>
 #include <random>
 #include <thread>
@@ -756,9 +757,23 @@ TEST(Speech, AnEnrolmentOverRestAdaptsTheServersDictation) {
     EXPECT_EQ(list["speakers"][0]["recorded"], json({0, 1, 2, 3, 4, 5}));
     EXPECT_EQ(list["speakers"][0]["utterances"], 6);
     // Dictation starts with the active speaker's transform.
-    WsClient c(s.port, s.app->token(), 0, "");
-    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
-    ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+    {
+      WsClient c(s.port, s.app->token(), 0, "");
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+      ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+    }
+    // A transform that no longer loads does not take dictation away: it listens without it, and says so.
+    std::ofstream(o.data_dir + "/speakers/bob/mllr_matrix") << "not a transform\n";
+    {
+      WsClient c(s.port, s.app->token(), 0, "");
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+      bool said = false, ready = false;  // in either order
+      ASSERT_TRUE(c.until([&](const json& m) {
+        if (m["type"] == "event" && m["event"]["type"] == "said" && m["event"]["text"].get<std::string>().find("cannot use the adaptation to bob") != std::string::npos) said = true;
+        if (m["type"] == "audio_ready") ready = true;
+        return said && ready;
+      }));
+    }
     EXPECT_EQ(s.put("/api/v1/speakers/active", R"({"name": null})").status, 200);
     EXPECT_TRUE(s.get("/api/v1/speakers").j()["active"].is_null());
     EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 200);

@@ -215,6 +215,9 @@ class App {
   std::unique_ptr<Recognizer> file_rec_;
   std::string file_rec_mllr_;  // the speaker's adaptation file_rec_ was started with
   HttpResponse speaker_route(const HttpRequest& req, const std::string& rest);
+  /// A recogniser process with the active speaker's adaptation (mllr_used: its file), or without one
+  /// when that does not load (said on the event log). Throws lfd::Error when none can be started.
+  std::unique_ptr<Recognizer> recognizer(int nice, std::string* mllr_used = nullptr);
 
 
   std::mutex events_mu_;
