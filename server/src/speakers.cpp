@@ -13,9 +13,13 @@ namespace fs = std::filesystem;
 
 std::vector<std::string> enrolment_prompts(const CommandGrammar& g, size_t n) {
   const auto& all = g.sentences();
-  const size_t k = std::max<size_t>(1, all.size() / std::max<size_t>(1, n));
   std::vector<std::string> out;
-  for (size_t i = 0; i < all.size() && out.size() < n; i += k) out.push_back(all[i]);
+  for (const char* w : {"stop", "yes", "no"})
+    if (std::find(all.begin(), all.end(), w) != all.end()) out.push_back(w);
+  const size_t safety = out.size();
+  const size_t k = std::max<size_t>(1, all.size() / std::max<size_t>(1, n));
+  for (size_t i = 0; i < all.size() && out.size() < safety + n; i += k)
+    if (std::find(out.begin(), out.end(), all[i]) == out.end()) out.push_back(all[i]);
   return out;
 }
 

@@ -65,8 +65,8 @@ inline const std::vector<std::string>& out_of_grammar() {
 
 // ---- enrolment (speaker adaptation) -------------------------------------------------------------
 
-/// A voice's enrolment and its held-back test: the server's enrolment prompts (n of the grammar's
-/// sentences) read at 160 words/min to adapt to; every `every`-th of the other sentences at 140 and 175
+/// A voice's enrolment and its held-back test: the server's enrolment prompts ("stop", "yes", "no" and n
+/// of the grammar's sentences) read at 160 words/min to adapt to; every `every`-th of the other sentences at 140 and 175
 /// words/min to measure on.
 struct EnrolmentSplit {
   std::vector<server::EnrolmentUtterance> enrol;

@@ -649,15 +649,15 @@ TEST(Speech, AHypothesisCrossesAProcessWhole) {
   }
 }
 
-// Enrolment: a voice the model fits badly (espeak-ng's en-us+f3) reads 20 sentences of the grammar; the
+// Enrolment: a voice the model fits badly (espeak-ng's en-us+f3) reads the 23 enrolment prompts; the
 // MLLR transform adapted to them (adapt_speaker: sphinxtrain's bw and mllr_solve) makes fewer errors on
 // the same voice's other sentences, at other speeds, than the bare model (lfd-tune-speech --enrol
-// en-us+f3 --every 3, the same utterances: 4 errors of 84 without, 0 with).
+// en-us+f3 --every 3, the same utterances: 3 errors of 80 without, 0 with).
 TEST(Speech, EnrolmentAdaptsTheModelToTheVoice) {
-  const EnrolmentSplit split = enrolment_split(grammar(), "en-us+f3", 20, 3);
+  const EnrolmentSplit split = enrolment_split(grammar(), "en-us+f3", 20, 3);  // 3 + 20 prompts
   const std::string dir = (std::filesystem::temp_directory_path() / ("lfd-enrol-test-" + std::to_string(::getpid()))).string();
   const Adaptation ad = adapt_speaker(SphinxOptions{}, split.enrol, dir);
-  EXPECT_EQ(ad.utterances, 20);
+  EXPECT_EQ(ad.utterances, 23);
   ASSERT_TRUE(std::filesystem::exists(ad.mllr));
   EXPECT_FALSE(std::filesystem::exists(std::filesystem::path(dir) / "work")) << "the work files are removed";
   SphinxOptions adapted;
@@ -712,7 +712,8 @@ TEST(Speech, AnEnrolmentOverRestAdaptsTheServersDictation) {
     RunningServer s(o);
     const json list = s.get("/api/v1/speakers").j();
     prompts = list["prompts"].get<std::vector<std::string>>();
-    ASSERT_EQ(prompts.size(), 20u);
+    ASSERT_EQ(prompts.size(), 23u);
+    EXPECT_EQ(std::vector<std::string>(prompts.begin(), prompts.begin() + 3), (std::vector<std::string>{"stop", "yes", "no"}));
     EXPECT_EQ(prompts, enrolment_prompts(grammar()));
     EXPECT_TRUE(list["active"].is_null());
     EXPECT_TRUE(list["speakers"].empty());

@@ -20,8 +20,9 @@
 
 namespace lfd::server {
 
-/// The sentences an enrolment asks for: n of the grammar's sentences, every k-th of its list (k = size/n),
-/// so that they cover its words and sounds.
+/// The sentences an enrolment asks for: first the three words that must never be missed or mistaken
+/// ("stop", "yes", "no"), then n of the grammar's sentences, every k-th of its list (k = size/n), so that
+/// they cover its words and sounds.
 [[nodiscard]] std::vector<std::string> enrolment_prompts(const CommandGrammar& g, size_t n = 20);
 
 class SpeakerStore {
