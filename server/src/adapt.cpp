@@ -232,7 +232,12 @@ Adaptation adapt_speaker(const SphinxOptions& o, const std::vector<EnrolmentUtte
     std::string line;
     int failed = 0;
     while (std::getline(in, line))
-      if (line.find("final state not reached") != std::string::npos || line.find("Failed to align") != std::string::npos) ++failed;
+      // bw's own messages for an utterance it leaves out (sphinxtrain 5prealpha's strings)
+      for (const char* m : {"Failed to align audio", "Skipped utterance", "too short", "Unable to produce phonetic transcription"})
+        if (line.find(m) != std::string::npos) {
+          ++failed;
+          break;
+        }
     result.utterances = static_cast<int>(utts.size()) - failed;
   }
   if (result.utterances <= 0) throw Error("no enrolment utterance could be aligned to its words", "recordings of the sentences shown");

@@ -596,7 +596,7 @@ HttpResponse App::speaker_route(const HttpRequest& req, const std::string& rest)
     const Audio a = parse_wav(req.body);
     speakers_.record(name, n, a);
     // What the recogniser (as adapted now) made of it: the dashboard shows it beside the prompt.
-    const HttpResponse heard = recognize_wav(req.body);
+    const HttpResponse heard = recognize_audio(a);
     json out = {{"name", name}, {"prompt", n}, {"text", speakers_.prompts()[n]}, {"seconds", a.seconds()}};
     if (heard.status == 200) {
       const json h = json::parse(heard.body);
@@ -608,8 +608,9 @@ HttpResponse App::speaker_route(const HttpRequest& req, const std::string& rest)
   return error_response(404, "no such speaker route '" + rest.substr(0, 80) + "'", "POST /speakers/{name}/recordings/{k} or /speakers/{name}/adapt");
 }
 
-HttpResponse App::recognize_wav(const std::string& body) {
-  const Audio a = parse_wav(body);
+HttpResponse App::recognize_wav(const std::string& body) { return recognize_audio(parse_wav(body)); }
+
+HttpResponse App::recognize_audio(const Audio& a) {
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
   if (!file_rec_ || speakers_.active_mllr() != file_rec_mllr_) {  // none yet, or another speaker chosen

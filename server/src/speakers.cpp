@@ -69,7 +69,7 @@ nlohmann::json SpeakerStore::list() const {
     }
     nlohmann::json recorded = nlohmann::json::array();
     for (size_t k = 0; k < prompts_.size(); ++k)
-      if (fs::exists(d / (std::to_string(k) + ".wav"))) recorded.push_back(k);
+      if (take_of(d, k)) recorded.push_back(k);
     nlohmann::json s = {{"name", name}, {"recorded", recorded}, {"adapted", fs::exists(d / "mllr_matrix")}};
     if (fs::exists(d / "adaptation.json")) {
       try {
@@ -96,7 +96,20 @@ void SpeakerStore::record(const std::string& name, size_t k, const Audio& a) {
   std::error_code ec;
   fs::create_directories(speaker_dir(name), ec);
   if (ec) throw Error("cannot create " + speaker_dir(name).string() + ": " + ec.message(), "a writable data directory");
+  // The sentence beside the take: a take counts only for the prompt it was read for (a grammar with other
+  // objects has other prompts at the same numbers).
+  write_file_atomic((speaker_dir(name) / (std::to_string(k) + ".txt")).string(), prompts_[k] + "\n");
   write_file_atomic((speaker_dir(name) / (std::to_string(k) + ".wav")).string(), wav_bytes(a.rate == kSpeechRate ? a : resample(a, kSpeechRate)));
+}
+
+bool SpeakerStore::take_of(const fs::path& d, size_t k) const {
+  const fs::path wav = d / (std::to_string(k) + ".wav"), txt = d / (std::to_string(k) + ".txt");
+  if (!fs::exists(wav) || !fs::exists(txt)) return false;
+  try {
+    return read_text_file(txt, 4096) == prompts_[k] + "\n";
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 Adaptation SpeakerStore::adapt(const std::string& name, size_t min_prompts) {
@@ -106,8 +119,7 @@ Adaptation SpeakerStore::adapt(const std::string& name, size_t min_prompts) {
     std::lock_guard<std::mutex> lock(mu_);
     if (adapting_) throw Error("another speaker is being adapted", "wait until that adaptation ends");
     for (size_t k = 0; k < prompts_.size(); ++k) {
-      const fs::path f = speaker_dir(name) / (std::to_string(k) + ".wav");
-      if (fs::exists(f)) utts.push_back({prompts_[k], parse_wav(read_text_file(f, 16u << 20))});
+      if (take_of(speaker_dir(name), k)) utts.push_back({prompts_[k], parse_wav(read_text_file(speaker_dir(name) / (std::to_string(k) + ".wav"), 16u << 20))});
     }
     if (utts.size() < min_prompts)
       throw Error("speaker '" + name + "' has read " + std::to_string(utts.size()) + " of the prompts", "at least " + std::to_string(min_prompts) + " recorded");

@@ -58,6 +58,10 @@ TEST(Speakers, RecordingsArePerPromptAndTheAdaptationGetsTheirSentences) {
   EXPECT_EQ(s.active(), "ann");
   EXPECT_EQ(s.active_mllr(), (d.p / "ann" / "mllr_matrix").string());
   EXPECT_EQ(s.list()["speakers"][0]["utterances"], 3);
+  // The same directory under other prompts (a grammar with other objects): the takes read for the old
+  // sentences do not count for the new ones at the same numbers.
+  SpeakerStore other(d.p, {"pay attention", "forget everything", "imitate", "no"}, fake());
+  EXPECT_EQ(other.list()["speakers"][0]["recorded"], nlohmann::json({0}));
 }
 
 TEST(Speakers, MistakesAreClearErrors) {

@@ -696,7 +696,36 @@ TEST(Speech, AnEnrolmentThatCannotBeUsedSaysWhy) {
   EXPECT_NE(why({{"stop zzyzxq", a}}).find("no word 'zzyzxq'"), std::string::npos);
   EXPECT_NE(why({{"...", a}}).find("has no words"), std::string::npos);
   EXPECT_NE(why({{"stop", Audio{kSpeechRate, std::vector<int16_t>(800)}}}).find("s long"), std::string::npos);
+  // A take whose audio cannot hold its sentence (one second for 20 words) is left out by bw and not counted.
+  std::vector<EnrolmentUtterance> utts;
+  for (const char* s : {"pay attention", "imitate", "stop demonstration"}) utts.push_back({s, make_utterance(s, "en-us", 160, 7).audio});
+  utts.push_back({"the relative orientation of the green block is very important and the left hand's position is unimportant", a});
+  EXPECT_EQ(adapt_speaker(SphinxOptions{}, utts, dir).utterances, 3);
   std::filesystem::remove_all(dir);
+}
+
+// The model's quantised mixture weights (sendump) expanded to sphinxtrain's mixture_weights: Debian's
+// en-us model has 5126 senones, 3 feature streams, 128 codewords, and each senone's weights of a stream
+// sum to 1.
+TEST(Speech, TheModelsMixtureWeightsAreExpandedFromItsSendump) {
+  const std::string out = (std::filesystem::temp_directory_path() / ("lfd-mixw-" + std::to_string(::getpid()))).string();
+  const MixtureShape m = write_mixture_weights(SphinxOptions{}.model_dir + "/en-us/sendump", out);
+  EXPECT_EQ(m.senones, 5126);
+  EXPECT_EQ(m.streams, 3);
+  EXPECT_EQ(m.codewords, 128);
+  std::ifstream in(out, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t hdr = bytes.find("endhdr\n") + 7;
+  ASSERT_EQ(hdr % 4, 0u) << "the byte-order mark is 4-aligned";
+  const size_t n = static_cast<size_t>(m.senones) * m.streams * m.codewords;
+  ASSERT_EQ(bytes.size(), hdr + 4 * 5 + 4 * n);
+  const auto* f = reinterpret_cast<const float*>(bytes.data() + hdr + 20);
+  for (size_t k : {size_t{0}, n / 2 - n / 2 % 128, n - 128}) {
+    double sum = 0;
+    for (size_t c = 0; c < 128; ++c) sum += f[k + c];
+    EXPECT_NEAR(sum, 1.0, 1e-5);
+  }
+  std::filesystem::remove(out);
 }
 
 // Enrolment over REST, as the dashboard does it: the prompts, a recording of each (what was heard comes

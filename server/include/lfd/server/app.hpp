@@ -118,6 +118,7 @@ class App {
   void publish_loop();
   void speech_loop();
   HttpResponse recognize_wav(const std::string& body);
+  HttpResponse recognize_audio(const Audio& a);
   nlohmann::json precision_json();
   nlohmann::json trajectories_json(const std::vector<std::string>& names, int points);
   void tick_once();

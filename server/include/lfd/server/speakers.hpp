@@ -1,7 +1,7 @@
 #pragma once
 // The speakers the recogniser is adapted to (enrolment, issue 13): per speaker, the recordings of the
 // enrolment prompts they read and the MLLR transform made from them (adapt.hpp), in the data directory:
-//   speakers/<name>/<k>.wav      the k-th prompt as they said it (the last take)
+//   speakers/<name>/<k>.wav      the k-th prompt as they said it (the last take), <k>.txt its sentence
 //   speakers/<name>/mllr_matrix  the transform (once adapted)
 //   speakers/active              the name whose transform dictation uses ("" or absent: none)
 // The recordings are kept: a speaker can read a prompt again and be adapted again. One adaptation runs
@@ -54,6 +54,8 @@ class SpeakerStore {
 
  private:
   [[nodiscard]] std::filesystem::path speaker_dir(const std::string& name) const { return dir_ / name; }
+  /// Whether speaker directory d holds a take of prompt k as it is now (k.wav, and k.txt with its sentence).
+  [[nodiscard]] bool take_of(const std::filesystem::path& d, size_t k) const;
   void write_active(const std::string& name);
   std::filesystem::path dir_;
   std::vector<std::string> prompts_;
