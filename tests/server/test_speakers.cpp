@@ -61,7 +61,7 @@ TEST(Speakers, RecordingsArePerPromptAndTheAdaptationGetsTheirSentences) {
   // The same directory under other prompts (a grammar with other objects): the takes read for the old
   // sentences do not count for the new ones at the same numbers.
   SpeakerStore other(d.p, {"pay attention", "forget everything", "imitate", "no"}, fake());
-  EXPECT_EQ(other.list()["speakers"][0]["recorded"], nlohmann::json({0}));
+  EXPECT_EQ(other.list()["speakers"][0]["recorded"], nlohmann::json::array({0}));
 }
 
 TEST(Speakers, MistakesAreClearErrors) {
