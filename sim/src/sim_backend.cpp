@@ -9,13 +9,15 @@ namespace lfd::sim {
 
 SimBackend::SimBackend(const RobotModel& model, const SimBackendOptions& opt)
     : model_(model), opt_(opt), world_(std::make_unique<World>(model, opt.world)), data_(std::make_unique<ModelData>(model)) {
+  if (!opt_.detect)
+    opt_.detect = [](const CameraView& v, const CameraOptions& c, unsigned seed) { return perceive_blocks(v, c, seed); };
   data_->set_torso(opt.world.torso);
   world_->reset(posture_for_tip(*world_, teacher_start_tip(*world_)));
   hold_q_ = world_->q();
   tau_cmd_ = Eigen::VectorXd::Zero(RobotModel::kNq);
   target_q_ = hold_q_;
   target_qd_ = Eigen::VectorXd::Zero(RobotModel::kNq);
-  seen_ = opt.truth_poses ? world_->objects() : perceive_blocks(*world_, opt.camera);
+  seen_ = opt.truth_poses ? world_->objects() : opt_.detect(camera_view(*world_), opt_.camera, 0);
   if (opt.async_perception && !opt.truth_poses)
     perceiver_ = std::thread([this] {
       for (;;) {
@@ -28,7 +30,7 @@ SimBackend::SimBackend(const RobotModel& model, const SimBackendOptions& opt)
           job = std::move(*pending_);
           gen = pending_generation_;
         }
-        Scene seen = perceive_blocks(job.first, opt_.camera, job.second);
+        Scene seen = opt_.detect(job.first, opt_.camera, job.second);
         std::lock_guard<std::mutex> lock(pmu_);
         if (gen == generation_) detected_ = std::move(seen);
         pending_.reset();  // free for the next view
@@ -165,7 +167,7 @@ void SimBackend::step() {
 
 void SimBackend::refresh_perception() {
   // At once and here, also with async perception: the next command must see the edited scene.
-  seen_ = opt_.truth_poses ? world_->objects() : perceive_blocks(*world_, opt_.camera, static_cast<unsigned>(world_->time() * 1000));
+  seen_ = opt_.truth_poses ? world_->objects() : opt_.detect(camera_view(*world_), opt_.camera, static_cast<unsigned>(world_->time() * 1000));
   next_perception_ = world_->time() + opt_.perception_period;
   if (perceiver_.joinable()) {
     std::lock_guard<std::mutex> lock(pmu_);
@@ -194,7 +196,7 @@ void SimBackend::publish() {
         pcv_.notify_one();
       }
     } else {
-      seen_ = perceive_blocks(*world_, opt_.camera, seed);
+      seen_ = opt_.detect(camera_view(*world_), opt_.camera, seed);
     }
     next_perception_ = world_->time() + opt_.perception_period;
   }

@@ -1,4 +1,6 @@
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -87,25 +89,71 @@ TEST(SimBackend, BaseTwistMovesTheSceneAndStopsAtTheDeadMan) {
 }
 
 TEST(SimBackend, AsyncPerceptionFollowsTheSceneWithoutStallingTheStep) {
+  // The real detector behind a gate the test opens, on the perception thread only: while a detection
+  // is held there, the world steps on (600 steps, three perception periods); once it is let through,
+  // the next step publishes what it saw. A step that waited for the camera would never return here (the
+  // gate's one-minute limit then fails the test), whatever the machine's speed.
+  std::mutex m;
+  std::condition_variable cv;
+  bool open = false, timed_out = false;
+  int started = 0, finished = 0;
+  const auto test_thread = std::this_thread::get_id();
   SimBackendOptions o;
   o.async_perception = true;
-  SimBackend b(pr2(), o);
+  o.detect = [&](const CameraView& v, const CameraOptions& c, unsigned seed) {
+    if (std::this_thread::get_id() == test_thread) return perceive_blocks(v, c, seed);
+    {
+      std::unique_lock<std::mutex> lock(m);
+      ++started;
+      if (!cv.wait_for(lock, std::chrono::minutes(1), [&] { return open; })) timed_out = true;
+    }
+    Scene seen = perceive_blocks(v, c, seed);
+    std::lock_guard<std::mutex> lock(m);
+    ++finished;
+    cv.notify_all();
+    return seen;
+  };
+  const auto count = [&](const auto& n) {
+    std::lock_guard<std::mutex> lock(m);
+    return n;
+  };
+  const auto wait_finished = [&](int n) {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return finished == n; });
+  };
+  SimBackend b(pr2(), o);  // looks once on this thread, then hands the first period's view to its thread
+  const Eigen::Vector3d before = b.state().objects.at("blue_block").translation();
   b.world().place_block("blue_block", 3, 2);
   const Eigen::Vector3d truth = b.world().objects().at("blue_block").translation();
-  // Step in real time for 0.6 s: the camera looks every 0.2 s on its own thread; no step waits for it.
-  double slowest = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < 600; ++k) {
-    const auto s0 = std::chrono::steady_clock::now();
-    b.step();
-    slowest = std::max(slowest, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - s0).count());
-    std::this_thread::sleep_until(t0 + std::chrono::milliseconds(k + 1));
+  ASSERT_GT((truth - before).norm(), 0.02);
+  for (int k = 0; k < 600; ++k) b.step();
+  EXPECT_EQ(count(started), 1);  // one view in flight; the periods that fell due meanwhile queued no more
+  EXPECT_EQ(count(finished), 0);
+  {
+    std::lock_guard<std::mutex> lock(m);
+    open = true;
   }
-  const RobotSnapshot s = b.state();
-  ASSERT_EQ(s.objects.count("blue_block"), 1u);
-  EXPECT_LT((s.objects.at("blue_block").translation() - truth).norm(), 0.005);
-  EXPECT_LT(slowest, 10.0);  // a synchronous detection takes about 17 ms
-  // refresh_perception() looks at once, whatever the thread is doing.
+  cv.notify_all();
+  wait_finished(1);
+  b.step();  // publishes the held view's result: the scene as it was before the block moved
+  EXPECT_LT((b.state().objects.at("blue_block").translation() - before).norm(), 1e-9);
+  // The next period's view is of the moved block.
+  for (int k = 0; k < 1000 && count(started) < 2; ++k) b.step();
+  ASSERT_EQ(count(started), 2);
+  wait_finished(2);
+  // The thread stores its result just after the detector returns; the step after that publishes it.
+  const auto seen_moved = [&] {
+    const RobotSnapshot s = b.state();
+    return s.objects.count("blue_block") == 1 && (s.objects.at("blue_block").translation() - truth).norm() < 0.005;
+  };
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::minutes(1);  // a hang limit, not a speed
+  while (!seen_moved() && std::chrono::steady_clock::now() < limit) {
+    std::this_thread::yield();
+    b.step();
+  }
+  EXPECT_TRUE(seen_moved());
+  EXPECT_FALSE(count(timed_out));
+  // refresh_perception() looks at once, on the caller's thread, whatever the perception thread is doing.
   b.world().place_block("blue_block", 2, 4);
   b.refresh_perception();
   EXPECT_LT((b.state().objects.at("blue_block").translation() - b.world().objects().at("blue_block").translation()).norm(), 0.005);

@@ -7,6 +7,7 @@
 //   base:        a twist that moves the robot relative to the table, zeroed after the dead-man timeout.
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <thread>
 #include <memory>
@@ -30,6 +31,9 @@ struct SimBackendOptions {
   // camera pipeline does; the poses arrive when detection is done. false: in step(), so results depend
   // only on simulated time (experiments, tests at full speed).
   bool async_perception = false;
+  // How a camera view becomes a scene; empty: perceive_blocks(view, camera, seed). Another detector
+  // (a recorded scene, a slower model, a test's gate) runs in the same place, on the same thread.
+  std::function<Scene(const CameraView&, const CameraOptions&, unsigned seed)> detect;
   double hold_frequency = 6.0;     // Hz, the held arms' joint stiffness (critically damped)
   // true: behave as a position-controlled robot (the PR2 over ROS): torque_controlled() is false, so
   // the session sends joint targets, which the arms follow with the hold stiffness.
