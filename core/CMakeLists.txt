@@ -14,6 +14,7 @@ add_library(lfd_core
   src/model_loop.cpp
   src/realtime.cpp
   src/command.cpp
+  src/objects.cpp
   src/session.cpp
   src/cli.cpp
 )

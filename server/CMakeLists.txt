@@ -32,6 +32,7 @@ add_library(lfd_server
   src/speakers.cpp
   src/experiments.cpp
   src/guard.cpp
+  src/named_objects.cpp
   src/http.cpp
   src/routes.cpp
   src/session_store.cpp

@@ -5,7 +5,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc aruco calib3d imgcodecs)
 # The marker detector, OpenCV only: the simulator's camera and the ROS backend's camera source use it.
 add_library(lfd_perception perception/src/markers.cpp)
 target_include_directories(lfd_perception PUBLIC perception/include ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lfd_perception PUBLIC Eigen3::Eigen opencv_core opencv_aruco PRIVATE opencv_imgproc)
+target_link_libraries(lfd_perception PUBLIC Eigen3::Eigen opencv_core opencv_aruco lfd_core PRIVATE opencv_imgproc)
 
 add_library(lfd_sim
   src/world.cpp

@@ -12,7 +12,7 @@ const char* command_name(CommandType t) {
   static constexpr const char* names[] = {"enter_learning", "leave_learning", "start_demonstration", "stop_demonstration",
                                           "new_demonstration", "forget_everything", "yes", "no", "imitate",
                                           "select_task_space", "stop", "choose_hand", "like_this", "not_like_this",
-                                          "continue", "move", "turn", "set_speed"};
+                                          "continue", "move", "turn", "set_speed", "name_object"};
   return names[static_cast<int>(t)];
 }
 
@@ -24,7 +24,7 @@ Risk risk(CommandType t) {
     case CommandType::move: case CommandType::turn: case CommandType::set_speed: return Risk::moves;
     case CommandType::select_task_space: case CommandType::like_this: case CommandType::not_like_this:
     case CommandType::start_demonstration: case CommandType::stop_demonstration: case CommandType::new_demonstration:
-    case CommandType::forget_everything: return Risk::teaches;
+    case CommandType::forget_everything: case CommandType::name_object: return Risk::teaches;
     case CommandType::no: case CommandType::enter_learning: case CommandType::leave_learning: return Risk::harmless;
   }
   return Risk::moves;  // unreachable; the strictest but one
@@ -81,6 +81,16 @@ std::string jsgf_alt(const std::vector<std::string>& alts) {
   return s + ")";
 }
 }  // namespace
+
+const std::vector<std::string>& CommandGrammar::name_colours() {
+  static const std::vector<std::string> v = {"red", "yellow", "orange", "white", "black", "purple"};
+  return v;
+}
+
+const std::vector<std::string>& CommandGrammar::name_things() {
+  static const std::vector<std::string> v = {"cup", "box", "ball", "bottle", "can", "bowl"};
+  return v;
+}
 
 // The grammar. Each entry is a family of sentences with the same meaning; the task-space selection
 // composes subjects (Table 5.2), scopes (Table 5.1) and importance levels.
@@ -154,6 +164,18 @@ CommandGrammar::CommandGrammar(const std::map<std::string, std::vector<std::stri
       alts.push_back(w);
     }
     jsgf_rules_.push_back({"teleoperation", alts});
+  }
+  // A marker the camera sees that no object carries gets a name (objects.hpp): a colour and a thing.
+  {
+    for (const auto& colour : name_colours())
+      for (const auto& thing : name_things()) {
+        Command c = of(CommandType::name_object);
+        c.object_name = "the " + colour + " " + thing;
+        add("the new object is " + c.object_name, c);
+      }
+    jsgf_rules_.push_back({"name_colour", name_colours()});
+    jsgf_rules_.push_back({"name_thing", name_things()});
+    jsgf_rules_.push_back({"name_object", {"the new object is the <name_colour> <name_thing>"}});
   }
   // Task-space selection (§5.3.3, Tables 5.1 and 5.2).
   {
@@ -290,7 +312,8 @@ std::string CommandGrammar::jsgf() const {
   std::vector<std::string> top;
   for (const auto& [rule, alts] : jsgf_rules_) {
     g += "<" + rule + "> = " + jsgf_alt(alts) + ";\n";
-    if (rule != "subject" && rule != "possessive" && rule != "scope" && rule != "level") top.push_back("<" + rule + ">");
+    if (rule != "subject" && rule != "possessive" && rule != "scope" && rule != "level" && rule != "name_colour" && rule != "name_thing")
+      top.push_back("<" + rule + ">");
   }
   g += "\npublic <command> = " + jsgf_alt(top) + ";\n";
   return g;
@@ -298,7 +321,8 @@ std::string CommandGrammar::jsgf() const {
 
 bool same_meaning(const Command& a, const Command& b) {
   return a.type == b.type && a.hand == b.hand && a.selection.subject == b.selection.subject && a.selection.kind == b.selection.kind &&
-         a.importance == b.importance && a.direction == b.direction && a.step == b.step && a.speed == b.speed;
+         a.importance == b.importance && a.direction == b.direction && a.step == b.step && a.speed == b.speed &&
+         a.object_name == b.object_name;
 }
 
 }  // namespace lfd

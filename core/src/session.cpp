@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "lfd/error.hpp"
+#include "lfd/objects.hpp"
 
 namespace lfd {
 
@@ -74,8 +75,8 @@ const char* mode_name(Mode m) {
 
 TeachingSession::TeachingSession(const RobotModel& model, Backend& backend, TaskSpacePool pool, LearnOptions learn,
                                  ControllerConfig controller, const CommandGrammar& grammar, SessionOptions opt)
-    : model_(model), backend_(backend), pool_(std::move(pool)), learn_(std::move(learn)), grammar_(grammar), opt_(opt),
-      controller_(model, pool_, controller), data_(model) {
+    : model_(model), backend_(backend), pool_(std::move(pool)), learn_(std::move(learn)), grammar_(&grammar), opt_(opt),
+      controller_(std::make_unique<Controller>(model, pool_, controller)), data_(model) {
   skill_ = empty_skill(pool_, learn_);
   configured_ = learn_.precision;
 }
@@ -92,7 +93,7 @@ void TeachingSession::apply_calibration(bool notify) {
     return;
   }
   auto job = std::make_shared<PendingCalibration>();
-  job->pool = pool_;
+  job->pool = calibration_pool();
   job->motions = values_of(calibration_);
   job->opt = learn_;
   job->opt.precision = configured_;
@@ -130,7 +131,7 @@ Reply TeachingSession::stop_calibration(double now) {
   mode_ = Mode::learning;
   calibrating_ = false;
   try {
-    calibration_.push_back(make_demonstration("motion-" + std::to_string(calibration_.size() + 1), model_, pool_, samples_, opt_.n_points));
+    calibration_.push_back(make_demonstration("motion-" + std::to_string(calibration_.size() + 1), model_, calibration_pool(), samples_, opt_.n_points));
   } catch (const Error& e) {
     return reply(false, std::string("I could not use that motion: ") + e.what());
   }
@@ -163,8 +164,10 @@ void TeachingSession::reset_calibration() {
 }
 
 void TeachingSession::restore_calibration(std::vector<Demonstration> motions) {
+  // One pool for all of them (any pool: sigma_max is per kind, whichever objects the pool had).
   for (const auto& m : motions)
-    if (m.task_spaces != pool_.names()) throw Error("calibration motion '" + m.id + "' was recorded with another task-space pool");
+    if (m.task_spaces != motions.front().task_spaces)
+      throw Error("calibration motion '" + m.id + "' was recorded with another task-space pool than '" + motions.front().id + "'");
   calibration_ = std::move(motions);
   apply_calibration(false);
   finish_background(true);  // at start-up: before the first learning
@@ -225,8 +228,69 @@ bool TeachingSession::discard_calibration_motion(const std::string& id, const st
   return true;
 }
 
+TaskSpacePool TeachingSession::calibration_pool() const {
+  return calibration_.empty() ? pool_ : TaskSpacePool::from_names(calibration_.front().task_spaces);
+}
+
+void TeachingSession::adopt_pool(TaskSpacePool pool) {
+  Skill empty = empty_skill(pool, learn_);
+  for (int i = 0; i < pool.size(); ++i)
+    if (const int old = pool_.index(pool.spaces()[i].name); old >= 0 && old < static_cast<int>(skill_.importance.size()))
+      empty.importance[i] = skill_.importance[old];
+  pool_ = std::move(pool);
+  controller_ = std::make_unique<Controller>(model_, pool_, controller_->config());
+  skill_ = std::move(empty);
+  learning_.reset();
+  dirty_ = false;
+  ++pool_version_;
+  ++labels_version_;
+}
+
+bool TeachingSession::set_pool(TaskSpacePool pool) {
+  if (pool.names() == pool_.names()) {
+    next_pool_.reset();
+    return true;
+  }
+  if (demos_.empty() && (mode_ == Mode::idle || mode_ == Mode::learning)) {
+    next_pool_.reset();
+    adopt_pool(std::move(pool));
+    return true;
+  }
+  next_pool_ = std::move(pool);
+  return false;
+}
+
+void TeachingSession::set_grammar(std::shared_ptr<const CommandGrammar> grammar) {
+  if (!grammar) throw Error("set_grammar: no grammar");
+  grammar_ = grammar.get();
+  grammar_kept_ = std::move(grammar);
+}
+
+Reply TeachingSession::name_object(const Command& c) {
+  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  if (!on_name_object) return reply(false, "I cannot learn the names of new objects here.");
+  const std::vector<std::string> unnamed = ObjectCatalog::unnamed(backend_.state().objects);
+  if (unnamed.empty()) return reply(false, "I do not see a new object: every marker I see belongs to an object I know.");
+  if (unnamed.size() > 1) {
+    std::string list;
+    for (size_t i = 0; i < unnamed.size(); ++i)
+      list += (i ? (i + 1 == unnamed.size() ? " and " : ", ") : "") + std::to_string(*marker_of_key(unnamed[i]));
+    return reply(false, "I see " + std::to_string(unnamed.size()) + " new objects (markers " + list + "): show me one at a time.");
+  }
+  const std::string refused = on_name_object(unnamed.front(), c);
+  if (!refused.empty()) return reply(false, "I could not name it: " + refused);
+  std::string text = "The new object is " + c.object_name + ".";
+  if (next_pool_) text += " The skill I have keeps its task spaces: say \"forget everything\" to teach one with " + c.object_name + ".";
+  return reply(true, text);
+}
+
 void TeachingSession::restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration) {
-  if (skill.pool.names() != pool_.names()) throw Error("the stored skill was learned with another task-space pool");
+  if (skill.pool.names() != pool_.names()) {
+    // Learned before an object was named: it keeps its task spaces; the session's are the next skill's.
+    TaskSpacePool next = pool_;
+    adopt_pool(skill.pool);
+    next_pool_ = std::move(next);
+  }
   skill_ = std::move(skill);
   demos_ = std::move(demos);
   dirty_ = false;
@@ -257,7 +321,7 @@ Reply TeachingSession::reply(bool ok, const std::string& text) {
   return {ok, text, mode_};
 }
 
-Reply TeachingSession::command(const std::string& text, double now) { return apply(grammar_.parse(text), now); }
+Reply TeachingSession::command(const std::string& text, double now) { return apply(grammar_->parse(text), now); }
 
 bool TeachingSession::relearn(bool wait) {
   if (!dirty_ && skill_.learned()) return true;
@@ -346,7 +410,7 @@ Reply TeachingSession::start_reproduction(double now) {
   if (!s.healthy) return reply(false, "I cannot move now: " + s.status);
   scene_ = s.objects;
   data_.set_torso(s.torso);
-  controller_.set_torso(s.torso);
+  controller_->set_torso(s.torso);
   PoolValues pv;
   evaluate(model_, data_, pool_, s.q, scene_, nullptr, pv, false);
   plan_ = plan_reproduction(skill_, pv.y, pv.available);
@@ -497,6 +561,10 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       skill_ = empty_skill(pool_, learn_);
       dirty_ = false;
       learning_.reset();
+      if (next_pool_) {  // an object named under the old skill joins the next one
+        adopt_pool(std::move(*next_pool_));
+        next_pool_.reset();
+      }
       may_start_ = mode_ == Mode::learning;
       if (on_forget) on_forget();
       return reply(true, "I have forgotten everything.");
@@ -514,6 +582,9 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
         names = set_importance(skill_, c.selection, c.importance);
         ++labels_version_;
       } catch (const Error& e) {
+        const auto& waiting = next_pool_ ? next_pool_->objects() : std::vector<std::string>{};
+        if (std::find(waiting.begin(), waiting.end(), c.selection.subject) != waiting.end())  // named under this skill
+          return reply(false, "The skill I have was taught before I knew that object: say \"forget everything\" to teach one with it.");
         return reply(false, e.what());
       }
       if (on_skill && skill_.learned()) on_skill(skill_);
@@ -575,6 +646,8 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       tick(now);
       return reply(true, c.step ? "Moving a step." : "Moving. Say \"stop\" to stop.");
     }
+    case CommandType::name_object:
+      return name_object(c);
     case CommandType::set_speed:
       speed_ = static_cast<int>(c.speed);
       return reply(true, c.speed == Speed::full ? "Full speed." : c.speed == Speed::half ? "Half speed." : "Low speed.");
@@ -627,7 +700,7 @@ void TeachingSession::tick(double now) {
       }
       targets_at(*plan_, t, targets_);
       if (backend_.torque_controlled()) {
-        backend_.command_torques(controller_.step(s.q, s.qd, scene_, targets_).tau);
+        backend_.command_torques(controller_->step(s.q, s.qd, scene_, targets_).tau);
         break;
       }
       // A position-controlled robot (the PR2's arm controllers over ROS): the controller's joint
@@ -645,7 +718,7 @@ void TeachingSession::tick(double now) {
         finish_reproduction("I stopped: my arm does not follow my commands.");
         break;
       }
-      const ControlOutput& out = controller_.step(ref_q_, ref_qd_, scene_, targets_);
+      const ControlOutput& out = controller_->step(ref_q_, ref_qd_, scene_, targets_);
       ref_qd_ += dt * out.qdd;
       ref_q_ += dt * ref_qd_;
       backend_.command_joint_targets(ref_q_, ref_qd_);

@@ -74,23 +74,18 @@ App::App(AppOptions opt) : App(opt, make_robot(opt)) {}
 
 App::App(AppOptions opt, Robot robot)
     : opt_(std::move(opt)), cfg_(load_config(opt_.config_path)), parts_(std::move(robot)), model_(*parts_.model),
-      robot_(parts_.backend.get()), simulator_(parts_.simulator.get()), grammar_(cfg_.objects),
-      pool_(TaskSpacePool::full(cfg_.object_names())),
+      named_(opt_.data_dir, cfg_.objects, *parts_.backend), robot_(&named_.backend()), simulator_(parts_.simulator.get()),
       loop_({parts_.loop_speed}, [this] { tick_once(); }, [this](const std::string& what) { tick_failed(what); },
             simulator_->time() ? std::function<double()>([this] { return *simulator_->time(); }) : nullptr),
       data_(model_), store_(opt_.data_dir, loop_, [this](const std::string& text) { event({{"type", "said"}, {"text", text}}); }) {
   opt_.backend = parts_.kind;
   token_ = store_.token();
-  session_ = std::make_unique<TeachingSession>(model_, *robot_, pool_, cfg_.learn, cfg_.controller, grammar_);
+  const TaskSpacePool pool = TaskSpacePool::full(named_.catalog().names());  // configured and named objects
+  const auto grammar = named_.grammar();
+  session_ = std::make_unique<TeachingSession>(model_, *robot_, pool, cfg_.learn, cfg_.controller, *grammar);
+  session_->set_grammar(grammar);
   session_->learn_runner = [this](std::function<void()> job) { learner_.submit(std::move(job)); };
-  // The instruction sentences per task space depend only on the grammar and the pool: found once.
-  for (int i = 0; i < pool_.size(); ++i) {
-    json& in = instructions_[pool_.spaces()[i].name] = json::object();
-    for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant})
-      if (const auto found = grammar_.instruction(pool_, i, imp))
-        in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
-  }
-  instruction_groups_ = instruction_groups_view(grammar_, pool_);
+  session_->on_name_object = [this](const std::string& marker, const Command& c) { return name_object(marker, c); };
   build_routes();
   SessionStore::Then then;
   then.demonstration = [this](const Demonstration& d) { event({{"type", "demonstration"}, {"id", d.id}, {"duration", d.duration}}); };
@@ -107,11 +102,58 @@ App::App(AppOptions opt, Robot robot)
     ++skill_version_;
     event({{"type", "forgotten"}});
   };
-  store_.attach(*session_, pool_, cfg_.learn, std::move(then));
+  store_.attach(*session_, pool, cfg_.learn, std::move(then));
+  refresh_instructions();
+  if (!named_.kept_aside().empty()) event({{"type", "said"}, {"text", "I did not use the stored file " + named_.kept_aside() + "."}});
   last_reproduction_ = store_.restored_reproduction();  // GET /reproductions/last has it after a restart
 }
 
 App::~App() { stop(); }
+
+json App::sim_scene() {
+  json scene = simulator_->scene();
+  const ObjectCatalog names = named_.catalog();
+  if (names.named().empty()) return scene;
+  for (const char* k : {"cells", "true_objects"}) {
+    if (!scene.contains(k) || !scene[k].is_object()) continue;
+    json renamed = json::object();
+    for (auto it = scene[k].begin(); it != scene[k].end(); ++it) renamed[names.name_of(it.key())] = it.value();
+    scene[k] = std::move(renamed);
+  }
+  if (scene.contains("target_of") && scene["target_of"].is_string()) scene["target_of"] = names.name_of(scene["target_of"].get<std::string>());
+  return scene;
+}
+
+void App::refresh_instructions() {
+  const long for_now = session_->pool_version() * 1000 + named_.version();
+  if (for_now == instructions_for_) return;
+  instructions_for_ = for_now;
+  const TaskSpacePool& pool = session_->pool();
+  const CommandGrammar& grammar = session_->grammar();
+  instructions_ = json::object();
+  for (int i = 0; i < pool.size(); ++i) {
+    json& in = instructions_[pool.spaces()[i].name] = json::object();
+    for (Importance imp : {Importance::important, Importance::very_important, Importance::unimportant})
+      if (const auto found = grammar.instruction(pool, i, imp))
+        in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
+  }
+  instruction_groups_ = instruction_groups_view(grammar, pool);
+}
+
+std::string App::name_object(const std::string& marker, const Command& c) {
+  NamedObject named;
+  try {
+    named = named_.name(marker, c.object_name);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  session_->set_grammar(named_.grammar());
+  const bool now = session_->set_pool(TaskSpacePool::full(named_.catalog().names()));
+  refresh_instructions();
+  ++skill_version_;  // the views of the task spaces follow
+  event({{"type", "object_named"}, {"name", named.name}, {"spoken", named.spoken}, {"marker", named.marker}, {"in_pool", now}});
+  return "";
+}
 
 void App::start() {
   if (running_.exchange(true)) return;
@@ -169,7 +211,7 @@ void App::tick_once() {
   if (const auto t = session_->reproduction_time(now); t && session_->mode() == Mode::reproducing && now >= next_record_) {
     const RobotSnapshot s = robot_->state();
     PoolValues pv;
-    evaluate(model_, data_, pool_, s.q, s.objects, recording_.values.empty() ? nullptr : &recording_.values.back(), pv, false);
+    evaluate(model_, data_, session_->pool(), s.q, s.objects, recording_.values.empty() ? nullptr : &recording_.values.back(), pv, false);
     recording_.times.push_back(skill_time_at(*session_->plan(), *t));  // on the skill's time axis, as its band
     recording_.values.push_back(pv.y);
     next_record_ = now + 0.01;
@@ -238,7 +280,7 @@ json App::events_since(long since) {
 }
 
 void App::finish_reproduction_result() {
-  const json r = reproduction_result(simulator_->scene(), simulator_->strokes(), robot_time());
+  const json r = reproduction_result(sim_scene(), simulator_->strokes(), robot_time());
   last_reproduction_ = r;
   store_.store_reproduction(r);
   ++reproductions_;
@@ -278,7 +320,7 @@ json App::state_json() {
   const RobotSnapshot s = robot_->state();
   json objects = json::object();
   for (const auto& [name, T] : s.objects) objects[name] = pose_to_json(T);
-  const json scene = simulator_->scene();
+  const json scene = sim_scene();
   return {{"time", s.time},
           {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
@@ -307,7 +349,10 @@ json App::state_json() {
 json App::calibration_json() { return calibration_view(*session_, cfg_.learn.precision); }
 
 json App::precision_json() {
-  return loop_.run([this] { return precision_view(session_->skill(), instructions_, instruction_groups_); });
+  return loop_.run([this] {
+    refresh_instructions();
+    return precision_view(session_->skill(), instructions_, instruction_groups_);
+  });
 }
 
 json App::trajectories_json(const std::vector<std::string>& names, int points) {
@@ -323,6 +368,8 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
   });
   const Skill& s = c.skill;
   if (!s.learned()) return json::object();
+  const std::vector<std::string> every = s.pool.names();
+  const std::vector<std::string>& asked = names.empty() ? every : names;  // none named: every task space
   std::lock_guard<std::mutex> lock(views_mu_);
   if (aligned_version_ != c.version) {  // align as learn_skill did: DTW to the first demonstration
     aligned_.clear();
@@ -333,7 +380,7 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
     }
     aligned_version_ = c.version;
   }
-  return trajectories_view(s, aligned_, last_recording_, names, points);
+  return trajectories_view(s, aligned_, last_recording_, asked, points);
 }
 
 // ---- the stream ----------------------------------------------------------------------------------
@@ -395,7 +442,7 @@ void App::publish_loop() {
         recording_seen = rv;
         Message prec, traj;
         if (skill_changed) prec = make_message(safe_dump(json{{"type", "precision"}, {"precision", precision_json()}}));
-        traj = make_message(safe_dump(json{{"type", "trajectories"}, {"task_spaces", trajectories_json(pool_.names(), 100)}}));
+        traj = make_message(safe_dump(json{{"type", "trajectories"}, {"task_spaces", trajectories_json({}, 100)}}));
         std::lock_guard<std::mutex> lock(published_mu_);  // as for the drawing: each client gets each view once
         if (prec) {
           last_precision_ = prec;
@@ -537,7 +584,7 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     event({{"type", "said"}, {"text", sorry}});
     return {{"accepted", false}, {"reply", sorry}, {"heard", h.heard}};
   }
-  const Command c = grammar_.parse(h.text);
+  const Command c = grammar()->parse(h.text);
   auto [out, unstored] = on_loop_stored([&]() -> json {
     const Mode m = session_->mode();
     // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
@@ -564,18 +611,21 @@ std::unique_ptr<Recognizer> App::recognizer(int nice, std::string* mllr_used) {
   if (mllr_used) *mllr_used = mllr;
   if (!mllr.empty()) {
     try {
-      return std::make_unique<RecognizerProcess>(cfg_.objects, nice, mllr);
+      return std::make_unique<RecognizerProcess>(named_.objects(), nice, mllr);
     } catch (const Error& e) {  // a transform that no longer loads must not take dictation away
       event({{"type", "said"}, {"text", "I cannot use the adaptation to " + speakers_.active() + "'s voice (" + e.what() + "); I listen without it."}});
     }
   }
-  return std::make_unique<RecognizerProcess>(cfg_.objects, nice);
+  return std::make_unique<RecognizerProcess>(named_.objects(), nice);
 }
 
 std::unique_ptr<Dictation> App::dictation(int nice) {
-  return std::make_unique<Dictation>(recognizer(nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+  const long version = named_.version();  // before the grammar is read: a naming meanwhile makes it stale
+  auto d = std::make_unique<Dictation>(recognizer(nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
     return apply_heard(h, seconds_ago, duplicate_stop);
   });
+  d->grammar_version = version;
+  return d;
 }
 
 HttpResponse App::speaker_route(const HttpRequest& req, const std::string& rest) {
@@ -613,8 +663,10 @@ HttpResponse App::recognize_wav(const std::string& body) { return recognize_audi
 HttpResponse App::recognize_audio(const Audio& a) {
   if (a.seconds() > 30) return error(413, "at most 30 s of audio per request", "one command per WAV file");
   std::lock_guard<std::mutex> lock(file_rec_mu_);
-  if (!file_rec_ || speakers_.active_mllr() != file_rec_mllr_) {  // none yet, or another speaker chosen
+  // None yet, another speaker chosen, or an object named since.
+  if (!file_rec_ || speakers_.active_mllr() != file_rec_mllr_ || file_rec_version_ != named_.version()) {
     file_rec_.reset();
+    file_rec_version_ = named_.version();
     file_rec_ = recognizer(0, &file_rec_mllr_);
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -639,7 +691,7 @@ HttpResponse App::recognize_audio(const Audio& a) {
   json command = nullptr;
   if (!text.empty()) {
     try {
-      command = command_name(grammar_.parse(text).type);
+      command = command_name(grammar()->parse(text).type);
     } catch (const Error&) {
       command = nullptr;  // two commands in one file
     }
@@ -715,10 +767,10 @@ HttpResponse App::command(const json& t) {
   if (!valid_utf8(text)) return error(400, "the text is not valid UTF-8", "a sentence such as \"pay attention\"");
   Command c;
   try {
-    c = grammar_.parse(text);
+    c = grammar()->parse(text);
   } catch (const Error& e) {
     const bool too_long = text.size() > CommandGrammar::kMaxLength;
-    json j = {{"error", e.what()}, {"detail", too_long ? e.accepted() : "unknown command"}, {"suggestions", grammar_.suggestions(text)}};
+    json j = {{"error", e.what()}, {"detail", too_long ? e.accepted() : "unknown command"}, {"suggestions", grammar()->suggestions(text)}};
     return json_response(422, j);
   }
   const auto [r, unstored] = on_loop_stored([&] { return session_->apply(c, robot_time()); });
@@ -799,7 +851,8 @@ void App::build_routes() {
     return {200, "application/xml", parts_.urdf};
   });
   routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    return json_response(200, {{"sentences", grammar_.sentences()}, {"jsgf", grammar_.jsgf()}});
+    const auto g = grammar();
+    return json_response(200, {{"sentences", g->sentences()}, {"jsgf", g->jsgf()}});
   });
   routes_.add("GET", "/state", "mode, robot, scene, skill summary", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return json_response(200, loop_.run([this] { return state_json(); }));
@@ -824,7 +877,8 @@ void App::build_routes() {
     } catch (const std::exception&) {
       return error(400, "points must be a whole number >= 0", "/skill/trajectories?task_space=NAME&points=200");
     }
-    if (pool_.index(name) < 0) return error(404, "no task space '" + name + "'", pool_.names());
+    const std::vector<std::string> names = loop_.run([this] { return session_->pool().names(); });
+    if (std::find(names.begin(), names.end(), name) == names.end()) return error(404, "no task space '" + name + "'", names);
     json all = trajectories_json({name}, points);
     if (!all.contains(name)) return error(409, "no skill learned yet", "demonstrate first");
     json j = std::move(all[name]);
@@ -950,14 +1004,27 @@ void App::build_routes() {
               [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.list()); });
   // The simulator's scene and its teacher (the embedded world in-process, lfd-sim-ros over ROS).
   routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    const json cells = loop_.run([this] { return simulator_->scene()["cells"]; });
+    const json cells = loop_.run([this] { return sim_scene()["cells"]; });
     if (const auto why = simulator_->no_scene(cells)) return error(409, *why);
     return json_response(200, cells);
   });
-  routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
-    const BlockMoves moves = block_moves(body_json(req));
-    if (const std::string why = simulator_->place_blocks(loop_, moves); !why.empty()) return error(409, why);
-    return json_response(200, loop_.run([this] { return simulator_->scene()["cells"]; }));
+  routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none; \"target_of\": the block the target is below", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
+    json body = body_json(req);
+    std::optional<std::string> target_of;
+    if (body.is_object() && body.contains("target_of")) {
+      if (!body["target_of"].is_string()) return error(400, "\"target_of\" must name a block", "\"blue_block\"");
+      target_of = named_.catalog().key_of(body["target_of"].get<std::string>());
+      body.erase("target_of");
+    }
+    BlockMoves moves;
+    if (!target_of || !body.empty()) moves = block_moves(body);
+    const ObjectCatalog names = named_.catalog();  // a named block is moved by its name
+    for (auto& [name, cell] : moves) name = names.key_of(name);
+    if (!moves.empty())
+      if (const std::string why = simulator_->place_blocks(loop_, moves); !why.empty()) return error(409, why);
+    if (target_of)
+      if (const std::string why = simulator_->set_target_block(loop_, *target_of); !why.empty()) return error(409, why);
+    return json_response(200, loop_.run([this] { return sim_scene()["cells"]; }));
   });
   routes_.add("POST", "/sim/teacher/demonstrate", "the simulated teacher demonstrates once", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     if (!loop_.running()) return error(503, "the control loop is not running");  // nothing would move the arm

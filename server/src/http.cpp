@@ -299,7 +299,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     const std::string type = m.is_object() && m.contains("type") && m["type"].is_string() ? m["type"].get<std::string>() : "";
     if (type == "audio_start") {
       commanded_ = true;
-      if (!dictation_ || dictation_->failed()) {
+      if (!dictation_ || dictation_->failed() || !srv_.app.current(*dictation_)) {
         dictation_.reset();  // a failed one's count goes once the decoding strand lets it go
         // Each dictation is a recogniser process of ~90 MB: at most max_dictations at once, counted for
         // as long as the Dictation lives (the decoding strand may hold it a little after this stream).

@@ -76,12 +76,13 @@ void SessionStore::restore(TeachingSession& session, const TaskSpacePool& pool, 
     return;
   }
   const Skill* previous = r.skill ? &*r.skill : nullptr;
-  Skill skill = empty_skill(pool, learn);
+  const TaskSpacePool& learned_with = r.pool;  // the skill's own (from before a naming), else `pool`
+  Skill skill = empty_skill(learned_with, learn);
   try {
-    skill = learn_skill(pool, r.demonstrations, learn, previous);
+    skill = learn_skill(learned_with, r.demonstrations, learn, previous);
   } catch (const std::exception& e) {
     try {  // the stored labels and corrections may be what does not fit: learn without them
-      skill = learn_skill(pool, r.demonstrations, learn, nullptr);
+      skill = learn_skill(learned_with, r.demonstrations, learn, nullptr);
     } catch (const std::exception& e2) {
       std::fprintf(stderr, "lfd-server: the stored demonstrations do not learn together (%s): starting without a skill\n", e2.what());
     }

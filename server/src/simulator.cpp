@@ -56,13 +56,18 @@ class EmbeddedSim final : public Simulator {
     return "";
   }
 
+  std::string set_target_block(ControlLoop& loop, const std::string& block) override {
+    loop.run([&] { robot_.world().set_target_block(block); });  // an unknown block: lfd::Error naming the blocks
+    return "";
+  }
+
   TeacherOutcome demonstrate(ControlLoop& loop, const TeacherSteps& steps, std::chrono::seconds timeout) override {
     static std::mt19937 rng(1);
     return teach(loop, steps, timeout, [](sim::World& w) -> std::optional<sim::SimulatedTeacher> {
       const auto target = w.target_cell();
       if (!target) return std::nullopt;
       return sim::SimulatedTeacher(w, w.paper().cell_center((*target)[0], (*target)[1]), rng);
-    }, "the blue block is on the last row: no cell below it");
+    }, "the target block is on the last row: no cell below it");
   }
 
   bool makes_calibration_motions() const override { return true; }
@@ -236,6 +241,7 @@ Robot make_robot(const RobotOptions& o) {
   sim::SimBackendOptions bo;
   bo.truth_poses = o.truth_poses;
   bo.async_perception = o.sim_speed > 0;  // in real time the camera must not stall the 1 kHz loop
+  bo.world.third_block_marker = 3;         // a block no configured object names: the teacher can name it
   auto sim = std::make_unique<sim::SimBackend>(*r.model, bo);
   r.simulator = make_embedded_sim(*sim);
   r.backend = std::move(sim);

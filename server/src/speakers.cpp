@@ -12,7 +12,10 @@ namespace lfd::server {
 namespace fs = std::filesystem;
 
 std::vector<std::string> enrolment_prompts(const CommandGrammar& g, size_t n) {
-  const auto& all = g.sentences();
+  // The commands only: a naming sentence ("the new object is the red cup") is said once per object.
+  std::vector<std::string> all;
+  for (const auto& s : g.sentences())
+    if (g.parse(s).type != CommandType::name_object) all.push_back(s);
   std::vector<std::string> out;
   for (const char* w : {"stop", "yes", "no"})
     if (std::find(all.begin(), all.end(), w) != all.end()) out.push_back(w);

@@ -159,14 +159,24 @@ std::string keep_file_aside(const fs::path& p, const std::string& why) {
 
 void Storage::keep_aside(const fs::path& p, const std::string& why, Restored& r) { r.kept_aside.push_back(keep_file_aside(p, why)); }
 
-Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, int n_points) {
+namespace {
+// A pool learned before an object was named has a part of the current pool's task spaces.
+bool within(const std::vector<std::string>& names, const TaskSpacePool& pool) {
+  return std::all_of(names.begin(), names.end(), [&](const std::string& n) { return pool.index(n) >= 0; });
+}
+}  // namespace
+
+Restored Storage::restore(const TaskSpacePool& given, const LearnOptions& learn, int n_points) {
   Restored r;
+  r.pool = given;
+  const TaskSpacePool& pool = r.pool;
   const fs::path sp = dir_ / "skill.json";
   std::error_code ec;
   if (fs::exists(sp, ec)) {
     try {
       Skill s = skill_from_text(read_text_file(sp, kMaxFile));
-      if (s.pool.names() != pool.names()) throw Error("learned with another task-space pool");
+      if (s.pool.names() != given.names() && !within(s.pool.names(), given)) throw Error("learned with another task-space pool");
+      if (s.pool.names() != given.names()) r.pool = s.pool;  // learned before an object was named: its demonstrations too
       if (s.learned() && s.n_points != n_points) throw Error("has " + std::to_string(s.n_points) + " points", std::to_string(n_points));
       r.skill = std::move(s);
     } catch (const std::exception& e) {  // std::bad_alloc included: never fatal
@@ -182,12 +192,14 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
       std::vector<Demonstration> motions;
       for (const auto& m : j["motions"]) {
         Demonstration d = demonstration_from_json(m);
-        if (d.task_spaces != pool.names()) throw Error("motion '" + d.id + "' was recorded with another task-space pool");
+        // One pool for all motions, the current one or one before an object was named.
+        if (motions.empty() ? !within(d.task_spaces, given) : d.task_spaces != motions.front().task_spaces)
+          throw Error("motion '" + d.id + "' was recorded with another task-space pool");
         if (d.values.rows() != n_points) throw Error("motion '" + d.id + "' has " + std::to_string(d.values.rows()) + " points", std::to_string(n_points));
         if (!d.values.allFinite() || !std::isfinite(d.duration) || d.duration <= 0) throw Error("motion '" + d.id + "' is not finite");
         motions.push_back(std::move(d));
       }
-      if (motions.size() >= 2) (void)calibrate_sigma_max(pool, motions, learn);
+      if (motions.size() >= 2) (void)calibrate_sigma_max(TaskSpacePool::from_names(motions.front().task_spaces), motions, learn);
       r.calibration = std::move(motions);
     } catch (const std::exception& e) {
       keep_aside(cp, e.what(), r);
@@ -219,6 +231,8 @@ Restored Storage::restore(const TaskSpacePool& pool, const LearnOptions& learn, 
       Demonstration d = demonstration_from_json(json::parse(read_text_file(p, kMaxFile)));
       if (d.id != p.stem().string()) throw Error("its id '" + d.id + "' is not its file name");
       if (demonstration_number(d.id) <= 0) throw Error("its id '" + d.id + "' is not demo-N");
+      // Without a usable skill the demonstrations say the pool (all one, from before a naming or not).
+      if (d.task_spaces != pool.names() && !r.skill && found.empty() && within(d.task_spaces, given)) r.pool = TaskSpacePool::from_names(d.task_spaces);
       if (d.task_spaces != pool.names()) throw Error("recorded with another task-space pool");
       if (d.values.rows() != n_points) throw Error("has " + std::to_string(d.values.rows()) + " points", std::to_string(n_points));
       if (!std::isfinite(d.duration) || d.duration <= 0) throw Error("its duration is not a positive number");

@@ -1,5 +1,9 @@
 #include "lfd/sim/camera.hpp"
 
+#include <optional>
+
+#include "lfd/objects.hpp"
+
 #include <algorithm>
 #include <random>
 
@@ -78,18 +82,26 @@ cv::Mat render_head_camera(const CameraView& w, const CameraOptions& opt, unsign
   const double bs = w.block_size;
   // Lower boards first: a higher board is nearer the camera and covers a lower one.
   std::vector<std::pair<double, std::string>> order;
-  for (const auto& [name, T] : objects) order.emplace_back(opt.tag_heights.count(name) ? opt.tag_heights.at(name) : 0.0, name);
+  // A block carries the tag of its name (CameraOptions::tag_ids), or a third block the marker its name
+  // says (marker_key), on the board height of a tag no block carries.
+  auto tag_of = [&](const std::string& name) -> std::optional<std::pair<int, double>> {
+    if (auto id = opt.tag_ids.find(name); id != opt.tag_ids.end())
+      return std::pair{id->second, opt.tag_heights.count(name) ? opt.tag_heights.at(name) : 0.0};
+    if (const auto m = marker_of_key(name)) return std::pair{*m, opt.unnamed_tag_height};
+    return std::nullopt;
+  };
+  for (const auto& [name, T] : objects) order.emplace_back(tag_of(name) ? tag_of(name)->second : 0.0, name);
   std::sort(order.begin(), order.end());
   for (const auto& [height, name] : order) {
     const Eigen::Isometry3d& T = objects.at(name);
-    const cv::Scalar colour = name == "blue_block" ? cv::Scalar(200, 90, 30) : cv::Scalar(60, 170, 60);
+    const cv::Scalar colour = name == "blue_block" ? cv::Scalar(200, 90, 30) : name == "green_block" ? cv::Scalar(60, 170, 60) : cv::Scalar(50, 50, 200);
     const double h = bs / 2;
     fill({T * Eigen::Vector3d(-h, -h, h), T * Eigen::Vector3d(h, -h, h), T * Eigen::Vector3d(h, h, h), T * Eigen::Vector3d(-h, h, h)}, colour);
-    auto id = opt.tag_ids.find(name);
-    if (id == opt.tag_ids.end()) continue;
+    const auto carried = tag_of(name);
+    if (!carried) continue;
     const int side = 240;
     cv::Mat marker, tag(side, side, CV_8UC1, cv::Scalar(255));
-    cv::aruco::drawMarker(perception::marker_dictionary(), id->second, side * 5 / 6, marker, 1);
+    cv::aruco::drawMarker(perception::marker_dictionary(), carried->first, side * 5 / 6, marker, 1);
     marker.copyTo(tag(cv::Rect(side / 12, side / 12, marker.cols, marker.rows)));  // white margin around it
     cv::Mat tag_bgr;
     cv::cvtColor(tag, tag_bgr, cv::COLOR_GRAY2BGR);

@@ -1,5 +1,7 @@
 #include "lfd/sim/world.hpp"
 
+#include "lfd/objects.hpp"
+
 #include <chrono>
 #if defined(__SSE2__)
 #include <xmmintrin.h>
@@ -222,10 +224,12 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   m.feedback.resize(64);
 
   m.table = dCreateBox(m.space, TableBox::kSize[0], TableBox::kSize[1], TableBox::kSize[2]);  // clear of the shoulders; the paper is 0.30 x 0.25
-  for (const char* b : {"green_block", "blue_block"})
+  std::vector<std::pair<std::string, std::array<int, 2>>> start = {{"green_block", {1, 6}}, {"blue_block", {2, 3}}};
+  if (opt.third_block_marker >= 0) start.push_back({marker_key(opt.third_block_marker), {5, 1}});
+  for (const auto& [b, cell] : start) {  // created in this order (the space's collision order)
     m.blocks[b] = dCreateBox(m.space, opt.block_size, opt.block_size, opt.block_size);
-  blocks_["green_block"] = {1, 6};
-  blocks_["blue_block"] = {2, 3};
+    blocks_[b] = cell;
+  }
   update_scene_geoms();
   Eigen::VectorXd q0 = Eigen::VectorXd::Zero(RobotModel::kNq);
   build_robot(q0);
@@ -273,11 +277,30 @@ Eigen::Isometry3d World::block_pose(const std::string& name) const {
 
 void World::place_block(const std::string& name, int col, int row) { place_blocks({{name, {col, row}}}); }
 
+std::vector<std::string> World::blocks() const {
+  std::vector<std::string> v;
+  for (const auto& [name, _] : blocks_) v.push_back(name);
+  return v;
+}
+
+namespace {
+std::string block_list(const std::vector<std::string>& names) {
+  std::string s;
+  for (size_t i = 0; i < names.size(); ++i) s += (i ? (i + 1 == names.size() ? " or " : ", ") : "") + names[i];
+  return s;
+}
+}  // namespace
+
+void World::set_target_block(const std::string& name) {
+  if (!blocks_.count(name)) throw Error("unknown block '" + name + "'", block_list(blocks()));
+  target_block_ = name;
+}
+
 void World::place_blocks(const std::vector<std::pair<std::string, std::array<int, 2>>>& moves) {
   // All or nothing: the whole new arrangement is checked before any block moves.
   std::map<std::string, std::array<int, 2>> next = blocks_;
   for (const auto& [name, cell] : moves) {
-    if (!blocks_.count(name)) throw Error("unknown block '" + name + "'", "blue_block or green_block");
+    if (!blocks_.count(name)) throw Error("unknown block '" + name + "'", block_list(blocks()));
     if (!paper_.valid(cell[0], cell[1]))
       throw Error("cell (" + std::to_string(cell[0]) + "," + std::to_string(cell[1]) + ") is not on the paper",
                   "columns 1.." + std::to_string(paper_.cols) + " and rows 1.." + std::to_string(paper_.rows));
@@ -293,7 +316,7 @@ void World::place_blocks(const std::vector<std::pair<std::string, std::array<int
 
 std::array<int, 2> World::block_cell(const std::string& name) const {
   auto it = blocks_.find(name);
-  if (it == blocks_.end()) throw Error("unknown block '" + name + "'", "blue_block or green_block");
+  if (it == blocks_.end()) throw Error("unknown block '" + name + "'", block_list(blocks()));
   return it->second;
 }
 

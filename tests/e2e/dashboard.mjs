@@ -272,6 +272,21 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("0 demonstration(s), skill not learned"), null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelectorAll("#trajectories canvas").length === 0 && document.querySelector("#task-spaces").textContent.includes("nothing learned yet"), null, { timeout: 10000 });
   check(true, "after \"forget everything\" the trajectory plot and the task-space table are empty");
+  // An object named at run time: the sim's third block carries a marker no object has; named by a typed
+  // sentence, the scene, the 3D view and the instruction list call it by its name, and the keyboard
+  // moves it (N picks it up).
+  await page.waitForFunction(() => document.querySelector("#scene").getAttribute("aria-label").includes("new object (marker 3) at (5,1)"), null, { timeout: 10000 });
+  await say("the new object is the red cup");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("The new object is the red cup."), null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector("#scene").getAttribute("aria-label").includes("red cup at (5,1)") && window.lfd3d.blockPosition("red_cup") !== null, null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector(`#instructions button[aria-label='say "the red cup is very important"']`) !== null, null, { timeout: 10000 });
+  await page.focus("#scene");
+  await page.keyboard.press("n");
+  await page.keyboard.press("ArrowDown");
+  await page.keyboard.press("Enter");
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("red cup moved to (5,2)"), null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector("#scene").getAttribute("aria-label").includes("red cup at (5,2)"), null, { timeout: 10000 });
+  check(true, "\"the new object is the red cup\" names the third block: the scene, the 3D view and the instruction list say \"red cup\", and N and the arrows move it");
   // Restarted with another data directory (another token): the banner says the token is refused.
   const gone = new Promise((r) => server.on("exit", r));
   server.kill("SIGTERM");

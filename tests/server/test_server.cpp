@@ -6,7 +6,6 @@
 #include <mutex>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <thread>
 
 #include <boost/asio/connect.hpp>
@@ -138,6 +137,95 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
   // Still serving.
   EXPECT_EQ(s.get("/api/v1/health").status, 200);
   EXPECT_EQ(s.say("that's all").j()["mode"], "idle");
+}
+
+// Objects named at run time (the "beyond the thesis" issue, item 4): the embedded sim's third block
+// carries marker 3, which no configured object names; named "the red cup", it is in the scene, the
+// grammar and the next skill's task spaces, and a skill taught relative to it draws under it on a cell
+// no demonstration used. The name survives a restart; a damaged objects.json is kept aside.
+TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
+  const AppOptions opt = options("named");
+  json d_min;
+  {
+    Server s(opt);
+    ASSERT_EQ(s.get("/api/v1/sim/scene").j()["marker_3"], json::array({5, 1}));
+    EXPECT_TRUE(s.get("/api/v1/state").j()["objects"].contains("marker_3"));  // seen, not yet named
+    EXPECT_EQ(s.say("the red cup is very important").status, 422);            // not a subject yet
+    const Result named = s.say("the new object is the red cup");
+    ASSERT_EQ(named.status, 200) << named.body;
+    EXPECT_EQ(named.j()["accepted"], true) << named.body;
+    EXPECT_EQ(named.j()["reply"], "The new object is the red cup.");
+    const json scene = s.get("/api/v1/sim/scene").j();
+    EXPECT_EQ(scene["red_cup"], json::array({5, 1}));
+    EXPECT_FALSE(scene.contains("marker_3"));
+    EXPECT_TRUE(s.get("/api/v1/state").j()["objects"].contains("red_cup"));
+    const json g = s.get("/api/v1/grammar").j();
+    EXPECT_NE(std::find(g["sentences"].begin(), g["sentences"].end(), "the red cup is very important"), g["sentences"].end());
+    EXPECT_NE(g["jsgf"].get<std::string>().find("the red cup's"), std::string::npos);
+    bool offered = false;  // the dashboard's instruction list has it before any demonstration
+    const json unlearned = s.get("/api/v1/skill/precision").j();
+    for (const auto& grp : unlearned["instruction_groups"])
+      if (grp["subject"] == "the red cup") offered = grp["task_spaces"].size() == 4;
+    EXPECT_TRUE(offered);
+    // Nothing else to name: the reply says why.
+    EXPECT_EQ(s.say("the new object is the white box").j()["accepted"], false);
+    // The drawing task below the red cup, taught on ten cells (the faithful experiment's spoken d_min for
+    // the blue block at N = 10 is 0.31 cm; here 0.34 cm, and 0.06 to 1.40 cm for the teacher's next three
+    // sets of ten; with 3 demonstrations on the paper's right and near rows it was 1.0 to 2.3 cm, for the
+    // blue block moved over the same cells too).
+    ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_cup"})").status, 200);
+    EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_block"})").status, 400);
+    EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": 3})").status, 400);
+    ASSERT_EQ(s.say("pay attention").j()["accepted"], true);
+    // The blue block at the near right corner, where its higher board hides none of these cells.
+    ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"blue_block": [5, 6]})").status, 200);
+    const std::vector<std::array<int, 2>> cells = {{4, 1}, {2, 3}, {5, 3}, {1, 2}, {3, 3}, {2, 4}, {3, 1}, {5, 2}, {1, 3}, {4, 2}};
+    for (const auto& c : cells) {
+      const Result moved = s.put("/api/v1/sim/scene", json{{"red_cup", {c[0], c[1]}}}.dump());
+      ASSERT_EQ(moved.status, 200) << moved.body;
+      EXPECT_EQ(moved.j()["red_cup"], json::array({c[0], c[1]}));
+      const Result d = s.post("/api/v1/sim/teacher/demonstrate", "{}");
+      ASSERT_EQ(d.status, 200) << d.body;
+      ASSERT_EQ(d.j()["accepted"], true) << d.body;
+    }
+    const json table = s.get("/api/v1/skill/precision").j();
+    ASSERT_TRUE(table["task_spaces"].contains("right_hand.relative_position.red_cup")) << table.dump().substr(0, 500);
+    EXPECT_EQ(table["task_spaces"]["right_hand.relative_position.red_cup"]["instructions"]["very_important"]["sentence"],
+              "the red cup's relative position is very important");
+    for (const char* t : {"the position of the right hand is unimportant", "the green block is unimportant", "the blue block is unimportant",
+                          "the red cup is very important"})
+      ASSERT_EQ(s.say(t).j()["accepted"], true) << t;
+    ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"red_cup": [3, 4]})").status, 200);  // not a training cell
+    ASSERT_EQ(s.say("imitate").j()["mode"], "reproducing");
+    for (int i = 0; i < 600 && s.get("/api/v1/state").j()["mode"] == "reproducing"; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const Result last = s.get("/api/v1/reproductions/last");
+    ASSERT_EQ(last.status, 200) << last.body;
+    ASSERT_EQ(last.j()["drawn"], true) << last.body;
+    EXPECT_EQ(last.j()["target_cm"], json::array({22.5, 12.5}));  // the centre of (3,5), below the red cup
+    EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.0) << last.body;
+    d_min = last.j()["d_min_cm"];
+  }
+  {  // Restarted: the name, the skill with its task spaces, and the scene under the name.
+    Server s(opt);
+    EXPECT_EQ(s.get("/api/v1/sim/scene").j()["red_cup"], json::array({5, 1}));  // a new world: the cup at its first cell
+    EXPECT_EQ(s.get("/api/v1/reproductions/last").j()["d_min_cm"], d_min);
+    EXPECT_EQ(s.say("the red cup is important").j()["accepted"], true);
+    EXPECT_EQ(s.say("the new object is the red cup").j()["accepted"], false);  // no new marker in view
+    EXPECT_TRUE(s.get("/api/v1/skill/precision").j()["task_spaces"].contains("left_hand.alignment.red_cup"));
+  }
+  {  // A damaged objects.json: kept aside and said; the marker is a new object again.
+    std::ofstream(fs::path(opt.data_dir) / "objects.json", std::ios::trunc) << "{\"objects\": [{\"name\": 7}]}";
+    Server s(opt);
+    EXPECT_TRUE(fs::exists(fs::path(opt.data_dir) / "objects.json.rejected"));
+    EXPECT_TRUE(s.get("/api/v1/sim/scene").j().contains("marker_3"));
+    bool said = false;
+    const json events = s.get("/api/v1/events").j();
+    for (const auto& e : events)
+      if (e["type"] == "said" && e["text"].get<std::string>().find("objects.json") != std::string::npos) said = true;
+    EXPECT_TRUE(said);
+    EXPECT_EQ(s.say("the new object is the red cup").j()["accepted"], true);
+  }
 }
 
 TEST(Server, AWholeTeachingSessionOverRestAndARestart) {

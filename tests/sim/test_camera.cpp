@@ -3,6 +3,7 @@
 
 #include "fixture.hpp"
 #include "lfd/config.hpp"
+#include "lfd/error.hpp"
 #include "lfd/learn.hpp"
 #include "lfd/sim/camera.hpp"
 
@@ -72,4 +73,63 @@ TEST(Camera, AnUnseenBlockIsMissingAndItsTaskSpacesAreSwitchedOff) {
   evaluate(pr2(), data, pool, w.q(), seen, nullptr, pv, false);
   for (int i = 0; i < pool.size(); ++i)
     EXPECT_EQ(pv.available[i] == 0, pool.spaces()[i].object == "green_block") << pool.spaces()[i].name;
+}
+
+// A third block whose marker no configured object carries is seen as "marker_<id>" (a new object the
+// teacher can name) where it really is, on every cell, beside the blue and green blocks.
+TEST(Camera, AThirdBlocksMarkerIsSeenAsANewObjectOnEveryCell) {
+  WorldOptions wo;
+  wo.third_block_marker = 3;
+  World w(pr2(), wo);
+  // A tag board's square in the image (scale 1: the marker's own black square, 1.2 with the margin).
+  const auto board_in_image = [&](const Eigen::Isometry3d& block, double height, double scale) {
+    const CameraOptions o;
+    const Eigen::Isometry3d cam = camera_pose(pr2(), w.options().torso, o);
+    const double s = o.tag_size * scale / 2, z = w.options().block_size / 2 + height;
+    std::vector<cv::Point2f> px;
+    for (const auto& c : {Eigen::Vector3d(-s, s, z), Eigen::Vector3d(s, s, z), Eigen::Vector3d(s, -s, z), Eigen::Vector3d(-s, -s, z)}) {
+      const Eigen::Vector3d p = cam.inverse() * (block * c);
+      px.emplace_back(static_cast<float>(o.fx * p.x() / p.z() + o.cx), static_cast<float>(o.fy * p.y() / p.z() + o.cy));
+    }
+    return px;
+  };
+  const auto overlap = [](const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+    std::vector<cv::Point2f> both;
+    return cv::intersectConvexConvex(a, b, both);
+  };
+  ASSERT_EQ(w.blocks(), (std::vector<std::string>{"blue_block", "green_block", "marker_3"}));
+  EXPECT_EQ(w.block_cell("marker_3"), (std::array<int, 2>{5, 1}));
+  const CameraOptions opt;
+  double worst = 0;
+  int seen_on = 0, cells = 0;
+  for (int col = 1; col <= 5; ++col)
+    for (int row = 1; row <= 6; ++row) {
+      if ((col == 1 && row == 6) || (col == 2 && row == 3)) continue;  // the green and the blue blocks' cells
+      w.place_block("marker_3", col, row);
+      const Scene truth = w.objects(), seen = perceive_blocks(w, opt, static_cast<unsigned>(col * 10 + row));
+      ++cells;
+      // The blue block's board stands higher: where the two boards overlap in the image, the third
+      // block's marker is (partly) hidden, as a real one would be.
+      const bool behind_blue = overlap(board_in_image(truth.at("marker_3"), opt.unnamed_tag_height, 1.0),
+                                       board_in_image(truth.at("blue_block"), opt.tag_heights.at("blue_block"), 1.2)) > 0;
+      if (!seen.count("marker_3")) {
+        EXPECT_TRUE(behind_blue) << "not seen at " << col << "," << row;
+        continue;
+      }
+      ++seen_on;
+      worst = std::max(worst, (seen.at("marker_3").translation() - truth.at("marker_3").translation()).norm());
+      EXPECT_EQ(seen.count("blue_block"), 1u) << col << "," << row;
+    }
+  EXPECT_GE(seen_on, cells / 2);  // measured: 16 of 28 cells with the blue block at (2,3), the rest behind its board
+  EXPECT_LT(worst, 0.005) << "m";
+  // Not reported when the camera is told to look for the named blocks only.
+  CameraOptions named_only;
+  named_only.report_unnamed = false;
+  w.place_block("marker_3", 5, 1);
+  EXPECT_EQ(perceive_blocks(w, named_only).count("marker_3"), 0u);
+  // The target may be below it; a block the world does not have cannot be the target.
+  w.set_target_block("marker_3");
+  EXPECT_EQ(w.target_cell(), (std::optional<std::array<int, 2>>{{5, 2}}));
+  EXPECT_THROW(w.set_target_block("red_block"), Error);
+  EXPECT_THROW(w.place_block("red_block", 1, 1), Error);
 }

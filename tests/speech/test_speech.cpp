@@ -1,3 +1,4 @@
+#include <filesystem>
 // Speech recognition on real audio synthesized at test time with espeak-ng: every sentence the command
 // grammar accepts, three US voices, two speeds, a noise floor at 20-30 dB SNR; out-of-grammar speech;
 // the fast "stop"; streaming with timed results; WAV input.
@@ -67,10 +68,12 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
     std::string sentence, voice;
     int wpm;
   };
+  // Every sentence by every voice, at one of the two speeds (alternating over sentences and voices: each
+  // voice says half the sentences at each speed). Both speeds for every pair is the benchmark's corpus:
+  // build/lfd-tune-speech --set in.
   std::vector<Case> cases;
-  for (const auto& s : sentences)
-    for (const auto& v : us_voices())
-      for (int wpm : {140, 175}) cases.push_back({s, v, wpm});
+  for (size_t i = 0; i < sentences.size(); ++i)
+    for (size_t v = 0; v < us_voices().size(); ++v) cases.push_back({sentences[i], us_voices()[v], (i + v) % 2 ? 175 : 140});
   std::mutex mu;
   std::vector<std::string> errors;
   size_t right_asked = 0, wrong_asked = 0, wrong_done = 0;  // results asked about ("Did you say ...?") and not
@@ -327,6 +330,54 @@ TEST(Speech, WavFilesInAnyCommonFormat) {
   }
   // Silence and noise alone are no command.
   EXPECT_EQ(text_of(rec.recognize(add_noise({kSpeechRate, std::vector<int16_t>(3 * kSpeechRate, 0)}, 25, 3))), "");
+}
+
+// An object named by voice is heard by its name at once: the next dictation's recogniser (and the next
+// POST /speech/recognize) has a grammar with it, without a restart.
+TEST(Speech, AnObjectNamedByVoiceIsHeardByItsNameWithoutARestart) {
+  AppOptions o;
+  o.data_dir = ::testing::TempDir() + "/lfd-speech-named-" + std::to_string(::getpid());
+  std::filesystem::remove_all(o.data_dir);
+  o.sim_speed = 0;
+  App app(o);
+  HttpServer http(app, "127.0.0.1", 0);
+  app.start();
+  http.start();
+  const Utterance naming = make_utterance("the new object is the red cup", "en-us", 160, 3);
+  const Utterance using_it = make_utterance("the red cup is very important", "en-us", 160, 4);
+  const auto recognized = [&](const Utterance& u) {
+    const Result r = request(http.port(), http::verb::post, "/api/v1/speech/recognize", wav_bytes(u.audio), app.token());
+    EXPECT_EQ(r.status, 200) << r.body;
+    return r.j()["text"].get<std::string>();
+  };
+  EXPECT_NE(recognized(using_it), "the red cup is very important");  // not a sentence of this grammar yet
+  // One dictation per utterance: audio_start, the audio, audio_end; the reply of the command applied.
+  WsClient c(http.port(), app.token(), 0);
+  const auto dictate = [&](const Utterance& u) {
+    c.ws.text(true);
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    EXPECT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+    c.ws.binary(true);
+    for (size_t off = 0; off < u.audio.samples.size(); off += 320)
+      c.ws.write(net::buffer(u.audio.samples.data() + off, std::min<size_t>(320, u.audio.samples.size() - off) * 2));
+    std::optional<json> reply;
+    EXPECT_TRUE(c.until([&](const json& m) {
+      if (m["type"] == "reply") reply = m;
+      return reply.has_value();
+    }));
+    c.ws.text(true);
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+    return reply ? (*reply)["result"] : json();
+  };
+  const json named = dictate(naming);
+  EXPECT_EQ(named["accepted"], true) << named.dump();
+  EXPECT_EQ(named["reply"], "The new object is the red cup.") << named.dump();
+  const json used = dictate(using_it);
+  EXPECT_EQ(used["accepted"], true) << used.dump();
+  EXPECT_EQ(used["reply"], "Okay: the red cup is very important.") << used.dump();
+  EXPECT_EQ(recognized(using_it), "the red cup is very important");
+  http.stop();
+  app.stop();
 }
 
 TEST(Speech, TheServerRecognisesWavFilesAndDictation) {

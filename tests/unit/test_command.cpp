@@ -190,3 +190,32 @@ TEST(Command, RiskNamesRoundTrip) {
   EXPECT_FALSE(risk_from_name("Moves"));
   EXPECT_FALSE(risk_from_name(""));
 }
+
+// A new object is named by a colour and a thing from the grammar's closed lists, so the recogniser's
+// grammar holds every name that can be said; the sentence teaches (a mistaken name would be learned).
+TEST(Command, ANewObjectIsNamedFromTheGrammarsWords) {
+  const Command c = grammar().parse("The new object is the red cup.");
+  EXPECT_EQ(c.type, CommandType::name_object);
+  EXPECT_EQ(c.object_name, "the red cup");
+  EXPECT_STREQ(command_name(c.type), "name_object");
+  EXPECT_EQ(risk(c.type), Risk::teaches);
+  EXPECT_FALSE(same_meaning(c, grammar().parse("the new object is the red box")));
+  EXPECT_TRUE(same_meaning(c, grammar().parse("the new object is the red cup")));
+  EXPECT_THROW((void)grammar().parse("the new object is the crimson chalice"), Error);
+  const std::string j = grammar().jsgf();
+  EXPECT_NE(j.find("<name_object> = (the new object is the <name_colour> <name_thing>);"), std::string::npos) << j;
+  EXPECT_NE(j.find("<name_colour> = (red | yellow | orange | white | black | purple);"), std::string::npos) << j;
+  // The word lists are rules of the name, not commands of their own.
+  const std::string top = j.substr(j.find("public <command>"));
+  EXPECT_NE(top.find("<name_object>"), std::string::npos);
+  EXPECT_EQ(top.find("<name_colour>"), std::string::npos);
+  EXPECT_EQ(top.find("<name_thing>"), std::string::npos);
+  // A grammar with the named object says it like any other: subject, possessive, scopes.
+  auto objects = load_config().objects;
+  objects["red_cup"] = {"the red cup", "the red cup's"};
+  const CommandGrammar with(objects);
+  EXPECT_EQ(with.parse("the red cup is very important").selection.subject, "red_cup");
+  EXPECT_EQ(with.parse("the relative orientation of the red cup is unimportant").selection.kind, TaskKind::alignment);
+  EXPECT_NE(with.jsgf().find("the red cup's"), std::string::npos);
+  EXPECT_THROW((void)grammar().parse("the red cup is very important"), Error);
+}

@@ -1,6 +1,7 @@
 #include "fake_backend.hpp"
 #include "learn_fixture.hpp"
 #include "lfd/error.hpp"
+#include "lfd/objects.hpp"
 #include "lfd/session.hpp"
 
 using namespace lfd;
@@ -462,4 +463,170 @@ TEST_F(SessionFixture, ADictatedStopRefersToTheMomentItWasBegun) {
   EXPECT_LT((c.stopped - pv.y).cwiseAbs().maxCoeff(), 2e-3);
   // "continue" resumed from the moment of the stop.
   EXPECT_NEAR(*session.reproduction_time(now), 1.5, 0.011);
+}
+
+// Objects named at run time: the owner's hook names the one unnamed marker in view (here a catalog,
+// a renaming of the fake robot's scene, the grammar and the pool, as the server's NamedObjects does).
+namespace {
+struct NamingFixture : SessionFixture {
+  ObjectCatalog catalog{cfg.objects};
+  int namings = 0;
+  void SetUp() override {
+    SessionFixture::SetUp();
+    Eigen::Isometry3d cup = robot.snapshot.objects.at("blue_block");
+    cup.translation() += Eigen::Vector3d(0.1, -0.1, 0);
+    robot.snapshot.objects["marker_3"] = cup;
+    session.on_name_object = [this](const std::string& marker, const Command& c) -> std::string {
+      try {
+        catalog.name(*marker_of_key(marker), c.object_name);
+      } catch (const Error& e) {
+        return e.what();
+      }
+      ++namings;
+      robot.snapshot.objects = catalog.rename(robot.snapshot.objects);  // the owner's backend renames from now on
+      session.set_grammar(std::make_shared<const CommandGrammar>(catalog.objects()));
+      session.set_pool(TaskSpacePool::full(catalog.names()));
+      return "";
+    };
+  }
+  int index(const std::string& name) const { return session.pool().index(name); }
+};
+}  // namespace
+
+TEST_F(NamingFixture, AnObjectNamedBeforeAnyDemonstrationIsInTheNextSkillAtOnce) {
+  ASSERT_TRUE(say("the blue block is very important").accepted);  // said before the naming: kept
+  EXPECT_THROW(say("the red cup is unimportant"), Error);          // not a sentence yet
+  const long version = session.pool_version();
+  const Reply r = say("the new object is the red cup");
+  EXPECT_TRUE(r.accepted) << r.text;
+  EXPECT_EQ(r.text, "The new object is the red cup.");
+  EXPECT_EQ(namings, 1);
+  EXPECT_GT(session.pool_version(), version);
+  EXPECT_FALSE(session.next_pool().has_value());
+  ASSERT_GE(index("right_hand.relative_position.red_cup"), 0);
+  ASSERT_GE(index("left_hand.alignment.red_cup"), 0);
+  EXPECT_EQ(session.pool().size(), pool.size() + 4);  // relative position and alignment, both hands
+  EXPECT_EQ(session.skill().importance[index("right_hand.relative_position.blue_block")], Importance::very_important);
+  EXPECT_EQ(session.skill().importance[index("right_hand.relative_position.red_cup")], Importance::none);
+  EXPECT_TRUE(say("the red cup is unimportant").accepted);
+  EXPECT_EQ(session.skill().importance[index("right_hand.relative_position.red_cup")], Importance::unimportant);
+  // The demonstrations from here on have its task spaces.
+  ASSERT_TRUE(say("pay attention").accepted);
+  demonstrate(1);
+  ASSERT_EQ(session.demonstrations().size(), 1u);
+  EXPECT_EQ(session.demonstrations()[0].task_spaces, session.pool().names());
+  EXPECT_TRUE(session.skill().learned());
+  // Nothing left to name.
+  const Reply again = say("the new object is the white box");
+  EXPECT_FALSE(again.accepted);
+  EXPECT_EQ(again.text, "I do not see a new object: every marker I see belongs to an object I know.");
+  EXPECT_EQ(namings, 1);
+}
+
+TEST_F(NamingFixture, ASkillTaughtBeforeANamingKeepsItsTaskSpacesUntilItIsForgotten) {
+  ASSERT_TRUE(say("pay attention").accepted);
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  ASSERT_TRUE(session.skill().learned());
+  const Eigen::MatrixXd precision = session.skill().precision;
+  const std::vector<std::string> before = session.pool().names();
+  const Reply r = say("the new object is the red cup");
+  EXPECT_TRUE(r.accepted) << r.text;
+  EXPECT_EQ(r.text, "The new object is the red cup. The skill I have keeps its task spaces: say \"forget everything\" to teach one with the red cup.");
+  EXPECT_EQ(session.pool().names(), before);  // the skill is unchanged, bit for bit
+  EXPECT_EQ(session.skill().precision, precision);
+  ASSERT_TRUE(session.next_pool().has_value());
+  EXPECT_GE(session.next_pool()->index("right_hand.relative_position.red_cup"), 0);
+  const Reply sel = say("the red cup is very important");  // the grammar knows it; this skill does not
+  EXPECT_FALSE(sel.accepted);
+  EXPECT_EQ(sel.text, "The skill I have was taught before I knew that object: say \"forget everything\" to teach one with it.");
+  // A demonstration added to this skill is recorded with its task spaces.
+  say("new demonstration");
+  demonstrate(3);
+  ASSERT_EQ(session.demonstrations().size(), 3u);
+  EXPECT_EQ(session.demonstrations()[2].task_spaces, before);
+  // Forgotten: the next skill has the red cup.
+  ASSERT_TRUE(say("forget everything").accepted);
+  ASSERT_TRUE(say("yes").accepted);
+  EXPECT_FALSE(session.next_pool().has_value());
+  EXPECT_GE(index("right_hand.relative_position.red_cup"), 0);
+  EXPECT_TRUE(say("the red cup is very important").accepted);
+}
+
+TEST_F(NamingFixture, OnlyOneNewObjectAtATimeAndNeverWhileMoving) {
+  Eigen::Isometry3d box = robot.snapshot.objects.at("green_block");
+  box.translation() += Eigen::Vector3d(0.05, 0, 0);
+  robot.snapshot.objects["marker_12"] = box;
+  const Reply two = say("the new object is the red cup");
+  EXPECT_FALSE(two.accepted);
+  EXPECT_EQ(two.text, "I see 2 new objects (markers 3 and 12): show me one at a time.");
+  robot.snapshot.objects.erase("marker_12");
+  // A name in use is the owner's refusal, said as such; nothing is named.
+  const Reply taken = say("the new object is the red cup");
+  ASSERT_TRUE(taken.accepted);
+  robot.snapshot.objects["marker_12"] = box;
+  const Reply dup = say("the new object is the red cup");
+  EXPECT_FALSE(dup.accepted);
+  EXPECT_EQ(dup.text, "I could not name it: the red cup is another object already");
+  EXPECT_EQ(namings, 1);
+  // Recording: not now.
+  ASSERT_TRUE(say("pay attention").accepted);
+  ASSERT_TRUE(say("start demonstration").accepted);
+  const Reply busy = say("the new object is the white box");
+  EXPECT_FALSE(busy.accepted);
+  EXPECT_EQ(busy.text, "Not now: I am recording.");
+  EXPECT_EQ(namings, 1);
+}
+
+TEST_F(SessionFixture, WithoutAnOwnerThatNamesObjectsNamingIsRefused) {
+  robot.snapshot.objects["marker_12"] = robot.snapshot.objects.at("green_block");
+  const Reply r = say("the new object is the white box");
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.text, "I cannot learn the names of new objects here.");
+}
+
+TEST_F(NamingFixture, ARestoredSkillFromBeforeANamingKeepsItsPoolAndTheNextOneHasTheObject) {
+  ASSERT_TRUE(say("pay attention").accepted);
+  demonstrate(1);
+  ASSERT_TRUE(session.skill().learned());
+  // Another start: the catalog has the red cup, the stored skill was learned without it.
+  catalog.name(3, "the red cup");
+  const TaskSpacePool now_pool = TaskSpacePool::full(catalog.names());
+  const CommandGrammar g2(catalog.objects());
+  TeachingSession restarted{pr2(), robot, now_pool, cfg.learn, cfg.controller, g2};
+  restarted.restore(session.skill(), session.demonstrations(), 2);
+  EXPECT_EQ(restarted.pool().names(), pool.names());
+  ASSERT_TRUE(restarted.next_pool().has_value());
+  EXPECT_EQ(restarted.next_pool()->names(), now_pool.names());
+  EXPECT_TRUE(restarted.skill().learned());
+}
+
+TEST_F(NamingFixture, CalibrationMotionsFromBeforeANamingStillCalibrate) {
+  ASSERT_TRUE(say("pay attention").accepted);
+  for (unsigned k = 0; k < 2; ++k) {
+    ASSERT_TRUE(session.start_calibration(now).accepted);
+    move(10 + k);
+    ASSERT_TRUE(session.stop_calibration(now).accepted);
+  }
+  ASSERT_TRUE(session.calibrated());
+  const auto sigma = [&] { return session.precision_config().of(TaskKind::position).sigma_max; };
+  const double calibrated = sigma();
+  ASSERT_TRUE(say("the new object is the red cup").accepted);
+  ASSERT_GE(index("right_hand.relative_position.red_cup"), 0);  // no demonstration yet: at once
+  EXPECT_EQ(sigma(), calibrated);
+  // A third motion joins the first two (their pool), and the calibration follows all three.
+  ASSERT_TRUE(session.start_calibration(now).accepted);
+  move(12);
+  const Reply third = session.stop_calibration(now);
+  ASSERT_TRUE(third.accepted) << third.text;
+  ASSERT_EQ(session.calibration_motions().size(), 3u);
+  EXPECT_EQ(session.calibration_motions()[2].task_spaces, session.calibration_motions()[0].task_spaces);
+  EXPECT_NE(session.calibration_motions()[0].task_spaces, session.pool().names());
+  // At another start with the red cup in the pool, they are restored as they are.
+  const CommandGrammar g2(catalog.objects());
+  TeachingSession restarted{pr2(), robot, session.pool(), cfg.learn, cfg.controller, g2};
+  restarted.restore_calibration(session.calibration_motions());
+  EXPECT_TRUE(restarted.calibrated());
+  EXPECT_EQ(restarted.precision_config().of(TaskKind::position).sigma_max, sigma());
 }

@@ -222,9 +222,13 @@ function drawScene() {
   for (let r = 1; r <= ROWS; ++r) ctx.fillText(`${r}`, M / 2, M + (r - 0.5) * CELL_CM * PX);
   if (!state) return;
   for (const [name, cell] of Object.entries(state.scene)) {
-    ctx.fillStyle = name === "blue_block" ? "#64b5f6" : "#81c784";
+    ctx.fillStyle = name === "blue_block" ? "#64b5f6" : name === "green_block" ? "#81c784" : "#e57373";
     const [c, r] = drag && drag.block === name ? (cellAt(drag.x, drag.y) ?? cell) : cell;
     ctx.fillRect(M + (c - 1) * CELL_CM * PX + 5, M + (r - 1) * CELL_CM * PX + 5, CELL_CM * PX - 10, CELL_CM * PX - 10);
+    if (name !== "blue_block" && name !== "green_block") {  // a new marker ("?") or an object named at run time
+      ctx.fillStyle = "#000";
+      ctx.fillText(/^marker_\d+$/.test(name) ? "?" : name.split("_").map((w) => w[0]).join(""), M + (c - 0.5) * CELL_CM * PX, M + (r - 0.5) * CELL_CM * PX);
+    }
   }
   if (state.target_cm) {  // the target, as the server's rule puts it
     const [tx, ty] = toPx(state.target_cm);
@@ -256,8 +260,8 @@ canvas.addEventListener("mousedown", (e) => {
 canvas.addEventListener("mousemove", (e) => { if (drag) { drag.x = e.offsetX; drag.y = e.offsetY; drawScene(); } });
 async function placeBlock(block: string, cell: Cell) {
   const { status, json } = await post("/sim/scene", { [block]: cell }, "PUT");
-  if (status !== 200) note(`cannot move the ${block.replace("_", " ")}: ${json.error}`, "error");
-  else note(`${block.replace("_", " ")} moved to (${cell[0]},${cell[1]})`);
+  if (status !== 200) note(`cannot move the ${blockName(block)}: ${json.error}`, "error");
+  else note(`${blockName(block)} moved to (${cell[0]},${cell[1]})`);
 }
 canvas.addEventListener("mouseup", async (e) => {
   if (!drag) return;
@@ -266,19 +270,24 @@ canvas.addEventListener("mouseup", async (e) => {
   if (!cell) return drawScene();
   await placeBlock(block, cell);
 });
-// Without a mouse: the scene takes the focus (Tab); B or G picks up the blue or green block, the arrow
-// keys move it a cell, Enter puts it there, Escape puts it back.
+// Without a mouse: the scene takes the focus (Tab); B or G picks up the blue or green block, N the next
+// other one (the third block), the arrow keys move it a cell, Enter puts it there, Escape puts it back.
 const pixelOf = (c: Cell) => ({ x: M + (c[0] - 0.5) * CELL_CM * PX, y: M + (c[1] - 0.5) * CELL_CM * PX });
+// "blue block", "red cup"; a marker nobody named yet is "new object (marker 3)".
+const blockName = (n: string) => (/^marker_\d+$/.test(n) ? `new object (marker ${n.slice(7)})` : n.replace(/_/g, " "));
 function describeScene() {
-  const where = state ? Object.entries(state.scene).map(([n, c]) => `${n.replace("_", " ")} at (${c[0]},${c[1]})`).join(", ") : "not known yet";
-  canvas.setAttribute("aria-label", `Scene: ${where}. Keys: B or G picks up the blue or green block, arrows move it, Enter puts it down, Escape cancels.`);
+  const where = state ? Object.entries(state.scene).map(([n, c]) => `${blockName(n)} at (${c[0]},${c[1]})`).join(", ") : "not known yet";
+  canvas.setAttribute("aria-label", `Scene: ${where}. Keys: B or G picks up the blue or green block, N another block, arrows move it, Enter puts it down, Escape cancels.`);
 }
 canvas.addEventListener("keydown", (e) => {
   if (!state || !online) return;
-  const pick: Record<string, string> = { b: "blue_block", g: "green_block" };
+  const others = Object.keys(state.scene).filter((n) => n !== "blue_block" && n !== "green_block");
+  const pick: Record<string, string | undefined> = { b: "blue_block", g: "green_block",
+    n: others[(others.indexOf(drag?.block ?? "") + 1) % Math.max(1, others.length)] };
   const key = e.key.toLowerCase();
-  if (pick[key] && state.scene[pick[key]]) {
-    drag = { block: pick[key], ...pixelOf(state.scene[pick[key]]) };
+  const picked = pick[key];
+  if (picked && state.scene[picked]) {
+    drag = { block: picked, ...pixelOf(state.scene[picked]) };
   } else if (drag && e.key.startsWith("Arrow")) {
     const c = cellAt(drag.x, drag.y) ?? state.scene[drag.block];
     const d: Record<string, Cell> = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
@@ -611,6 +620,8 @@ function connect() {
       case "event":
         if (heldEvents) heldEvents.push(msg.event);  // after the earlier ones
         else showEvent(msg.event);
+        // An object was named: a stream listening hands-free starts again, so its recogniser has the name.
+        if (msg.event?.type === "object_named" && sending) { stopTalking(); void startTalking(); }
         return;
       case "precision": if (isPrecision(msg.precision)) showPrecision(msg.precision); return;
       case "trajectories": if (typeof msg.task_spaces === "object" && msg.task_spaces) showTrajectories(msg.task_spaces); return;

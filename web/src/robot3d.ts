@@ -13,6 +13,7 @@ export interface Geometry { paper: Pose; cols: number; rows: number; cell_m: num
 export interface View3dState { joint_names?: string[]; q?: number[]; objects?: Record<string, Pose>; geometry?: Geometry | null; pencil_cm?: number[] | null; target_cm?: number[] | null;
   true_objects?: Record<string, Pose> | null; }  // sim: where the blocks really are
 
+// Any other block (the simulator's third, a new marker or an object named at run time) is red, as the sim draws it.
 const BLOCK_COLOURS: Record<string, number> = { blue_block: 0x1e88e5, green_block: 0x43a047 };
 
 function toMatrix(p: Pose): THREE.Matrix4 {
@@ -169,7 +170,7 @@ export class RobotView {
       let b = this.blocks.get(name);
       if (!b) {
         const size = s.geometry?.block_m ?? 0.04;
-        b = new THREE.Mesh(new THREE.BoxGeometry(size, size, size), new THREE.MeshStandardMaterial({ color: BLOCK_COLOURS[name] ?? 0xffa000 }));
+        b = new THREE.Mesh(new THREE.BoxGeometry(size, size, size), new THREE.MeshStandardMaterial({ color: BLOCK_COLOURS[name] ?? 0xe53935 }));
         b.matrixAutoUpdate = false;
         b.name = name;
         this.blocks.set(name, b);

@@ -17,7 +17,7 @@ enum class CommandType {
   enter_learning, leave_learning, start_demonstration, stop_demonstration, new_demonstration,
   forget_everything, yes, no, imitate, select_task_space,
   stop, choose_hand, like_this, not_like_this, continue_reproduction,
-  move, turn, set_speed
+  move, turn, set_speed, name_object
 };
 [[nodiscard]] const char* command_name(CommandType t);
 
@@ -29,7 +29,7 @@ enum class CommandType {
 ///   moves:    the robot moves: teleoperation (move, turn, speed), "show me what you've learned",
 ///             "continue", the hand chosen in a correction
 ///   teaches:  what is learned changes: importance levels, corrections ("like this", "not like this"),
-///             demonstrations started, stopped, added, forgotten
+///             demonstrations started, stopped, added, forgotten, a new object named
 ///   harmless: "no", learning mode in and out (nothing moves, nothing learned changes)
 enum class Risk { halts, confirms, moves, teaches, harmless };
 [[nodiscard]] Risk risk(CommandType t);
@@ -49,6 +49,7 @@ struct Command {
   Direction direction = Direction::forward;  // move, turn
   bool step = false;                 // "move a step forward": a fixed time with a sine profile
   Speed speed = Speed::full;         // set_speed
+  std::string object_name;           // name_object: the name given ("the red cup")
 };
 
 /// Whether two commands do the same (their sentences may differ: "not like that" and "not like this").
@@ -70,6 +71,11 @@ struct InstructionGroup {
 
 class CommandGrammar {
  public:
+  /// The words a new object can be named with ("the new object is the red cup"): a colour and a thing.
+  /// A closed list, so that the recogniser's grammar and dictionary hold every name that can be said.
+  static const std::vector<std::string>& name_colours();
+  static const std::vector<std::string>& name_things();
+
   static constexpr size_t kMaxLength = 500;  // characters of a text parse() considers
 
   /// objects: internal name -> spoken names ("the blue block", "the blue block's"); a name ending in

@@ -101,8 +101,27 @@ class TeachingSession {
   bool finish_background(bool wait = false);
 
   /// Restore persisted data (at start-up): the skill and the demonstrations it was learned from; new
-  /// demonstrations are numbered from next_demonstration on (and above every restored id).
+  /// demonstrations are numbered from next_demonstration on (and above every restored id). A skill
+  /// learned with another pool (before an object was named) keeps its pool, and the session's pool
+  /// becomes the next skill's (set_pool).
   void restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration = 1);
+
+  /// Objects named at run time (objects.hpp). The task spaces of the next skill: applied now when no
+  /// demonstration is kept and nothing is recorded or reproduced (the labels already said carry over by
+  /// task-space name), else when the demonstrations are forgotten ("forget everything" and "yes"):
+  /// a skill never changes its task spaces under its demonstrations. True: applied now.
+  bool set_pool(TaskSpacePool pool);
+  /// The pool waiting for the next skill, if any.
+  [[nodiscard]] const std::optional<TaskSpacePool>& next_pool() const { return next_pool_; }
+  /// Counts changes of pool() (the owner's views of the task spaces follow it).
+  [[nodiscard]] long pool_version() const { return pool_version_; }
+  /// The grammar command() parses with from now on (kept alive by the session).
+  void set_grammar(std::shared_ptr<const CommandGrammar> grammar);
+  [[nodiscard]] const CommandGrammar& grammar() const { return *grammar_; }
+  /// "the new object is the red cup": called with the scene key of the one unnamed marker in view
+  /// ("marker_3") and the command, in idle or learning mode. The owner names it (catalog, storage,
+  /// grammar, set_pool) and returns "" or why it could not; unset: naming is refused.
+  std::function<std::string(const std::string& marker, const Command& c)> on_name_object;
 
   /// The sigma_max calibration of §6.1, in learning mode: record one random motion of the relaxed arms
   /// as a demonstration is recorded (mode recording), kept apart from the demonstrations;
@@ -175,9 +194,17 @@ class TeachingSession {
   Backend& backend_;
   TaskSpacePool pool_;
   LearnOptions learn_;
-  const CommandGrammar& grammar_;
+  const CommandGrammar* grammar_;
+  std::shared_ptr<const CommandGrammar> grammar_kept_;  // set_grammar's, alive while in use
   SessionOptions opt_;
-  Controller controller_;
+  std::unique_ptr<Controller> controller_;  // rebuilt with the pool
+  std::optional<TaskSpacePool> next_pool_;
+  long pool_version_ = 0;
+  /// Make `pool` the skill's (empty skill; labels carried over by name).
+  void adopt_pool(TaskSpacePool pool);
+  /// The pool the calibration motions were recorded with (pool_ when there are none).
+  [[nodiscard]] TaskSpacePool calibration_pool() const;
+  Reply name_object(const Command& c);
   ModelData data_;
   Mode mode_ = Mode::idle, return_mode_ = Mode::idle;
   Skill skill_;

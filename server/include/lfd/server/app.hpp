@@ -25,6 +25,7 @@
 #include "lfd/server/experiments.hpp"
 #include "lfd/server/histogram.hpp"
 #include "lfd/server/loop.hpp"
+#include "lfd/server/named_objects.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
 #include "lfd/server/session_store.hpp"
@@ -100,6 +101,8 @@ class App {
   /// the grammar gets "Sorry, I did not understand that." Its recogniser runs in a process of its own
   /// (recognizer_process.hpp) at `nice`; throws lfd::Error when it cannot be started.
   std::unique_ptr<Dictation> dictation(int nice = 0);
+  /// Whether a dictation's grammar has every object named so far (else the stream makes a new one).
+  [[nodiscard]] bool current(const Dictation& d) const { return d.grammar_version == named_.version(); }
   /// What a dictation applies for each result (Dictation::Apply): a rejected one gets "Sorry", one it
   /// was not sure of (Hypothesis::ask) is asked about, any other is applied like a typed command.
   nlohmann::json apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop);
@@ -161,10 +164,18 @@ class App {
   Config cfg_;
   Robot parts_;                 // the robot, built by the composition root (make_robot)
   const RobotModel& model_;
-  Backend* const robot_;
+  NamedObjects named_;          // objects named at run time: the robot's scene renamed, the grammar
+  Backend* const robot_;        // named_.backend(): the robot with named objects under their names
   Simulator* const simulator_;  // the embedded world or lfd-sim-ros (simulator.hpp)
-  CommandGrammar grammar_;
-  TaskSpacePool pool_;
+  [[nodiscard]] std::shared_ptr<const CommandGrammar> grammar() const { return named_.grammar(); }
+  /// Loop thread: the sentences per task space of the session's pool (instructions_, instruction_groups_),
+  /// found again when the pool or the grammar changed.
+  void refresh_instructions();
+  long instructions_for_ = -1;  // session pool version * 1000 + naming version they were found for
+  /// Loop thread: the simulator's scene with named blocks under their names.
+  nlohmann::json sim_scene();
+  /// Loop thread: "the new object is the red cup" (TeachingSession::on_name_object).
+  std::string name_object(const std::string& marker, const Command& c);
   std::unique_ptr<TeachingSession> session_;
   SerialWorker learner_;  // the session's learning (DTW, regression), off the control loop
   std::string token_;
@@ -215,6 +226,7 @@ class App {
   std::mutex file_rec_mu_;
   std::unique_ptr<Recognizer> file_rec_;
   std::string file_rec_mllr_;  // the speaker's adaptation file_rec_ was started with
+  long file_rec_version_ = -1; // the objects named when it was started (NamedObjects::version)
   HttpResponse speaker_route(const HttpRequest& req, const std::string& rest);
   /// A recogniser process with the active speaker's adaptation (mllr_used: its file), or without one
   /// when that does not load (said on the event log). Throws lfd::Error when none can be started.
@@ -233,7 +245,7 @@ class App {
   SessionStore store_;
   // Enrolled speakers (speakers.hpp): dictations and file_rec_ use the active one's adaptation. After
   // store_, which makes the data directory (0700); it holds nothing that runs.
-  SpeakerStore speakers_{std::filesystem::path(opt_.data_dir) / "speakers", enrolment_prompts(grammar_),
+  SpeakerStore speakers_{std::filesystem::path(opt_.data_dir) / "speakers", enrolment_prompts(CommandGrammar(cfg_.objects)),
                          [](const std::vector<EnrolmentUtterance>& u, const std::string& dir) { return adapt_speaker(SphinxOptions{}, u, dir); }};
 };
 

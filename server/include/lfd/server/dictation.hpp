@@ -32,6 +32,9 @@ class Dictation {
   std::vector<nlohmann::json> finish();
   /// Its recogniser failed (any thread may ask).
   [[nodiscard]] bool failed() const { return failed_; }
+  /// What its recogniser's grammar was made from (the owner's count of named objects): a dictation of
+  /// an older grammar is made again at the next audio_start.
+  long grammar_version = 0;
 
  private:
   std::vector<nlohmann::json> handle(const std::vector<Hypothesis>& hs);

@@ -76,6 +76,11 @@ class Simulator {
   /// Not on the loop thread: move blocks, all or none, and return when the robot perceives the new
   /// scene: "" or why not (a 409). lfd::Error for a bad name or cell (a 400).
   virtual std::string place_blocks(ControlLoop& loop, const BlockMoves& moves) = 0;
+  /// The block the drawing task's target cell is below (sim::World::set_target_block): "" done, else
+  /// why not (an unknown block is an lfd::Error naming the known ones).
+  virtual std::string set_target_block(ControlLoop&, const std::string& block) {
+    return block == "blue_block" ? "" : "this simulator's target is below the blue block only";
+  }
   /// Not on the loop thread: the teacher takes the arm to the start pose, then begin(), its motion
   /// (a demonstration to the target cell), then end().
   virtual TeacherOutcome demonstrate(ControlLoop& loop, const TeacherSteps& steps, std::chrono::seconds timeout) = 0;

@@ -21,8 +21,8 @@
 namespace lfd::server {
 
 /// The sentences an enrolment asks for: first the three words that must never be missed or mistaken
-/// ("stop", "yes", "no"), then n of the grammar's sentences, every k-th of its list (k = size/n), so that
-/// they cover its words and sounds.
+/// ("stop", "yes", "no"), then n of the grammar's command sentences, every k-th of its list (k =
+/// size/n), so that they cover its words and sounds (naming sentences, said once per object, left out).
 [[nodiscard]] std::vector<std::string> enrolment_prompts(const CommandGrammar& g, size_t n = 20);
 
 class SpeakerStore {

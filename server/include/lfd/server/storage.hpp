@@ -29,6 +29,9 @@ struct Restored {
   std::vector<std::string> kept_aside;        // "file: why" for every file put aside
   std::vector<Demonstration> calibration;     // the sigma_max calibration's random motions (§6.1), if usable
   nlohmann::json last_reproduction;           // the last reproduction's result (GET /reproductions/last), null if none
+  // The pool of the skill and the demonstrations: the one restore() was given, or the stored skill's
+  // when it was learned before an object was named (a part of the given pool's task spaces).
+  TaskSpacePool pool;
 };
 
 /// The whole file, at most max_bytes (lfd::Error saying why not).
@@ -59,7 +62,8 @@ class Storage {
   /// Remove the skill and every demonstration (after "forget everything"); the rejected files stay.
   void forget();
 
-  /// Read what is stored. n_points: the resampled length the session records.
+  /// Read what is stored. n_points: the resampled length the session records. pool: the task spaces of
+  /// the configured and named objects (see Restored::pool).
   Restored restore(const TaskSpacePool& pool, const LearnOptions& learn, int n_points);
 
   /// "ok", or "read-only: <why>" while the last write of any kind of file (demonstrations, the skill,

@@ -59,6 +59,9 @@ struct WorldOptions {
   double press_threshold = 0.3;  // N normal force for the pencil to mark the paper
   double block_size = 0.04;    // m, cubes
   bool quick_step = false;     // dWorldQuickStep instead of dWorldStep
+  // >= 0: a third block carrying this marker, which no configured object names: the camera sees it as
+  // "marker_<id>" (lfd::marker_key, also its name here) until the teacher names it. At (5, 1), the far right corner, away from the hand's paths.
+  int third_block_marker = -1;
 };
 
 struct Stroke {
@@ -86,7 +89,9 @@ class World {
 
   /// Put every joint at q (kNq) with zero velocity (bodies rebuilt in that pose).
   void reset(const Eigen::VectorXd& q);
-  /// Place a block ("blue_block", "green_block") on a cell; throws lfd::Error for a bad name or cell.
+  /// The blocks: "blue_block", "green_block" and the third block's marker_key, if it has one.
+  [[nodiscard]] std::vector<std::string> blocks() const;
+  /// Place a block (one of blocks()) on a cell; throws lfd::Error for a bad name or cell.
   void place_block(const std::string& name, int col, int row);
   /// Place several blocks at once, all or nothing (blocks may swap cells); throws lfd::Error naming the
   /// first bad name, cell or collision, and then nothing has moved.
@@ -94,8 +99,12 @@ class World {
   [[nodiscard]] std::array<int, 2> block_cell(const std::string& name) const;
   /// Where a block really is (base frame): on its cell, sitting on the paper, aligned with it.
   [[nodiscard]] Eigen::Isometry3d block_pose(const std::string& name) const;
-  /// target_cell() of the blue block where it is now.
-  [[nodiscard]] std::optional<std::array<int, 2>> target_cell() const { return sim::target_cell(paper_, block_cell("blue_block")); }
+  /// The block the drawing task's target is below (thesis §6: the blue block); throws lfd::Error for a
+  /// name not in blocks().
+  void set_target_block(const std::string& name);
+  [[nodiscard]] const std::string& target_block() const { return target_block_; }
+  /// target_cell() of the target block where it is now.
+  [[nodiscard]] std::optional<std::array<int, 2>> target_cell() const { return sim::target_cell(paper_, block_cell(target_block_)); }
 
   /// Joint torques (kNq) applied during the next step (the counterbalance is added by the world).
   void set_torques(const Eigen::VectorXd& tau);
@@ -141,6 +150,7 @@ class World {
   double pencil_force_ = 0;
   double physics_seconds_ = 0;
   std::map<std::string, std::array<int, 2>> blocks_;
+  std::string target_block_ = "blue_block";
 };
 
 /// Drawing metrics of §6.2 in metres: nearest and furthest drawn point to the target (paper

@@ -28,6 +28,11 @@ struct CameraOptions {
   // the blue block's (the higher board is in front); the green tag can still be hidden next to it.
   std::map<std::string, double> tag_heights{{"green_block", 0.06}, {"blue_block", 0.10}};
   std::map<std::string, int> tag_ids{{"green_block", 1}, {"blue_block", 5}};  // Table 5.2: artag_1, artag_5
+  // A tag no block above carries is reported as "marker_<id>" (lfd::marker_key: a new object the
+  // teacher can name), its board taken to stand this high (m above its block's top; the simulator's
+  // third block has its board there).
+  bool report_unnamed = true;
+  double unnamed_tag_height = 0.08;
   double noise_std = 2.0;                    // grey levels of sensor noise (the simulator's, seeded)
 };
 
