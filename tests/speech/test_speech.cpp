@@ -98,14 +98,15 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   const double accuracy = 1.0 - static_cast<double>(errors.size()) / cases.size();
   std::printf("sentence accuracy %.2f %% (%zu errors of %zu utterances, %zu sentences)\n", 100 * accuracy, errors.size(), cases.size(), sentences.size());
   for (const auto& e : errors) std::printf("  %s\n", e.c_str());
-  // The target. Measured 98.2 % (16 errors of 876, the README's figure; the thresholds were
+  // The target. Measured 98.2 % (10 errors of 546 with the naming sentences, 2026-12-21; 16 of
+  // 876 on the earlier corpus of both speeds per voice, the README's figures; the thresholds were
   // calibrated on other voices and sentences with build/lfd-tune-speech --calibration, where it is
   // 98.8 %): en-us+f3's "move/turn ... left/right" and one-word commands ("no", "yes") are still
   // rejected now and then. The margin is thin: the same test with the utterances synthesized in another
   // order (espeak-ng's output depends on what it spoke before) and decoded on two recognisers gave 97.7 %.
   EXPECT_GE(accuracy, 0.98);
   // A wrong command is asked about when the verifier heard another (SphinxOptions::RiskRule::
-  // ask_when_heard_otherwise); a right one seldom is. Measured: 3 right results asked of 876, the one
+  // ask_when_heard_otherwise); a right one seldom is. Measured: 4 right results asked of 546 (3 of 876 before), the one
   // wrong command done (the verifier heard it the same way); on the held-out en-us+f1 (build/lfd-tune-speech
   // --set in --voices en-us+f1): 26 of its 49 wrong commands asked about, 2 of its 237 right ones.
   std::printf("asked about: %zu right results, %zu wrong; wrong commands done: %zu\n", right_asked, wrong_asked, wrong_done);
