@@ -117,7 +117,15 @@ Eigen::Isometry3d pose_from_json(const json& j, const std::string& what) {
   return T;
 }
 
-Demonstration without_samples(const Demonstration& d) { return {d.id, {}, d.duration, d.task_spaces, d.values}; }
+Demonstration without_samples(const Demonstration& d) { return {d.id, {}, d.duration, d.task_spaces, d.values, d.excluded}; }
+
+std::vector<Demonstration> learned_from(const std::vector<Demonstration>& demos) {
+  std::vector<Demonstration> out;
+  out.reserve(demos.size());
+  for (const Demonstration& d : demos)
+    if (!d.excluded) out.push_back(without_samples(d));
+  return out;
+}
 
 json to_json(const Demonstration& d) {
   json samples = json::array();
@@ -128,8 +136,10 @@ json to_json(const Demonstration& d) {
     if (s.qd.size()) js["qd"] = to_json(s.qd);
     samples.push_back(std::move(js));
   }
-  return {{"id", d.id}, {"duration", d.duration}, {"task_spaces", d.task_spaces}, {"values", to_json(d.values)},
-          {"samples", samples}};
+  json j = {{"id", d.id}, {"duration", d.duration}, {"task_spaces", d.task_spaces}, {"values", to_json(d.values)},
+            {"samples", samples}};
+  if (d.excluded) j["excluded"] = true;  // absent: learned from (files written before exclusion existed)
+  return j;
 }
 
 namespace {
@@ -148,6 +158,10 @@ Demonstration demonstration_from_json(const json& j) {
   const json& dur = field(j, "duration", where);
   if (!dur.is_number() || dur.get<double>() < 0) throw Error(where + " '" + d.id + "': 'duration' must be a number >= 0");
   d.duration = dur.get<double>();
+  if (j.contains("excluded")) {
+    if (!j["excluded"].is_boolean()) throw Error(where + " '" + d.id + "': 'excluded' must be true or false");
+    d.excluded = j["excluded"].get<bool>();
+  }
   const json& ts = field(j, "task_spaces", where);
   if (!ts.is_array()) throw Error(where + " '" + d.id + "': 'task_spaces' must be an array of names");
   for (const auto& n : ts) {

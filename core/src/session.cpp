@@ -184,7 +184,7 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
 
 void TeachingSession::relearn_after_change() {
   learning_.reset();  // learned from other demonstrations than these: dropped
-  if (demos_.empty()) {
+  if (std::all_of(demos_.begin(), demos_.end(), [](const Demonstration& d) { return d.excluded; })) {
     Skill empty = empty_skill(pool_, learn_);
     empty.importance = skill_.importance;  // the labels stay for the next demonstration
     skill_ = std::move(empty);
@@ -210,6 +210,36 @@ Reply TeachingSession::delete_demonstration(const std::string& id) {
   demos_.erase(it);
   relearn_after_change();
   return reply(true, "I have forgotten demonstration " + std::to_string(demonstration_number(id)) + ".");
+}
+
+Reply TeachingSession::exclude_demonstration(const std::string& id, bool excluded) {
+  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
+  const std::string n = std::to_string(demonstration_number(id));
+  if (it->excluded == excluded) return reply(true, "Demonstration " + n + (excluded ? " is left out already." : " is learned from already."));
+  it->excluded = excluded;
+  if (on_exclude_demonstration) {
+    try {
+      on_exclude_demonstration(*it);
+    } catch (const std::exception& e) {
+      it->excluded = !excluded;
+      return reply(false, std::string("I could not store that: ") + e.what());
+    }
+  }
+  relearn_after_change();
+  return reply(true, excluded ? "I leave demonstration " + n + " out." : "I learn from demonstration " + n + " again.");
+}
+
+bool TeachingSession::revert_exclusion(const std::string& id, bool excluded, const std::string& why) {
+  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  if (it == demos_.end() || it->excluded == excluded) return false;
+  it->excluded = excluded;
+  relearn_after_change();
+  // What could not be stored is the change from `excluded`.
+  say("I could not store that demonstration " + std::to_string(demonstration_number(id)) + (excluded ? " is learned from" : " is left out") +
+      ", so it is as it was: " + why);
+  return true;
 }
 
 void TeachingSession::reinstate_demonstration(Demonstration d, size_t position, const std::string& why) {
@@ -325,11 +355,11 @@ Reply TeachingSession::command(const std::string& text, double now) { return app
 
 bool TeachingSession::relearn(bool wait) {
   if (!dirty_ && skill_.learned()) return true;
-  if (demos_.empty()) return false;
+  if (learned_from(demos_).empty()) return false;
   if (dirty_ && !learning_) {
     auto job = std::make_shared<PendingLearn>();
     job->pool = pool_;
-    job->demos = values_of(demos_);
+    job->demos = learned_from(demos_);
     job->opt = learn_;
     job->labels.pool = pool_;
     job->labels.importance = skill_.importance;
@@ -511,7 +541,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       mode_ = Mode::idle;
       backend_.hold_arm(Hand::right);
       backend_.hold_arm(Hand::left);
-      return reply(true, demos_.empty() ? "Okay." : "Okay, I have learned from " + std::to_string(demos_.size()) + " demonstrations.");
+      return reply(true, demos_.empty() ? "Okay." : "Okay, I have learned from " + std::to_string(learned_from(demos_).size()) + " demonstrations.");
     case CommandType::new_demonstration:
       if (mode_ != Mode::learning) return reply(false, "Say \"pay attention\" first: demonstrations are given in learning mode.");
       may_start_ = true;

@@ -98,6 +98,10 @@ App::App(AppOptions opt, Robot robot)
     ++skill_version_;  // relearned without it (or empty), also when no skill is left to store
     event({{"type", "demonstration_deleted"}, {"id", d.id}});
   };
+  then.excluded = [this](const Demonstration& d) {
+    ++skill_version_;  // relearned without it (or with it again)
+    event({{"type", "demonstration_excluded"}, {"id", d.id}, {"excluded", d.excluded}});
+  };
   then.forget = [this] {
     ++skill_version_;
     event({{"type", "forgotten"}});
@@ -310,6 +314,10 @@ json App::health_json() const {
 }
 
 namespace {
+long left_out(const std::vector<Demonstration>& demos) {
+  return std::count_if(demos.begin(), demos.end(), [](const Demonstration& d) { return d.excluded; });
+}
+
 json question_json(const std::optional<Question>& q) {
   if (!q) return nullptr;
   return {{"text", q->text}, {"answers", q->answers}};
@@ -336,6 +344,7 @@ json App::state_json() {
           {"geometry", scene.contains("geometry") ? scene["geometry"] : json(nullptr)},  // paper, table, blocks (the 3D view)
           {"true_objects", scene.contains("true_objects") ? scene["true_objects"] : json(nullptr)},  // sim: where the blocks really are
           {"demonstrations", session_->demonstrations().size()},
+          {"left_out", left_out(session_->demonstrations())},  // kept, not learned from
           {"skill_learned", session_->skill().learned()},
           {"reproductions", reproductions_},  // finished since the server started
           {"has_reproduction", !last_reproduction_.is_null()},  // GET /reproductions/last has one (also from before a restart)
@@ -363,7 +372,7 @@ json App::trajectories_json(const std::vector<std::string>& names, int points) {
   };
   Copy c = loop_.run([this] {
     Copy c{session_->skill(), {}, skill_version_.load()};
-    for (const auto& d : session_->demonstrations()) c.demos.push_back({d.id, {}, d.duration, d.task_spaces, d.values});
+    c.demos = learned_from(session_->demonstrations());  // what the skill was learned from (values only)
     return c;
   });
   const Skill& s = c.skill;
@@ -889,7 +898,7 @@ void App::build_routes() {
     return json_response(200, loop_.run([this] {
       json list = json::array();
       for (const auto& d : session_->demonstrations())
-        list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}});
+        list.push_back({{"id", d.id}, {"duration", d.duration}, {"samples", d.samples.size()}, {"excluded", d.excluded}});
       return list;
     }));
   });
@@ -915,6 +924,25 @@ void App::build_routes() {
     });
     if (out.is_null()) return error(404, "no demonstration '" + id + "'", "an id from GET /api/v1/demonstrations");
     return json_response(200, out);
+  });
+  routes_.add("PUT", "/demonstrations/", "{\"excluded\": true|false}: leave one demonstration out of the skill (kept) or take it in again",
+              [this](const HttpRequest& req, const std::string& id) -> HttpResponse {
+    const json b = body_json(req);
+    if (!b.is_object() || !b.contains("excluded") || !b["excluded"].is_boolean())
+      return error(400, "the body must say whether the demonstration is left out", "{\"excluded\": true}");
+    const bool excluded = b["excluded"].get<bool>();
+    const auto [r, unstored] = on_loop_stored([&]() -> json {
+      const bool known = std::any_of(session_->demonstrations().begin(), session_->demonstrations().end(),
+                                     [&](const Demonstration& d) { return d.id == id; });
+      const Reply rep = session_->exclude_demonstration(id, excluded);
+      return {{"known", known}, {"accepted", rep.accepted}, {"reply", rep.text}, {"excluded", excluded},
+              {"left_out", left_out(session_->demonstrations())}, {"mode", mode_name(session_->mode())}};
+    });
+    if (!r["known"].get<bool>()) return error(404, "no demonstration '" + id + "'", "an id from GET /api/v1/demonstrations");
+    if (!unstored.empty()) return error(507, "I could not store that, so the demonstration is as it was: " + unstored, r);
+    if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
+    event({{"type", "said"}, {"text", r["reply"]}});
+    return json_response(200, r);
   });
   routes_.add("DELETE", "/demonstrations/", "delete one demonstration (the skill relearns from the others)",
               [this](const HttpRequest&, const std::string& id) -> HttpResponse {

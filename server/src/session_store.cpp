@@ -43,6 +43,13 @@ void SessionStore::attach(TeachingSession& session, const TaskSpacePool& pool, c
     }));
     if (then.deleted) then.deleted(d);
   };
+  // Leaving one out (or taking it in) rewrites its file; if that fails the flag goes back.
+  session.on_exclude_demonstration = [this, then](const Demonstration& d) {
+    kept_.push_back(writer_.submit([this, d] { storage_.save_demonstration(d); }, [this, id = d.id, was = !d.excluded](const std::string& why) {
+      loop_.post([this, id, was, why] { session_->revert_exclusion(id, was, why); });
+    }));
+    if (then.excluded) then.excluded(d);
+  };
   session.on_forget = [this, then] {
     writer_.submit([this] { storage_.forget(); }, [this](const std::string& why) { say_("I could not remove the stored files: " + why); });
     if (then.forget) then.forget();
@@ -71,18 +78,21 @@ void SessionStore::restore(TeachingSession& session, const TaskSpacePool& pool, 
   session.restore_calibration(std::move(r.calibration));
   LearnOptions learn = configured;
   learn.precision = session.precision_config();
-  if (r.demonstrations.empty()) {
-    session.restore(empty_skill(pool, learn), {}, r.next_demonstration);
+  const std::vector<Demonstration> learned = learned_from(r.demonstrations);  // those not left out
+  if (learned.empty()) {
+    Skill empty = empty_skill(r.demonstrations.empty() ? pool : r.pool, learn);
+    if (r.skill && r.skill->pool.names() == empty.pool.names()) empty.importance = r.skill->importance;  // the labels stay
+    session.restore(std::move(empty), std::move(r.demonstrations), r.next_demonstration);
     return;
   }
   const Skill* previous = r.skill ? &*r.skill : nullptr;
   const TaskSpacePool& learned_with = r.pool;  // the skill's own (from before a naming), else `pool`
   Skill skill = empty_skill(learned_with, learn);
   try {
-    skill = learn_skill(learned_with, r.demonstrations, learn, previous);
+    skill = learn_skill(learned_with, learned, learn, previous);
   } catch (const std::exception& e) {
     try {  // the stored labels and corrections may be what does not fit: learn without them
-      skill = learn_skill(learned_with, r.demonstrations, learn, nullptr);
+      skill = learn_skill(learned_with, learned, learn, nullptr);
     } catch (const std::exception& e2) {
       std::fprintf(stderr, "lfd-server: the stored demonstrations do not learn together (%s): starting without a skill\n", e2.what());
     }

@@ -172,6 +172,15 @@ await run(async () => {
   check((await page.textContent("#counts")).includes("2 demonstration(s)"), "clicking \"no\" answers it: the question goes, nothing is forgotten");
   // The demonstrations list: one row per demonstration, and a click deletes one (the skill relearns).
   await page.waitForFunction(() => document.querySelectorAll("#demonstrations tbody tr").length === 2, null, { timeout: 10000 });
+  // Left out and taken in again: kept in the list, the skill relearned without it, then with it.
+  await page.click('#demonstrations button[aria-label="leave demo-2 out of the skill"]');
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("2 demonstration(s), 1 left out, skill learned")
+    && document.querySelector('#demonstrations tr[data-id="demo-2"]').className === "excluded", null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("I leave demonstration 2 out."), null, { timeout: 10000 });
+  await page.click('#demonstrations button[aria-label="learn from demo-2 again"]');
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("2 demonstration(s), skill learned")
+    && document.querySelector('#demonstrations tr[data-id="demo-2"]').className === "", null, { timeout: 10000 });
+  check(true, "a demonstration is left out of the skill and taken in again from the list (kept all along)");
   await page.click('#demonstrations button[aria-label="delete demo-1"]');
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelectorAll("#demonstrations tbody tr").length === 1, null, { timeout: 10000 });

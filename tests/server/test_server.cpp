@@ -82,6 +82,11 @@ HttpResponse call_app(App& app, const std::string& method, const std::string& pa
   return app.handle(r);
 }
 
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 AppOptions options(const std::string& name) {
   AppOptions o;
   o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-server-" + name + "-" + std::to_string(::getpid()))).string();
@@ -352,6 +357,44 @@ TEST(Server, AWholeTeachingSessionOverRestAndARestart) {
 // Managing demonstrations (issue 18): DELETE /demonstrations/{id} forgets one, the skill relearns from
 // the others with its labels, the file goes, ids are not reused, a restart agrees; refused while the
 // robot reproduces; a removal the disk refuses keeps the demonstration where it was (507).
+// A demonstration left out (PUT /demonstrations/ID {"excluded": true}) stays listed and on disk with its
+// flag; the skill is learned from the others, also after a restart; taken in again, from all.
+TEST(Server, ADemonstrationLeftOutIsKeptOnDiskAndAcrossARestart) {
+  const AppOptions opt = options("exclude-demo");
+  auto skill_demos = [](Server& s) { return s.get("/api/v1/skill").j()["demonstrations"]; };
+  const fs::path demos_dir = fs::path(opt.data_dir) / "demonstrations";
+  {
+    Server s(opt);
+    ASSERT_EQ(s.say("pay attention").j()["accepted"], true);
+    for (const auto& c : std::vector<std::array<int, 2>>{{4, 1}, {2, 3}, {5, 3}}) {
+      ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {c[0], c[1]}}}.dump()).status, 200);
+      ASSERT_EQ(s.post("/api/v1/sim/teacher/demonstrate", "{}").status, 200);
+    }
+    const Result out = s.put("/api/v1/demonstrations/demo-2", R"({"excluded": true})");
+    ASSERT_EQ(out.status, 200) << out.body;
+    EXPECT_EQ(out.j()["reply"], "I leave demonstration 2 out.");
+    EXPECT_EQ(out.j()["left_out"], 1);
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-3"])"));
+    const json listed = s.get("/api/v1/demonstrations").j();
+    ASSERT_EQ(listed.size(), 3u);
+    EXPECT_EQ(listed[1]["excluded"], true);
+    EXPECT_EQ(listed[0]["excluded"], false);
+    EXPECT_EQ(s.get("/api/v1/state").j()["left_out"], 1);
+    EXPECT_EQ(json::parse(read_file(demos_dir / "demo-2.json"))["excluded"], true);
+    EXPECT_EQ(s.put("/api/v1/demonstrations/demo-9", R"({"excluded": true})").status, 404);
+    EXPECT_EQ(s.put("/api/v1/demonstrations/demo-1", R"({"excluded": "yes"})").status, 400);
+    EXPECT_EQ(s.put("/api/v1/demonstrations/demo-1", R"({})").status, 400);
+  }
+  {
+    Server s(opt);
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-3"])"));  // restored, still left out
+    EXPECT_EQ(s.get("/api/v1/demonstrations").j()[1]["excluded"], true);
+    ASSERT_EQ(s.put("/api/v1/demonstrations/demo-2", R"({"excluded": false})").status, 200);
+    EXPECT_EQ(skill_demos(s), json::parse(R"(["demo-1","demo-2","demo-3"])"));
+    EXPECT_FALSE(json::parse(read_file(demos_dir / "demo-2.json")).contains("excluded"));
+  }
+}
+
 TEST(Server, ADeletedDemonstrationLeavesTheSkillTheDiskAndARestart) {
   const AppOptions opt = options("delete-demo");
   auto del = [](Server& s, const std::string& id) { return request(s.port, http::verb::delete_, "/api/v1/demonstrations/" + id, "", s.app->token()); };

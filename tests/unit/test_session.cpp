@@ -254,6 +254,60 @@ TEST_F(SessionFixture, ADiscardedDemonstrationLeavesTheSkillOfTheOthers) {
   EXPECT_FALSE(session.skill().learned());
 }
 
+// A demonstration left out stays in the list (and on disk, with its flag); the skill is the one of the
+// others, exactly; taken in again, the skill of all of them again. Labels survive both.
+TEST_F(SessionFixture, ADemonstrationLeftOutIsKeptAndTheSkillIsTheOthers) {
+  std::vector<std::pair<std::string, bool>> stored;
+  session.on_exclude_demonstration = [&](const Demonstration& d) { stored.emplace_back(d.id, d.excluded); };
+  say("pay attention");
+  demonstrate(1);
+  const Skill one = session.skill();
+  say("new demonstration");
+  demonstrate(2);
+  ASSERT_TRUE(say("the blue block is very important").accepted);
+  const Skill both = session.skill();
+  const Reply out = session.exclude_demonstration("demo-2", true);
+  EXPECT_TRUE(out.accepted);
+  EXPECT_EQ(out.text, "I leave demonstration 2 out.");
+  EXPECT_EQ(stored, (std::vector<std::pair<std::string, bool>>{{"demo-2", true}}));
+  ASSERT_EQ(session.demonstrations().size(), 2u);
+  EXPECT_TRUE(session.demonstrations()[1].excluded);
+  EXPECT_EQ(session.skill().demonstrations, one.demonstrations);
+  const int blue = pool.index("right_hand.relative_position.blue_block");
+  EXPECT_EQ(session.skill().importance[blue], Importance::very_important);
+  EXPECT_EQ(session.exclude_demonstration("demo-2", true).text, "Demonstration 2 is left out already.");
+  EXPECT_EQ(stored.size(), 1u);
+  // Taken in again: the same skill as before it was left out.
+  EXPECT_EQ(session.exclude_demonstration("demo-2", false).text, "I learn from demonstration 2 again.");
+  EXPECT_EQ(session.skill().demonstrations, both.demonstrations);
+  for (int i = 0; i < pool.size(); ++i) EXPECT_TRUE(session.skill().precision.col(i).isApprox(both.precision.col(i), 1e-12)) << i;
+  // Every one left out: no skill, the demonstrations and the labels kept.
+  session.exclude_demonstration("demo-1", true);
+  session.exclude_demonstration("demo-2", true);
+  EXPECT_FALSE(session.skill().learned());
+  EXPECT_EQ(session.demonstrations().size(), 2u);
+  EXPECT_EQ(session.skill().importance[blue], Importance::very_important);
+  EXPECT_FALSE(say("imitate").accepted);
+  // An unknown id, a store that refuses, a store that failed later: nothing changes, or it goes back.
+  EXPECT_EQ(session.exclude_demonstration("demo-9", false).text, "I have no demonstration 'demo-9'.");
+  session.on_exclude_demonstration = [](const Demonstration&) { throw Error("disk full"); };
+  const Reply refused = session.exclude_demonstration("demo-1", false);
+  EXPECT_FALSE(refused.accepted);
+  EXPECT_EQ(refused.text, "I could not store that: disk full");
+  EXPECT_TRUE(session.demonstrations()[0].excluded);
+  session.on_exclude_demonstration = nullptr;
+  ASSERT_TRUE(session.exclude_demonstration("demo-1", false).accepted);
+  EXPECT_TRUE(session.skill().learned());
+  EXPECT_TRUE(session.revert_exclusion("demo-1", true, "the write failed"));
+  EXPECT_FALSE(session.skill().learned());
+  EXPECT_EQ(session.take_events().back(), "I could not store that demonstration 1 is learned from, so it is as it was: the write failed");
+  EXPECT_FALSE(session.revert_exclusion("demo-1", true, "again"));
+  // While recording: not now.
+  say("new demonstration");
+  ASSERT_TRUE(say("start demonstration").accepted);
+  EXPECT_EQ(session.exclude_demonstration("demo-1", false).text, "Not now: I am recording.");
+}
+
 TEST_F(SessionFixture, ForgetEverythingNeedsYesWithinTenSeconds) {
   say("pay attention");
   demonstrate(1);

@@ -16,7 +16,7 @@ import type { RobotView } from "./robot3d";
 
 type Cell = [number, number];
 type Point = [number, number];
-interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; skill_learned: boolean; pencil_cm?: Point | null;
+interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean; pencil_cm?: Point | null;
   joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
@@ -59,19 +59,21 @@ async function say(text: string) {
   else note(`error ${status}: ${json.error ?? ""}`, "error");
 }
 
-// The demonstrations kept, each with a button that replays it in the 3D view (GET /demonstrations/ID)
-// and one that deletes it (DELETE /demonstrations/ID; the skill relearns from the others). Reloaded
-// whenever the state's count changes.
+// The demonstrations kept, each with a button that replays it in the 3D view (GET /demonstrations/ID),
+// one that leaves it out of the skill or takes it in again (PUT /demonstrations/ID {"excluded"}: kept,
+// the skill relearns from the others) and one that deletes it (DELETE /demonstrations/ID). Reloaded
+// whenever the state's counts change.
 async function refreshDemonstrations() {
   const r = await get("/demonstrations");
   if (r.status !== 200) return;
-  const list = (await r.json()) as { id: string; duration: number }[];
+  const list = (await r.json()) as { id: string; duration: number; excluded?: boolean }[];
   const body = $("demonstrations").querySelector("tbody")!;
   body.replaceChildren(...list.map((d) => {
     const tr = document.createElement("tr");
     tr.dataset.id = d.id;
+    if (d.excluded) tr.className = "excluded";
     const id = document.createElement("td");
-    id.textContent = d.id;
+    id.textContent = d.excluded ? `${d.id} (left out)` : d.id;
     const dur = document.createElement("td");
     dur.textContent = d.duration.toFixed(2);
     const cell = document.createElement("td");
@@ -103,7 +105,16 @@ async function refreshDemonstrations() {
         play.disabled = !online;
       }
     };
-    cell.append(play, " ", del);
+    const leave = document.createElement("button");
+    leave.textContent = d.excluded ? "take in" : "leave out";
+    leave.setAttribute("aria-label", d.excluded ? `learn from ${d.id} again` : `leave ${d.id} out of the skill`);
+    leave.onclick = async () => {
+      leave.disabled = true;
+      const { status, json } = await post(`/demonstrations/${encodeURIComponent(d.id)}`, { excluded: !d.excluded }, "PUT");
+      if (status !== 200) note(`could not change ${d.id}: ${json.error ?? status}`, "error");
+      void refreshDemonstrations();
+    };
+    cell.append(play, " ", leave, " ", del);
     tr.append(id, dur, cell);
     return tr;
   }));
@@ -596,7 +607,7 @@ async function backfill() {
 }
 
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
-let lastMode = "", lastDemos = -1, lastReproductions = -1, retry = 500, drawnScene = "";
+let lastMode = "", lastDemos = -1, lastLeftOut = 0, lastReproductions = -1, retry = 500, drawnScene = "";
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
@@ -645,7 +656,9 @@ function connect() {
     setText("robot", `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`);
     const badge = `badge ${healthy ? "on" : "off"}`;
     if ($("robot").className !== badge) $("robot").className = badge;
-    setText("counts", `${state!.demonstrations} demonstration(s), skill ${state!.skill_learned ? "learned" : "not learned"}`);
+    const leftOut = state!.left_out ?? 0;
+    setText("counts", `${state!.demonstrations} demonstration(s)${leftOut ? `, ${leftOut} left out` : ""}, skill ${state!.skill_learned ? "learned" : "not learned"}`);
+    if (leftOut !== lastLeftOut) { lastLeftOut = leftOut; void refreshDemonstrations(); }
     const cal = state!.calibration;
     if (cal) {
       const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));

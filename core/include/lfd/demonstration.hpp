@@ -26,6 +26,7 @@ struct Demonstration {
   double duration = 0;                  // s
   std::vector<std::string> task_spaces; // column groups of `values`, in pool order
   Eigen::MatrixXd values;               // n_points x pool.total_dim(), equally spaced in time
+  bool excluded = false;                // kept, but the skill is not learned from it (the teacher's choice)
 };
 
 /// Compute every task-space value of each sample (quaternion sign kept continuous from sample to
@@ -38,6 +39,8 @@ struct Demonstration {
 /// The demonstration without its raw samples (what learning, calibration and calibration.json use:
 /// copying it costs a small part of copying the samples with their scenes).
 [[nodiscard]] Demonstration without_samples(const Demonstration& d);
+/// The demonstrations a skill is learned from: those not excluded, without their samples, in order.
+[[nodiscard]] std::vector<Demonstration> learned_from(const std::vector<Demonstration>& demos);
 
 nlohmann::json to_json(const Demonstration& d);
 /// Throws lfd::Error naming the missing or malformed field.

@@ -151,6 +151,13 @@ class TeachingSession {
   /// from the others (its labels and corrections kept), on_delete_demonstration is told. Refused
   /// (nothing changes) for an unknown id or while recording, reproducing or being corrected.
   Reply delete_demonstration(const std::string& id);
+  /// Leave a kept demonstration out of the skill, or take it in again (idle or learning): it stays in
+  /// the list and on disk with its flag, the skill relearns from the others (labels and corrections
+  /// kept), on_exclude_demonstration is told. Refused for an unknown id or while busy.
+  Reply exclude_demonstration(const std::string& id, bool excluded);
+  /// An exclusion whose storing failed later: the flag back to `excluded`, the skill relearned, the
+  /// robot says why. False: nothing to revert.
+  bool revert_exclusion(const std::string& id, bool excluded, const std::string& why);
   /// A deletion whose storing failed later: the demonstration back where it was, the skill relearned,
   /// the robot says why.
   void reinstate_demonstration(Demonstration d, size_t position, const std::string& why);
@@ -164,6 +171,8 @@ class TeachingSession {
   /// A demonstration deleted (delete_demonstration), with its place in the list; if the hook throws the
   /// deletion is refused.
   std::function<void(const Demonstration&, size_t position)> on_delete_demonstration;
+  /// A demonstration left out or taken in again (exclude_demonstration); if the hook throws nothing changes.
+  std::function<void(const Demonstration&)> on_exclude_demonstration;
   /// Called with every calibration motion so far when one is added or they are reset; a motion whose
   /// hook throws is not kept.
   std::function<void(const std::vector<Demonstration>&)> on_calibration;

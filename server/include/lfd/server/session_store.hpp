@@ -39,6 +39,7 @@ class SessionStore {
     std::function<void(const std::vector<Demonstration>&)> calibration;
     std::function<void()> forget;
     std::function<void(const Demonstration&)> deleted;
+    std::function<void(const Demonstration&)> excluded;  // left out or taken in again (its flag)
   };
   void attach(TeachingSession& session, const TaskSpacePool& pool, const LearnOptions& learn, Then then);
 
