@@ -23,8 +23,8 @@ PACKAGES=(
   python3-std-msgs python3-rostopic python3-rosservice
   # browser end-to-end tests (driven by playwright-core from web/)
   chromium
-  # tests and benchmarks
-  libgtest-dev libgmock-dev libbenchmark-dev
+  # tests and benchmarks; MuJoCo for lfd-bench's peer benchmark of the world step (the same URDF)
+  libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
   # the sanitizer and fuzzing build (cmake --preset asan): clang, its sanitizer runtimes and libFuzzer
   clang libclang-rt-14-dev libfuzzer-14-dev
 )

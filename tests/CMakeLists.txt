@@ -30,6 +30,16 @@ endif()
 
 add_executable(lfd-bench bench/bench_core.cpp)
 target_link_libraries(lfd-bench PRIVATE lfd_sim lfd_server benchmark::benchmark)
+# The peer: MuJoCo (Debian's libmujoco-dev, from setup.sh) stepping the same URDF, reported beside BM_WorldStep.
+# Its CMake package names include directories Debian 12 does not install (libqhull_r): the header and the
+# library are found directly.
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+find_library(MUJOCO_LIBRARY mujoco)
+if(MUJOCO_INCLUDE_DIR AND MUJOCO_LIBRARY)
+  target_include_directories(lfd-bench PRIVATE ${MUJOCO_INCLUDE_DIR})
+  target_link_libraries(lfd-bench PRIVATE ${MUJOCO_LIBRARY})
+  target_compile_definitions(lfd-bench PRIVATE LFD_HAVE_MUJOCO=1)
+endif()
 # The benchmarks must at least run once in the suite (their figures are read from --benchmark_format=json).
 add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
 add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)

@@ -5,6 +5,9 @@
 #include <string>
 
 #include <benchmark/benchmark.h>
+#ifdef LFD_HAVE_MUJOCO
+#include <mujoco/mujoco.h>
+#endif
 
 #include "lfd/config.hpp"
 #include "lfd/controller.hpp"
@@ -123,6 +126,45 @@ void BM_WorldStep(benchmark::State& state) {
   state.counters["rt_factor"] = benchmark::Counter(static_cast<double>(state.iterations()) * w.options().dt, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_WorldStep)->Unit(benchmark::kMicrosecond);
+
+#ifdef LFD_HAVE_MUJOCO
+// The peer (issue 16): MuJoCo 2.2 loading the same URDF (core/urdf/pr2.urdf: primitives, the same
+// inertias and joint limits), stepped at the same 1 kHz from the same posture, its arms under the same
+// torques as the ODE world's (gravity carried, as the counterbalance does: each step applies the bias
+// forces of the step before; no motor torque). contacts: MuJoCo's default collisions (the robot's own
+// geoms; the ODE world has the table, paper and blocks too), or none (mjDSBL_CONTACT).
+void BM_MujocoStep(benchmark::State& state) {
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(LFD_DEFAULT_URDF, nullptr, error, sizeof error);
+  if (!m) {
+    state.SkipWithError(error);
+    return;
+  }
+  m->opt.timestep = 0.001;
+  if (state.range(0) == 0) m->opt.disableflags |= mjDSBL_CONTACT;
+  mjData* d = mj_makeData(m);
+  lfd::sim::World w(model());
+  const Eigen::VectorXd q = lfd::sim::posture_for_tip(w, lfd::sim::teacher_start_tip(w));
+  int set = 0;
+  for (int i = 0; i < RobotModel::kNq; ++i) {
+    const int j = mj_name2id(m, mjOBJ_JOINT, model().joint_names()[i].c_str());
+    if (j < 0) continue;
+    d->qpos[m->jnt_qposadr[j]] = q[i];
+    ++set;
+  }
+  mj_forward(m, d);
+  for (auto _ : state) {
+    mju_copy(d->qfrc_applied, d->qfrc_bias, m->nv);
+    mj_step(m, d);
+  }
+  state.counters["rt_factor"] = benchmark::Counter(static_cast<double>(state.iterations()) * m->opt.timestep, benchmark::Counter::kIsRate);
+  state.counters["joints_set"] = set;
+  state.counters["dofs"] = m->nv;
+  mj_deleteData(d);
+  mj_deleteModel(m);
+}
+BENCHMARK(BM_MujocoStep)->ArgName("contacts")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+#endif
 
 void BM_WorldStepUnderControl(benchmark::State& state) {
   const Config cfg = load_config();
