@@ -12,6 +12,7 @@
 #include "lfd/error.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/skill.hpp"
 
 #include <boost/asio/ip/address.hpp>
 
@@ -67,7 +68,15 @@ int main(int argc, char** argv) {
     app.start();
     http.start();
     const std::string host = bind.find(':') != std::string::npos ? "[" + bind + "]" : bind;
-    std::printf("lfd-server listening on %s://%s:%u/?token=%s\n", http.tls() ? "https" : "http", host.c_str(), http.port(), app.token().c_str());
+    const std::string url = std::string(http.tls() ? "https" : "http") + "://" + host + ":" + std::to_string(http.port()) + "/?token=" + app.token();
+    // The same address for scripts and for whoever lost the terminal: <data-dir>/url (0600, like the
+    // token), written before the line is printed (who reads the line finds the file).
+    try {
+      write_file_atomic((std::filesystem::path(opt.data_dir) / "url").string(), url + "\n");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "lfd-server: cannot write %s/url: %s\n", opt.data_dir.c_str(), e.what());
+    }
+    std::printf("lfd-server listening on %s\n", url.c_str());
     std::fflush(stdout);
     {
       boost::system::error_code ec;

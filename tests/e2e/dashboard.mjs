@@ -27,10 +27,19 @@ await run(async () => {
   await page.waitForSelector("#robot.on", { timeout: 5000 });
   check((await page.textContent("#robot")) === "sim", "the robot badge shows the backend, healthy");
   const say = async (text) => { await page.fill("#command", text); await page.press("#command", "Enter"); };
-  await say("pay attention");
+  // A command not understood: the sentences meant are buttons; clicking one says it.
+  await say("pay atention please");
+  const meant = '#transcript button.choice[aria-label=\'say "pay attention"\']';
+  await page.waitForSelector(meant, { timeout: 10000 });
+  await page.click(meant);
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
-  check(true, "typing \"pay attention\" enters learning mode");
+  check(true, "a command not understood offers the sentences meant as buttons; clicking \"pay attention\" enters learning mode");
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("You have my attention."));
+  // Escape anywhere says "stop" (here nothing moves: the robot says so).
+  await page.focus("#command");
+  await page.keyboard.press("Escape");
+  await page.waitForFunction(() => [...document.querySelectorAll("#transcript li")].some((li) => li.textContent === "you: stop"), null, { timeout: 10000 });
+  check(true, "Escape says \"stop\"");
   // The scene canvas is where blocks are dragged: it must not move while the dashboard fills in.
   await page.locator("#scene").scrollIntoViewIfNeeded();
   const box0 = await page.locator("#scene").boundingBox();

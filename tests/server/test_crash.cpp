@@ -88,6 +88,12 @@ TEST(Persistence, KillNineLosesAtMostTheDemonstrationBeingRecorded) {
   const int cells[][2] = {{4, 1}, {2, 3}, {5, 3}, {3, 2}, {1, 2}};
   for (int round = 0; round < 4; ++round) {
     ServerProcess s(dir, log);
+    // The address it printed is in <data-dir>/url too, readable by its owner only.
+    std::ifstream url_file(fs::path(dir) / "url");
+    std::string url;
+    std::getline(url_file, url);
+    EXPECT_EQ(url, "http://127.0.0.1:" + std::to_string(s.port) + "/?token=" + s.token);
+    EXPECT_EQ(fs::status(fs::path(dir) / "url").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
     // After a restart, every acknowledged demonstration is back, and at most one more (stored, but the
     // kill came before the answer).
     const json demos = s.get("/api/v1/demonstrations").j();

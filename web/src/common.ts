@@ -28,10 +28,18 @@ export async function post(path: string, body: unknown, method = "POST"): Promis
 }
 
 // A line of the transcript (cls: "robot", "refused", "error", "heard", "past").
-export function note(text: string, cls = "") {
+export function note(text: string, cls = "", choices: { label: string; onclick: () => void }[] = []) {
   const li = document.createElement("li");
   li.textContent = text;
   if (cls) li.className = cls;
+  for (const c of choices) {  // e.g. the sentences meant after a command that was not understood
+    const b = document.createElement("button");
+    b.textContent = c.label;
+    b.className = "choice";
+    b.setAttribute("aria-label", `say "${c.label}"`);
+    b.addEventListener("click", c.onclick);
+    li.append(" ", b);
+  }
   const t = $("transcript");
   t.appendChild(li);
   t.scrollTop = t.scrollHeight;  // the list scrolls, never the page

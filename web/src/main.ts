@@ -55,7 +55,10 @@ async function say(text: string) {
   const { status, json } = await post("/commands", { text });
   if (status === 200 && typeof json.reply === "string") note(`robot: ${json.reply}`, json.accepted ? "robot" : "refused");
   else if (json?.error === UNREACHABLE) note(`not sent: ${UNREACHABLE}`, "error");
-  else if (status === 422) note(`not understood; did you mean: ${(json.suggestions ?? []).join(" | ")}`, "error");
+  else if (status === 422) {
+    const meant: string[] = Array.isArray(json.suggestions) ? json.suggestions.filter((x: unknown) => typeof x === "string") : [];
+    note("not understood; did you mean:", "error", meant.map((m) => ({ label: m, onclick: () => void say(m) })));
+  }
   else note(`error ${status}: ${json.error ?? ""}`, "error");
 }
 
@@ -157,6 +160,12 @@ input.addEventListener("keydown", (e) => {
   input.value = history[historyAt] ?? "";
 });
 document.querySelectorAll<HTMLButtonElement>("button[data-say]").forEach((b) => b.addEventListener("click", () => void say(b.dataset.say!)));
+// Escape anywhere says "stop" (a robot is dangerous: the quickest way to stop it is the one key every
+// keyboard has), unless the scene used it to put a block back.
+document.addEventListener("keydown", (e) => {
+  if (e.key !== "Escape" || e.defaultPrevented || e.repeat) return;
+  void say("stop");
+});
 // A button whose request takes a while (the teacher's demonstration, a calibration) is disabled until
 // its answer: a second click could only be refused (409). A refusal says the robot's reason.
 async function whileBusy(b: HTMLButtonElement, work: () => Promise<void>) {
