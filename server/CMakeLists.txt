@@ -36,6 +36,7 @@ add_library(lfd_server
   src/http.cpp
   src/routes.cpp
   src/session_store.cpp
+  src/skill_library.cpp
   src/simulator.cpp
   src/storage.cpp
   src/worker.cpp

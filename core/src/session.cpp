@@ -1,6 +1,7 @@
 #include "lfd/session.hpp"
 
 #include <algorithm>
+#include <map>
 #include <atomic>
 #include <cstdio>
 #include <cmath>
@@ -294,6 +295,48 @@ void TeachingSession::set_grammar(std::shared_ptr<const CommandGrammar> grammar)
   if (!grammar) throw Error("set_grammar: no grammar");
   grammar_ = grammar.get();
   grammar_kept_ = std::move(grammar);
+}
+
+Reply TeachingSession::load_skill(Skill skill, std::vector<Demonstration> demos) {
+  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  std::vector<std::string> learned;
+  for (const auto& d : demos) {
+    if (d.task_spaces != skill.pool.names()) return reply(false, "I cannot load that skill: demonstration '" + d.id + "' has other task spaces than it.");
+    if (!d.excluded) learned.push_back(d.id);
+  }
+  if (!demos.empty() && learned != skill.demonstrations) return reply(false, "I cannot load that skill: it was not learned from its demonstrations.");
+  if (demos.empty() && !skill.learned()) return reply(false, "I cannot load that skill: it has not been learned.");
+  const TaskSpacePool base = next_pool_ ? *next_pool_ : pool_;  // the next skill's, after "forget everything"
+  forget_deadline_.reset();
+  asked_.reset();
+  demos_.clear();
+  learning_.reset();
+  dirty_ = false;
+  if (on_forget) on_forget();
+  if (skill.pool.names() != pool_.names()) adopt_pool(skill.pool);
+  if (skill.pool.names() != base.names()) next_pool_ = base;
+  else next_pool_.reset();
+  // New ids, the skill's list of them mapped the same way.
+  std::map<std::string, std::string> renamed;
+  for (auto& d : demos) {
+    const std::string id = "demo-" + std::to_string(next_demo_++);
+    renamed[d.id] = id;
+    d.id = id;
+  }
+  if (demos.empty()) skill.demonstrations.clear();  // learned elsewhere: none of them is here
+  for (auto& id : skill.demonstrations) id = renamed.at(id);  // checked above: each is one of demos
+  skill_ = std::move(skill);
+  skill_.std_dev.resize(0, 0);  // recomputed from the ProMPs when needed
+  ++labels_version_;
+  for (auto& d : demos) {
+    demos_.push_back(std::move(d));
+    if (on_demonstration) on_demonstration(demos_.back());
+  }
+  may_start_ = mode_ == Mode::learning && demos_.empty();  // another one after "new demonstration", as always
+  if (on_skill) on_skill(skill_);
+  const size_t n = demos_.size();
+  return reply(true, n == 0 ? "I have loaded the skill." : n == 1 ? "I have loaded the skill and its demonstration."
+                                                                : "I have loaded the skill and its " + std::to_string(n) + " demonstrations.");
 }
 
 Reply TeachingSession::name_object(const Command& c) {

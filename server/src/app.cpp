@@ -103,6 +103,7 @@ App::App(AppOptions opt, Robot robot)
     event({{"type", "demonstration_excluded"}, {"id", d.id}, {"excluded", d.excluded}});
   };
   then.forget = [this] {
+    skill_name_.clear();  // nothing held now: no name
     ++skill_version_;
     event({{"type", "forgotten"}});
   };
@@ -142,6 +143,93 @@ void App::refresh_instructions() {
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
   instruction_groups_ = instruction_groups_view(grammar, pool);
+}
+
+bool App::skill_unsaved() const {
+  const bool something = !session_->demonstrations().empty() || session_->skill().learned();
+  return something && (skill_name_.empty() || saved_version_ != skill_version_.load());
+}
+
+HttpResponse App::skills_route(const HttpRequest& req, const std::string& rest) {
+  const size_t slash = rest.find('/');
+  const std::string name = rest.substr(0, slash), action = slash == std::string::npos ? "" : rest.substr(slash + 1);
+  try {
+    SkillLibrary::check_name(name);
+  } catch (const Error& e) {
+    return error(400, e.what(), e.accepted());
+  }
+  if (req.method == "GET" && action.empty()) {  // download
+    try {
+      return json_response(200, skills_.document(name));
+    } catch (const Error& e) {
+      return error(skills_.contains(name) ? 500 : 404, e.what(), e.accepted());
+    }
+  }
+  if (req.method == "PUT" && action.empty()) {  // upload
+    const json body = body_json(req);
+    try {
+      skills_.upload(name, body);
+    } catch (const Error& e) {
+      return error(400, std::string("not a skill: ") + e.what(), e.accepted().empty() ? "GET /api/v1/skills/{name}'s answer, or a skill.json" : e.accepted());
+    }
+    return json_response(200, {{"name", name}, {"stored", true}});
+  }
+  if (req.method == "DELETE" && action.empty()) {
+    if (!skills_.remove(name)) return error(404, "no skill '" + name + "'", "a name from GET /api/v1/skills");
+    loop_.run([&] { if (skill_name_ == name) skill_name_.clear(); });
+    return json_response(200, {{"name", name}, {"removed", true}});
+  }
+  if (req.method == "POST" && action == "save") {
+    StoredSkill s;
+    s.name = name;
+    await_pending();  // the skill of every demonstration so far (learned off the loop)
+    const bool something = loop_.run([&] {
+      s.skill = session_->skill();
+      for (const auto& d : session_->demonstrations()) s.demonstrations.push_back(d);
+      return !s.demonstrations.empty() || s.skill.learned();
+    });
+    if (!something) return error(409, "there is no skill to save yet", "demonstrate first");
+    const long version = skill_version_.load();
+    try {
+      skills_.save(s);
+    } catch (const Error& e) {
+      return error(507, std::string("I could not store the skill: ") + e.what());
+    }
+    loop_.run([&] {
+      skill_name_ = name;
+      saved_version_ = version;
+    });
+    const std::string said = "I have saved the skill as " + name + ".";
+    loop_.run([&] { robot_->say(said); });
+    event({{"type", "said"}, {"text", said}});
+    return json_response(200, {{"name", name}, {"demonstrations", s.demonstrations.size()}, {"reply", said}});
+  }
+  if (req.method == "POST" && action == "load") {
+    const json body = req.body.empty() ? json::object() : body_json(req);
+    const bool discard = body.is_object() && body.value("discard", false) == true;
+    StoredSkill s;
+    try {
+      s = skills_.read(name);
+    } catch (const Error& e) {
+      return error(skills_.contains(name) ? 409 : 404, e.what(), e.accepted());
+    }
+    const auto [r, unstored] = on_loop_stored([&]() -> json {
+      if (skill_unsaved() && !discard)
+        return {{"accepted", false}, {"unsaved", true},
+                {"reply", "The skill I have is not saved: save it first, or load with {\"discard\": true} to forget it."}};
+      const Reply rep = session_->load_skill(std::move(s.skill), std::move(s.demonstrations));
+      if (rep.accepted) {
+        skill_name_ = name;
+        saved_version_ = skill_version_.load();
+      }
+      return {{"accepted", rep.accepted}, {"reply", rep.text}, {"demonstrations", session_->demonstrations().size()}, {"mode", mode_name(session_->mode())}};
+    });
+    if (!unstored.empty()) return error(507, "I could not store the loaded demonstrations: " + unstored, r);
+    if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
+    event({{"type", "said"}, {"text", r["reply"]}});
+    return json_response(200, r);
+  }
+  return error(404, "no such skills route", "GET|PUT|DELETE /skills/{name}, POST /skills/{name}/save, POST /skills/{name}/load");
 }
 
 std::string App::name_object(const std::string& marker, const Command& c) {
@@ -346,6 +434,8 @@ json App::state_json() {
           {"demonstrations", session_->demonstrations().size()},
           {"left_out", left_out(session_->demonstrations())},  // kept, not learned from
           {"skill_learned", session_->skill().learned()},
+          {"skill_name", skill_name_.empty() ? json(nullptr) : json(skill_name_)},  // the library's name for it, if any
+          {"skill_saved", !skill_unsaved()},
           {"reproductions", reproductions_},  // finished since the server started
           {"has_reproduction", !last_reproduction_.is_null()},  // GET /reproductions/last has one (also from before a restart)
           {"healthy", s.healthy},
@@ -944,6 +1034,17 @@ void App::build_routes() {
     event({{"type", "said"}, {"text", r["reply"]}});
     return json_response(200, r);
   });
+  // Named skills: save the current one, list, download, upload, load, forget (skill_library.hpp).
+  routes_.add("GET", "/skills", "the named skills and the one held now", [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    const json current = loop_.run([this] { return skill_name_.empty() ? json(nullptr) : json(skill_name_); });
+    return json_response(200, {{"skills", skills_.list()}, {"current", current}});
+  });
+  for (const char* method : {"GET", "PUT", "DELETE"})
+    routes_.add(method, "/skills/", std::string(method) == "GET" ? "{name}: the stored skill with its demonstrations (download)"
+                                   : std::string(method) == "PUT" ? "{name}: store an uploaded skill (a download, or a skill.json)" : "{name}: forget a stored skill",
+                [this](const HttpRequest& req, const std::string& rest) { return skills_route(req, rest); });
+  routes_.add("POST", "/skills/", "{name}/save: keep the current skill under a name; {name}/load [{\"discard\": true}]: take it up",
+              [this](const HttpRequest& req, const std::string& rest) { return skills_route(req, rest); });
   routes_.add("DELETE", "/demonstrations/", "delete one demonstration (the skill relearns from the others)",
               [this](const HttpRequest&, const std::string& id) -> HttpResponse {
     const auto [r, unstored] = on_loop_stored([&]() -> json {

@@ -442,8 +442,23 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
   void read() {
     parser_.emplace();
     parser_->header_limit(static_cast<std::uint32_t>(srv_.lim.max_header));
-    parser_->body_limit(srv_.lim.max_body);
+    // The larger limit while the header is read (beast checks a Content-Length against it then); on_header
+    // sets the request's own.
+    parser_->body_limit(std::max(srv_.lim.max_body, srv_.lim.max_skill_body));
     beast::get_lowest_layer(stream_).expires_after(srv_.lim.read_timeout);
+    http::async_read_header(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession<Stream>::on_header, this->shared_from_this()));
+  }
+
+  // The header first: an uploaded skill from who holds the token may be larger than any other body.
+  void on_header(beast::error_code ec, size_t n) {
+    if (ec) return on_read(ec, n);
+    const auto& h = parser_->get();
+    const std::string_view target(h.target().data(), h.target().size()), auth(h[http::field::authorization].data(), h[http::field::authorization].size());
+    const bool skill = h.method() == http::verb::put && target.rfind("/api/v1/skills/", 0) == 0 && auth.rfind("Bearer ", 0) == 0 &&
+                       token_equal(auth.substr(7), srv_.app.token());
+    const size_t limit = skill ? srv_.lim.max_skill_body : srv_.lim.max_body;
+    if (const auto length = parser_->content_length(); length && *length > limit) return on_read(http::error::body_limit, n);
+    parser_->body_limit(limit);  // a chunked body is counted against it as it comes
     http::async_read(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession<Stream>::on_read, this->shared_from_this()));
   }
 
@@ -452,7 +467,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
         ec == http::error::partial_message || ec == net::error::connection_reset || ec == net::error::eof)
       return close();
     if (ec == http::error::body_limit)
-      return respond(error_response(413, "request body too large", "at most " + std::to_string(srv_.lim.max_body) + " bytes"), 11, false, false, true);
+      return respond(error_response(413, "request body too large", "at most " + std::to_string(srv_.lim.max_body) + " bytes (an uploaded skill: " +
+                                                                   std::to_string(srv_.lim.max_skill_body) + ", with the token in its Authorization header)"), 11, false, false, true);
     if (ec == http::error::header_limit)
       return respond(error_response(431, "request header too large", "at most " + std::to_string(srv_.lim.max_header) + " bytes"), 11, false, false, false);
     if (ec) {

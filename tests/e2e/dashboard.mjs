@@ -283,6 +283,11 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned"), null, { timeout: 10000 });
   check((await page.textContent("#demonstrations")).includes("demo-2"), "after a server restart the view reconnects by itself and shows the stored skill, without the deleted demonstration");
   check(!(await page.isVisible("#offline")) && await page.isEnabled("#command") && await page.isEnabled("#teacher"), "online again, the banner goes and the controls are enabled");
+  // Named skills: saved under a name (the header says it), then forgotten with everything, loaded back below.
+  await page.fill("#skill-name", "drawing");
+  await page.click("#skill-save-button");
+  await page.waitForFunction(() => document.querySelector('#skills tr[data-name="drawing"]') !== null && document.querySelector("#skill-badge").textContent === "skill: drawing", null, { timeout: 10000 });
+  check(true, "the skill is saved as \"drawing\": listed, and named in the header");
   // "forget everything": the skill's views go with it (no old trajectory plot, no task-space rows).
   await page.waitForFunction(() => document.querySelectorAll("#trajectories canvas").length > 0, null, { timeout: 10000 });
   await say("forget everything");
@@ -305,6 +310,14 @@ await run(async () => {
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("red cup moved to (5,2)"), null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelector("#scene").getAttribute("aria-label").includes("red cup at (5,2)"), null, { timeout: 10000 });
   check(true, "\"the new object is the red cup\" names the third block: the scene, the 3D view and the instruction list say \"red cup\", and N and the arrows move it");
+  // The saved skill loaded back and reproduced.
+  await page.click('#skills button[aria-label="load the skill drawing"]');
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned") && document.querySelector("#skill-badge").textContent === "skill: drawing", null, { timeout: 10000 });
+  await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("I have loaded the skill and its demonstration."), null, { timeout: 10000 });
+  const finishedBefore = await page.evaluate(() => (document.querySelector("#transcript").textContent.match(/reproduction finished/g) ?? []).length);
+  await say("imitate");
+  await page.waitForFunction((n) => (document.querySelector("#transcript").textContent.match(/reproduction finished/g) ?? []).length > n, finishedBefore, { timeout: 60000 });
+  check(true, "the skill \"drawing\", forgotten and loaded from the list, is reproduced");
   // Restarted with another data directory (another token): the banner says the token is refused.
   const gone = new Promise((r) => server.on("exit", r));
   server.kill("SIGTERM");

@@ -395,6 +395,90 @@ TEST(Server, ADemonstrationLeftOutIsKeptOnDiskAndAcrossARestart) {
   }
 }
 
+// Named skills: saved with their demonstrations, listed, downloaded, forgotten, loaded back (the same
+// precision and labels, new demonstration ids) and reproduced; an uploaded skill.json reproduced as it is.
+TEST(Server, ANamedSkillIsSavedForgottenLoadedAndReproduced) {
+  const AppOptions opt = options("skills");
+  auto precision_of = [](Server& s) {
+    json t = s.get("/api/v1/skill/precision").j()["task_spaces"];
+    for (auto& [k, v] : t.items()) v.erase("instructions");
+    return t;
+  };
+  auto reproduce = [](Server& s) {
+    if (s.say("imitate").j()["mode"] != "reproducing") return json();
+    for (int i = 0; i < 600 && s.get("/api/v1/state").j()["mode"] == "reproducing"; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    return s.get("/api/v1/reproductions/last").j();
+  };
+  {
+    Server s(opt);
+    ASSERT_EQ(s.say("pay attention").j()["accepted"], true);
+    for (const auto& c : std::vector<std::array<int, 2>>{{4, 1}, {2, 3}, {5, 3}}) {
+      ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {c[0], c[1]}}}.dump()).status, 200);
+      ASSERT_EQ(s.post("/api/v1/sim/teacher/demonstrate", "{}").status, 200);
+    }
+    for (const char* t : {"the position of the right hand is unimportant", "the green block is unimportant", "the blue block is very important"})
+      ASSERT_EQ(s.say(t).j()["accepted"], true) << t;
+    const json taught = precision_of(s);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_saved"], false);
+    EXPECT_EQ(s.post("/api/v1/skills/Bad Name/save", "").status, 400);
+    const Result saved = s.post("/api/v1/skills/drawing/save", "");
+    ASSERT_EQ(saved.status, 200) << saved.body;
+    EXPECT_EQ(saved.j()["demonstrations"], 3);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_name"], "drawing");
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_saved"], true);
+    const json listed = s.get("/api/v1/skills").j();
+    ASSERT_EQ(listed["skills"].size(), 1u);
+    EXPECT_EQ(listed["skills"][0]["name"], "drawing");
+    EXPECT_EQ(listed["skills"][0]["demonstrations"], 3);
+    EXPECT_EQ(listed["current"], "drawing");
+    const json doc = s.get("/api/v1/skills/drawing").j();
+    EXPECT_EQ(doc["format_version"], 1);
+    EXPECT_EQ(doc["demonstrations"].size(), 3u);
+    // A change makes it unsaved; loading over it needs the word.
+    ASSERT_EQ(s.say("the left hand is unimportant").j()["accepted"], true);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_saved"], false);
+    EXPECT_EQ(s.post("/api/v1/skills/drawing/load", "").status, 409);
+    const Result back = s.post("/api/v1/skills/drawing/load", R"({"discard": true})");
+    ASSERT_EQ(back.status, 200) << back.body;
+    EXPECT_EQ(precision_of(s), taught);
+    // Forgotten, then loaded: the same skill, its demonstrations under new ids, and it draws.
+    ASSERT_EQ(s.say("forget everything").j()["accepted"], true);
+    ASSERT_EQ(s.say("yes").j()["accepted"], true);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_name"], nullptr);
+    const Result loaded = s.post("/api/v1/skills/drawing/load", "");
+    ASSERT_EQ(loaded.status, 200) << loaded.body;
+    EXPECT_EQ(loaded.j()["reply"], "I have loaded the skill and its 3 demonstrations.");
+    EXPECT_EQ(s.get("/api/v1/skill").j()["demonstrations"], json::parse(R"(["demo-7","demo-8","demo-9"])"));
+    EXPECT_EQ(precision_of(s), taught);
+    ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {2, 2}}}.dump()).status, 200);
+    const json drawn = reproduce(s);
+    ASSERT_EQ(drawn.value("drawn", false), true) << drawn.dump();
+    EXPECT_LE(drawn["d_min_cm"].get<double>(), 1.0) << drawn.dump();
+    // An uploaded skill.json (no demonstrations): reproduced as it is.
+    const std::string skill_json = s.get("/api/v1/skill").body;
+    EXPECT_GT(skill_json.size(), 1u << 20);  // larger than any other request body may be
+    const Result up = s.put("/api/v1/skills/bare", skill_json);
+    ASSERT_EQ(up.status, 200) << up.body;
+    const Result bare = s.post("/api/v1/skills/bare/load", "");
+    ASSERT_EQ(bare.status, 200) << bare.body;
+    EXPECT_EQ(bare.j()["reply"], "I have loaded the skill.");
+    EXPECT_EQ(s.get("/api/v1/state").j()["demonstrations"], 0);
+    EXPECT_EQ(precision_of(s), taught);
+    EXPECT_EQ(reproduce(s).value("drawn", false), true);
+    // What is not a skill, and what is not there.
+    EXPECT_EQ(s.put("/api/v1/skills/junk", R"({"format_version": 1, "skill": 3})").status, 400);
+    EXPECT_EQ(s.put("/api/v1/skills/junk", "[1, 2]").status, 400);
+    EXPECT_EQ(s.get("/api/v1/skills/junk").status, 404);
+    EXPECT_EQ(s.post("/api/v1/skills/junk/load", "").status, 404);
+    EXPECT_EQ(s.post("/api/v1/skills/drawing/fly", "").status, 404);
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/skills/bare", "", s.app->token()).status, 200);
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/skills/bare", "", s.app->token()).status, 404);
+  }
+  Server s(opt);  // the library is kept across a restart
+  EXPECT_EQ(s.get("/api/v1/skills").j()["skills"].size(), 1u);
+}
+
 TEST(Server, ADeletedDemonstrationLeavesTheSkillTheDiskAndARestart) {
   const AppOptions opt = options("delete-demo");
   auto del = [](Server& s, const std::string& id) { return request(s.port, http::verb::delete_, "/api/v1/demonstrations/" + id, "", s.app->token()); };

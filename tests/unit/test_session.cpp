@@ -684,3 +684,59 @@ TEST_F(NamingFixture, CalibrationMotionsFromBeforeANamingStillCalibrate) {
   EXPECT_TRUE(restarted.calibrated());
   EXPECT_EQ(restarted.precision_config().of(TaskKind::position).sigma_max, sigma());
 }
+
+// A stored skill taken up: the current one forgotten, its demonstrations under new ids, the skill as it
+// was (labels, precision); refused, nothing changed, when it does not fit its demonstrations.
+TEST_F(SessionFixture, AStoredSkillIsLoadedInPlaceOfTheCurrentOne) {
+  int forgets = 0;
+  std::vector<std::string> stored;
+  session.on_forget = [&] { ++forgets; };
+  session.on_demonstration = [&](const Demonstration& d) { stored.push_back(d.id); };
+  say("pay attention");
+  demonstrate(1);
+  say("new demonstration");
+  demonstrate(2);
+  ASSERT_TRUE(say("the blue block is very important").accepted);
+  const Skill kept = session.skill();
+  const std::vector<Demonstration> demos = session.demonstrations();
+  // Refusals first: nothing changes.
+  std::vector<Demonstration> wrong = demos;
+  wrong[1].task_spaces.pop_back();
+  EXPECT_EQ(session.load_skill(kept, wrong).text, "I cannot load that skill: demonstration 'demo-2' has other task spaces than it.");
+  EXPECT_EQ(session.load_skill(kept, {demos[0]}).text, "I cannot load that skill: it was not learned from its demonstrations.");
+  EXPECT_EQ(session.load_skill(empty_skill(pool, cfg.learn), {}).text, "I cannot load that skill: it has not been learned.");
+  EXPECT_EQ(forgets, 0);
+  EXPECT_EQ(session.demonstrations().size(), 2u);
+  stored.clear();
+  const Reply r = session.load_skill(kept, demos);
+  EXPECT_TRUE(r.accepted);
+  EXPECT_EQ(r.text, "I have loaded the skill and its 2 demonstrations.");
+  EXPECT_EQ(forgets, 1);
+  EXPECT_EQ(stored, (std::vector<std::string>{"demo-3", "demo-4"}));  // ids are never reused
+  EXPECT_EQ(session.skill().demonstrations, stored);
+  EXPECT_EQ(session.skill().precision, kept.precision);
+  EXPECT_EQ(session.skill().importance, kept.importance);
+  // Without demonstrations: reproduced as it is.
+  EXPECT_EQ(session.load_skill(kept, {}).text, "I have loaded the skill.");
+  EXPECT_TRUE(session.demonstrations().empty());
+  EXPECT_TRUE(session.skill().learned());
+  EXPECT_TRUE(session.skill().demonstrations.empty());
+  // A skill of another pool: the session takes it up until "forget everything".
+  const TaskSpacePool small = TaskSpacePool::full({"blue_block"});
+  Skill other = kept;
+  other.pool = small;
+  other.importance.assign(small.size(), Importance::none);
+  other.promps.resize(small.size());
+  other.precision = Eigen::MatrixXd::Zero(kept.n_points, small.size());
+  other.demonstrations.clear();
+  ASSERT_TRUE(session.load_skill(other, {}).accepted);
+  EXPECT_EQ(session.pool().names(), small.names());
+  ASSERT_TRUE(session.next_pool().has_value());
+  EXPECT_EQ(session.next_pool()->names(), pool.names());
+  ASSERT_TRUE(say("forget everything").accepted);
+  ASSERT_TRUE(say("yes").accepted);
+  EXPECT_EQ(session.pool().names(), pool.names());
+  // Not while recording.
+  ASSERT_TRUE(say("start demonstration").accepted);
+  EXPECT_EQ(session.load_skill(kept, demos).text, "Not now: I am recording.");
+}

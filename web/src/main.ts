@@ -16,7 +16,7 @@ import type { RobotView } from "./robot3d";
 
 type Cell = [number, number];
 type Point = [number, number];
-interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean; pencil_cm?: Point | null;
+interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean; skill_name?: string | null; skill_saved?: boolean; pencil_cm?: Point | null;
   joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
@@ -122,6 +122,69 @@ async function refreshDemonstrations() {
     return tr;
   }));
 }
+
+// Named skills (GET /skills): a row per skill with Load (POST /skills/NAME/load; a skill not saved is
+// forgotten only when asked again), Download (its JSON) and Delete; Save keeps the current one, a file
+// input uploads a skill JSON under its file's name. Reloaded after each change and when the state's name changes.
+async function refreshSkills() {
+  const r = await get("/skills");
+  if (r.status !== 200) return;
+  const { skills } = (await r.json()) as { skills: { name: string; demonstrations?: number; error?: string }[] };
+  $("skills").querySelector("tbody")!.replaceChildren(...skills.map((sk) => {
+    const tr = document.createElement("tr");
+    tr.dataset.name = sk.name;
+    const name = document.createElement("td");
+    name.textContent = sk.name;
+    const n = document.createElement("td");
+    n.textContent = sk.error ? `unusable: ${sk.error}` : `${sk.demonstrations}`;
+    const cell = document.createElement("td");
+    const load = document.createElement("button");
+    load.textContent = "load";
+    load.setAttribute("aria-label", `load the skill ${sk.name}`);
+    const loadIt = async (discard: boolean) => {
+      const { status, json } = await post(`/skills/${encodeURIComponent(sk.name)}/load`, discard ? { discard: true } : {});
+      if (status === 409 && json.detail?.unsaved)
+        note(`${json.error}`, "refused", [{ label: `load ${sk.name}, forget the current skill`, onclick: () => void loadIt(true) }]);
+      else if (status !== 200) note(`could not load ${sk.name}: ${json.error ?? status}`, "error");
+      void refreshSkills();
+    };
+    load.onclick = () => void loadIt(false);
+    const down = document.createElement("a");
+    down.textContent = "download";
+    down.href = `${api(`/skills/${encodeURIComponent(sk.name)}`)}?token=${encodeURIComponent(token)}`;
+    down.download = `${sk.name}.json`;
+    const del = document.createElement("button");
+    del.textContent = "delete";
+    del.setAttribute("aria-label", `delete the skill ${sk.name}`);
+    del.onclick = async () => {
+      const { status, json } = await post(`/skills/${encodeURIComponent(sk.name)}`, undefined, "DELETE");
+      if (status !== 200) note(`could not delete ${sk.name}: ${json.error ?? status}`, "error");
+      void refreshSkills();
+    };
+    cell.append(load, " ", down, " ", del);
+    tr.append(name, n, cell);
+    return tr;
+  }));
+}
+$("skill-save").addEventListener("submit", async (e) => {
+  e.preventDefault();
+  const name = $<HTMLInputElement>("skill-name").value.trim();
+  const { status, json } = await post(`/skills/${encodeURIComponent(name)}/save`, {});
+  if (status !== 200) note(`could not save the skill as ${name}: ${json.error ?? status}`, "error");
+  void refreshSkills();
+});
+$<HTMLInputElement>("skill-upload").addEventListener("change", async (e) => {
+  const input = e.target as HTMLInputElement;
+  const file = input.files?.[0];
+  if (!file) return;
+  const name = file.name.replace(/\.json$/i, "").toLowerCase().replace(/[^a-z0-9_-]/g, "-").slice(0, 64);
+  let body: unknown;
+  try { body = JSON.parse(await file.text()); } catch { note(`${file.name} is not JSON`, "error"); return; }
+  const { status, json } = await post(`/skills/${encodeURIComponent(name)}`, body, "PUT");
+  note(status === 200 ? `uploaded the skill ${name}` : `could not upload ${file.name}: ${json.error ?? status}`, status === 200 ? "" : "error");
+  input.value = "";
+  void refreshSkills();
+});
 
 // The robot's question ("Did you say ...?", "forget everything?", "Which hand?") with a button per
 // answer: each says its sentence, as typing it would. Redrawn only when the question changes.
@@ -616,7 +679,7 @@ async function backfill() {
 }
 
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
-let lastMode = "", lastDemos = -1, lastLeftOut = 0, lastReproductions = -1, retry = 500, drawnScene = "";
+let lastMode = "", lastDemos = -1, lastLeftOut = 0, lastSkillName = "-", lastReproductions = -1, retry = 500, drawnScene = "";
 function connect() {
   ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
   ws.binaryType = "arraybuffer";
@@ -668,6 +731,8 @@ function connect() {
     const leftOut = state!.left_out ?? 0;
     setText("counts", `${state!.demonstrations} demonstration(s)${leftOut ? `, ${leftOut} left out` : ""}, skill ${state!.skill_learned ? "learned" : "not learned"}`);
     if (leftOut !== lastLeftOut) { lastLeftOut = leftOut; void refreshDemonstrations(); }
+    setText("skill-badge", state!.skill_name ? `skill: ${state!.skill_name}${state!.skill_saved ? "" : " (changed)"}` : "");
+    if ((state!.skill_name ?? "") !== lastSkillName) { lastSkillName = state!.skill_name ?? ""; void refreshSkills(); }
     const cal = state!.calibration;
     if (cal) {
       const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));

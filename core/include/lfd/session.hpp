@@ -106,6 +106,14 @@ class TeachingSession {
   /// becomes the next skill's (set_pool).
   void restore(Skill skill, std::vector<Demonstration> demos, int next_demonstration = 1);
 
+  /// A stored skill in place of the current one (idle or learning): the current demonstrations and skill
+  /// are forgotten (on_forget), the stored demonstrations kept under new ids (ids are never reused;
+  /// on_demonstration each), the skill as it was stored with its labels and corrections (on_skill), its
+  /// pool the session's until "forget everything". With no demonstrations the skill is reproduced as it
+  /// is (a new demonstration then starts a skill of its own). Refused, nothing changed, for demonstrations
+  /// of another pool than the skill's or a skill that was not learned from them.
+  Reply load_skill(Skill skill, std::vector<Demonstration> demos);
+
   /// Objects named at run time (objects.hpp). The task spaces of the next skill: applied now when no
   /// demonstration is kept and nothing is recorded or reproduced (the labels already said carry over by
   /// task-space name), else when the demonstrations are forgotten ("forget everything" and "yes"):

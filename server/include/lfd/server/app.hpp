@@ -29,6 +29,7 @@
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
 #include "lfd/server/session_store.hpp"
+#include "lfd/server/skill_library.hpp"
 #include "lfd/server/simulator.hpp"
 #include "lfd/server/speakers.hpp"
 #include "lfd/server/speech.hpp"
@@ -172,6 +173,11 @@ class App {
   /// found again when the pool or the grammar changed.
   void refresh_instructions();
   long instructions_for_ = -1;  // session pool version * 1000 + naming version they were found for
+  /// Named skills (skill_library.hpp) and which one the session holds: loop-thread state.
+  HttpResponse skills_route(const HttpRequest& req, const std::string& rest);
+  std::string skill_name_;      // the library skill the session's skill was saved as or loaded from ("" none)
+  long saved_version_ = -1;     // skill_version_ when it was: a later change makes it unsaved
+  [[nodiscard]] bool skill_unsaved() const;
   /// Loop thread: the simulator's scene with named blocks under their names.
   nlohmann::json sim_scene();
   /// Loop thread: "the new object is the red cup" (TeachingSession::on_name_object).
@@ -243,6 +249,7 @@ class App {
   // The session in the data directory, written off the loop thread. Declared last: destroyed first,
   // after its queued writes are done (their undoing then runs inline, with the session still there).
   SessionStore store_;
+  SkillLibrary skills_{std::filesystem::path(opt_.data_dir) / "skills"};
   // Enrolled speakers (speakers.hpp): dictations and file_rec_ use the active one's adaptation. After
   // store_, which makes the data directory (0700); it holds nothing that runs.
   SpeakerStore speakers_{std::filesystem::path(opt_.data_dir) / "speakers", enrolment_prompts(CommandGrammar(cfg_.objects)),

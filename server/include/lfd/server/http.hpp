@@ -31,6 +31,8 @@ struct ServerLimits {
   size_t max_pending = 256;            // requests queued for a handler; beyond: 503
   size_t max_header = 16 * 1024;       // bytes of request line and headers; beyond: 431
   size_t max_body = 1 << 20;           // bytes of a request body; beyond: 413 (the rest is read and dropped)
+  size_t max_skill_body = 64 << 20;    // ... of an uploaded skill (PUT /api/v1/skills/NAME) that carries the token
+                                       // in its Authorization header: a skill with its ProMPs is several MB
   std::chrono::milliseconds read_timeout{15000};   // the next request (header and body) must arrive within it,
                                                    // counted from when the server waits for it (keep-alive too)
   std::chrono::milliseconds write_timeout{10000};  // a response or one stream message must be taken within it
