@@ -175,7 +175,7 @@ void TeachingSession::restore_calibration(std::vector<Demonstration> motions) {
 }
 
 bool TeachingSession::discard_demonstration(const std::string& id, const std::string& why) {
-  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  const auto it = find_demonstration(id);
   if (it == demos_.end()) return false;
   demos_.erase(it);
   relearn_after_change();
@@ -183,9 +183,17 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
   return true;
 }
 
+std::vector<Demonstration>::iterator TeachingSession::find_demonstration(const std::string& id) {
+  return std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+}
+
+bool TeachingSession::nothing_to_learn_from() const {
+  return std::all_of(demos_.begin(), demos_.end(), [](const Demonstration& d) { return d.excluded; });
+}
+
 void TeachingSession::relearn_after_change() {
   learning_.reset();  // learned from other demonstrations than these: dropped
-  if (std::all_of(demos_.begin(), demos_.end(), [](const Demonstration& d) { return d.excluded; })) {
+  if (nothing_to_learn_from()) {
     Skill empty = empty_skill(pool_, learn_);
     empty.importance = skill_.importance;  // the labels stay for the next demonstration
     skill_ = std::move(empty);
@@ -198,7 +206,7 @@ void TeachingSession::relearn_after_change() {
 
 Reply TeachingSession::delete_demonstration(const std::string& id) {
   if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
-  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  const auto it = find_demonstration(id);
   if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
   const size_t position = static_cast<size_t>(it - demos_.begin());
   if (on_delete_demonstration) {
@@ -215,7 +223,7 @@ Reply TeachingSession::delete_demonstration(const std::string& id) {
 
 Reply TeachingSession::exclude_demonstration(const std::string& id, bool excluded) {
   if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
-  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  const auto it = find_demonstration(id);
   if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
   const std::string n = std::to_string(demonstration_number(id));
   if (it->excluded == excluded) return reply(true, "Demonstration " + n + (excluded ? " is left out already." : " is learned from already."));
@@ -233,7 +241,7 @@ Reply TeachingSession::exclude_demonstration(const std::string& id, bool exclude
 }
 
 bool TeachingSession::revert_exclusion(const std::string& id, bool excluded, const std::string& why) {
-  const auto it = std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
+  const auto it = find_demonstration(id);
   if (it == demos_.end() || it->excluded == excluded) return false;
   it->excluded = excluded;
   relearn_after_change();
@@ -398,7 +406,7 @@ Reply TeachingSession::command(const std::string& text, double now) { return app
 
 bool TeachingSession::relearn(bool wait) {
   if (!dirty_ && skill_.learned()) return true;
-  if (learned_from(demos_).empty()) return false;
+  if (nothing_to_learn_from()) return false;
   if (dirty_ && !learning_) {
     auto job = std::make_shared<PendingLearn>();
     job->pool = pool_;

@@ -130,7 +130,7 @@ json App::sim_scene() {
 }
 
 void App::refresh_instructions() {
-  const long for_now = session_->pool_version() * 1000 + named_.version();
+  const std::pair<long, long> for_now{session_->pool_version(), named_.version()};
   if (for_now == instructions_for_) return;
   instructions_for_ = for_now;
   const TaskSpacePool& pool = session_->pool();
@@ -143,6 +143,11 @@ void App::refresh_instructions() {
         in[importance_name(imp)] = {{"sentence", found->sentence}, {"task_spaces", found->task_spaces}};
   }
   instruction_groups_ = instruction_groups_view(grammar, pool);
+}
+
+bool App::has_demonstration(const std::string& id) const {
+  const auto& demos = session_->demonstrations();
+  return std::any_of(demos.begin(), demos.end(), [&](const Demonstration& d) { return d.id == id; });
 }
 
 bool App::skill_unsaved() const {
@@ -241,8 +246,7 @@ std::string App::name_object(const std::string& marker, const Command& c) {
   }
   session_->set_grammar(named_.grammar());
   const bool now = session_->set_pool(TaskSpacePool::full(named_.catalog().names()));
-  refresh_instructions();
-  ++skill_version_;  // the views of the task spaces follow
+  refresh_instructions();  // the publisher sends the precision view again (it watches named_.version())
   event({{"type", "object_named"}, {"name", named.name}, {"spoken", named.spoken}, {"marker", named.marker}, {"in_pool", now}});
   return "";
 }
@@ -534,7 +538,8 @@ void App::publish_loop() {
         seq = e["seq"].get<long>();
         hub_.publish(make_message(safe_dump(json{{"type", "event"}, {"event", e}})));
       }
-      const long sv = skill_version_.load(), rv = recording_version_.load();
+      // The precision view also follows a naming (new sentences), which is no change of the skill.
+      const long sv = skill_version_.load() + named_.version(), rv = recording_version_.load();
       if (sv != skill_seen || rv != recording_seen) {
         const bool skill_changed = sv != skill_seen;
         skill_seen = sv;
@@ -1022,8 +1027,7 @@ void App::build_routes() {
       return error(400, "the body must say whether the demonstration is left out", "{\"excluded\": true}");
     const bool excluded = b["excluded"].get<bool>();
     const auto [r, unstored] = on_loop_stored([&]() -> json {
-      const bool known = std::any_of(session_->demonstrations().begin(), session_->demonstrations().end(),
-                                     [&](const Demonstration& d) { return d.id == id; });
+      const bool known = has_demonstration(id);
       const Reply rep = session_->exclude_demonstration(id, excluded);
       return {{"known", known}, {"accepted", rep.accepted}, {"reply", rep.text}, {"excluded", excluded},
               {"left_out", left_out(session_->demonstrations())}, {"mode", mode_name(session_->mode())}};
@@ -1048,8 +1052,7 @@ void App::build_routes() {
   routes_.add("DELETE", "/demonstrations/", "delete one demonstration (the skill relearns from the others)",
               [this](const HttpRequest&, const std::string& id) -> HttpResponse {
     const auto [r, unstored] = on_loop_stored([&]() -> json {
-      const bool known = std::any_of(session_->demonstrations().begin(), session_->demonstrations().end(),
-                                     [&](const Demonstration& d) { return d.id == id; });
+      const bool known = has_demonstration(id);
       const Reply rep = session_->delete_demonstration(id);
       return {{"known", known}, {"accepted", rep.accepted}, {"reply", rep.text}, {"demonstrations", session_->demonstrations().size()},
               {"mode", mode_name(session_->mode())}};
@@ -1139,14 +1142,24 @@ void App::build_routes() {
   });
   routes_.add("PUT", "/sim/scene", "move blocks {\"blue_block\": [c, r]}, all or none; \"target_of\": the block the target is below", [this](const HttpRequest& req, const std::string&) -> HttpResponse {
     json body = body_json(req);
-    std::optional<std::string> target_of;
+    std::optional<std::string> target_of;  // the simulator's key of the block named
+    std::string target_name;
     if (body.is_object() && body.contains("target_of")) {
       if (!body["target_of"].is_string()) return error(400, "\"target_of\" must name a block", "\"blue_block\"");
-      target_of = named_.catalog().key_of(body["target_of"].get<std::string>());
+      target_name = body["target_of"].get<std::string>();
+      target_of = named_.catalog().key_of(target_name);
       body.erase("target_of");
     }
     BlockMoves moves;
     if (!target_of || !body.empty()) moves = block_moves(body);
+    if (target_of) {  // checked before anything moves: all or nothing
+      const json cells = loop_.run([this] { return simulator_->scene()["cells"]; });
+      if (!cells.contains(*target_of)) {
+        std::string blocks;
+        for (auto it = cells.begin(); it != cells.end(); ++it) blocks += (blocks.empty() ? "" : ", ") + named_.catalog().name_of(it.key());
+        return error(400, "unknown block '" + target_name + "' for \"target_of\"", blocks);
+      }
+    }
     const ObjectCatalog names = named_.catalog();  // a named block is moved by its name
     for (auto& [name, cell] : moves) name = names.key_of(name);
     if (!moves.empty())

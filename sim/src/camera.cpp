@@ -90,7 +90,10 @@ cv::Mat render_head_camera(const CameraView& w, const CameraOptions& opt, unsign
     if (const auto m = marker_of_key(name)) return std::pair{*m, opt.unnamed_tag_height};
     return std::nullopt;
   };
-  for (const auto& [name, T] : objects) order.emplace_back(tag_of(name) ? tag_of(name)->second : 0.0, name);
+  for (const auto& [name, T] : objects) {
+    const auto tag = tag_of(name);
+    order.emplace_back(tag ? tag->second : 0.0, name);
+  }
   std::sort(order.begin(), order.end());
   for (const auto& [height, name] : order) {
     const Eigen::Isometry3d& T = objects.at(name);

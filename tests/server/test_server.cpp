@@ -180,6 +180,8 @@ TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
     // blue block moved over the same cells too).
     ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_cup"})").status, 200);
     EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_block"})").status, 400);
+    EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"red_cup": [4, 2], "target_of": "red_block"})").status, 400);  // all or nothing:
+    EXPECT_EQ(s.get("/api/v1/sim/scene").j()["red_cup"], json::array({5, 1}));                              // the cup did not move
     EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": 3})").status, 400);
     ASSERT_EQ(s.say("pay attention").j()["accepted"], true);
     // The blue block at the near right corner, where its higher board hides none of these cells.
@@ -210,6 +212,7 @@ TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
     EXPECT_EQ(last.j()["target_cm"], json::array({22.5, 12.5}));  // the centre of (3,5), below the red cup
     EXPECT_LE(last.j()["d_min_cm"].get<double>(), 1.0) << last.body;
     d_min = last.j()["d_min_cm"];
+    std::printf("d_min under the red cup: %.2f cm\n", d_min.get<double>());  // the README's figure (--gtest_repeat=4: the teacher's next sets)
   }
   {  // Restarted: the name, the skill with its task spaces, and the scene under the name.
     Server s(opt);

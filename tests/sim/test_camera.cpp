@@ -120,6 +120,7 @@ TEST(Camera, AThirdBlocksMarkerIsSeenAsANewObjectOnEveryCell) {
       worst = std::max(worst, (seen.at("marker_3").translation() - truth.at("marker_3").translation()).norm());
       EXPECT_EQ(seen.count("blue_block"), 1u) << col << "," << row;
     }
+  std::printf("the third block seen on %d of %d free cells\n", seen_on, cells);
   EXPECT_GE(seen_on, cells / 2);  // measured: 16 of 28 cells with the blue block at (2,3), the rest behind its board
   EXPECT_LT(worst, 0.005) << "m";
   // Not reported when the camera is told to look for the named blocks only.

@@ -53,6 +53,13 @@ bool heard_stop(const std::vector<Hypothesis>& hs) {
 // Run f(i) for i in [0, n) in order on one recogniser: the model's cepstral normalisation carries from
 // one utterance to the next, so a fixed order makes the figures repeatable (two threads sharing the
 // cases varied them by two utterances from run to run).
+// Audio on a dictation stream as the dashboard sends it: 20 ms binary frames.
+void send_audio(WsClient& c, const Audio& a) {
+  c.ws.binary(true);
+  for (size_t off = 0; off < a.samples.size(); off += 320)
+    c.ws.write(net::buffer(a.samples.data() + off, std::min<size_t>(320, a.samples.size() - off) * 2));
+}
+
 template <class F>
 void in_order(size_t n, F f) {
   SphinxRecognizer rec(grammar());
@@ -340,27 +347,22 @@ TEST(Speech, AnObjectNamedByVoiceIsHeardByItsNameWithoutARestart) {
   o.data_dir = ::testing::TempDir() + "/lfd-speech-named-" + std::to_string(::getpid());
   std::filesystem::remove_all(o.data_dir);
   o.sim_speed = 0;
-  App app(o);
-  HttpServer http(app, "127.0.0.1", 0);
-  app.start();
-  http.start();
+  RunningServer s(o);
   const Utterance naming = make_utterance("the new object is the red cup", "en-us", 160, 3);
   const Utterance using_it = make_utterance("the red cup is very important", "en-us", 160, 4);
   const auto recognized = [&](const Utterance& u) {
-    const Result r = request(http.port(), http::verb::post, "/api/v1/speech/recognize", wav_bytes(u.audio), app.token());
+    const Result r = s.post("/api/v1/speech/recognize", wav_bytes(u.audio));
     EXPECT_EQ(r.status, 200) << r.body;
     return r.j()["text"].get<std::string>();
   };
   EXPECT_NE(recognized(using_it), "the red cup is very important");  // not a sentence of this grammar yet
   // One dictation per utterance: audio_start, the audio, audio_end; the reply of the command applied.
-  WsClient c(http.port(), app.token(), 0);
+  WsClient c(s.port, s.app->token(), 0);
   const auto dictate = [&](const Utterance& u) {
     c.ws.text(true);
     c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
     EXPECT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
-    c.ws.binary(true);
-    for (size_t off = 0; off < u.audio.samples.size(); off += 320)
-      c.ws.write(net::buffer(u.audio.samples.data() + off, std::min<size_t>(320, u.audio.samples.size() - off) * 2));
+    send_audio(c, u.audio);
     std::optional<json> reply;
     EXPECT_TRUE(c.until([&](const json& m) {
       if (m["type"] == "reply") reply = m;
@@ -377,8 +379,6 @@ TEST(Speech, AnObjectNamedByVoiceIsHeardByItsNameWithoutARestart) {
   EXPECT_EQ(used["accepted"], true) << used.dump();
   EXPECT_EQ(used["reply"], "Okay: the red cup is very important.") << used.dump();
   EXPECT_EQ(recognized(using_it), "the red cup is very important");
-  http.stop();
-  app.stop();
 }
 
 TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
@@ -405,9 +405,7 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   WsClient c(http.port(), app.token(), 0, "&speech=1");  // the robot's replies as audio too
   c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
   ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));  // the recogniser process loads its model first (seconds under load: hundreds of state frames)
-  c.ws.binary(true);
-  for (size_t off = 0; off < u.audio.samples.size(); off += 320)
-    c.ws.write(net::buffer(u.audio.samples.data() + off, std::min<size_t>(320, u.audio.samples.size() - off) * 2));
+  send_audio(c, u.audio);
   // What was heard comes before the reply; the reply is spoken too: synthesized audio on the stream
   // (published as soon as it is synthesized, so it may come before or after the two).
   std::optional<json> heard, reply, speech;
@@ -442,10 +440,8 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   }());
   EXPECT_GT(spoken.seconds(), 0.5);
   // Speech outside the grammar: rejected, and the robot says so.
-  c.ws.binary(true);
   const Utterance o2 = make_utterance("what time is it", "en-us", 150, 13);
-  for (size_t off = 0; off < o2.audio.samples.size(); off += 320)
-    c.ws.write(net::buffer(o2.audio.samples.data() + off, std::min<size_t>(320, o2.audio.samples.size() - off) * 2));
+  send_audio(c, o2.audio);
   const auto sorry = c.until([](const json& m) { return m["type"] == "reply" || (m["type"] == "event" && m["event"]["type"] == "said"); });
   ASSERT_TRUE(sorry);
   EXPECT_NE(sorry->dump().find("Sorry, I did not understand that."), std::string::npos) << sorry->dump();

@@ -222,6 +222,9 @@ class TeachingSession {
   /// The pool the calibration motions were recorded with (pool_ when there are none).
   [[nodiscard]] TaskSpacePool calibration_pool() const;
   Reply name_object(const Command& c);
+  std::vector<Demonstration>::iterator find_demonstration(const std::string& id);
+  /// No demonstration, or every one left out: no skill to learn.
+  [[nodiscard]] bool nothing_to_learn_from() const;
   ModelData data_;
   Mode mode_ = Mode::idle, return_mode_ = Mode::idle;
   Skill skill_;

@@ -2,7 +2,6 @@
 
 #include "lfd/objects.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -34,9 +33,12 @@ std::map<std::string, Eigen::Isometry3d> detect_blocks(const cv::Mat& image, con
   };
   for (size_t k = 0; k < ids.size(); ++k) {
     std::vector<std::pair<std::string, double>> carriers;  // the blocks with this tag, and their boards' heights
-    for (const auto& [name, id] : opt.tag_ids)
-      if (id == ids[k] && opt.tag_heights.count(name)) carriers.emplace_back(name, opt.tag_heights.at(name));
-    const bool known = std::any_of(opt.tag_ids.begin(), opt.tag_ids.end(), [&](const auto& t) { return t.second == ids[k]; });
+    bool known = false;
+    for (const auto& [name, id] : opt.tag_ids) {
+      if (id != ids[k]) continue;
+      known = true;
+      if (opt.tag_heights.count(name)) carriers.emplace_back(name, opt.tag_heights.at(name));
+    }
     if (!known && opt.report_unnamed) carriers.emplace_back(marker_key(ids[k]), opt.unnamed_tag_height);
     for (const auto& [name, tag_height] : carriers) {
       board_height = table_height + block_size + tag_height;

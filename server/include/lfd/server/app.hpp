@@ -172,7 +172,9 @@ class App {
   /// Loop thread: the sentences per task space of the session's pool (instructions_, instruction_groups_),
   /// found again when the pool or the grammar changed.
   void refresh_instructions();
-  long instructions_for_ = -1;  // session pool version * 1000 + naming version they were found for
+  std::pair<long, long> instructions_for_{-1, -1};  // the session's pool version and the naming version they were found for
+  /// Loop thread: the session keeps a demonstration with this id.
+  [[nodiscard]] bool has_demonstration(const std::string& id) const;
   /// Named skills (skill_library.hpp) and which one the session holds: loop-thread state.
   HttpResponse skills_route(const HttpRequest& req, const std::string& rest);
   std::string skill_name_;      // the library skill the session's skill was saved as or loaded from ("" none)
