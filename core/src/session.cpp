@@ -535,7 +535,7 @@ std::optional<Question> TeachingSession::question() const {
 
 Reply TeachingSession::ask(const Command& c, double now) {
   forget_deadline_.reset();  // one question at a time: this one is the latest
-  asked_ = Asked{c, now + opt_.confirm_timeout};
+  asked_ = Asked{c, person_now(now) + opt_.confirm_timeout};
   return reply(true, "Did you say \"" + c.text + "\"?");
 }
 
@@ -633,7 +633,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
     }
     case CommandType::forget_everything:
       if (mode_ != Mode::learning && mode_ != Mode::idle) return reply(false, "Not now: I am " + std::string(mode_name(mode_)) + ".");
-      forget_deadline_ = now + opt_.confirm_timeout;
+      forget_deadline_ = person_now(now) + opt_.confirm_timeout;
       return reply(true, "Do you really want me to forget everything?");
     case CommandType::yes:
       if (!forget_deadline_) return reply(false, "There is nothing to confirm.");
@@ -741,11 +741,12 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
 void TeachingSession::tick(double now) {
   finish_background();  // a learning done on the learn_runner's thread becomes the skill here
   if (mode_ != Mode::reproducing) ref_time_.reset();
-  if (forget_deadline_ && now > *forget_deadline_) {
+  const double person = person_now(now);
+  if (forget_deadline_ && person > *forget_deadline_) {
     forget_deadline_.reset();
     say("I did not hear yes, so I keep everything.");
   }
-  if (asked_ && now > asked_->deadline) {
+  if (asked_ && person > asked_->deadline) {
     say("I did not hear yes, so I did not do \"" + asked_->command.text + "\".");
     asked_.reset();
   }

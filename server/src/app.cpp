@@ -82,7 +82,12 @@ App::App(AppOptions opt, Robot robot)
   token_ = store_.token();
   const TaskSpacePool pool = TaskSpacePool::full(named_.catalog().names());  // configured and named objects
   const auto grammar = named_.grammar();
-  session_ = std::make_unique<TeachingSession>(model_, *robot_, pool, cfg_.learn, cfg_.controller, *grammar);
+  SessionOptions so;
+  // People answer questions by the wall clock, whatever speed the simulation runs at.
+  so.person_clock = [t0 = std::chrono::steady_clock::now()] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  session_ = std::make_unique<TeachingSession>(model_, *robot_, pool, cfg_.learn, cfg_.controller, *grammar, so);
   session_->set_grammar(grammar);
   session_->learn_runner = [this](std::function<void()> job) { learner_.submit(std::move(job)); };
   session_->on_name_object = [this](const std::string& marker, const Command& c) { return name_object(marker, c); };

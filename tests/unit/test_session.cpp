@@ -326,6 +326,40 @@ TEST_F(SessionFixture, ForgetEverythingNeedsYesWithinTenSeconds) {
   EXPECT_FALSE(session.skill().learned());
 }
 
+// A person answers by their own clock: a simulation that runs faster than real time does not shorten
+// the ten seconds a question waits (the server passes the wall clock as person_clock).
+TEST(Session, AQuestionWaitsOnThePersonsClockNotTheRobots) {
+  const Config cfg = load_config();
+  const CommandGrammar grammar{cfg.objects};
+  FakeBackend robot;
+  robot.snapshot.q = synthetic_start_posture();
+  robot.snapshot.objects = drawing_scene(0.72, -0.2);
+  double person = 0;
+  SessionOptions so;
+  so.person_clock = [&person] { return person; };
+  TeachingSession session{pr2(), robot, TaskSpacePool::full(cfg.object_names()), cfg.learn, cfg.controller, grammar, so};
+  double now = 0;
+  session.command("forget everything", now);
+  for (; now < 60.0; now += 0.001) session.tick(now);  // a minute of robot time in no time for the person
+  ASSERT_TRUE(session.question());
+  EXPECT_EQ(session.question()->text, "Do you really want me to forget everything?");
+  EXPECT_TRUE(session.take_events().empty());
+  person = 9.9;
+  session.tick(now);
+  EXPECT_TRUE(session.question());
+  person = 10.1;  // ten of the person's seconds: it expires
+  session.tick(now);
+  EXPECT_FALSE(session.question());
+  EXPECT_EQ(session.take_events(), (std::vector<std::string>{"I did not hear yes, so I keep everything."}));
+  // "Did you say ...?" too.
+  session.ask(grammar.parse("the blue block is unimportant"), now);
+  for (const double end = now + 60.0; now < end; now += 0.001) session.tick(now);
+  EXPECT_TRUE(session.question());
+  person = 20.2;
+  session.tick(now);
+  EXPECT_FALSE(session.question());
+}
+
 // A command the recogniser was not sure of is asked about, not done: "yes" does it, "no", another
 // command or ten seconds of silence drop it; "stop" is never held back by a question.
 TEST_F(SessionFixture, ACommandAskedAboutIsDoneOnlyAfterYes) {

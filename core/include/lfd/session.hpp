@@ -28,7 +28,11 @@ enum class Mode { idle, learning, recording, reproducing, correcting, teleoperat
 struct SessionOptions {
   int n_points = 1000;
   double sample_period = 0.01;     // s, 100 Hz recording
-  double confirm_timeout = 10.0;   // s for "yes" / "no"
+  double confirm_timeout = 10.0;   // s for "yes" / "no", on person_clock
+  /// The clock a person answers by (s): a question waits confirm_timeout of it. Unset: the robot's
+  /// time given to command/apply/tick (which, in a simulation run faster than real time, is not a
+  /// person's: the server passes the wall clock).
+  std::function<double()> person_clock;
   double reproduction_tail = 0.5;  // s of holding the final target after the skill's duration
   double base_speed[3] = {0.3, 0.15, 0.05};  // m/s at full, half, low speed
   double turn_speed[3] = {0.6, 0.3, 0.1};    // rad/s
@@ -186,6 +190,7 @@ class TeachingSession {
   std::function<void(const std::vector<Demonstration>&)> on_calibration;
 
  private:
+  [[nodiscard]] double person_now(double robot_now) const { return opt_.person_clock ? opt_.person_clock() : robot_now; }
   Reply reply(bool ok, const std::string& text);
   void say(const std::string& text);
   /// After the demonstrations changed: the skill relearned from them (an empty skill with the labels
