@@ -25,6 +25,8 @@ PACKAGES=(
   chromium
   # tests and benchmarks; MuJoCo for lfd-bench's peer benchmark of the world step (the same URDF)
   libgtest-dev libgmock-dev libbenchmark-dev libmujoco-dev
+  # lfd-study --slurm and its test: a single-node Slurm on localhost (controller, node daemon, sbatch/squeue, munge)
+  slurmctld slurmd slurm-client munge
   # the sanitizer and fuzzing build (cmake --preset asan): clang, its sanitizer runtimes and libFuzzer
   clang libclang-rt-14-dev libfuzzer-14-dev
 )

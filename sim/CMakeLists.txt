@@ -11,6 +11,8 @@ add_library(lfd_sim
   src/world.cpp
   src/teacher.cpp
   src/experiment.cpp
+  src/experiment_cli.cpp
+  src/study.cpp
   src/plots.cpp
   src/camera.cpp
   src/sim_backend.cpp
@@ -24,3 +26,5 @@ target_link_libraries(lfd_sim PUBLIC Threads::Threads)
 
 add_executable(lfd-experiment cli/lfd_experiment.cpp)
 target_link_libraries(lfd-experiment PRIVATE lfd_sim)
+add_executable(lfd-study cli/lfd_study.cpp)
+target_link_libraries(lfd-study PRIVATE lfd_sim)

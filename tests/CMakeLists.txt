@@ -44,13 +44,17 @@ endif()
 add_test(NAME bench_smoke COMMAND lfd-bench --benchmark_min_time=0.01)
 add_test(NAME cli_synthetic COMMAND lfd-synthetic --demos 3)
 
-foreach(t world teacher experiment camera backend session_sim)
+foreach(t world teacher experiment camera backend session_sim study)
   add_executable(test_sim_${t} sim/test_${t}.cpp)
   target_include_directories(test_sim_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(test_sim_${t} PRIVATE lfd_sim GTest::gtest GTest::gtest_main)
   gtest_discover_tests(test_sim_${t} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_test(NAME cli_experiment_small COMMAND lfd-experiment --condition spoken --demos 1 --test-cells "2,2" --trials 1)
+# lfd-study on a real single-node Slurm started by the test (munged, slurmctld, slurmd), against --local
+# killed half-way and resumed: the merged results equal byte for byte.
+add_test(NAME study_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/test_study_slurm.sh $<TARGET_FILE:lfd-study>)
+set_tests_properties(study_slurm PROPERTIES TIMEOUT 300 PROCESSORS 2)
 
 find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>

@@ -144,4 +144,16 @@ std::string Options::names() const {
   return out.empty() ? "no options" : out + ", --help";
 }
 
+void print_progress(int done, int total, const char* what) {
+  const int width = 40, filled = total ? width * done / total : width;
+  std::fprintf(stderr, "\r[%s%s] %d/%d %s", std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), done, total, what);
+  if (done == total) std::fprintf(stderr, "\n");
+}
+
+std::optional<bool> Options::takes_value(const std::string& name) const {
+  for (const auto& o : options_)
+    if (o.name == name) return !o.metavar.empty();
+  return std::nullopt;
+}
+
 }  // namespace lfd

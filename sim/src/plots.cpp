@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <array>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -197,6 +200,88 @@ std::vector<std::string> write_plots(const ExperimentResult& r, const Experiment
     }
   }
   return files;
+}
+
+std::vector<std::string> write_study_plot(const nlohmann::json& merged, const std::string& dir) {
+  using nlohmann::json;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create the plot directory '" + dir + "': " + ec.message());
+  const std::string metric = merged["metric"], x = merged["x"], unit = metric == "peak_speed" ? "_pct" : "_cm";
+  // Against x: the rows of each condition's largest N (and most corrections); else against N.
+  std::map<std::string, std::pair<int, int>> last;  // condition -> (n, corrections)
+  for (const auto& row : merged["tables"]) {
+    auto& l = last[row["condition"]];
+    l = std::max(l, std::make_pair(row["n"].get<int>(), row["corrections"].get<int>()));
+  }
+  struct Series {
+    std::string label;
+    std::vector<std::array<double, 3>> points;  // x, mean, sigma
+    std::optional<double> thesis;               // against x: the thesis's value at that N
+    std::vector<std::array<double, 2>> thesis_points;  // against N
+  };
+  std::map<std::string, Series> series;
+  double x0 = 1e300, x1 = -1e300, y1 = 0;
+  for (const auto& row : merged["tables"]) {
+    const std::string cond = row["condition"];
+    if (!x.empty() && std::make_pair(row["n"].get<int>(), row["corrections"].get<int>()) != last[cond]) continue;
+    if (x.empty() && row["corrections"].get<int>() > 1) continue;
+    std::string label = cond;
+    for (auto it = row["axes"].begin(); it != row["axes"].end(); ++it)
+      if (it.key() != x) label += " " + it.key() + "=" + (it.value().is_string() ? it.value().get<std::string>() : it.value().dump());
+    Series& s = series[label];
+    s.label = label;
+    const double xv = x.empty() ? row["n"].get<double>() : row["axes"][x].get<double>();
+    x0 = std::min(x0, xv);
+    x1 = std::max(x1, xv);
+    if (row.contains("mean" + unit)) {
+      const double m = row["mean" + unit], sd = row["sigma" + unit];
+      s.points.push_back({xv, m, sd});
+      y1 = std::max(y1, m + sd);
+    }
+    if (row.contains("thesis_mean_cm")) {
+      s.thesis = row["thesis_mean_cm"].get<double>();
+      s.thesis_points.push_back({xv, *s.thesis});
+      y1 = std::max(y1, *s.thesis);
+    }
+  }
+  if (!(x1 > x0)) {
+    x0 -= 0.5;
+    x1 += 0.5;
+  }
+  const int w = 640, h = 444 + 18 * static_cast<int>(series.size());
+  cv::Mat img(h, w, CV_8UC3, kWhite);
+  const Axes a{cv::Rect(70, 64, w - 100, 300), x0, x1, 0.0, y1 > 0 ? 1.1 * y1 : 1.0};
+  axes(img, a, x.empty() ? "N (demonstrations)" : x, metric + (unit == "_cm" ? " [cm]" : " [%]"), 5, 5);
+  const std::vector<cv::Scalar> palette = {kBlue, kRed, kGreen, cv::Scalar(160, 60, 160), cv::Scalar(30, 140, 200), cv::Scalar(90, 90, 90)};
+  int k = 0;
+  for (auto& [label, s] : series) {
+    const cv::Scalar colour = palette[k % palette.size()], pale = 0.45 * colour + 0.55 * kWhite;
+    std::sort(s.points.begin(), s.points.end());
+    cv::Point prev(-1, -1);
+    for (const auto& [px, m, sd] : s.points) {
+      const cv::Point p = a(px, m);
+      cv::line(img, a(px, std::max(0.0, m - sd)), a(px, m + sd), colour, 1, cv::LINE_AA);
+      cv::circle(img, p, 3, colour, cv::FILLED, cv::LINE_AA);
+      if (prev.x >= 0) cv::line(img, prev, p, colour, 2, cv::LINE_AA);
+      prev = p;
+    }
+    if (!x.empty() && s.thesis) {  // the thesis's value: dashed across
+      for (double u = x0; u < x1; u += (x1 - x0) / 40) cv::line(img, a(u, *s.thesis), a(std::min(x1, u + (x1 - x0) / 80), *s.thesis), pale, 1, cv::LINE_AA);
+    } else {
+      for (const auto& [px, v] : s.thesis_points) {
+        const cv::Point p = a(px, v);
+        cv::rectangle(img, p - cv::Point(3, 3), p + cv::Point(3, 3), pale, 1, cv::LINE_AA);
+      }
+    }
+    text(img, label + (s.thesis ? "  (thesis: pale, dashed)" : ""), {a.r.x, a.r.y + a.r.height + 60 + 18 * k}, 0.45, colour);
+    ++k;
+  }
+  text(img, metric + ": mean +- sigma over " + (merged["replicate"].get<std::string>().empty() ? std::string("runs") : merged["replicate"].get<std::string>()) +
+                (x.empty() ? "" : ", at the largest N"), {a.r.x, 22}, 0.5);
+  const std::string name = metric + ".png", path = (std::filesystem::path(dir) / name).string();
+  if (!cv::imwrite(path, img)) throw Error("cannot write '" + path + "'");
+  return {(std::filesystem::path(dir).filename() / name).string()};
 }
 
 }  // namespace lfd::sim

@@ -43,6 +43,8 @@ class Options {
   [[nodiscard]] std::string usage() const;
   /// Every option's name, comma-separated (what an unknown option's error offers).
   [[nodiscard]] std::string names() const;
+  /// Whether the option `name` (with its dashes) takes a value; nullopt: there is no such option.
+  [[nodiscard]] std::optional<bool> takes_value(const std::string& name) const;
 
  private:
   struct Option {
@@ -53,6 +55,10 @@ class Options {
   std::string program_, synopsis_;
   std::vector<Option> options_;
 };
+
+/// "\r[#####.....] 3/8 <what>" on stderr (a newline once done == total): the programs' progress bar.
+/// Not synchronised: callers from several threads hold a lock.
+void print_progress(int done, int total, const char* what);
 
 /// A whole number in [lo, hi] from text, all of it (lfd::Error naming `what` otherwise).
 [[nodiscard]] long parse_integer(const std::string& text, long lo, long hi, const std::string& what);
