@@ -231,6 +231,18 @@ await run(async () => {
   const csvLines = readFileSync(await download.path(), "utf8").trim().split("\n");
   check(csvLines[0].startsWith("condition,n,corrections,column,row,trial,drawn,d_min_cm") && csvLines.length === 3 && csvLines[1].startsWith("spoken,1,0,2,2,0,"),
     `the experiment's CSV downloads (${csvLines.length - 1} rows: ${csvLines[1]})`);
+  // A merged study (lfd-study's merged.json, the README's example) opened from disk: its table and plot.
+  await page.setInputFiles("#study-file", new URL("../../sim/studies/variability/merged.json", import.meta.url).pathname);
+  await page.waitForSelector("#study-output:not([hidden])", { timeout: 10000 });
+  const studyRows = await page.locator("#study-table tbody tr").count();
+  const studySeries = await page.locator("#study-plot .u-legend .u-series").count();
+  check(studyRows === 12 && studySeries >= 5 && (await page.locator("#study-plot canvas").count()) > 0,
+    `a merged study opens: ${studyRows} rows (auto, spoken x N = 1, 2 x 3 variabilities), ${studySeries - 1} curves against teacher-variability (${await page.textContent("#study-status")})`);
+  await page.setInputFiles("#study-file", { name: "other.json", mimeType: "application/json", buffer: Buffer.from('{"summary": {}}') });
+  await page.waitForFunction(() => document.querySelector("#study-status").textContent.includes("is not a merged study"), null, { timeout: 10000 });
+  check(true, "a JSON file that is not a merged study is refused with the reason");
+  await page.setInputFiles("#study-file", new URL("../../sim/studies/variability/merged.json", import.meta.url).pathname);
+  await page.waitForSelector("#study-output:not([hidden])", { timeout: 10000 });
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
   // A phone's width: one column, nothing wider than the screen (tables and plots scroll in their box).

@@ -78,3 +78,58 @@ function showExperiment(result: any) {
     axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
 }
 
+
+// A merged study (lfd-study's DIR/merged.json, opened from disk): its table of the metric's mean ± σ over
+// the replicate per condition, N and the other axes, and its plot against the study's x axis at each
+// condition's largest N (or against N), the thesis's value dashed — the figure lfd-study draws.
+let studyPlot: uPlot | null = null;
+$("study-file").addEventListener("change", async (e) => {
+  const file = (e.target as HTMLInputElement).files?.[0];
+  if (!file) return;
+  let merged: any;
+  try { merged = JSON.parse(await file.text()); } catch (err) { $("study-status").textContent = `${file.name} is not JSON: ${(err as Error).message}`; return; }
+  if (!merged || !Array.isArray(merged.runs) || !Array.isArray(merged.tables) || typeof merged.metric !== "string") {
+    $("study-status").textContent = `${file.name} is not a merged study (lfd-study's merged.json has runs, tables and metric)`;
+    $("study-output").hidden = true;
+    return;
+  }
+  showStudy(merged, file.name);
+});
+
+function showStudy(merged: any, name: string) {
+  const unit = merged.metric === "peak_speed" ? "pct" : "cm", x: string = merged.x ?? "";
+  const rows = merged.tables as any[];
+  const axesText = (a: Record<string, unknown>, skip = "") => Object.entries(a ?? {}).filter(([k]) => k !== skip).map(([k, v]) => `${k}=${v}`).join(" ");
+  const num = (v: unknown, d = 2) => (typeof v === "number" ? v.toFixed(d) : "—");
+  let html = `<caption>${merged.metric} [${unit === "cm" ? "cm" : "% of the limit"}]: mean ± σ over ${merged.replicate || "runs"}, ${merged.runs.length} runs</caption>`;
+  html += `<thead><tr><th>condition</th><th>N</th><th>corrections</th><th>axes</th><th>${merged.metric}</th><th>runs</th><th>thesis [cm]</th></tr></thead><tbody>`;
+  for (const r of rows)
+    html += `<tr><td>${r.condition}</td><td>${r.n}</td><td>${r.corrections}</td><td>${axesText(r.axes)}</td><td>${num(r[`mean_${unit}`])} ± ${num(r[`sigma_${unit}`])}</td><td>${r.runs}${r.runs_not_drawn ? ` (+${r.runs_not_drawn} not drawn)` : ""}</td><td>${num(r.thesis_mean_cm)}</td></tr>`;
+  $<HTMLTableElement>("study-table").innerHTML = html + "</tbody>";
+  // The plot: rows of each condition's largest N (and most corrections) against x, else against N.
+  const last: Record<string, [number, number]> = {};
+  for (const r of rows) {
+    const l = last[r.condition];
+    if (!l || r.n > l[0] || (r.n === l[0] && r.corrections > l[1])) last[r.condition] = [r.n, r.corrections];
+  }
+  const curves: Record<string, Map<number, number>> = {};
+  for (const r of rows) {
+    if (x ? (r.n !== last[r.condition][0] || r.corrections !== last[r.condition][1]) : r.corrections > 1) continue;
+    const at = x ? Number(r.axes?.[x]) : r.n, label = `${r.condition} ${axesText(r.axes, x)}`.trim();
+    if (typeof r[`mean_${unit}`] === "number") (curves[label] ??= new Map()).set(at, r[`mean_${unit}`]);
+    if (typeof r.thesis_mean_cm === "number") (curves[`thesis ${label}`] ??= new Map()).set(at, r.thesis_mean_cm);
+  }
+  const xs = [...new Set(Object.values(curves).flatMap((m) => [...m.keys()]))].sort((a, b) => a - b);
+  if (studyPlot) { studyPlot.destroy(); studyPlot = null; }
+  $("study-output").hidden = false;
+  $("study-status").textContent = `${name}: ${merged.runs.length} runs, ${rows.length} rows`;
+  if (!xs.length) return;
+  const labels = Object.keys(curves);
+  const palette = ["#1976d2", "#d32f2f", "#388e3c", "#7b1fa2", "#f57c00", "#455a64"];
+  const colourOf = (l: string) => palette[labels.filter((c) => !c.startsWith("thesis ")).indexOf(l.replace(/^thesis /, "")) % palette.length] ?? "#888";
+  const series: uPlot.Series[] = [{ label: x || "N" }, ...labels.map((l) => ({ label: `${l} [${unit}]`, stroke: colourOf(l), width: l.startsWith("thesis ") ? 1 : 2,
+    dash: l.startsWith("thesis ") ? [5, 4] : undefined, points: { show: true } }))];
+  const data = [xs, ...labels.map((l) => xs.map((v) => curves[l].get(v) ?? null))] as uPlot.AlignedData;
+  studyPlot = new uPlot({ width: plotWidth($("study-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
+    axes: [{ label: x ? `${x}${x === "teacher-variability" ? " (× the documented spreads)" : ""}` : "N (demonstrations)" }, { label: `${merged.metric} [${unit}]` }] }, data, $("study-plot"));
+}
