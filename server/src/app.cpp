@@ -426,7 +426,17 @@ json App::state_json() {
   json objects = json::object();
   for (const auto& [name, T] : s.objects) objects[name] = pose_to_json(T);
   const json scene = sim_scene();
+  // What runs now, for a recording light and a progress bar: the recording's length, the reproduction's
+  // time against its duration (held at the stop while a correction waits).
+  const double now = robot_time();
+  const auto recording = session_->recording_time(now);
+  const auto reproduced = session_->reproduction_time(now);
+  json reproduction = nullptr;
+  if (reproduced && session_->plan())
+    reproduction = {{"t", std::min(*reproduced, session_->plan()->duration)}, {"duration", session_->plan()->duration}};
   return {{"time", s.time},
+          {"recording_s", recording ? json(*recording) : json(nullptr)},
+          {"reproduction", reproduction},
           {"backend", opt_.backend},
           {"mode", mode_name(session_->mode())},
           {"question", question_json(session_->question())},  // what the robot waits to hear, or null

@@ -66,6 +66,10 @@ await run(async () => {
   // Two demonstrations, the blue block on (2,3) and then on (4,1), as a person would vary the scene.
   await page.click("#teacher");
   check(await page.isDisabled("#teacher"), "the teacher's button is disabled while it demonstrates (a second click would be refused)");
+  // While it records, the header's light says so with the demonstration's length.
+  await page.waitForFunction(() => document.querySelector("#activity").className === "recording" && !document.querySelector("#activity").hidden
+    && /^REC [0-9]+\.[0-9] s$/.test(document.querySelector("#activity-text").textContent), null, { timeout: 30000 });
+  check(true, `recording, the header shows a red light and the length (${await page.textContent("#activity-text")})`);
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("recorded demonstration 1"), null, { timeout: 60000 });
   await page.waitForFunction(() => !document.querySelector("#teacher").disabled, null, { timeout: 10000 });
   await dragBlock([2, 3], [4, 1]);
@@ -101,7 +105,15 @@ await run(async () => {
   await dragBlock([4, 1], [3, 2]);
   check(true, "dragging the blue block moves it to another cell");
   await say("imitate");
+  // While it reproduces: the time against the skill's duration, and a progress bar.
+  await page.waitForFunction(() => {
+    const a = document.querySelector("#activity"), bar = document.querySelector("#activity-progress");
+    return a.className === "reproducing" && !a.hidden && !bar.hidden && Number(bar.getAttribute("value")) > 0
+      && /^reproducing [0-9]+\.[0-9] \/ [0-9]+\.[0-9] s$/.test(document.querySelector("#activity-text").textContent);
+  }, null, { timeout: 30000 });
+  check(true, `reproducing, the header shows its progress (${await page.textContent("#activity-text")})`);
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("reproduction finished"), null, { timeout: 60000 });
+  await page.waitForFunction(() => document.querySelector("#activity").hidden, null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelector("#result").textContent.includes("d_min"), null, { timeout: 10000 });
   const result = await page.textContent("#result");
   const dmin = parseFloat(result.match(/d_min ([0-9.]+)/)[1]);

@@ -18,6 +18,8 @@ type Cell = [number, number];
 type Point = [number, number];
 interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean; skill_name?: string | null; skill_saved?: boolean; pencil_cm?: Point | null;
   joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
+  recording_s?: number | null;  // the demonstration being recorded has lasted this long
+  reproduction?: { t: number; duration: number } | null;  // the running reproduction's time (held during a correction)
   reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
   has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
   target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
@@ -731,6 +733,7 @@ function connect() {
     const leftOut = state!.left_out ?? 0;
     setText("counts", `${state!.demonstrations} demonstration(s)${leftOut ? `, ${leftOut} left out` : ""}, skill ${state!.skill_learned ? "learned" : "not learned"}`);
     if (leftOut !== lastLeftOut) { lastLeftOut = leftOut; void refreshDemonstrations(); }
+    showActivity(state!);
     setText("skill-badge", state!.skill_name ? `skill: ${state!.skill_name}${state!.skill_saved ? "" : " (changed)"}` : "");
     if ((state!.skill_name ?? "") !== lastSkillName) { lastSkillName = state!.skill_name ?? ""; void refreshSkills(); }
     const cal = state!.calibration;
@@ -751,6 +754,25 @@ function connect() {
     const sceneKey = JSON.stringify([state!.scene, state!.target_cm, state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
     if (sceneKey !== drawnScene) { drawnScene = sceneKey; drawScene(); }
   };
+}
+
+// What runs now: a recording light with the demonstration's length, the reproduction's progress. Written
+// at a tenth of a second (the stream's 50 Hz would lay the header out again every frame).
+function showActivity(s: State) {
+  const rec = typeof s.recording_s === "number" ? s.recording_s : null;
+  const rep = s.reproduction && typeof s.reproduction.t === "number" && typeof s.reproduction.duration === "number" ? s.reproduction : null;
+  const box = $("activity");
+  const cls = rec !== null ? "recording" : rep ? (s.mode === "correcting" ? "correcting" : "reproducing") : "";
+  if (box.className !== cls) box.className = cls;
+  box.hidden = cls === "";
+  setText("activity-text", rec !== null ? `REC ${rec.toFixed(1)} s` : rep ? `${s.mode === "correcting" ? "stopped at" : "reproducing"} ${rep.t.toFixed(1)} / ${rep.duration.toFixed(1)} s` : "");
+  const bar = $<HTMLProgressElement>("activity-progress");
+  bar.hidden = !rep;
+  if (rep) {
+    const max = String(Math.max(0.1, Math.round(rep.duration * 10) / 10)), value = String(Math.round(rep.t * 10) / 10);
+    if (bar.getAttribute("max") !== max) bar.setAttribute("max", max);
+    if (bar.getAttribute("value") !== value) bar.setAttribute("value", value);
+  }
 }
 
 // ---- the PR2 in 3D ------------------------------------------------------------------------------

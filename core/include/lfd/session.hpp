@@ -85,6 +85,10 @@ class TeachingSession {
   /// The running reproduction's own time (s since its start, pauses for corrections excluded);
   /// empty when no reproduction runs.
   [[nodiscard]] std::optional<double> reproduction_time(double now) const;
+  /// How long the demonstration (or calibration motion) being recorded has been (s); empty when none is.
+  [[nodiscard]] std::optional<double> recording_time(double now) const {
+    return mode_ == Mode::recording ? std::optional<double>(now - record_start_) : std::nullopt;
+  }
   /// Replies the robot said on its own (a reproduction finished, a confirmation expired), oldest first.
   std::vector<std::string> take_events();
 
