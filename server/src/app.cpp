@@ -108,6 +108,7 @@ App::App(AppOptions opt, Robot robot)
     event({{"type", "demonstration_excluded"}, {"id", d.id}, {"excluded", d.excluded}});
   };
   then.forget = [this] {
+    if (!skill_name_.empty()) keep_held(std::nullopt);
     skill_name_.clear();  // nothing held now: no name
     ++skill_version_;
     event({{"type", "forgotten"}});
@@ -116,6 +117,28 @@ App::App(AppOptions opt, Robot robot)
   refresh_instructions();
   if (!named_.kept_aside().empty()) event({{"type", "said"}, {"text", "I did not use the stored file " + named_.kept_aside() + "."}});
   last_reproduction_ = store_.restored_reproduction();  // GET /reproductions/last has it after a restart
+  // The library skill held before the restart: its name, saved if the session holds what it held then.
+  if (const auto held = skills_.held()) {
+    skill_name_ = held->name;
+    if (held->fingerprint == skill_fingerprint()) saved_version_ = skill_version_.load();
+  }
+}
+
+json App::skill_fingerprint() const {
+  json demos = json::array(), labels = json::array();
+  for (const auto& d : session_->demonstrations()) demos.push_back({d.id, d.excluded});
+  for (const auto i : session_->skill().importance) labels.push_back(importance_name(i));
+  return {{"demonstrations", demos}, {"importance", labels}, {"corrections", session_->skill().corrections.size()},
+          {"learned", session_->skill().learned()}};
+}
+
+void App::keep_held(const std::optional<SkillLibrary::Held>& held) {
+  try {
+    if (held) skills_.hold(*held);
+    else skills_.release();
+  } catch (const Error& e) {
+    event({{"type", "said"}, {"text", std::string("I could not remember which skill I hold: ") + e.what()}});
+  }
 }
 
 App::~App() { stop(); }
@@ -186,7 +209,12 @@ HttpResponse App::skills_route(const HttpRequest& req, const std::string& rest) 
   }
   if (req.method == "DELETE" && action.empty()) {
     if (!skills_.remove(name)) return error(404, "no skill '" + name + "'", "a name from GET /api/v1/skills");
-    loop_.run([&] { if (skill_name_ == name) skill_name_.clear(); });
+    const bool was_held = loop_.run([&] {
+      if (skill_name_ != name) return false;
+      skill_name_.clear();
+      return true;
+    });
+    if (was_held) keep_held(std::nullopt);
     return json_response(200, {{"name", name}, {"removed", true}});
   }
   if (req.method == "POST" && action == "save") {
@@ -205,10 +233,12 @@ HttpResponse App::skills_route(const HttpRequest& req, const std::string& rest) 
     } catch (const Error& e) {
       return error(507, std::string("I could not store the skill: ") + e.what());
     }
-    loop_.run([&] {
+    const json fingerprint = loop_.run([&] {
       skill_name_ = name;
       saved_version_ = version;
+      return skill_fingerprint();
     });
+    keep_held(SkillLibrary::Held{name, fingerprint});
     const std::string said = "I have saved the skill as " + name + ".";
     loop_.run([&] { robot_->say(said); });
     event({{"type", "said"}, {"text", said}});
@@ -218,6 +248,7 @@ HttpResponse App::skills_route(const HttpRequest& req, const std::string& rest) 
     const json body = req.body.empty() ? json::object() : body_json(req);
     const bool discard = body.is_object() && body.value("discard", false) == true;
     StoredSkill s;
+    json loaded;  // the fingerprint of the skill loaded
     try {
       s = skills_.read(name);
     } catch (const Error& e) {
@@ -231,9 +262,11 @@ HttpResponse App::skills_route(const HttpRequest& req, const std::string& rest) 
       if (rep.accepted) {
         skill_name_ = name;
         saved_version_ = skill_version_.load();
+        loaded = skill_fingerprint();
       }
       return {{"accepted", rep.accepted}, {"reply", rep.text}, {"demonstrations", session_->demonstrations().size()}, {"mode", mode_name(session_->mode())}};
     });
+    if (!loaded.is_null()) keep_held(SkillLibrary::Held{name, loaded});
     if (!unstored.empty()) return error(507, "I could not store the loaded demonstrations: " + unstored, r);
     if (!r["accepted"].get<bool>()) return error(409, r["reply"].get<std::string>(), r);
     event({{"type", "said"}, {"text", r["reply"]}});

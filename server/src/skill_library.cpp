@@ -1,6 +1,7 @@
 #include "lfd/server/skill_library.hpp"
 
 #include <algorithm>
+#include <fstream>
 
 #include "lfd/error.hpp"
 #include "lfd/server/storage.hpp"
@@ -117,6 +118,38 @@ bool SkillLibrary::contains(const std::string& name) const {
   std::lock_guard<std::mutex> lock(mu_);
   std::error_code ec;
   return fs::exists(file(name), ec);
+}
+
+void SkillLibrary::hold(const Held& held) {
+  check_name(held.name);
+  std::lock_guard<std::mutex> lock(mu_);
+  write_file_atomic(held_file().string(), nlohmann::json{{"name", held.name}, {"fingerprint", held.fingerprint}}.dump() + "\n");
+}
+
+void SkillLibrary::release() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::error_code ec;
+  fs::remove(held_file(), ec);
+  if (ec) throw Error("cannot remove '" + held_file().string() + "': " + ec.message());
+}
+
+std::optional<SkillLibrary::Held> SkillLibrary::held() const {
+  nlohmann::json j;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    std::ifstream in(held_file());
+    if (!in) return std::nullopt;
+    j = nlohmann::json::parse(in, nullptr, false);
+  }
+  if (!j.is_object() || !j.contains("name") || !j["name"].is_string()) return std::nullopt;
+  Held h{j["name"].get<std::string>(), j.value("fingerprint", nlohmann::json())};
+  try {
+    check_name(h.name);
+  } catch (const Error&) {
+    return std::nullopt;
+  }
+  if (!contains(h.name)) return std::nullopt;
+  return h;
 }
 
 }  // namespace lfd::server

@@ -477,9 +477,29 @@ TEST(Server, ANamedSkillIsSavedForgottenLoadedAndReproduced) {
     EXPECT_EQ(s.post("/api/v1/skills/drawing/fly", "").status, 404);
     EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/skills/bare", "", s.app->token()).status, 200);
     EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/skills/bare", "", s.app->token()).status, 404);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_name"], nullptr) << "the held skill was deleted";
+    ASSERT_EQ(s.post("/api/v1/skills/drawing/load", R"({"discard": true})").status, 200);
   }
-  Server s(opt);  // the library is kept across a restart
-  EXPECT_EQ(s.get("/api/v1/skills").j()["skills"].size(), 1u);
+  {
+    Server s(opt);  // the library is kept across a restart, and which of its skills the session holds
+    EXPECT_EQ(s.get("/api/v1/skills").j()["skills"].size(), 1u);
+    const json st = s.get("/api/v1/state").j();
+    EXPECT_EQ(st["skill_name"], "drawing");
+    EXPECT_EQ(st["skill_saved"], true) << "what was loaded is what is held";
+    EXPECT_EQ(s.get("/api/v1/skills").j()["current"], "drawing");
+    ASSERT_EQ(s.say("the left hand is unimportant").j()["accepted"], true);
+    EXPECT_EQ(s.get("/api/v1/state").j()["skill_saved"], false);
+  }
+  {
+    Server s(opt);  // changed before the restart: still its name, and changed
+    const json st = s.get("/api/v1/state").j();
+    EXPECT_EQ(st["skill_name"], "drawing");
+    EXPECT_EQ(st["skill_saved"], false);
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/skills/drawing", "", s.app->token()).status, 200);
+  }
+  Server s(opt);  // its skill deleted: no name
+  EXPECT_EQ(s.get("/api/v1/state").j()["skill_name"], nullptr);
+  EXPECT_FALSE(fs::exists(fs::path(opt.data_dir) / "held_skill.json"));
 }
 
 TEST(Server, ADeletedDemonstrationLeavesTheSkillTheDiskAndARestart) {

@@ -180,6 +180,11 @@ class App {
   std::string skill_name_;      // the library skill the session's skill was saved as or loaded from ("" none)
   long saved_version_ = -1;     // skill_version_ when it was: a later change makes it unsaved
   [[nodiscard]] bool skill_unsaved() const;
+  /// What makes the held skill the one saved (on the loop): its demonstrations (ids, left out), labels,
+  /// corrections; skills_.held() keeps it across a restart.
+  [[nodiscard]] nlohmann::json skill_fingerprint() const;
+  /// Keep (or forget) which library skill is held; a write that fails is said, nothing else changes.
+  void keep_held(const std::optional<SkillLibrary::Held>& held);
   /// Loop thread: the simulator's scene with named blocks under their names.
   nlohmann::json sim_scene();
   /// Loop thread: "the new object is the red cup" (TeachingSession::on_name_object).

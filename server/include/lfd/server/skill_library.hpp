@@ -6,6 +6,7 @@
 // (write_file_atomic); every file read is validated (lfd::Error says what is wrong). Thread-safe.
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,12 +45,27 @@ class SkillLibrary {
   bool remove(const std::string& name);
   [[nodiscard]] bool contains(const std::string& name) const;
 
+  /// Which stored skill the session holds (saved as or loaded from), kept across a restart in
+  /// <data-dir>/held_skill.json with a fingerprint of what the session held then (its demonstrations,
+  /// labels, corrections): a restart that finds another fingerprint holds the name as changed. Atomic;
+  /// lfd::Error when it cannot be written.
+  struct Held {
+    std::string name;
+    nlohmann::json fingerprint;
+  };
+  void hold(const Held& held);
+  /// None held (forgotten, or its skill deleted). lfd::Error when the file cannot be removed.
+  void release();
+  /// What is held, if its skill is still in the library (an unreadable file: none).
+  [[nodiscard]] std::optional<Held> held() const;
+
   /// The stored form of a skill and its demonstrations, and its validation (both directions).
   [[nodiscard]] static nlohmann::json to_document(const StoredSkill& s);
   [[nodiscard]] static StoredSkill from_document(const std::string& name, const nlohmann::json& j);
 
  private:
   [[nodiscard]] std::filesystem::path file(const std::string& name) const { return dir_ / (name + ".json"); }
+  [[nodiscard]] std::filesystem::path held_file() const { return dir_.parent_path() / "held_skill.json"; }
   std::filesystem::path dir_;
   mutable std::mutex mu_;
 };
