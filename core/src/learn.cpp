@@ -327,6 +327,36 @@ std::vector<Violation> add_correction(Skill& s, Correction c) {
   return c.verdict;
 }
 
+std::array<PlannedPath, 2> planned_hand_paths(const Skill& skill, const ReproductionPlan& plan, const Scene& scene) {
+  std::array<PlannedPath, 2> out;
+  const auto& spaces = skill.pool.spaces();
+  for (Eigen::Index i = 0; i < plan.y.rows(); ++i) {
+    std::array<Eigen::Vector3d, 2> sum{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    std::array<double, 2> weight{0, 0};
+    for (size_t k = 0; k < spaces.size(); ++k) {
+      const TaskSpace& ts = spaces[k];
+      if (ts.kind != TaskKind::position && ts.kind != TaskKind::relative_position) continue;
+      const double w = plan.precision(i, static_cast<Eigen::Index>(k));
+      if (!(w > 0)) continue;
+      Eigen::Vector3d p = plan.y.row(i).segment<3>(ts.offset).transpose();
+      if (ts.kind == TaskKind::relative_position) {
+        const auto o = scene.find(ts.object);
+        if (o == scene.end()) continue;
+        p = o->second * p;
+      }
+      const int h = static_cast<int>(ts.hand);
+      sum[h] += w * p;
+      weight[h] += w;
+    }
+    for (int h = 0; h < 2; ++h)
+      if (weight[h] > 0) {
+        out[h].times.push_back(plan.times[i]);
+        out[h].points.push_back(sum[h] / weight[h]);
+      }
+  }
+  return out;
+}
+
 TrajectoryBand trajectory_band(const Skill& s, int i) {
   if (!s.learned() || i < 0 || i >= s.pool.size()) throw Error("no learned trajectory for that task space");
   const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(s.n_points, 0.0, 1.0));

@@ -11,6 +11,14 @@
 
 namespace lfd {
 
+ReproductionPlan plan_from_snapshot(const RobotModel& model, ModelData& data, const TaskSpacePool& pool, const Skill& skill,
+                                    const RobotSnapshot& s) {
+  data.set_torso(s.torso);
+  PoolValues pv;
+  evaluate(model, data, pool, s.q, s.objects, nullptr, pv, false);
+  return plan_reproduction(skill, pv.y, pv.available);
+}
+
 // A computation on copies of the session's data, handed to learn_runner and run once by whoever
 // claims it first: the runner's thread, or the session when it cannot wait for the queue.
 struct TeachingSession::Background {
@@ -490,11 +498,8 @@ Reply TeachingSession::start_reproduction(double now) {
   const RobotSnapshot s = backend_.state();
   if (!s.healthy) return reply(false, "I cannot move now: " + s.status);
   scene_ = s.objects;
-  data_.set_torso(s.torso);
   controller_->set_torso(s.torso);
-  PoolValues pv;
-  evaluate(model_, data_, pool_, s.q, scene_, nullptr, pv, false);
-  plan_ = plan_reproduction(skill_, pv.y, pv.available);
+  plan_ = plan_from_snapshot(model_, data_, pool_, skill_, s);
   std::string missing;
   for (const auto& o : pool_.objects())
     if (!scene_.count(o)) missing += (missing.empty() ? "" : " and the ") + o;

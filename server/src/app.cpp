@@ -1152,6 +1152,38 @@ void App::build_routes() {
     if (r.is_null()) return error(404, "no reproduction yet", "say \"imitate\" first");
     return json_response(200, r);
   });
+  routes_.add("GET", "/reproductions/plan", "the hands' planned path: what \"imitate\" would follow now, or the running reproduction's",
+              [this](const HttpRequest&, const std::string&) -> HttpResponse {
+    // Copied on the loop, planned here (the conditioning takes milliseconds: not on the 1 kHz loop).
+    struct Input {
+      std::optional<ReproductionPlan> running;
+      Scene scene;
+      Skill skill;
+      TaskSpacePool pool;
+      RobotSnapshot snapshot;
+    };
+    Input in = loop_.run([this] {
+      Input i;
+      const Mode m = session_->mode();
+      if (session_->plan() && (m == Mode::reproducing || m == Mode::correcting)) {
+        i.running = *session_->plan();
+        i.scene = session_->plan_scene();
+      }
+      i.skill = session_->skill();
+      i.pool = session_->pool();
+      if (!i.running) i.snapshot = robot_->state();
+      return i;
+    });
+    if (!in.running && !in.skill.learned()) return error(409, "I have not learned anything yet", "demonstrate first");
+    if (!in.running && !in.snapshot.healthy) return error(409, "I cannot move now: " + in.snapshot.status);
+    const bool running = in.running.has_value();
+    if (!running) {
+      ModelData data(model_);
+      in.running = plan_from_snapshot(model_, data, in.pool, in.skill, in.snapshot);
+      in.scene = in.snapshot.objects;
+    }
+    return json_response(200, plan_view(planned_hand_paths(in.skill, *in.running, in.scene), 100, running));
+  });
   routes_.add("POST", "/experiments", "start the drawing experiment of thesis 6", [this](const HttpRequest& req, const std::string&) {
     const json b = body_json(req);
     return experiments_.start(b, experiment_options(b, opt_));

@@ -126,6 +126,20 @@ json drawing_change(const std::vector<sim::Stroke>& strokes, long epoch, Drawing
   return {{"type", "drawing"}, {"reset", reset}, {"strokes", changed}};
 }
 
+json plan_view(const std::array<PlannedPath, 2>& paths, int points, bool running) {
+  json out = {{"running", running}};
+  for (int h = 0; h < 2; ++h) {
+    const PlannedPath& p = paths[h];
+    json times = json::array(), pts = json::array();
+    for (const auto r : spread(static_cast<Eigen::Index>(p.points.size()), points)) {
+      times.push_back(rounded(p.times[r]));
+      pts.push_back({rounded(p.points[r].x()), rounded(p.points[r].y()), rounded(p.points[r].z())});
+    }
+    out[h == 0 ? "right_hand" : "left_hand"] = {{"times", times}, {"points", pts}};
+  }
+  return out;
+}
+
 json reproduction_result(const json& scene, const std::vector<sim::Stroke>& strokes, double time) {
   json poly = json::array();
   for (const auto& s : strokes) {

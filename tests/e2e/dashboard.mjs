@@ -104,6 +104,9 @@ await run(async () => {
   // A cell not used in the demonstrations (cell centres at 25 + (c - 0.5) * 50 px on the canvas).
   await dragBlock([4, 1], [3, 2]);
   check(true, "dragging the blue block moves it to another cell");
+  // Before "imitate", the 3D view shows the path it would take (GET /reproductions/plan, dashed).
+  await page.waitForFunction(() => window.lfd3d && window.lfd3d.planLines >= 1, null, { timeout: 20000 });
+  check(true, `the planned path is drawn in 3D before "imitate" (${await page.evaluate(() => window.lfd3d.planLines)} hand(s))`);
   await say("imitate");
   // While it reproduces: the time against the skill's duration, and a progress bar.
   await page.waitForFunction(() => {
@@ -168,15 +171,16 @@ await run(async () => {
     img.width = c.width; img.height = c.height;
     const x = img.getContext("2d"); x.drawImage(c, 0, 0);
     const d = x.getImageData(0, 0, c.width, c.height).data;
-    let blue = 0, green = 0, paper = 0;
+    let blue = 0, green = 0, paper = 0, plan = 0;
     for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - 142) < 30 && d[i + 1] < 80 && Math.abs(d[i + 2] - 170) < 30) plan++;
       if (d[i] < 90 && d[i + 1] > 100 && d[i + 2] > 180) blue++;
       if (d[i] < 120 && d[i + 1] > 130 && d[i + 2] < 120) green++;
       if (d[i] > 235 && d[i + 1] > 235 && d[i + 2] > 220 && d[i + 2] < 250) paper++;
     }
-    return { blue, green, paper };
+    return { blue, green, paper, plan };
   });
-  check(pixels.blue > 20 && pixels.green > 20 && pixels.paper > 500, `the top view shows both blocks on the paper (${JSON.stringify(pixels)} pixels)`);
+  check(pixels.blue > 20 && pixels.green > 20 && pixels.paper > 500 && pixels.plan > 20, `the top view shows both blocks on the paper and the planned path (${JSON.stringify(pixels)} pixels)`);
   await page.click("#view-side");
   // The trajectories panel: demonstrations, band and the reproduction, for the blue block's task space.
   await page.waitForFunction(() => document.querySelector("#traj-space").value === "right_hand.relative_position.blue_block", null, { timeout: 10000 });

@@ -455,9 +455,34 @@ TEST(Server, ANamedSkillIsSavedForgottenLoadedAndReproduced) {
     EXPECT_EQ(s.get("/api/v1/skill").j()["demonstrations"], json::parse(R"(["demo-7","demo-8","demo-9"])"));
     EXPECT_EQ(precision_of(s), taught);
     ASSERT_EQ(s.put("/api/v1/sim/scene", json{{"blue_block", {2, 2}}}.dump()).status, 200);
+    // The path "imitate" would take (the dashboard draws it in 3D first), against the path taken.
+    const Result planned = s.get("/api/v1/reproductions/plan");
+    ASSERT_EQ(planned.status, 200) << planned.body;
+    const json plan = planned.j();
+    EXPECT_EQ(plan["running"], false);
+    ASSERT_GE(plan["right_hand"]["points"].size(), 50u);
     const json drawn = reproduce(s);
     ASSERT_EQ(drawn.value("drawn", false), true) << drawn.dump();
     EXPECT_LE(drawn["d_min_cm"].get<double>(), 1.0) << drawn.dump();
+    const json taken = s.get("/api/v1/skill/trajectories?task_space=right_hand.position&points=400").j()["reproduction"];
+    ASSERT_TRUE(taken.is_object()) << "the reproduction's hand path";
+    double worst = 0, sum = 0;
+    size_t k = 0;
+    for (size_t i = 0; i < plan["right_hand"]["times"].size(); ++i) {  // at the plan's times, the path taken's nearest sample
+      const double t = plan["right_hand"]["times"][i].get<double>();
+      while (k + 1 < taken["times"].size() && taken["times"][k + 1].get<double>() <= t) ++k;
+      Eigen::Vector3d a, b;
+      for (int d = 0; d < 3; ++d) {
+        a[d] = plan["right_hand"]["points"][i][d].get<double>();
+        b[d] = taken["values"][k][d].get<double>();
+      }
+      worst = std::max(worst, (a - b).norm());
+      sum += (a - b).norm();
+    }
+    const double mean = sum / static_cast<double>(plan["right_hand"]["times"].size());
+    std::printf("planned against taken right-hand path: mean %.2f cm, worst %.2f cm\n", 100 * mean, 100 * worst);
+    EXPECT_LE(mean, 0.01) << "the path shown is the path taken";
+    EXPECT_LE(worst, 0.02);
     // An uploaded skill.json (no demonstrations): reproduced as it is.
     const std::string skill_json = s.get("/api/v1/skill").body;
     EXPECT_GT(skill_json.size(), 1u << 20);  // larger than any other request body may be

@@ -184,3 +184,49 @@ TEST_F(LearnFixture, BadInputIsRejected) {
   const Skill s = empty_skill(pool, cfg.learn);
   EXPECT_THROW((void)plan_reproduction(s, Eigen::VectorXd::Zero(pool.total_dim()), std::vector<char>(pool.size(), 1)), Error);
 }
+
+// The planned path of a hand: its position-like task spaces' plans in the base frame, weighted by their
+// precision row by row (exact values on a hand-made plan).
+TEST(PlannedPath, IsThePrecisionWeightedMeanOfTheHandsPositionPlans) {
+  Skill skill;
+  skill.pool = TaskSpacePool::full({"blue_block"});
+  const auto& spaces = skill.pool.spaces();
+  const int pos = skill.pool.index("right_hand.position"), rel = skill.pool.index("right_hand.relative_position.blue_block"),
+            orient = skill.pool.index("right_hand.orientation"), lrel = skill.pool.index("left_hand.relative_position.blue_block");
+  ASSERT_GE(pos, 0);
+  ASSERT_GE(rel, 0);
+  ReproductionPlan plan;
+  plan.times = Eigen::Vector3d(0.0, 0.5, 1.0);
+  plan.y = Eigen::MatrixXd::Constant(3, skill.pool.total_dim(), 7.0);  // what is not a position is never read
+  plan.precision = Eigen::MatrixXd::Zero(3, skill.pool.size());
+  const Eigen::Vector3d p0(0.5, -0.2, 0.8), p1(0.6, -0.1, 0.7), q1(0.02, 0.0, 0.1);
+  plan.y.row(0).segment<3>(spaces[pos].offset) = p0;
+  plan.precision(0, pos) = 2;
+  plan.precision(0, orient) = 100;  // not a position: no weight in the path
+  plan.y.row(1).segment<3>(spaces[pos].offset) = p1;
+  plan.y.row(1).segment<3>(spaces[rel].offset) = q1;
+  plan.y.row(1).segment<3>(spaces[lrel].offset) = q1;
+  plan.precision(1, pos) = 1;
+  plan.precision(1, rel) = 3;
+  plan.precision(1, lrel) = 0.5;
+  // row 2: no precision anywhere: left out
+  Eigen::Isometry3d block = Eigen::Isometry3d::Identity();
+  block.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  block.translation() = Eigen::Vector3d(0.7, -0.3, 0.75);
+  const auto paths = planned_hand_paths(skill, plan, {{"blue_block", block}});
+  const PlannedPath& right = paths[static_cast<int>(Hand::right)];
+  ASSERT_EQ(right.points.size(), 2u);
+  EXPECT_EQ(right.times, (std::vector<double>{0.0, 0.5}));
+  EXPECT_LT((right.points[0] - p0).norm(), 1e-15);
+  const Eigen::Vector3d in_base = block * q1;  // (0.7, -0.28, 0.85)
+  EXPECT_LT((in_base - Eigen::Vector3d(0.7, -0.28, 0.85)).norm(), 1e-12);
+  EXPECT_LT((right.points[1] - (p1 + 3 * in_base) / 4).norm(), 1e-15);
+  const PlannedPath& left = paths[static_cast<int>(Hand::left)];
+  ASSERT_EQ(left.points.size(), 1u) << "the left hand only where its relative position has precision";
+  EXPECT_EQ(left.times[0], 0.5);
+  EXPECT_LT((left.points[0] - in_base).norm(), 1e-15);
+  // An object not in the scene: its relative position cannot be placed, the hand's own plan remains.
+  const auto unseen = planned_hand_paths(skill, plan, {});
+  EXPECT_LT((unseen[0].points[1] - p1).norm(), 1e-15);
+  EXPECT_TRUE(unseen[1].points.empty());
+}

@@ -472,6 +472,7 @@ function showInstructionGroups(groups: InstructionGroup[]) {
 }
 
 function showPrecision(p: Precision) {
+  refreshPlan();  // a new skill, new labels: another plan
   if (Array.isArray(p.instruction_groups)) showInstructionGroups(p.instruction_groups);
   const body = $("task-spaces").querySelector("tbody")!;
   body.replaceChildren();
@@ -750,6 +751,9 @@ function connect() {
       lastDemos = state!.demonstrations;
     }
     view3d?.update(state!);
+    // The planned path again when what it depends on changed: the blocks, the mode, the demonstrations.
+    const planKey = JSON.stringify([state!.scene, state!.mode, state!.skill_learned, state!.demonstrations, state!.left_out ?? 0]);
+    if (planKey !== lastPlanKey) { lastPlanKey = planKey; refreshPlan(); }
     // The 2D scene again only when what it shows moved (blocks, target, pencil to 0.1 mm).
     const sceneKey = JSON.stringify([state!.scene, state!.target_cm, state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
     if (sceneKey !== drawnScene) { drawnScene = sceneKey; drawScene(); }
@@ -775,6 +779,30 @@ function showActivity(s: State) {
   }
 }
 
+// The hands' planned path in 3D (GET /reproductions/plan: what "imitate" would follow now, or the running
+// reproduction's), asked for again when the skill, the blocks or the mode changed; one request at a time,
+// and the latest change is the one shown.
+let lastPlanKey = "", planWanted = false, planBusy = false;
+let shownPlan: (number[][] | null)[] = [];
+function refreshPlan() {
+  planWanted = true;
+  if (planBusy) return;
+  planBusy = true;
+  planWanted = false;
+  void (async () => {
+    if (state?.skill_learned) {
+      const r = await get("/reproductions/plan");
+      const j = r.status === 200 ? await r.json().catch(() => null) : null;
+      shownPlan = j ? [j.right_hand?.points ?? null, j.left_hand?.points ?? null] : [];
+    } else {
+      shownPlan = [];
+    }
+    view3d?.setPlan(shownPlan);
+    planBusy = false;
+    if (planWanted) refreshPlan();
+  })();
+}
+
 // ---- the PR2 in 3D ------------------------------------------------------------------------------
 let view3d: RobotView | null = null;
 // three.js is a chunk of its own: the rest of the dashboard does not wait for it.
@@ -792,6 +820,7 @@ import("./robot3d").then(async ({ RobotView }) => {
   if (strokes.length) view3d.setStrokes(strokes);
   const hand = trajectories["right_hand.position"];
   if (hand) view3d.setPaths(hand.demonstrations, hand.mean, hand.reproduction?.values ?? null);
+  if (shownPlan.length) view3d.setPlan(shownPlan);
   try {
     await view3d.load();
     if (state) view3d.update(state);

@@ -41,6 +41,7 @@ export class RobotView {
   private target: THREE.Mesh;
   private strokes = new THREE.Group();
   private paths = new THREE.Group();
+  private plan = new THREE.Group();  // the hands' planned path: what "imitate" would follow (dashed)
   private pending = false;
   private shown = true;     // on screen (software WebGL costs a core: nothing is drawn off screen)
   private dirty = false;    // a change came while off screen
@@ -65,7 +66,7 @@ export class RobotView {
     grid.rotation.x = Math.PI / 2;  // the floor, z up
     this.scene.add(grid);
     this.paper.matrixAutoUpdate = false;
-    this.scene.add(this.paper, this.strokes, this.paths);
+    this.scene.add(this.paper, this.strokes, this.paths, this.plan);
     this.tip = new THREE.Mesh(new THREE.SphereGeometry(0.006), new THREE.MeshStandardMaterial({ color: 0x6a1b9a }));
     this.target = new THREE.Mesh(new THREE.RingGeometry(0.006, 0.01, 24), new THREE.MeshBasicMaterial({ color: 0xd32f2f, side: THREE.DoubleSide }));
     this.target.visible = this.tip.visible = false;
@@ -232,6 +233,21 @@ export class RobotView {
     if (reproduction && reproduction.length > 1) line(reproduction, 0xef6c00);
     this.render();
   }
+
+  /// The hands' planned paths in the base frame (m), dashed purple: what "imitate" would follow now, or
+  /// the running reproduction's (GET /reproductions/plan). null: none.
+  setPlan(hands: (number[][] | null)[]): void {
+    this.plan.clear();
+    for (const pts of hands) {
+      if (!pts || pts.length < 2) continue;
+      const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(p[0], p[1], p[2]))),
+        new THREE.LineDashedMaterial({ color: 0x8e24aa, dashSize: 0.015, gapSize: 0.01 }));
+      line.computeLineDistances();
+      this.plan.add(line);
+    }
+    this.render();
+  }
+  get planLines(): number { return this.plan.children.length; }
 
   topView(render = true): void {
     this.controls.target.set(0.6, -0.1, 0.55);

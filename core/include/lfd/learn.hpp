@@ -111,6 +111,18 @@ struct ReproductionPlan {
 [[nodiscard]] Eigen::VectorXd phase_timing(const Skill& skill, const Eigen::MatrixXd& dy_dz, const Eigen::MatrixXd& precision,
                                            const std::vector<char>& active, const Eigen::MatrixXd& d1);
 
+/// Where a plan pulls a hand (the robot's base frame), row by row: the mean of its position-like task
+/// spaces' planned values (its position, and its position relative to each object mapped through that
+/// object's pose in `scene`), weighted by their precision at that row. So where one task space has all
+/// the precision the path is its plan, and where the precision is shared the path lies between, as the
+/// controller's weighted least squares trades them off. Rows where none has precision are left out.
+/// What the dashboard's 3D view draws before "imitate".
+struct PlannedPath {
+  std::vector<double> times;            // reproduction time of each point (s)
+  std::vector<Eigen::Vector3d> points;  // m, base frame
+};
+[[nodiscard]] std::array<PlannedPath, 2> planned_hand_paths(const Skill& skill, const ReproductionPlan& plan, const Scene& scene);
+
 /// Targets at time t (clamped to [0, duration]; after the end the final state with zero velocity).
 void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out);
 

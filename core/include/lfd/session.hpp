@@ -25,6 +25,12 @@ enum class Mode { idle, learning, recording, reproducing, correcting, teleoperat
 /// N of a demonstration id "demo-N" (0 for any other id).
 [[nodiscard]] int demonstration_number(const std::string& id);
 
+/// The plan a reproduction of `skill` started from the robot's snapshot `s` would follow: the pool's
+/// values at its posture and in the scene it sees, conditioned on (plan_reproduction). What "imitate"
+/// does first; the dashboard's preview of the path. data: the caller's workspace.
+[[nodiscard]] ReproductionPlan plan_from_snapshot(const RobotModel& model, ModelData& data, const TaskSpacePool& pool,
+                                                  const Skill& skill, const RobotSnapshot& s);
+
 struct SessionOptions {
   int n_points = 1000;
   double sample_period = 0.01;     // s, 100 Hz recording
@@ -82,6 +88,8 @@ class TeachingSession {
   [[nodiscard]] const std::vector<Demonstration>& demonstrations() const { return demos_; }
   [[nodiscard]] const TaskSpacePool& pool() const { return pool_; }
   [[nodiscard]] const std::optional<ReproductionPlan>& plan() const { return plan_; }
+  /// The scene the running reproduction was planned in (valid while plan() is).
+  [[nodiscard]] const Scene& plan_scene() const { return scene_; }
   /// The running reproduction's own time (s since its start, pauses for corrections excluded);
   /// empty when no reproduction runs.
   [[nodiscard]] std::optional<double> reproduction_time(double now) const;

@@ -44,6 +44,10 @@ struct DrawingCursor {
 /// The drawing's change since `cursor` as a stream message ({"type": "drawing", "reset", "strokes":
 /// [{"index", "points": [[x_cm, y_cm], ...]}]}, with reset when the paper was cleared or what was
 /// seen is gone), or null when nothing changed; `cursor` moves to what the message brings.
+/// The planned hand paths (planned_hand_paths) at most `points` points each (evenly spread, the last kept):
+/// {"right_hand": {"times": [...], "points": [[x, y, z], ...]}, "left_hand": ..., "running": bool}.
+nlohmann::json plan_view(const std::array<PlannedPath, 2>& paths, int points, bool running);
+
 nlohmann::json drawing_change(const std::vector<sim::Stroke>& strokes, long epoch, DrawingCursor& cursor);
 
 /// A finished reproduction: its strokes (cm), the time, the blue block's cell and, when the scene has
