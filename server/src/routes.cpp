@@ -1,5 +1,7 @@
 #include "lfd/server/routes.hpp"
 
+#include <cctype>
+
 #include "lfd/error.hpp"
 #include "lfd/server/guard.hpp"
 
@@ -74,6 +76,41 @@ json RouteTable::list() const {
   for (const auto& r : routes_)
     out.push_back({{"method", r.method}, {"path", "/api/v1" + r.path + (r.prefix ? "{id}" : "")}, {"summary", r.summary}, {"token", r.needs_token}});
   return out;
+}
+
+json RouteTable::openapi(const std::string& title, const std::string& version) const {
+  const json error_schema = {{"type", "object"}, {"required", {"error"}},
+                             {"properties", {{"error", {{"type", "string"}, {"description", "what was wrong"}}},
+                                             {"detail", {{"description", "what would be accepted, or more about it"}}}}}};
+  const json refused = {{"description", "refused: what was wrong and what would be accepted"},
+                        {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
+  json paths = json::object();
+  for (const auto& r : routes_) {
+    const std::string path = r.path + (r.prefix ? "{rest}" : "");
+    std::string method = r.method;
+    for (auto& c : method) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    json op = {{"summary", r.summary},
+               {"operationId", method + path},
+               {"responses", {{"200", {{"description", "done"}, {"content", {{"application/json", json::object()}}}}},
+                              {"default", refused}}}};
+    for (char& c : op["operationId"].get_ref<std::string&>())
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    op["security"] = r.needs_token ? json::array({{{"token", json::array()}}}) : json::array();
+    if (r.needs_token) op["responses"]["401"] = refused;
+    if (r.prefix)
+      op["parameters"] = json::array({{{"name", "rest"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}},
+                                      {"description", "what follows " + r.path + " (an id or name, and for some routes /action)"}}});
+    if (r.method == "POST" || r.method == "PUT")
+      op["requestBody"] = {{"required", false}, {"content", {{"application/json", json::object()}}}};
+    paths[path][method] = std::move(op);
+  }
+  return {{"openapi", "3.0.3"},
+          {"info", {{"title", title}, {"version", version}}},
+          {"servers", json::array({{{"url", "/api/v1"}}})},
+          {"components", {{"securitySchemes", {{"token", {{"type", "http"}, {"scheme", "bearer"},
+                                                          {"description", "the server's token (<data-dir>/token, and in the URL it prints)"}}}}},
+                          {"schemas", {{"Error", error_schema}}}}},
+          {"paths", paths}};
 }
 
 }  // namespace lfd::server

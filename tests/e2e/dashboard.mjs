@@ -5,7 +5,7 @@
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { check, launchBrowser, run, startServer } from "./harness.mjs";
+import { check, launchBrowser, requireWeb, run, startServer } from "./harness.mjs";
 
 const [serverBin, webRoot, shot] = process.argv.slice(2);
 const dataDir = mkdtempSync(join(tmpdir(), "lfd-e2e-"));
@@ -21,6 +21,15 @@ page.on("response", (r) => { if (r.status() === 404) failedRequests.push(r.url()
 let scenePuts = 0;  // PUT /sim/scene requests the page sent
 page.on("request", (r) => { if (r.method() === "PUT" && r.url().includes("/sim/scene")) scenePuts++; });
 await run(async () => {
+  // The REST API's description is a valid OpenAPI 3.0 document (checked by swagger-parser) with every route.
+  {
+    const u = new URL(url), auth = { Authorization: `Bearer ${u.searchParams.get("token")}` };
+    const api = await (await fetch(`${u.origin}/api/v1/openapi.json`, { headers: auth })).json();
+    const routes = await (await fetch(`${u.origin}/api/v1/routes`, { headers: auth })).json();
+    await requireWeb("@apidevtools/swagger-parser").validate(structuredClone(api));
+    const operations = Object.values(api.paths).reduce((n, ops) => n + Object.keys(ops).length, 0);
+    check(operations === routes.length, `GET /api/v1/openapi.json is valid OpenAPI ${api.openapi} with all ${operations} routes`);
+  }
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");

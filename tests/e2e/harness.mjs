@@ -5,6 +5,7 @@ import { spawn } from "node:child_process";
 import { createRequire } from "node:module";
 
 const require = createRequire(new URL("../../web/package.json", import.meta.url));
+export const requireWeb = require;  // web/'s npm packages (package-lock.json), for the tests
 const { chromium } = require("playwright-core");
 
 export function startServer(serverBin, args) {

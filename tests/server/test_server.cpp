@@ -892,6 +892,21 @@ TEST(Routes, DispatchIsAPureFunctionOfTheRequestAndTheTable) {
   EXPECT_TRUE(t.needs_token("POST", "/health"));
   EXPECT_TRUE(t.needs_token("GET", "/nothing")) << "unknown paths need the token: nothing is told to a stranger";
   EXPECT_EQ(t.list().size(), 4u);
+  // The same table as OpenAPI: a path per route, the token where needed, the prefix's parameter.
+  const json api = t.openapi("test", "1");
+  EXPECT_EQ(api["openapi"], "3.0.3");
+  EXPECT_EQ(api["servers"][0]["url"], "/api/v1");
+  EXPECT_EQ(api["paths"].size(), 3u);
+  EXPECT_EQ(api["paths"]["/health"]["get"]["summary"], "liveness");
+  EXPECT_EQ(api["paths"]["/health"]["get"]["security"], json::array());
+  EXPECT_FALSE(api["paths"]["/health"]["get"]["responses"].contains("401"));
+  EXPECT_EQ(api["paths"]["/things/{rest}"]["delete"]["security"], json::parse(R"([{"token": []}])"));
+  EXPECT_EQ(api["paths"]["/things/{rest}"]["get"]["parameters"][0]["in"], "path");
+  EXPECT_TRUE(api["paths"]["/things"]["post"].contains("requestBody"));
+  EXPECT_EQ(api["paths"]["/things"]["post"]["responses"]["401"]["content"]["application/json"]["schema"]["$ref"], "#/components/schemas/Error");
+  std::set<std::string> ids;
+  for (const auto& [path, ops] : api["paths"].items())
+    for (const auto& [m, op] : ops.items()) EXPECT_TRUE(ids.insert(op["operationId"].get<std::string>()).second) << path << " " << m;
 }
 
 // App's own table, called without sockets and without a running loop: every route answers (no 404,
@@ -921,6 +936,13 @@ TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
     EXPECT_LT(out.status, 500 + (out.status == 503 || out.status == 504 ? 100 : 0)) << r.method << " " << path << ": " << out.body;
   }
   EXPECT_EQ(call("GET", "/health").status, 200);
+  // The whole table as OpenAPI: every route, under its method.
+  const json api = json::parse(call("GET", "/openapi.json").body);
+  size_t operations = 0;
+  for (const auto& [path, ops] : api["paths"].items()) operations += ops.size();
+  EXPECT_EQ(operations, app.routes().routes().size());
+  EXPECT_TRUE(api["paths"]["/reproductions/plan"].contains("get"));
+  EXPECT_TRUE(api["paths"]["/skills/{rest}"].contains("post"));
   // The 3D view's robot: the URDF the model was built from, as XML.
   const HttpResponse urdf = call("GET", "/robot/urdf");
   EXPECT_EQ(urdf.status, 200);

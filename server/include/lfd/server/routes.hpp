@@ -52,6 +52,10 @@ class RouteTable {
   [[nodiscard]] bool needs_token(const std::string& method, const std::string& path) const;
   /// [{"method", "path", "summary", "token"}] in the order added.
   [[nodiscard]] nlohmann::json list() const;
+  /// The same table as an OpenAPI 3.0 document (GET /api/v1/openapi.json): a path per route (a prefix
+  /// route as PATH{rest}, rest being what its summary says follows), its summary, the bearer token where
+  /// needed, JSON answers and the {"error", "detail"} of every refusal.
+  [[nodiscard]] nlohmann::json openapi(const std::string& title, const std::string& version) const;
   [[nodiscard]] const std::vector<Route>& routes() const { return routes_; }
 
  private:
