@@ -8,6 +8,14 @@ import { join } from "node:path";
 import { check, launchBrowser, requireWeb, run, startServer } from "./harness.mjs";
 
 const [serverBin, webRoot, shot] = process.argv.slice(2);
+// axe-core (npm, locked): the WCAG 2 A and AA rules on the page as it is.
+const axeSource = readFileSync(requireWeb.resolve("axe-core/axe.min.js"), "utf8");
+async function accessibility(when) {
+  if (!(await page.evaluate(() => typeof window.axe === "object"))) await page.addScriptTag({ content: axeSource });
+  const r = await page.evaluate(async () => (await window.axe.run(document, { runOnly: ["wcag2a", "wcag2aa"] })).violations
+    .map((v) => `${v.impact} ${v.id} (${v.nodes.length}: ${v.nodes.slice(0, 3).map((n) => n.target.join(" ")).join(", ")})`));
+  check(r.length === 0, `axe finds no WCAG 2 A/AA violation ${when}${r.length ? `: ${r.join("; ")}` : ""}`);
+}
 const dataDir = mkdtempSync(join(tmpdir(), "lfd-e2e-"));
 const start = (port) => startServer(serverBin, ["--port", `${port}`, "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot]);
 let server = start(0);
@@ -35,6 +43,7 @@ await run(async () => {
   check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");
   await page.waitForSelector("#robot.on", { timeout: 5000 });
   check((await page.textContent("#robot")) === "sim", "the robot badge shows the backend, healthy");
+  await accessibility("on the first page");
   const say = async (text) => { await page.fill("#command", text); await page.press("#command", "Enter"); };
   // A command not understood: the sentences meant are buttons; clicking one says it.
   await say("pay atention please");
@@ -271,6 +280,7 @@ await run(async () => {
   await page.waitForSelector("#study-output:not([hidden])", { timeout: 10000 });
   await page.screenshot({ path: shot, fullPage: true });
   check(true, `screenshot ${shot}`);
+  await accessibility("with a skill, a reproduction, an experiment and a study shown");
   // The first screen at a desktop's, a laptop's and a phone's width (the README's pictures), each after the
   // 3D view drew itself at that size; at 390 px one column, nothing wider than the screen (tables and plots
   // scroll in their box).
