@@ -140,6 +140,16 @@ await run(async () => {
   const dmin = parseFloat(result.match(/d_min ([0-9.]+)/)[1]);
   check(dmin <= 1.0, `the drawn point is ${dmin} cm from the target (<= 1.0, as the README measures spoken selection)`);
   check((await page.locator("#precision canvas").count()) > 0, "the precision plot is drawn");
+  // A plot's numbers and picture for a report: CSV (a column per series) and PNG.
+  {
+    const [csv] = await Promise.all([page.waitForEvent("download", { timeout: 10000 }), page.click('#precision button[data-export="csv"]')]);
+    const rows = readFileSync(await csv.path(), "utf8").trim().split("\n");
+    const [png] = await Promise.all([page.waitForEvent("download", { timeout: 10000 }), page.click('#precision button[data-export="png"]')]);
+    const picture = readFileSync(await png.path());
+    check(rows.length > 100 && rows[0].split(",").length >= 3 && rows[1].split(",").every((v) => v === "" || Number.isFinite(Number(v)))
+      && picture.subarray(1, 4).toString() === "PNG" && picture.length > 2000,
+      `the precision plot downloads as CSV (${rows.length - 1} rows: ${rows[0]}) and as PNG (${picture.length} bytes)`);
+  }
   // The drawn line is on the scene canvas: some red pixels.
   const red = await page.evaluate(() => {
     const c = document.querySelector("#scene"); const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;

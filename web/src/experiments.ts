@@ -3,6 +3,7 @@
 // the d_min-against-N plot.
 import uPlot from "uplot";
 import { $, get, plotWidth, post } from "./common";
+import { exportButtons } from "./export";
 
 let experimentId = "";
 let dminPlot: uPlot | null = null;
@@ -74,6 +75,7 @@ function showExperiment(result: any) {
   const colour = (c: string) => (c.endsWith("auto") ? "#d32f2f" : c.endsWith("auto+") ? "#f57c00" : c.endsWith("spoken+") ? "#7b1fa2" : "#1976d2");
   const series: uPlot.Series[] = [{ label: "N" }, ...conds.map((c) => ({ label: `${c} d_min [cm]`, stroke: colour(c), width: c.startsWith("thesis") ? 1 : 2,
     dash: c.startsWith("thesis") ? [5, 4] : undefined, points: { show: true } }))];
+  exportButtons($("experiment-plot"), "d_min-against-N", () => dminPlot);
   dminPlot = new uPlot({ width: plotWidth($("experiment-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
     axes: [{ label: "N (demonstrations)", incrs: [1, 2, 5] }, { label: "d_min [cm]" }] }, data, $("experiment-plot"));
 }
@@ -130,6 +132,7 @@ function showStudy(merged: any, name: string) {
   const series: uPlot.Series[] = [{ label: x || "N" }, ...labels.map((l) => ({ label: `${l} [${unit}]`, stroke: colourOf(l), width: l.startsWith("thesis ") ? 1 : 2,
     dash: l.startsWith("thesis ") ? [5, 4] : undefined, points: { show: true } }))];
   const data = [xs, ...labels.map((l) => xs.map((v) => curves[l].get(v) ?? null))] as uPlot.AlignedData;
+  exportButtons($("study-plot"), "study", () => studyPlot);
   studyPlot = new uPlot({ width: plotWidth($("study-plot")), height: 220, series, scales: { x: { time: false }, y: { range: (_u, _min, max) => [0, Math.max(1, max * 1.1)] } },
     axes: [{ label: x ? `${x}${x === "teacher-variability" ? " (× the documented spreads)" : ""}` : "N (demonstrations)" }, { label: `${merged.metric} [${unit}]` }] }, data, $("study-plot"));
 }

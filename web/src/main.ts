@@ -11,6 +11,7 @@ import { $, api, get, note, plotWidth, post, setText, token, UNREACHABLE } from 
 import { levelDb, onMic, openMic } from "./mic";
 import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
+import { exportButtons } from "./export";
 import type { RobotView } from "./robot3d";
 
 
@@ -505,6 +506,7 @@ function showPrecision(p: Precision) {
     label: `${short(n)} (${p.task_spaces[n].importance.replace("_", " ")})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
   if (precisionPlot) precisionPlot.destroy();
   // Precision is eq. 4.1's p(t), from 0 (free) to p_max (the configured maximum, 100): no unit.
+  exportButtons($("precision"), "precision", () => precisionPlot);
   precisionPlot = new uPlot({ width: plotWidth($("precision")), height: 240, series, scales: { x: { time: false } },
     axes: [{ label: "t [s] (the skill's time)" }, { label: "precision p(t), 0 … p_max" }] }, data, $("precision"));
 }
@@ -569,6 +571,7 @@ function plotTrajectory() {
   ];
   if (trajPlot) trajPlot.destroy();
   const unit = UNITS[t.kind] ?? "";
+  exportButtons($("trajectories"), "trajectories", () => trajPlot);
   trajPlot = new uPlot({ width: plotWidth($("trajectories")), height: 240, series, scales: { x: { time: false } }, legend: { show: false },
     axes: [{ label: "t [s] (the skill's time)" }, { label: `${DIM_NAMES[t.kind]?.[d] ?? d}${unit}` }] }, data as uPlot.AlignedData, $("trajectories"));
 }
