@@ -56,6 +56,15 @@ Eigen::Matrix3d from_ode(const dReal* R) {
 
 double wrap(double a) { return std::remainder(a, 2 * M_PI); }
 
+// Robot geoms collide with scene geoms only (no self-collision): the space skips the other pairs before
+// their bounding boxes are compared, instead of the callback refusing them afterwards. The pairs left,
+// and their order, are the same.
+void set_collision_class(dGeomID g, bool robot) {
+  constexpr unsigned long kRobot = 1, kScene = 2;
+  dGeomSetCategoryBits(g, robot ? kRobot : kScene);
+  dGeomSetCollideBits(g, robot ? kScene : kRobot);
+}
+
 }  // namespace
 
 Eigen::Matrix3d pencil_down() {
@@ -68,7 +77,8 @@ Eigen::Matrix3d pencil_down() {
 
 struct World::Impl {
   dWorldID world = nullptr;
-  dSpaceID space = nullptr;
+  dSpaceID space = nullptr;        // the scene's geoms and robot_space
+  dSpaceID robot_space = nullptr;  // the robot's geoms: collided with the scene's only
   dJointGroupID contacts = nullptr;
   dThreadingImplementationID threading = nullptr;  // per world: ODE's default one is shared
   dGeomID table = nullptr;
@@ -169,7 +179,12 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   dWorldSetERP(m.world, 0.2);
   dWorldSetCFM(m.world, 1e-9);
   dWorldSetQuickStepNumIterations(m.world, 40);
-  m.space = dHashSpaceCreate(nullptr);
+  // Two spaces: the robot's geoms in a hash space of their own, inside a simple one with the scene's few
+  // geoms; a step collides each scene geom with the robot's space (dSpaceCollide2) and never looks at the
+  // robot's own pairs.
+  m.space = dSimpleSpaceCreate(nullptr);
+  m.robot_space = dHashSpaceCreate(m.space);
+  set_collision_class(reinterpret_cast<dGeomID>(m.robot_space), true);
   m.contacts = dJointGroupCreate(0);
   m.tree = model.tree();
   const KDL::Tree& tree = m.tree;
@@ -224,10 +239,12 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
   m.feedback.resize(64);
 
   m.table = dCreateBox(m.space, TableBox::kSize[0], TableBox::kSize[1], TableBox::kSize[2]);  // clear of the shoulders; the paper is 0.30 x 0.25
+  set_collision_class(m.table, false);
   std::vector<std::pair<std::string, std::array<int, 2>>> start = {{"green_block", {1, 6}}, {"blue_block", {2, 3}}};
   if (opt.third_block_marker >= 0) start.push_back({marker_key(opt.third_block_marker), {5, 1}});
   for (const auto& [b, cell] : start) {  // created in this order (the space's collision order)
     m.blocks[b] = dCreateBox(m.space, opt.block_size, opt.block_size, opt.block_size);
+    set_collision_class(m.blocks[b], false);
     blocks_[b] = cell;
   }
   update_scene_geoms();
@@ -407,6 +424,7 @@ void World::build_robot(const Eigen::VectorXd& q) {
     const Eigen::Isometry3d T_body = T_root * link_to_body;
     auto attach = [&](dGeomID g, const Eigen::Isometry3d& T_geom) {
       dGeomSetBody(g, body);
+      set_collision_class(g, true);
       const Eigen::Isometry3d off = T_body.inverse() * T_geom;
       dGeomSetOffsetPosition(g, off.translation().x(), off.translation().y(), off.translation().z());
       dMatrix3 Ro;
@@ -422,17 +440,17 @@ void World::build_robot(const Eigen::VectorXd& q) {
         switch (col->geometry->type) {
           case urdf::Geometry::BOX: {
             auto b = std::static_pointer_cast<urdf::Box>(col->geometry);
-            g = dCreateBox(m.space, b->dim.x, b->dim.y, b->dim.z);
+            g = dCreateBox(m.robot_space, b->dim.x, b->dim.y, b->dim.z);
             break;
           }
           case urdf::Geometry::CYLINDER: {
             auto cy = std::static_pointer_cast<urdf::Cylinder>(col->geometry);
-            g = dCreateCylinder(m.space, cy->radius, cy->length);
+            g = dCreateCylinder(m.robot_space, cy->radius, cy->length);
             break;
           }
           case urdf::Geometry::SPHERE: {
             auto sp = std::static_pointer_cast<urdf::Sphere>(col->geometry);
-            g = dCreateSphere(m.space, sp->radius);
+            g = dCreateSphere(m.robot_space, sp->radius);
             break;
           }
           default:
@@ -451,7 +469,7 @@ void World::build_robot(const Eigen::VectorXd& q) {
           Eigen::Isometry3d Tp = T_tool;
           Tp.translation() += T_tool.linear().col(0) * (opt_.pencil_length - L / 2);
           Tp.linear() = T_tool.linear() * Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
-          m.pencil = dCreateCapsule(m.space, r, L - 2 * r);
+          m.pencil = dCreateCapsule(m.robot_space, r, L - 2 * r);
           attach(m.pencil, Tp);
         }
       }
@@ -574,8 +592,13 @@ void World::step() {
 #endif
   dAllocateODEDataForThread(dAllocateMaskAll);
   // Joint torques: the command, the URDF damping and the arms' spring counterbalance.
-  const Eigen::VectorXd qv = q(), qdv = qd();
-  Eigen::VectorXd counter = Eigen::VectorXd::Zero(RobotModel::kNq);
+  // (fixed-size: no allocation per step; the values are q()'s and qd()'s)
+  Eigen::Matrix<double, RobotModel::kNq, 1> qv, qdv, counter = Eigen::Matrix<double, RobotModel::kNq, 1>::Zero();
+  for (int i = 0; i < RobotModel::kNq; ++i) {
+    const auto& j = m.joints[i];
+    qv[i] = j.unwrapped;
+    qdv[i] = j.slider ? dJointGetSliderPositionRate(j.id) : dJointGetHingeAngleRate(j.id);
+  }
   if (!m.arm_gravity.empty()) {
     for (auto& a : m.arm_gravity) {
       for (size_t k = 0; k < a.qi.size(); ++k) a.q(k) = qv[a.qi[k]];
@@ -606,9 +629,14 @@ void World::step() {
   struct Ctx {
     World::Impl* m;
     size_t* fb;
-  } ctx{&m, &fb};
-  dSpaceCollide(m.space, &ctx, [](void* data, dGeomID a, dGeomID b) {
+    dNearCallback* near;
+  } ctx{&m, &fb, nullptr};
+  ctx.near = [](void* data, dGeomID a, dGeomID b) {
     auto& c = *static_cast<Ctx*>(data);
+    if (dGeomIsSpace(a) || dGeomIsSpace(b)) {  // the robot's space against a scene geom: its geoms against it
+      dSpaceCollide2(a, b, data, c.near);
+      return;
+    }
     dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
     if ((ba != nullptr) == (bb != nullptr)) return;  // robot-robot or scene-scene
     dContact contact[4];
@@ -626,7 +654,8 @@ void World::step() {
         c.m->pencil_contacts.emplace_back(j, Eigen::Vector3d(contact[i].geom.pos[0], contact[i].geom.pos[1], contact[i].geom.pos[2]));
       }
     }
-  });
+  };
+  dSpaceCollide(m.space, &ctx, ctx.near);
   if (opt_.quick_step) dWorldQuickStep(m.world, opt_.dt);
   else dWorldStep(m.world, opt_.dt);
   // Pencil marks: the normal force on the paper from the contact feedback.
