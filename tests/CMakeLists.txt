@@ -100,6 +100,9 @@ target_link_libraries(make-speech-wav PRIVATE lfd_server)
 add_test(NAME e2e_speech COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-speech.png)
 set_tests_properties(e2e_speech PROPERTIES TIMEOUT 120)
+# The web toolchain on Debian 12's Node 18: the dashboard built and a browser test run with it.
+add_test(NAME web_node18 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/node18.sh $<TARGET_FILE:lfd-server> $<TARGET_FILE:make-speech-wav>)
+set_tests_properties(web_node18 PROPERTIES TIMEOUT 180)
 add_test(NAME e2e_enrolment COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/enrolment.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-enrolment.png)
 set_tests_properties(e2e_enrolment PROPERTIES TIMEOUT 240)
