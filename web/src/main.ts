@@ -2,7 +2,7 @@
 // blocks, target, pencil, the lines drawn live; drag a block to move it), the simulated teacher,
 // results, precision curves, trajectories (aligned demonstrations, mean ± 2σ, last reproduction), the
 // task-space table whose buttons say the instruction, the experiment runner and a teleoperation pad.
-// Everything live arrives over the WebSocket stream (state, events, precision, trajectories, drawing);
+// Everything live arrives over the WebSocket stream (stream.ts; every message checked by messages.ts);
 // commands go to the REST API. Every message is checked before it is used; the view reconnects.
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
@@ -13,38 +13,10 @@ import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
 import { exportButtons } from "./export";
 import type { RobotView } from "./robot3d";
+import { isEvent, isReproduction, type Cell, type InstructionGroup, type Point, type Precision, type Reproduction, type ServerEvent, type State,
+  type StreamMessage, type Trajectory } from "./messages";
+import { Stream } from "./stream";
 
-
-type Cell = [number, number];
-type Point = [number, number];
-interface State { mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean; skill_name?: string | null; skill_saved?: boolean; pencil_cm?: Point | null;
-  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
-  recording_s?: number | null;  // the demonstration being recorded has lasted this long
-  reproduction?: { t: number; duration: number } | null;  // the running reproduction's time (held during a correction)
-  reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
-  has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
-  target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
-  backend?: string; healthy?: boolean; status?: string;
-  question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
-  calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> }; }
-interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
-interface Instruction { sentence: string; task_spaces: string[]; }
-interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
-interface InstructionGroup { subject: string; task_spaces: string[]; sentences: Record<string, string>; }
-interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; instruction_groups?: InstructionGroup[]; }
-interface Trajectory {
-  kind: string; dim: number; importance: string; times: number[]; mean: number[][]; std: number[][];
-  demonstrations: number[][][]; reproduction: { times: number[]; values: number[][] } | null;
-}
-
-function isState(x: unknown): x is State {
-  const s = x as State;
-  return typeof s === "object" && s !== null && typeof s.mode === "string" && typeof s.scene === "object" && typeof s.demonstrations === "number";
-}
-function isPrecision(x: unknown): x is Precision {
-  const p = x as Precision;
-  return typeof p === "object" && p !== null && typeof p.learned === "boolean" && Array.isArray(p.times) && typeof p.task_spaces === "object";
-}
 
 // ---- transcript and commands -------------------------------------------------------------------
 
@@ -392,13 +364,11 @@ canvas.addEventListener("keydown", (e) => {
   drawScene();
 });
 
-function applyDrawing(msg: any) {
-  if (!Array.isArray(msg.strokes)) return;
-  if (msg.reset) strokes = [];
-  for (const s of msg.strokes) {
-    if (typeof s?.index !== "number" || !Array.isArray(s.points)) continue;
+function applyDrawing(reset: boolean, changed: { index: number; points: Point[] }[]) {
+  if (reset) strokes = [];
+  for (const s of changed) {
     while (strokes.length <= s.index) strokes.push([]);
-    strokes[s.index].push(...(s.points as Point[]));
+    strokes[s.index].push(...s.points);
   }
   view3d?.setStrokes(strokes);
   drawScene();
@@ -409,7 +379,9 @@ async function refreshResult() {
   try {
     const r = await get("/reproductions/last");
     if (r.status !== 200) return;
-    last = (await r.json()) as Reproduction;
+    const j = await r.json();
+    if (!isReproduction(j)) { note("the last reproduction's answer is not one (no strokes_cm)", "error"); return; }
+    last = j;
     $("result").textContent = last.drawn
       ? `d_min ${last.d_min_cm!.toFixed(2)} cm   d_max ${last.d_max_cm!.toFixed(2)} cm   l ${last.length_cm!.toFixed(2)} cm`
       : "the last reproduction drew nothing";
@@ -580,18 +552,17 @@ function plotTrajectory() {
 // The microphone goes through an AudioWorklet (resampled to 16 kHz, s16le) to the stream as binary
 // frames between {"type": "audio_start"} and {"type": "audio_end"}; the server's recogniser answers
 // with {"type": "recognized"} (shown before it is applied) and {"type": "reply"}.
-let ws: WebSocket | null = null;
+const stream = new Stream({ opened: streamOpened, closed: streamClosed, message: streamMessage });
 let sending = false;
 const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
 onMic((pcm, rms) => {
   $<HTMLMeterElement>("level").value = levelDb(rms);
-  if (sending && ws?.readyState === WebSocket.OPEN) ws.send(pcm);
+  if (sending) stream.send(pcm);
 });
 async function startTalking() {
   try {
     await openMic();
-    if (!ws || ws.readyState !== WebSocket.OPEN) { voiceStatus("offline"); return; }
-    ws.send(JSON.stringify({ type: "audio_start" }));
+    if (!stream.send(JSON.stringify({ type: "audio_start" }))) { voiceStatus("offline"); return; }
     sending = true;
     voiceStatus("listening");
   } catch (e) {
@@ -601,7 +572,7 @@ async function startTalking() {
 function stopTalking() {
   if (!sending) return;
   sending = false;
-  ws?.send(JSON.stringify({ type: "audio_end" }));
+  stream.send(JSON.stringify({ type: "audio_end" }));
   voiceStatus("");
 }
 const talk = $<HTMLButtonElement>("talk");
@@ -654,9 +625,8 @@ async function whyOffline(): Promise<string> {
 // At the first connection the server's recent events (GET /events, the last 500) fill the transcript:
 // commands with their replies and what the robot said. Stream events arriving meanwhile wait for them.
 let backfilled = false;
-let heldEvents: any[] | null = null;
-function showEvent(e: any) {
-  if (typeof e?.type !== "string") return;
+let heldEvents: ServerEvent[] | null = null;
+function showEvent(e: ServerEvent) {
   if (e.type === "said" && typeof e.text === "string") note(`robot: ${e.text}`, "robot");
   if (e.type === "reproduction") note("robot: reproduction finished", "robot");
   if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
@@ -664,15 +634,15 @@ function showEvent(e: any) {
 async function backfill() {
   let upTo = -1;
   const r = await get("/events?since=0");
-  const list: any[] = r.status === 200 ? await r.json().catch(() => []) : [];
+  const list: unknown = r.status === 200 ? await r.json().catch(() => []) : [];
   const past: string[] = [];
-  for (const e of Array.isArray(list) ? list : []) {
-    if (typeof e?.seq === "number") upTo = Math.max(upTo, e.seq);
-    if (e?.type === "command" && typeof e.text === "string") {
+  for (const e of Array.isArray(list) ? list.filter(isEvent) : []) {
+    if (typeof e.seq === "number") upTo = Math.max(upTo, e.seq);
+    if (e.type === "command" && typeof e.text === "string") {
       past.push(`${e.spoken ? "heard" : "you"}: ${e.text}`);
       if (typeof e.result?.reply === "string") past.push(`robot: ${e.result.reply}`);
-    } else if (e?.type === "said" && typeof e.text === "string") past.push(`robot: ${e.text}`);
-    else if (e?.type === "reproduction") past.push("robot: reproduction finished");
+    } else if (e.type === "said" && typeof e.text === "string") past.push(`robot: ${e.text}`);
+    else if (e.type === "reproduction") past.push("robot: reproduction finished");
   }
   if (past.length) {
     note("— earlier in this session —", "past");
@@ -685,49 +655,41 @@ async function backfill() {
 }
 
 // ---- the stream, reconnecting by itself ---------------------------------------------------------
-let lastMode = "", lastDemos = -1, lastLeftOut = 0, lastSkillName = "-", lastReproductions = -1, retry = 500, drawnScene = "";
-function connect() {
-  ws = new WebSocket(`${location.protocol === "https:" ? "wss" : "ws"}://${location.host}${api("/stream")}?token=${token}&speech=1`);
-  ws.binaryType = "arraybuffer";
-  ws.onopen = () => {
-    setOnline(true);
-    retry = 500;
-    lastReproductions = -1;
-    if (!backfilled) { backfilled = true; heldEvents = []; void backfill(); }
-  };
-  ws.onclose = () => {
-    if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
-    setOnline(false, "Offline: the stream closed; finding out why…");
-    void whyOffline().then((why) => { if (!online) setOnline(false, why); });
-    setTimeout(connect, retry);
-    retry = Math.min(retry * 2, 5000);
-  };
-  ws.onmessage = (ev) => {
-    let msg: any;
-    try { msg = JSON.parse(ev.data); } catch { return; }
-    switch (msg?.type) {
-      case "event":
-        if (heldEvents) heldEvents.push(msg.event);  // after the earlier ones
-        else showEvent(msg.event);
-        // An object was named: a stream listening hands-free starts again, so its recogniser has the name.
-        if (msg.event?.type === "object_named" && sending) { stopTalking(); void startTalking(); }
-        return;
-      case "precision": if (isPrecision(msg.precision)) showPrecision(msg.precision); return;
-      case "trajectories": if (typeof msg.task_spaces === "object" && msg.task_spaces) showTrajectories(msg.task_spaces); return;
-      case "drawing": applyDrawing(msg); return;
-      case "recognized":
-        if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
-        else note(`heard: ${msg.text}${msg.keyword ? " (spotted)" : ""}`, "heard");
-        return;
-      case "reply":
-        if (msg.result?.spoken && typeof msg.result.reply === "string") note(`robot: ${msg.result.reply}`, msg.result.accepted ? "robot" : "refused");
-        return;
-      case "speech": if (typeof msg.wav_base64 === "string") playReply(msg.wav_base64); return;
-      case "state": break;
-      default: return;
-    }
-    if (!isState(msg.state)) return;
-    state = msg.state;
+let lastMode = "", lastDemos = -1, lastLeftOut = 0, lastSkillName = "-", lastReproductions = -1, drawnScene = "";
+function streamOpened() {
+  setOnline(true);
+  lastReproductions = -1;
+  if (!backfilled) { backfilled = true; heldEvents = []; void backfill(); }
+}
+function streamClosed() {
+  if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
+  setOnline(false, "Offline: the stream closed; finding out why…");
+  void whyOffline().then((why) => { if (!online) setOnline(false, why); });
+}
+function streamMessage(msg: StreamMessage) {
+  switch (msg.type) {
+    case "event":
+      if (heldEvents) heldEvents.push(msg.event);  // after the earlier ones
+      else showEvent(msg.event);
+      // An object was named: a stream listening hands-free starts again, so its recogniser has the name.
+      if (msg.event.type === "object_named" && sending) { stopTalking(); void startTalking(); }
+      return;
+    case "precision": showPrecision(msg.precision); return;
+    case "trajectories": showTrajectories(msg.task_spaces); return;
+    case "drawing": applyDrawing(msg.reset, msg.strokes); return;
+    case "recognized":
+      if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
+      else note(`heard: ${msg.text}${msg.keyword ? " (spotted)" : ""}`, "heard");
+      return;
+    case "reply":
+      if (msg.spoken) note(`robot: ${msg.reply}`, msg.accepted ? "robot" : "refused");
+      return;
+    case "speech": playReply(msg.wav_base64); return;
+    case "state": showState(msg.state); return;
+  }
+}
+function showState(next: State) {
+    state = next;
     setText("mode", state!.mode);
     // The robot's health: a lost ROS robot (or no master yet) says why.
     const healthy = state!.healthy !== false;
@@ -760,7 +722,6 @@ function connect() {
     // The 2D scene again only when what it shows moved (blocks, target, pencil to 0.1 mm).
     const sceneKey = JSON.stringify([state!.scene, state!.target_cm, state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
     if (sceneKey !== drawnScene) { drawnScene = sceneKey; drawScene(); }
-  };
 }
 
 // What runs now: a recording light with the demonstration's length, the reproduction's progress. Written
@@ -832,6 +793,6 @@ import("./robot3d").then(async ({ RobotView }) => {
   }
 }).catch((e) => note(`could not load the 3D view: ${e}`, "error"));
 setOnline(false, "Connecting to the server…");
-connect();
+stream.connect();
 get("/experiments").then((r) => r.json()).then((list) => { if (Array.isArray(list) && list.length) void refreshExperiment(list[list.length - 1].id); }).catch(() => {});
 startEnrolment();

@@ -1,0 +1,91 @@
+// What the server sends, typed, and the guards that check it before anything uses it: every message of
+// the stream (state, event, precision, trajectories, drawing, recognized, reply, speech) and the REST
+// answers the page reads. A message that does not pass is dropped (parseStreamMessage: null).
+
+export type Cell = [number, number];
+export type Point = [number, number];
+
+export interface State {
+  mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean;
+  skill_name?: string | null; skill_saved?: boolean; pencil_cm?: Point | null;
+  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
+  recording_s?: number | null;  // the demonstration being recorded has lasted this long
+  reproduction?: { t: number; duration: number } | null;  // the running reproduction's time (held during a correction)
+  reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
+  has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
+  target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
+  backend?: string; healthy?: boolean; status?: string;
+  question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
+  calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> };
+}
+export interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
+export interface Instruction { sentence: string; task_spaces: string[]; }
+export interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
+export interface InstructionGroup { subject: string; task_spaces: string[]; sentences: Record<string, string>; }
+export interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; instruction_groups?: InstructionGroup[]; }
+export interface Trajectory {
+  kind: string; dim: number; importance: string; times: number[]; mean: number[][]; std: number[][];
+  demonstrations: number[][][]; reproduction: { times: number[]; values: number[][] } | null;
+}
+export interface DrawnStroke { index: number; points: Point[]; }
+/// An event of the server (GET /events, the stream's "event"): its type and what that type carries.
+export interface ServerEvent { type: string; seq?: number; text?: string; id?: string; spoken?: boolean; result?: { reply?: string }; [k: string]: unknown; }
+
+export type StreamMessage =
+  | { type: "state"; state: State }
+  | { type: "event"; event: ServerEvent }
+  | { type: "precision"; precision: Precision }
+  | { type: "trajectories"; task_spaces: Record<string, Trajectory> }
+  | { type: "drawing"; reset: boolean; strokes: DrawnStroke[] }
+  | { type: "recognized"; rejected: boolean; text: string; heard: string; keyword: boolean }
+  | { type: "reply"; spoken: boolean; accepted: boolean; reply: string }
+  | { type: "speech"; wav_base64: string };
+
+const isObject = (x: unknown): x is Record<string, any> => typeof x === "object" && x !== null && !Array.isArray(x);
+const isNumbers = (x: unknown): x is number[] => Array.isArray(x) && x.every((v) => typeof v === "number");
+const isPoint = (x: unknown): x is Point => Array.isArray(x) && x.length === 2 && typeof x[0] === "number" && typeof x[1] === "number";
+
+export function isState(x: unknown): x is State {
+  return isObject(x) && typeof x.mode === "string" && isObject(x.scene) && typeof x.demonstrations === "number" && typeof x.skill_learned === "boolean";
+}
+export function isPrecision(x: unknown): x is Precision {
+  return isObject(x) && typeof x.learned === "boolean" && isNumbers(x.times) && isObject(x.task_spaces)
+    && Object.values(x.task_spaces).every((s) => isObject(s) && typeof s.importance === "string" && isNumbers(s.precision));
+}
+export function isTrajectory(x: unknown): x is Trajectory {
+  return isObject(x) && typeof x.kind === "string" && typeof x.dim === "number" && isNumbers(x.times) && Array.isArray(x.mean)
+    && Array.isArray(x.std) && Array.isArray(x.demonstrations)
+    && (x.reproduction === null || (isObject(x.reproduction) && isNumbers(x.reproduction.times) && Array.isArray(x.reproduction.values)));
+}
+export function isEvent(x: unknown): x is ServerEvent { return isObject(x) && typeof x.type === "string"; }
+export function isReproduction(x: unknown): x is Reproduction {
+  return isObject(x) && Array.isArray(x.strokes_cm) && x.strokes_cm.every((s: unknown) => Array.isArray(s) && s.every(isPoint))
+    && (x.drawn !== true || (typeof x.d_min_cm === "number" && typeof x.d_max_cm === "number" && typeof x.length_cm === "number"));
+}
+
+/// A stream frame's text as a checked message, or null (not JSON, an unknown type, or a field missing).
+export function parseStreamMessage(text: string): StreamMessage | null {
+  let m: any;
+  try { m = JSON.parse(text); } catch { return null; }
+  if (!isObject(m)) return null;
+  switch (m.type) {
+    case "state": return isState(m.state) ? { type: "state", state: m.state } : null;
+    case "event": return isEvent(m.event) ? { type: "event", event: m.event } : null;
+    case "precision": return isPrecision(m.precision) ? { type: "precision", precision: m.precision } : null;
+    case "trajectories":
+      return isObject(m.task_spaces) && Object.values(m.task_spaces).every(isTrajectory) ? { type: "trajectories", task_spaces: m.task_spaces } : null;
+    case "drawing": {
+      if (!Array.isArray(m.strokes)) return null;
+      const strokes = m.strokes.filter((s: any) => isObject(s) && typeof s.index === "number" && s.index >= 0 && Array.isArray(s.points) && s.points.every(isPoint));
+      return { type: "drawing", reset: m.reset === true, strokes };
+    }
+    case "recognized":
+      return { type: "recognized", rejected: m.rejected === true, text: typeof m.text === "string" ? m.text : "", heard: typeof m.heard === "string" ? m.heard : "",
+               keyword: m.keyword === true };
+    case "reply":
+      return isObject(m.result) && typeof m.result.reply === "string"
+        ? { type: "reply", spoken: m.result.spoken === true, accepted: m.result.accepted === true, reply: m.result.reply } : null;
+    case "speech": return typeof m.wav_base64 === "string" ? { type: "speech", wav_base64: m.wav_base64 } : null;
+    default: return null;
+  }
+}
