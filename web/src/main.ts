@@ -4,18 +4,17 @@
 // task-space table whose buttons say the instruction, the experiment runner and a teleoperation pad.
 // Everything live arrives over the WebSocket stream (stream.ts; every message checked by messages.ts);
 // commands go to the REST API. Every message is checked before it is used; the view reconnects.
-import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
-import { $, api, get, note, plotWidth, post, setText, token, UNREACHABLE } from "./common";
+import { $, api, get, note, post, setText, token, UNREACHABLE } from "./common";
 import { levelDb, onMic, openMic } from "./mic";
 import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
-import { exportButtons } from "./export";
 import type { RobotView } from "./robot3d";
-import { isEvent, isReproduction, type Cell, type InstructionGroup, type Point, type Precision, type Reproduction, type ServerEvent, type State,
-  type StreamMessage, type Trajectory } from "./messages";
+import { isEvent, isReproduction, type Cell, type Point, type Reproduction, type ServerEvent, type State, type StreamMessage } from "./messages";
 import { Stream } from "./stream";
+import { initPrecisionPanel, showPrecision } from "./precision";
+import { initTrajectoriesPanel, showHandPaths, showTrajectories } from "./trajectories";
 
 
 // ---- transcript and commands -------------------------------------------------------------------
@@ -390,169 +389,13 @@ async function refreshResult() {
   }
 }
 
-// ---- precision and the task-space table ---------------------------------------------------------
-let precisionPlot: uPlot | null = null;
-const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
-const LEVELS: [string, string][] = [["important", "imp."], ["very_important", "very imp."], ["unimportant", "unimp."]];
-const short = (name: string) => name.replace("right_hand", "r").replace("left_hand", "l").replace("relative_position", "rel").replace("position", "pos").replace("_block", "");
-
-// The task-space rows an instruction sets, marked while the pointer (or the keyboard's focus) is on it.
-let addressed: string[] | null = null;  // kept when the table is drawn again meanwhile
-function markAddressed(spaces: string[] | null) {
-  addressed = spaces;
-  $("task-spaces").querySelectorAll<HTMLTableRowElement>("tbody tr").forEach((tr) => tr.classList.toggle("addressed", !!spaces && spaces.includes(tr.dataset.space ?? "")));
-}
-function hoverMarks(el: HTMLElement, spaces: string[]) {
-  el.addEventListener("mouseenter", () => markAddressed(spaces));
-  el.addEventListener("mouseleave", () => markAddressed(null));
-  el.addEventListener("focusin", () => markAddressed(spaces));
-  el.addEventListener("focusout", () => markAddressed(null));
-}
-// marks: the button marks its task spaces itself (in the task-space table; an instruction row marks them
-// for its buttons, and a button's leaving must not unmark its row).
-function levelButton(level: string, label: string, sentence: string, spaces: string[], current: boolean, marks: boolean): HTMLButtonElement {
-  const b = document.createElement("button");
-  b.textContent = label;
-  b.className = `level ${level}` + (current ? " current" : "");
-  b.dataset.level = level;
-  b.setAttribute("aria-label", `say "${sentence}"`);
-  b.title = `says "${sentence}" (sets ${spaces.length === 1 ? spaces[0] : `${spaces.length} task spaces: ${spaces.join(", ")}`})`;
-  b.addEventListener("click", () => void say(sentence));
-  if (marks) hoverMarks(b, spaces);
-  return b;
-}
-// Every selection the grammar can say (the thesis's "the blue block is very important" among them),
-// once, with the number of task spaces it sets; pointing at a row marks them in the task-space table.
-let shownGroups = "";
-function showInstructionGroups(groups: InstructionGroup[]) {
-  const key = JSON.stringify(groups);
-  if (key === shownGroups) return;
-  shownGroups = key;
-  const body = $("instructions").querySelector("tbody")!;
-  body.replaceChildren(...groups.map((g) => {
-    const tr = document.createElement("tr");
-    const subject = document.createElement("td");
-    subject.textContent = g.subject;
-    const sets = document.createElement("td");
-    sets.textContent = g.task_spaces.length === 1 ? g.task_spaces[0] : `${g.task_spaces.length} task spaces`;
-    sets.title = g.task_spaces.join(", ");
-    const td = document.createElement("td");
-    for (const [level, label] of LEVELS) if (g.sentences[level]) td.appendChild(levelButton(level, label, g.sentences[level], g.task_spaces, false, false));
-    tr.append(subject, sets, td);
-    hoverMarks(tr, g.task_spaces);
-    return tr;
-  }));
-}
-
-function showPrecision(p: Precision) {
-  refreshPlan();  // a new skill, new labels: another plan
-  if (Array.isArray(p.instruction_groups)) showInstructionGroups(p.instruction_groups);
-  const body = $("task-spaces").querySelector("tbody")!;
-  body.replaceChildren();
-  if (!p.learned) {
-    body.innerHTML = `<tr><td colspan="4">nothing learned yet</td></tr>`;
-    if (precisionPlot) { precisionPlot.destroy(); precisionPlot = null; }
-    return;
-  }
-  for (const [name, ts] of Object.entries(p.task_spaces)) {
-    const tr = document.createElement("tr");
-    tr.dataset.space = name;
-    const mean = ts.precision.reduce((a, b) => a + b, 0) / Math.max(1, ts.precision.length);
-    const nameCell = document.createElement("td");  // long names break after a dot (<wbr>), the text stays the name
-    name.split(".").forEach((part, i) => { if (i) nameCell.append(".", document.createElement("wbr")); nameCell.append(part); });
-    tr.appendChild(nameCell);
-    for (const c of [ts.importance.replace("_", " "), mean.toFixed(1)]) { const td = document.createElement("td"); td.textContent = c; tr.appendChild(td); }
-    const td = document.createElement("td");
-    for (const [level, label] of LEVELS) {
-      const ins = ts.instructions?.[level];
-      if (!ins) continue;
-      td.appendChild(levelButton(level, label, ins.sentence, ins.task_spaces, ts.importance === level, true));
-    }
-    tr.appendChild(td);
-    body.appendChild(tr);
-  }
-  markAddressed(addressed);
-  const shown = PLOTTED.filter((n) => p.task_spaces[n]);
-  const data: uPlot.AlignedData = [p.times, ...shown.map((n) => p.task_spaces[n].precision)];
-  const series: uPlot.Series[] = [{ label: "t [s]" }, ...shown.map((n, i) => ({
-    label: `${short(n)} (${p.task_spaces[n].importance.replace("_", " ")})`, stroke: ["#d32f2f", "#1976d2", "#388e3c"][i], width: 2 }))];
-  if (precisionPlot) precisionPlot.destroy();
-  // Precision is eq. 4.1's p(t), from 0 (free) to p_max (the configured maximum, 100): no unit.
-  exportButtons($("precision"), "precision", () => precisionPlot);
-  precisionPlot = new uPlot({ width: plotWidth($("precision")), height: 240, series, scales: { x: { time: false } },
-    axes: [{ label: "t [s] (the skill's time)" }, { label: "precision p(t), 0 … p_max" }] }, data, $("precision"));
-}
-
-// ---- trajectories -------------------------------------------------------------------------------
-let trajectories: Record<string, Trajectory> = {};
-let trajPlot: uPlot | null = null;
-const spaceSelect = $<HTMLSelectElement>("traj-space"), dimSelect = $<HTMLSelectElement>("traj-dim");
-// Units of each kind's values: positions in metres (relative: in the object's frame), the orientation a
-// unit quaternion, alignment dot products of the gripper's and the object's axes, the gripper's gap.
-const UNITS: Record<string, string> = { position: " [m]", relative_position: " [m]", orientation: " (quaternion)", alignment: " (cos)", gripper: " [m]" };
-const DIM_NAMES: Record<string, string[]> = { position: ["x", "y", "z"], relative_position: ["x", "y", "z"], orientation: ["w", "x", "y", "z"], alignment: ["x·x", "y·y", "z·z"], gripper: ["opening"] };
-
-function showTrajectories(all: Record<string, Trajectory>) {
-  trajectories = all;
-  const hand = all["right_hand.position"];  // the 3D view's hand paths (base frame)
-  view3d?.setPaths(hand?.demonstrations ?? [], hand?.mean ?? null, hand?.reproduction?.values ?? null);
-  const names = Object.keys(all);
-  const chosen = spaceSelect.value && all[spaceSelect.value] ? spaceSelect.value : (all["right_hand.relative_position.blue_block"] ? "right_hand.relative_position.blue_block" : names[0]);
-  spaceSelect.replaceChildren(...names.map((n) => new Option(n, n, false, n === chosen)));
-  fillDims();
-  plotTrajectory();
-}
-function fillDims() {
-  const t = trajectories[spaceSelect.value];
-  if (!t) return;
-  const keep = Math.min(Number(dimSelect.value || 0), t.dim - 1);
-  const labels = DIM_NAMES[t.kind] ?? [];
-  dimSelect.replaceChildren(...Array.from({ length: t.dim }, (_, d) => new Option(labels[d] ?? `${d}`, `${d}`, false, d === keep)));
-}
-spaceSelect.addEventListener("change", () => { fillDims(); plotTrajectory(); });
-dimSelect.addEventListener("change", plotTrajectory);
-
-function plotTrajectory() {
-  const t = trajectories[spaceSelect.value];
-  if (!t || !t.times.length) {  // nothing learned (e.g. after "forget everything"): no old skill's plot
-    if (trajPlot) { trajPlot.destroy(); trajPlot = null; }
-    if (!Object.keys(trajectories).length) { spaceSelect.replaceChildren(); dimSelect.replaceChildren(); }
-    return;
-  }
-  const d = Number(dimSelect.value || 0);
-  const xs = t.times;
-  const col = (rows: number[][]) => rows.map((r) => r[d]);
-  const mean = col(t.mean), sd = col(t.std);
-  // The reproduction on the skill's time axis (linear interpolation; nothing beyond its end).
-  const rep: (number | null)[] = xs.map((x) => {
-    const r = t.reproduction;
-    if (!r || !r.times.length || x > r.times[r.times.length - 1]) return null;
-    let k = r.times.findIndex((rt) => rt >= x);
-    if (k <= 0) return r.values[0][d];
-    const a = (x - r.times[k - 1]) / (r.times[k] - r.times[k - 1]);
-    return r.values[k - 1][d] * (1 - a) + r.values[k][d] * a;
-  });
-  const data: (number | null)[][] = [xs, ...t.demonstrations.map(col), mean, mean.map((m, i) => m + 2 * sd[i]), mean.map((m, i) => m - 2 * sd[i]), rep];
-  const series: uPlot.Series[] = [
-    { label: "t [s]" },
-    ...t.demonstrations.map((_, k) => ({ label: `demo ${k + 1}`, stroke: "#9e9e9e", width: 1 })),
-    { label: "mean", stroke: "#1565c0", width: 2 },
-    { label: "+2σ", stroke: "#64b5f6", width: 1, dash: [4, 4] },
-    { label: "−2σ", stroke: "#64b5f6", width: 1, dash: [4, 4] },
-    { label: "reproduction", stroke: "#d32f2f", width: 2 },
-  ];
-  if (trajPlot) trajPlot.destroy();
-  const unit = UNITS[t.kind] ?? "";
-  exportButtons($("trajectories"), "trajectories", () => trajPlot);
-  trajPlot = new uPlot({ width: plotWidth($("trajectories")), height: 240, series, scales: { x: { time: false } }, legend: { show: false },
-    axes: [{ label: "t [s] (the skill's time)" }, { label: `${DIM_NAMES[t.kind]?.[d] ?? d}${unit}` }] }, data as uPlot.AlignedData, $("trajectories"));
-}
-
 // ---- voice: push-to-talk and hands-free dictation, spoken replies --------------------------------
 // The microphone goes through an AudioWorklet (resampled to 16 kHz, s16le) to the stream as binary
 // frames between {"type": "audio_start"} and {"type": "audio_end"}; the server's recogniser answers
 // with {"type": "recognized"} (shown before it is applied) and {"type": "reply"}.
 const stream = new Stream({ opened: streamOpened, closed: streamClosed, message: streamMessage });
+initPrecisionPanel({ say: (sentence) => void say(sentence), skillChanged: refreshPlan });
+initTrajectoriesPanel((demos, mean, rep) => view3d?.setPaths(demos, mean, rep));
 let sending = false;
 const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
 onMic((pcm, rms) => {
@@ -782,8 +625,7 @@ import("./robot3d").then(async ({ RobotView }) => {
   $("view-side").addEventListener("click", () => view3d?.sideView());
   $<HTMLInputElement>("view-truth").addEventListener("change", (e) => view3d?.setShowTruth((e.target as HTMLInputElement).checked));
   if (strokes.length) view3d.setStrokes(strokes);
-  const hand = trajectories["right_hand.position"];
-  if (hand) view3d.setPaths(hand.demonstrations, hand.mean, hand.reproduction?.values ?? null);
+  showHandPaths();
   if (shownPlan.length) view3d.setPlan(shownPlan);
   try {
     await view3d.load();
