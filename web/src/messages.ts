@@ -63,6 +63,15 @@ export function isReproduction(x: unknown): x is Reproduction {
     && (x.drawn !== true || (typeof x.d_min_cm === "number" && typeof x.d_max_cm === "number" && typeof x.length_cm === "number"));
 }
 
+export interface DemonstrationRow { id: string; duration: number; excluded?: boolean; }
+export function isDemonstrationList(x: unknown): x is DemonstrationRow[] {
+  return Array.isArray(x) && x.every((d) => isObject(d) && typeof d.id === "string" && typeof d.duration === "number");
+}
+export interface SkillRow { name: string; demonstrations?: number; error?: string; }
+export function isSkillList(x: unknown): x is { skills: SkillRow[]; current?: string | null } {
+  return isObject(x) && Array.isArray(x.skills) && x.skills.every((k: unknown) => isObject(k) && typeof k.name === "string");
+}
+
 /// A stream frame's text as a checked message, or null (not JSON, an unknown type, or a field missing).
 export function parseStreamMessage(text: string): StreamMessage | null {
   let m: any;
