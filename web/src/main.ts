@@ -11,11 +11,13 @@ import { levelDb, onMic, openMic } from "./mic";
 import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
 import type { RobotView } from "./robot3d";
-import { isEvent, isReproduction, type Cell, type Point, type Reproduction, type ServerEvent, type State, type StreamMessage } from "./messages";
+import { isEvent, isReproduction, type Point, type Reproduction, type ServerEvent, type State, type StreamMessage } from "./messages";
 import { Stream } from "./stream";
 import { initPrecisionPanel, showPrecision } from "./precision";
 import { initTrajectoriesPanel, showHandPaths, showTrajectories } from "./trajectories";
 import { initLibrary, refreshDemonstrations, refreshSkills } from "./library";
+import { drawScene } from "./scene2d";
+import { store } from "./store";
 
 
 // ---- transcript and commands -------------------------------------------------------------------
@@ -89,7 +91,7 @@ async function whileBusy(b: HTMLButtonElement, work: () => Promise<void>) {
     await work();
   } finally {
     b.removeAttribute("aria-busy");
-    if (online) b.disabled = false;
+    if (store.online) b.disabled = false;
     else b.dataset.offline = "1";  // enabled again with the others when the stream is back
   }
 }
@@ -126,127 +128,16 @@ get("/grammar").then((r) => r.json()).then((g) => {
   }
 }).catch(() => note("could not load the command list", "error"));
 
-// ---- scene ------------------------------------------------------------------------------------
-const canvas = $<HTMLCanvasElement>("scene");
-const ctx = canvas.getContext("2d")!;
-const COLS = 5, ROWS = 6, CELL_CM = 5, PX = 10, M = 25;  // 10 px per cm
-let state: State | null = null;
-let last: Reproduction | null = null;
-let strokes: Point[][] = [];  // the drawing, live from the stream
-let drag: { block: string; x: number; y: number } | null = null;
-
-function cellAt(x: number, y: number): Cell | null {
-  const col = Math.floor((x - M) / (CELL_CM * PX)) + 1, row = Math.floor((y - M) / (CELL_CM * PX)) + 1;
-  return col >= 1 && col <= COLS && row >= 1 && row <= ROWS ? [col, row] : null;
-}
-const toPx = (p: Point): Point => [M + p[1] * PX, M + p[0] * PX];  // paper (x down rows, y along columns)
-
-function drawScene() {
-  describeScene();
-  ctx.clearRect(0, 0, canvas.width, canvas.height);
-  ctx.strokeStyle = "#bbb";
-  for (let r = 0; r <= ROWS; ++r) { ctx.beginPath(); ctx.moveTo(M, M + r * CELL_CM * PX); ctx.lineTo(M + COLS * CELL_CM * PX, M + r * CELL_CM * PX); ctx.stroke(); }
-  for (let c = 0; c <= COLS; ++c) { ctx.beginPath(); ctx.moveTo(M + c * CELL_CM * PX, M); ctx.lineTo(M + c * CELL_CM * PX, M + ROWS * CELL_CM * PX); ctx.stroke(); }
-  // Column numbers above, row numbers at the left: cells are named (column,row), as the robot says them.
-  ctx.fillStyle = "#555";
-  ctx.font = "12px system-ui, sans-serif";
-  ctx.textAlign = "center";
-  ctx.textBaseline = "middle";
-  for (let c = 1; c <= COLS; ++c) ctx.fillText(`${c}`, M + (c - 0.5) * CELL_CM * PX, M / 2);
-  for (let r = 1; r <= ROWS; ++r) ctx.fillText(`${r}`, M / 2, M + (r - 0.5) * CELL_CM * PX);
-  if (!state) return;
-  for (const [name, cell] of Object.entries(state.scene)) {
-    ctx.fillStyle = name === "blue_block" ? "#64b5f6" : name === "green_block" ? "#81c784" : "#e57373";
-    const [c, r] = drag && drag.block === name ? (cellAt(drag.x, drag.y) ?? cell) : cell;
-    ctx.fillRect(M + (c - 1) * CELL_CM * PX + 5, M + (r - 1) * CELL_CM * PX + 5, CELL_CM * PX - 10, CELL_CM * PX - 10);
-    if (name !== "blue_block" && name !== "green_block") {  // a new marker ("?") or an object named at run time
-      ctx.fillStyle = "#000";
-      ctx.fillText(/^marker_\d+$/.test(name) ? "?" : name.split("_").map((w) => w[0]).join(""), M + (c - 0.5) * CELL_CM * PX, M + (r - 0.5) * CELL_CM * PX);
-    }
-  }
-  if (state.target_cm) {  // the target, as the server's rule puts it
-    const [tx, ty] = toPx(state.target_cm);
-    ctx.strokeStyle = "#000";
-    ctx.beginPath(); ctx.moveTo(tx - 6, ty); ctx.lineTo(tx + 6, ty); ctx.moveTo(tx, ty - 6); ctx.lineTo(tx, ty + 6); ctx.stroke();
-  }
-  ctx.strokeStyle = "#d32f2f";
-  ctx.fillStyle = "#d32f2f";
-  ctx.lineWidth = 2;
-  for (const s of strokes) {
-    if (s.length === 1) { const [x, y] = toPx(s[0]); ctx.beginPath(); ctx.arc(x, y, 2.5, 0, 2 * Math.PI); ctx.fill(); continue; }
-    ctx.beginPath();
-    s.forEach((p, i) => { const [x, y] = toPx(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
-    ctx.stroke();
-  }
-  ctx.lineWidth = 1;
-  if (state.pencil_cm) {
-    const [x, y] = toPx(state.pencil_cm);
-    ctx.strokeStyle = "#6a1b9a";
-    ctx.beginPath(); ctx.arc(x, y, 5, 0, 2 * Math.PI); ctx.stroke();
-  }
-}
-
-canvas.addEventListener("mousedown", (e) => {
-  if (!state || !online) return;  // offline the blocks stay where the server last had them
-  const cell = cellAt(e.offsetX, e.offsetY);
-  for (const [name, c] of Object.entries(state.scene)) if (cell && c[0] === cell[0] && c[1] === cell[1]) drag = { block: name, x: e.offsetX, y: e.offsetY };
-});
-canvas.addEventListener("mousemove", (e) => { if (drag) { drag.x = e.offsetX; drag.y = e.offsetY; drawScene(); } });
-async function placeBlock(block: string, cell: Cell) {
-  const { status, json } = await post("/sim/scene", { [block]: cell }, "PUT");
-  if (status !== 200) note(`cannot move the ${blockName(block)}: ${json.error}`, "error");
-  else note(`${blockName(block)} moved to (${cell[0]},${cell[1]})`);
-}
-canvas.addEventListener("mouseup", async (e) => {
-  if (!drag) return;
-  const cell = cellAt(e.offsetX, e.offsetY), block = drag.block;
-  drag = null;
-  if (!cell) return drawScene();
-  await placeBlock(block, cell);
-});
-// Without a mouse: the scene takes the focus (Tab); B or G picks up the blue or green block, N the next
-// other one (the third block), the arrow keys move it a cell, Enter puts it there, Escape puts it back.
-const pixelOf = (c: Cell) => ({ x: M + (c[0] - 0.5) * CELL_CM * PX, y: M + (c[1] - 0.5) * CELL_CM * PX });
-// "blue block", "red cup"; a marker nobody named yet is "new object (marker 3)".
-const blockName = (n: string) => (/^marker_\d+$/.test(n) ? `new object (marker ${n.slice(7)})` : n.replace(/_/g, " "));
-function describeScene() {
-  const where = state ? Object.entries(state.scene).map(([n, c]) => `${blockName(n)} at (${c[0]},${c[1]})`).join(", ") : "not known yet";
-  canvas.setAttribute("aria-label", `Scene: ${where}. Keys: B or G picks up the blue or green block, N another block, arrows move it, Enter puts it down, Escape cancels.`);
-}
-canvas.addEventListener("keydown", (e) => {
-  if (!state || !online) return;
-  const others = Object.keys(state.scene).filter((n) => n !== "blue_block" && n !== "green_block");
-  const pick: Record<string, string | undefined> = { b: "blue_block", g: "green_block",
-    n: others[(others.indexOf(drag?.block ?? "") + 1) % Math.max(1, others.length)] };
-  const key = e.key.toLowerCase();
-  const picked = pick[key];
-  if (picked && state.scene[picked]) {
-    drag = { block: picked, ...pixelOf(state.scene[picked]) };
-  } else if (drag && e.key.startsWith("Arrow")) {
-    const c = cellAt(drag.x, drag.y) ?? state.scene[drag.block];
-    const d: Record<string, Cell> = { ArrowLeft: [-1, 0], ArrowRight: [1, 0], ArrowUp: [0, -1], ArrowDown: [0, 1] };
-    const next: Cell = [Math.min(COLS, Math.max(1, c[0] + d[e.key][0])), Math.min(ROWS, Math.max(1, c[1] + d[e.key][1]))];
-    drag = { block: drag.block, ...pixelOf(next) };
-  } else if (drag && e.key === "Enter") {
-    const block = drag.block, cell = cellAt(drag.x, drag.y);
-    drag = null;
-    if (cell) void placeBlock(block, cell);
-  } else if (drag && e.key === "Escape") {
-    drag = null;
-  } else {
-    return;
-  }
-  e.preventDefault();
-  drawScene();
-});
+// ---- scene: web/src/scene2d.ts ------------------------------------------------------------------
+let last: Reproduction | null = null;  // the last reproduction's result
 
 function applyDrawing(reset: boolean, changed: { index: number; points: Point[] }[]) {
-  if (reset) strokes = [];
+  if (reset) store.strokes = [];
   for (const s of changed) {
-    while (strokes.length <= s.index) strokes.push([]);
-    strokes[s.index].push(...s.points);
+    while (store.strokes.length <= s.index) store.strokes.push([]);
+    store.strokes[s.index].push(...s.points);
   }
-  view3d?.setStrokes(strokes);
+  view3d?.setStrokes(store.strokes);
   drawScene();
 }
 
@@ -273,7 +164,7 @@ async function refreshResult() {
 const stream = new Stream({ opened: streamOpened, closed: streamClosed, message: streamMessage });
 initPrecisionPanel({ say: (sentence) => void say(sentence), skillChanged: refreshPlan });
 initTrajectoriesPanel((demos, mean, rep) => view3d?.setPaths(demos, mean, rep));
-initLibrary({ view: () => view3d, online: () => online });
+initLibrary({ view: () => view3d, online: () => store.online });
 let sending = false;
 const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
 onMic((pcm, rms) => {
@@ -313,9 +204,8 @@ function playReply(wavBase64: string) {
 // ---- online and offline -------------------------------------------------------------------------
 // Offline (the stream closed), every control of the page is disabled, the scene greyed, and the banner
 // says why and what to do; online again, the controls the page disabled come back.
-let online = false;
 function setOnline(on: boolean, why = "") {
-  online = on;
+  store.online = on;
   document.body.classList.toggle("offline", !on);
   $("connection").textContent = on ? "online" : "offline";
   $("connection").className = `badge ${on ? "on" : "off"}`;
@@ -385,7 +275,7 @@ function streamOpened() {
 function streamClosed() {
   if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
   setOnline(false, "Offline: the stream closed; finding out why…");
-  void whyOffline().then((why) => { if (!online) setOnline(false, why); });
+  void whyOffline().then((why) => { if (!store.online) setOnline(false, why); });
 }
 function streamMessage(msg: StreamMessage) {
   switch (msg.type) {
@@ -410,38 +300,38 @@ function streamMessage(msg: StreamMessage) {
   }
 }
 function showState(next: State) {
-    state = next;
-    setText("mode", state!.mode);
+    store.state = next;
+    setText("mode", store.state!.mode);
     // The robot's health: a lost ROS robot (or no master yet) says why.
-    const healthy = state!.healthy !== false;
-    setText("robot", `${state!.backend ?? "robot"}${healthy ? "" : `: ${state!.status ?? "not healthy"}`}`);
+    const healthy = store.state!.healthy !== false;
+    setText("robot", `${store.state!.backend ?? "robot"}${healthy ? "" : `: ${store.state!.status ?? "not healthy"}`}`);
     const badge = `badge ${healthy ? "on" : "off"}`;
     if ($("robot").className !== badge) $("robot").className = badge;
-    const leftOut = state!.left_out ?? 0;
-    setText("counts", `${state!.demonstrations} demonstration(s)${leftOut ? `, ${leftOut} left out` : ""}, skill ${state!.skill_learned ? "learned" : "not learned"}`);
+    const leftOut = store.state!.left_out ?? 0;
+    setText("counts", `${store.state!.demonstrations} demonstration(s)${leftOut ? `, ${leftOut} left out` : ""}, skill ${store.state!.skill_learned ? "learned" : "not learned"}`);
     if (leftOut !== lastLeftOut) { lastLeftOut = leftOut; void refreshDemonstrations(); }
-    showActivity(state!);
-    setText("skill-badge", state!.skill_name ? `skill: ${state!.skill_name}${state!.skill_saved ? "" : " (changed)"}` : "");
-    if ((state!.skill_name ?? "") !== lastSkillName) { lastSkillName = state!.skill_name ?? ""; void refreshSkills(); }
-    const cal = state!.calibration;
+    showActivity(store.state!);
+    setText("skill-badge", store.state!.skill_name ? `skill: ${store.state!.skill_name}${store.state!.skill_saved ? "" : " (changed)"}` : "");
+    if ((store.state!.skill_name ?? "") !== lastSkillName) { lastSkillName = store.state!.skill_name ?? ""; void refreshSkills(); }
+    const cal = store.state!.calibration;
     if (cal) {
       const cm = (v: number | undefined) => (v === undefined ? "?" : (100 * v).toFixed(1));
       setText("calibration", `σ_max positions ${cm(cal.sigma_max.position)} cm (${cal.calibrated ? `calibrated from ${cal.motions} motions` : `the config's${cal.motions ? `; ${cal.motions} motion recorded` : ""}`})${cal.recording ? ", recording a motion" : ""}`);
     }
-    showQuestion(state!.question ?? null);
-    if (state!.demonstrations !== lastDemos) void refreshDemonstrations();
-    if ((state!.has_reproduction || (state!.reproductions ?? 0) > 0) && state!.reproductions !== lastReproductions) void refreshResult();
-    lastReproductions = state!.reproductions ?? 0;
-    if (state!.mode !== lastMode || state!.demonstrations !== lastDemos) {
-      lastMode = state!.mode;
-      lastDemos = state!.demonstrations;
+    showQuestion(store.state!.question ?? null);
+    if (store.state!.demonstrations !== lastDemos) void refreshDemonstrations();
+    if ((store.state!.has_reproduction || (store.state!.reproductions ?? 0) > 0) && store.state!.reproductions !== lastReproductions) void refreshResult();
+    lastReproductions = store.state!.reproductions ?? 0;
+    if (store.state!.mode !== lastMode || store.state!.demonstrations !== lastDemos) {
+      lastMode = store.state!.mode;
+      lastDemos = store.state!.demonstrations;
     }
-    view3d?.update(state!);
+    view3d?.update(store.state!);
     // The planned path again when what it depends on changed: the blocks, the mode, the demonstrations.
-    const planKey = JSON.stringify([state!.scene, state!.mode, state!.skill_learned, state!.demonstrations, state!.left_out ?? 0]);
+    const planKey = JSON.stringify([store.state!.scene, store.state!.mode, store.state!.skill_learned, store.state!.demonstrations, store.state!.left_out ?? 0]);
     if (planKey !== lastPlanKey) { lastPlanKey = planKey; refreshPlan(); }
     // The 2D scene again only when what it shows moved (blocks, target, pencil to 0.1 mm).
-    const sceneKey = JSON.stringify([state!.scene, state!.target_cm, state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
+    const sceneKey = JSON.stringify([store.state!.scene, store.state!.target_cm, store.state!.pencil_cm], (_k, v) => (typeof v === "number" ? Math.round(v * 100) : v));
     if (sceneKey !== drawnScene) { drawnScene = sceneKey; drawScene(); }
 }
 
@@ -475,7 +365,7 @@ function refreshPlan() {
   planBusy = true;
   planWanted = false;
   void (async () => {
-    if (state?.skill_learned) {
+    if (store.state?.skill_learned) {
       const r = await get("/reproductions/plan");
       const j = r.status === 200 ? await r.json().catch(() => null) : null;
       shownPlan = j ? [j.right_hand?.points ?? null, j.left_hand?.points ?? null] : [];
@@ -502,12 +392,12 @@ import("./robot3d").then(async ({ RobotView }) => {
   $("view-top").addEventListener("click", () => view3d?.topView());
   $("view-side").addEventListener("click", () => view3d?.sideView());
   $<HTMLInputElement>("view-truth").addEventListener("change", (e) => view3d?.setShowTruth((e.target as HTMLInputElement).checked));
-  if (strokes.length) view3d.setStrokes(strokes);
+  if (store.strokes.length) view3d.setStrokes(store.strokes);
   showHandPaths();
   if (shownPlan.length) view3d.setPlan(shownPlan);
   try {
     await view3d.load();
-    if (state) view3d.update(state);
+    if (store.state) view3d.update(store.state);
   } catch (e) {
     note(`could not load the robot's URDF: ${e}`, "error");
   }
