@@ -26,6 +26,9 @@ const { browser, page } = await launchBrowser();
 // says there is one, it used to answer 404 after every command; the page names its icon).
 const failedRequests = [];
 page.on("response", (r) => { if (r.status() === 404) failedRequests.push(r.url()); });
+// Console errors of a normal session (up to the server's restart below, which makes some on purpose).
+const consoleErrors = [];
+page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
 let scenePuts = 0;  // PUT /sim/scene requests the page sent
 page.on("request", (r) => { if (r.method() === "PUT" && r.url().includes("/sim/scene")) scenePuts++; });
 await run(async () => {
@@ -317,6 +320,9 @@ await run(async () => {
   await page.waitForFunction((t) => document.querySelector("#scene").getAttribute("aria-label").includes(t), `blue block at (${movedTo[0]},${movedTo[1]})`, { timeout: 10000 });
   check(true, `the keyboard moves the blue block from (${blueAt}) to (${movedTo}), and the scene's label says where it is`);
   check(failedRequests.length === 0, `no request answered 404 (${failedRequests.join(", ") || "none"})`);
+  // (the browser logs every 4xx answer; the one expected is the 422 of the misspelt command typed on purpose above)
+  const unexpected = consoleErrors.filter((e, i) => !(e.includes("status of 422") && consoleErrors.findIndex((x) => x.includes("status of 422")) === i));
+  check(unexpected.length === 0, `no console error in a normal session but the misspelt command's 422 (${unexpected.slice(0, 5).join(" | ") || "none"})`);
   check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
   // A reload keeps the transcript: the server's events fill it (commands with their replies).
   await page.reload();
