@@ -46,6 +46,9 @@ await run(async () => {
   check((await page.textContent("#mode")) === "idle", "the dashboard connects and shows the mode");
   await page.waitForSelector("#robot.on", { timeout: 5000 });
   check((await page.textContent("#robot")) === "sim", "the robot badge shows the backend, healthy");
+  await page.click("#shortcuts summary");
+  const shortcuts = await page.locator("#shortcuts dt").allTextContents();
+  check(shortcuts.length >= 4 && shortcuts[0] === "Esc", `the keyboard shortcuts are listed (${shortcuts.join(", ")})`);
   await accessibility("on the first page");
   const say = async (text) => { await page.fill("#command", text); await page.press("#command", "Enter"); };
   // A command not understood: the sentences meant are buttons; clicking one says it.
