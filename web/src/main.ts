@@ -7,7 +7,6 @@
 import "uplot/dist/uPlot.min.css";
 import "./style.css";
 import { $, api, get, note, post, setText, UNREACHABLE } from "./common";
-import { levelDb, onMic, openMic } from "./mic";
 import { startEnrolment } from "./enrolment";
 import { refreshExperiment } from "./experiments";
 import type { RobotView } from "./robot3d";
@@ -18,6 +17,7 @@ import { initTrajectoriesPanel, showHandPaths, showTrajectories } from "./trajec
 import { initLibrary, refreshDemonstrations, refreshSkills } from "./library";
 import { drawScene } from "./scene2d";
 import { store } from "./store";
+import { connectionLost, initVoice, playReply, restartListening } from "./voice";
 
 
 // ---- transcript and commands -------------------------------------------------------------------
@@ -157,49 +157,12 @@ async function refreshResult() {
   }
 }
 
-// ---- voice: push-to-talk and hands-free dictation, spoken replies --------------------------------
-// The microphone goes through an AudioWorklet (resampled to 16 kHz, s16le) to the stream as binary
-// frames between {"type": "audio_start"} and {"type": "audio_end"}; the server's recogniser answers
-// with {"type": "recognized"} (shown before it is applied) and {"type": "reply"}.
+// ---- the stream and the panels ------------------------------------------------------------------
 const stream = new Stream({ opened: streamOpened, closed: streamClosed, message: streamMessage });
 initPrecisionPanel({ say: (sentence) => void say(sentence), skillChanged: refreshPlan });
 initTrajectoriesPanel((demos, mean, rep) => view3d?.setPaths(demos, mean, rep));
 initLibrary({ view: () => view3d, online: () => store.online });
-let sending = false;
-const voiceStatus = (t: string) => { $("voice-status").textContent = t; };
-onMic((pcm, rms) => {
-  $<HTMLMeterElement>("level").value = levelDb(rms);
-  if (sending) stream.send(pcm);
-});
-async function startTalking() {
-  try {
-    await openMic();
-    if (!stream.send(JSON.stringify({ type: "audio_start" }))) { voiceStatus("offline"); return; }
-    sending = true;
-    voiceStatus("listening");
-  } catch (e) {
-    voiceStatus(`no microphone: ${e}`);
-  }
-}
-function stopTalking() {
-  if (!sending) return;
-  sending = false;
-  stream.send(JSON.stringify({ type: "audio_end" }));
-  voiceStatus("");
-}
-const talk = $<HTMLButtonElement>("talk");
-talk.addEventListener("mousedown", () => void startTalking());
-talk.addEventListener("mouseup", stopTalking);
-talk.addEventListener("mouseleave", () => { if (!$<HTMLInputElement>("hands-free").checked) stopTalking(); });
-$<HTMLInputElement>("hands-free").addEventListener("change", (e) => {
-  if ((e.target as HTMLInputElement).checked) void startTalking();
-  else stopTalking();
-});
-function playReply(wavBase64: string) {
-  if ($<HTMLInputElement>("mute").checked) return;
-  const a = new Audio(`data:audio/wav;base64,${wavBase64}`);
-  a.play().catch(() => { /* autoplay may be refused until the page was clicked */ });
-}
+initVoice((frame) => stream.send(frame));
 
 // ---- online and offline -------------------------------------------------------------------------
 // Offline (the stream closed), every control of the page is disabled, the scene greyed, and the banner
@@ -273,7 +236,7 @@ function streamOpened() {
   if (!backfilled) { backfilled = true; heldEvents = []; void backfill(); }
 }
 function streamClosed() {
-  if (sending) { sending = false; $<HTMLInputElement>("hands-free").checked = false; voiceStatus("connection lost"); }
+  connectionLost();
   setOnline(false, "Offline: the stream closed; finding out why…");
   void whyOffline().then((why) => { if (!store.online) setOnline(false, why); });
 }
@@ -283,7 +246,7 @@ function streamMessage(msg: StreamMessage) {
       if (heldEvents) heldEvents.push(msg.event);  // after the earlier ones
       else showEvent(msg.event);
       // An object was named: a stream listening hands-free starts again, so its recogniser has the name.
-      if (msg.event.type === "object_named" && sending) { stopTalking(); void startTalking(); }
+      if (msg.event.type === "object_named") restartListening();
       return;
     case "precision": showPrecision(msg.precision); return;
     case "trajectories": showTrajectories(msg.task_spaces); return;
