@@ -327,9 +327,9 @@ std::vector<Violation> add_correction(Skill& s, Correction c) {
   return c.verdict;
 }
 
-std::array<PlannedPath, 2> planned_hand_paths(const Skill& skill, const ReproductionPlan& plan, const Scene& scene) {
+std::array<PlannedPath, 2> planned_hand_paths(const TaskSpacePool& pool, const ReproductionPlan& plan, const Scene& scene) {
   std::array<PlannedPath, 2> out;
-  const auto& spaces = skill.pool.spaces();
+  const auto& spaces = pool.spaces();
   for (Eigen::Index i = 0; i < plan.y.rows(); ++i) {
     std::array<Eigen::Vector3d, 2> sum{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
     std::array<double, 2> weight{0, 0};

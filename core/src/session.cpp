@@ -191,6 +191,11 @@ bool TeachingSession::discard_demonstration(const std::string& id, const std::st
   return true;
 }
 
+std::optional<Reply> TeachingSession::not_now() {
+  if (mode_ == Mode::idle || mode_ == Mode::learning) return std::nullopt;
+  return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+}
+
 std::vector<Demonstration>::iterator TeachingSession::find_demonstration(const std::string& id) {
   return std::find_if(demos_.begin(), demos_.end(), [&](const Demonstration& d) { return d.id == id; });
 }
@@ -213,7 +218,7 @@ void TeachingSession::relearn_after_change() {
 }
 
 Reply TeachingSession::delete_demonstration(const std::string& id) {
-  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  if (auto refused = not_now()) return *refused;
   const auto it = find_demonstration(id);
   if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
   const size_t position = static_cast<size_t>(it - demos_.begin());
@@ -230,7 +235,7 @@ Reply TeachingSession::delete_demonstration(const std::string& id) {
 }
 
 Reply TeachingSession::exclude_demonstration(const std::string& id, bool excluded) {
-  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  if (auto refused = not_now()) return *refused;
   const auto it = find_demonstration(id);
   if (it == demos_.end()) return reply(false, "I have no demonstration '" + id + "'.");
   const std::string n = std::to_string(demonstration_number(id));
@@ -314,7 +319,7 @@ void TeachingSession::set_grammar(std::shared_ptr<const CommandGrammar> grammar)
 }
 
 Reply TeachingSession::load_skill(Skill skill, std::vector<Demonstration> demos) {
-  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  if (auto refused = not_now()) return *refused;
   std::vector<std::string> learned;
   for (const auto& d : demos) {
     if (d.task_spaces != skill.pool.names()) return reply(false, "I cannot load that skill: demonstration '" + d.id + "' has other task spaces than it.");
@@ -356,7 +361,7 @@ Reply TeachingSession::load_skill(Skill skill, std::vector<Demonstration> demos)
 }
 
 Reply TeachingSession::name_object(const Command& c) {
-  if (mode_ != Mode::idle && mode_ != Mode::learning) return reply(false, std::string("Not now: I am ") + mode_name(mode_) + ".");
+  if (auto refused = not_now()) return *refused;
   if (!on_name_object) return reply(false, "I cannot learn the names of new objects here.");
   const std::vector<std::string> unnamed = ObjectCatalog::unnamed(backend_.state().objects);
   if (unnamed.empty()) return reply(false, "I do not see a new object: every marker I see belongs to an object I know.");
@@ -637,7 +642,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       return reply(true, "I have recorded demonstration " + std::to_string(n) + ".");
     }
     case CommandType::forget_everything:
-      if (mode_ != Mode::learning && mode_ != Mode::idle) return reply(false, "Not now: I am " + std::string(mode_name(mode_)) + ".");
+      if (auto refused = not_now()) return *refused;
       forget_deadline_ = person_now(now) + opt_.confirm_timeout;
       return reply(true, "Do you really want me to forget everything?");
     case CommandType::yes:
@@ -659,7 +664,7 @@ Reply TeachingSession::apply(const Command& c, double now, std::optional<double>
       forget_deadline_.reset();
       return reply(true, "Okay, I keep everything.");
     case CommandType::imitate:
-      if (mode_ != Mode::learning && mode_ != Mode::idle) return reply(false, "Not now: I am " + std::string(mode_name(mode_)) + ".");
+      if (auto refused = not_now()) return *refused;
       return start_reproduction(now);
     case CommandType::select_task_space: {
       // Labels belong to the skill and are kept for when it is (re)learned.

@@ -1154,35 +1154,37 @@ void App::build_routes() {
   });
   routes_.add("GET", "/reproductions/plan", "the hands' planned path: what \"imitate\" would follow now, or the running reproduction's",
               [this](const HttpRequest&, const std::string&) -> HttpResponse {
-    // Copied on the loop, planned here (the conditioning takes milliseconds: not on the 1 kHz loop).
+    // Copied on the loop, planned here (the conditioning takes milliseconds: not on the 1 kHz loop); the
+    // skill is copied only when a plan is to be made (a running one needs its pool only).
     struct Input {
-      std::optional<ReproductionPlan> running;
+      std::optional<ReproductionPlan> plan;
       Scene scene;
-      Skill skill;
-      TaskSpacePool pool;
+      TaskSpacePool pool;          // the skill's: the plan's columns
+      std::optional<Skill> skill;  // to plan from, when none runs
       RobotSnapshot snapshot;
     };
     Input in = loop_.run([this] {
       Input i;
       const Mode m = session_->mode();
+      i.pool = session_->skill().pool;
       if (session_->plan() && (m == Mode::reproducing || m == Mode::correcting)) {
-        i.running = *session_->plan();
+        i.plan = *session_->plan();
         i.scene = session_->plan_scene();
+      } else if (session_->skill().learned()) {
+        i.skill = session_->skill();
+        i.snapshot = robot_->state();
       }
-      i.skill = session_->skill();
-      i.pool = session_->pool();
-      if (!i.running) i.snapshot = robot_->state();
       return i;
     });
-    if (!in.running && !in.skill.learned()) return error(409, "I have not learned anything yet", "demonstrate first");
-    if (!in.running && !in.snapshot.healthy) return error(409, "I cannot move now: " + in.snapshot.status);
-    const bool running = in.running.has_value();
+    const bool running = in.plan.has_value();
     if (!running) {
+      if (!in.skill) return error(409, "I have not learned anything yet", "demonstrate first");
+      if (!in.snapshot.healthy) return error(409, "I cannot move now: " + in.snapshot.status);
       ModelData data(model_);
-      in.running = plan_from_snapshot(model_, data, in.pool, in.skill, in.snapshot);
+      in.plan = plan_from_snapshot(model_, data, in.pool, *in.skill, in.snapshot);
       in.scene = in.snapshot.objects;
     }
-    return json_response(200, plan_view(planned_hand_paths(in.skill, *in.running, in.scene), 100, running));
+    return json_response(200, plan_view(planned_hand_paths(in.pool, *in.plan, in.scene), 100, running));
   });
   routes_.add("POST", "/experiments", "start the drawing experiment of thesis 6", [this](const HttpRequest& req, const std::string&) {
     const json b = body_json(req);

@@ -143,8 +143,8 @@ void run_slurm(const std::string& dir, const Study& study, const Args& a) {
   int shown = -1;
   for (;;) {
     const auto [st, tasks] = capture("squeue -h -j " + job + " -o %T 2>/dev/null");
-    size_t finished = 0;
-    for (const auto& r : study.runs) finished += finished_run(dir, r).has_value();
+    size_t finished = 0;  // run files there (cheap, for the bar; the merge checks each one's options)
+    for (const auto& r : study.runs) finished += fs::exists(run_file(dir, r));
     const int now = static_cast<int>(finished);
     if (now != shown) print_progress(now, static_cast<int>(study.runs.size()), "runs");
     shown = now;

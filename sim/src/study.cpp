@@ -56,9 +56,28 @@ const std::map<std::string, json>& config_keys() {
   return keys;
 }
 
-bool is_experiment_key(const std::string& key) {
-  ExperimentCli c;
-  return !kNotStudyOptions.count("--" + key) && experiment_options(c).takes_value("--" + key).has_value();
+// lfd-experiment's options a study may set (without their dashes), each with whether it takes a value.
+const std::map<std::string, bool>& experiment_keys() {
+  static const std::map<std::string, bool> keys = [] {
+    std::map<std::string, bool> k;
+    ExperimentCli c;
+    const Options cli = experiment_options(c);
+    std::stringstream names(cli.names());
+    for (std::string n; std::getline(names, n, ',');) {
+      n.erase(0, n.find_first_not_of(' '));
+      if (n.rfind("--", 0) == 0 && !kNotStudyOptions.count(n)) k[n.substr(2)] = *cli.takes_value(n);
+    }
+    return k;
+  }();
+  return keys;
+}
+bool is_experiment_key(const std::string& key) { return experiment_keys().count(key) > 0; }
+
+// What a run's file and the merged result keep of an experiment's JSON (experiment_json): its summary,
+// sigma_max and calibration.
+json kept_of(const StudyRun& run, const json& experiment) {
+  return {{"id", run.id}, {"options", run.options}, {"summary", experiment.at("summary")}, {"sigma_max", experiment.at("sigma_max")},
+          {"calibrated", experiment.at("calibrated")}};
 }
 
 // A scalar as lfd-experiment's command line spells it: 2 (not 2.0), 0.5, a string as it is.
@@ -87,7 +106,7 @@ ExperimentCli experiment_of(const json& options) {
   for (auto it = options.begin(); it != options.end(); ++it) {
     if (!is_experiment_key(it.key())) continue;
     const std::string name = "--" + it.key();
-    if (!*cli.takes_value(name)) {
+    if (!experiment_keys().at(it.key())) {
       if (!it.value().is_boolean()) throw Error("study: '" + it.key() + "' is a switch", "true or false");
       if (it.value().get<bool>()) args.push_back(name);
       continue;
@@ -146,13 +165,7 @@ void check_key(const std::string& key) {
 
 std::vector<std::string> study_keys() {
   std::vector<std::string> keys;
-  ExperimentCli c;
-  const Options cli = experiment_options(c);
-  std::stringstream names(cli.names());
-  for (std::string n; std::getline(names, n, ',');) {
-    n.erase(0, n.find_first_not_of(' '));
-    if (n.rfind("--", 0) == 0 && !kNotStudyOptions.count(n)) keys.push_back(n.substr(2) + ": as lfd-experiment " + n);
-  }
+  for (const auto& [k, _] : experiment_keys()) keys.push_back(k + ": as lfd-experiment --" + k);
   for (const auto& [k, v] : config_keys()) keys.push_back(k + ": config, a " + (v.is_number() ? "number" : "string"));
   return keys;
 }
@@ -235,8 +248,9 @@ json run_study_run(const std::string& dir, const StudyRun& run, int threads, con
   const RobotModel model = RobotModel::from_urdf_file(c.urdf);
   const ExperimentResult r = run_experiment(model, c.opt);
   const json full = experiment_json(r, c.opt);
-  return {{"id", run.id}, {"options", run.options}, {"summary", full["summary"]}, {"sigma_max", full["sigma_max"]},
-          {"calibrated", full["calibrated"]}, {"timing", full["timing"]}};
+  json kept = kept_of(run, full);
+  kept["timing"] = full["timing"];  // in the run's file only
+  return kept;
 }
 
 std::string run_file(const std::string& dir, const StudyRun& run) { return (fs::path(dir) / "runs" / (run.id + ".json")).string(); }
@@ -245,7 +259,9 @@ std::optional<json> finished_run(const std::string& dir, const StudyRun& run) {
   std::ifstream in(run_file(dir, run));
   if (!in) return std::nullopt;
   const json j = json::parse(in, nullptr, false);
-  if (j.is_discarded() || !j.is_object() || j.value("options", json()) != run.options || !j.contains("summary")) return std::nullopt;
+  if (j.is_discarded() || !j.is_object() || j.value("options", json()) != run.options ||
+      !(j.contains("summary") && j.contains("sigma_max") && j.contains("calibrated")))
+    return std::nullopt;
   return j;
 }
 
@@ -286,8 +302,7 @@ json merge_study(const std::string& dir) {
       missing.push_back(r.id);
       continue;
     }
-    runs.push_back({{"id", r.id}, {"options", r.options}, {"summary", (*done)["summary"]}, {"sigma_max", (*done)["sigma_max"]},
-                    {"calibrated", (*done)["calibrated"]}});
+    runs.push_back(kept_of(r, *done));
   }
   if (!missing.empty()) {
     std::string list;

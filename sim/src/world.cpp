@@ -97,6 +97,7 @@ struct World::Impl {
     dJointID id;
     bool slider;
     double offset, raw_prev, unwrapped;
+    [[nodiscard]] double rate() const { return slider ? dJointGetSliderPositionRate(id) : dJointGetHingeAngleRate(id); }
   };
   std::vector<Joint> joints;  // one per q index (kNq)
   std::vector<dJointFeedback> feedback;
@@ -529,7 +530,7 @@ Eigen::VectorXd World::qd() const {
   Eigen::VectorXd out(RobotModel::kNq);
   for (int i = 0; i < RobotModel::kNq; ++i) {
     const auto& j = impl_->joints[i];
-    out[i] = j.slider ? dJointGetSliderPositionRate(j.id) : dJointGetHingeAngleRate(j.id);
+    out[i] = j.rate();
   }
   return out;
 }
@@ -597,7 +598,7 @@ void World::step() {
   for (int i = 0; i < RobotModel::kNq; ++i) {
     const auto& j = m.joints[i];
     qv[i] = j.unwrapped;
-    qdv[i] = j.slider ? dJointGetSliderPositionRate(j.id) : dJointGetHingeAngleRate(j.id);
+    qdv[i] = j.rate();
   }
   if (!m.arm_gravity.empty()) {
     for (auto& a : m.arm_gravity) {

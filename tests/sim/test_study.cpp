@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <set>
 
@@ -74,40 +75,26 @@ TEST(Study, RefusesWhatTheExperimentWouldRefuseBeforeAnythingRuns) {
   for (const char* k : {"seed", "teacher-variability", "condition", "selection", "truth-poses", "precision.smoothing_sigma", "timing", "controller.kp"})
     EXPECT_NE(unknown.find(k), std::string::npos) << "the known keys name " << k << ": " << unknown;
   EXPECT_EQ(unknown.find("threads"), std::string::npos) << "how a run is run is not a study key";
-  d = tiny();
-  d["fixed"]["demos"] = 11;
-  EXPECT_NE(error_of(d).find("--demos takes a whole number 1..10"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["axes"]["condition"] = {"spoken", "sideways"};
-  d["fixed"].erase("condition");
-  EXPECT_NE(error_of(d).find("sideways"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["fixed"]["precision.smoothing_sigma"] = "wide";
-  EXPECT_NE(error_of(d).find("config key 'precision.smoothing_sigma' takes a number"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["fixed"]["timing"] = "sometimes";
-  EXPECT_NE(error_of(d).find("sometimes"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["fixed"]["seed"] = 4;
-  EXPECT_NE(error_of(d).find("'seed' is both an axis and fixed"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["axes"]["seed"] = json::array();
-  EXPECT_NE(error_of(d).find("non-empty list"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["axes"]["seed"] = {1, 1};
-  EXPECT_NE(error_of(d).find("has 1 twice"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["fixed"].erase("condition");
-  EXPECT_NE(error_of(d).find("no 'condition'"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["fixed"]["truth-poses"] = "yes";
-  EXPECT_NE(error_of(d).find("'truth-poses' is a switch"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["metric"] = "beauty";
-  EXPECT_NE(error_of(d).find("unknown metric 'beauty'"), std::string::npos) << error_of(d);
-  d = tiny();
-  d["axis"] = json::object();
-  EXPECT_NE(error_of(d).find("unknown field 'axis'"), std::string::npos) << error_of(d);
+  // Each a change of the tiny study, and what its error must say.
+  const std::vector<std::pair<std::function<void(json&)>, std::string>> refused = {
+      {[](json& j) { j["fixed"]["demos"] = 11; }, "--demos takes a whole number 1..10"},
+      {[](json& j) { j["axes"]["condition"] = {"spoken", "sideways"}; j["fixed"].erase("condition"); }, "sideways"},
+      {[](json& j) { j["fixed"]["precision.smoothing_sigma"] = "wide"; }, "config key 'precision.smoothing_sigma' takes a number"},
+      {[](json& j) { j["fixed"]["timing"] = "sometimes"; }, "sometimes"},
+      {[](json& j) { j["fixed"]["seed"] = 4; }, "'seed' is both an axis and fixed"},
+      {[](json& j) { j["axes"]["seed"] = json::array(); }, "non-empty list"},
+      {[](json& j) { j["axes"]["seed"] = {1, 1}; }, "has 1 twice"},
+      {[](json& j) { j["fixed"].erase("condition"); }, "no 'condition'"},
+      {[](json& j) { j["fixed"]["truth-poses"] = "yes"; }, "'truth-poses' is a switch"},
+      {[](json& j) { j["metric"] = "beauty"; }, "unknown metric 'beauty'"},
+      {[](json& j) { j["axis"] = json::object(); }, "unknown field 'axis'"},
+  };
+  for (const auto& [change, says] : refused) {
+    d = tiny();
+    change(d);
+    const std::string why = error_of(d);
+    EXPECT_NE(why.find(says), std::string::npos) << "expected \"" << says << "\", got: " << why;
+  }
 }
 
 TEST(Study, ShardsTakeEveryRunExactlyOnce) {

@@ -213,7 +213,7 @@ TEST(PlannedPath, IsThePrecisionWeightedMeanOfTheHandsPositionPlans) {
   Eigen::Isometry3d block = Eigen::Isometry3d::Identity();
   block.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   block.translation() = Eigen::Vector3d(0.7, -0.3, 0.75);
-  const auto paths = planned_hand_paths(skill, plan, {{"blue_block", block}});
+  const auto paths = planned_hand_paths(skill.pool, plan, {{"blue_block", block}});
   const PlannedPath& right = paths[static_cast<int>(Hand::right)];
   ASSERT_EQ(right.points.size(), 2u);
   EXPECT_EQ(right.times, (std::vector<double>{0.0, 0.5}));
@@ -226,7 +226,7 @@ TEST(PlannedPath, IsThePrecisionWeightedMeanOfTheHandsPositionPlans) {
   EXPECT_EQ(left.times[0], 0.5);
   EXPECT_LT((left.points[0] - in_base).norm(), 1e-15);
   // An object not in the scene: its relative position cannot be placed, the hand's own plan remains.
-  const auto unseen = planned_hand_paths(skill, plan, {});
+  const auto unseen = planned_hand_paths(skill.pool, plan, {});
   EXPECT_LT((unseen[0].points[1] - p1).norm(), 1e-15);
   EXPECT_TRUE(unseen[1].points.empty());
 }

@@ -121,7 +121,8 @@ struct PlannedPath {
   std::vector<double> times;            // reproduction time of each point (s)
   std::vector<Eigen::Vector3d> points;  // m, base frame
 };
-[[nodiscard]] std::array<PlannedPath, 2> planned_hand_paths(const Skill& skill, const ReproductionPlan& plan, const Scene& scene);
+/// pool: the skill's (the plan's columns).
+[[nodiscard]] std::array<PlannedPath, 2> planned_hand_paths(const TaskSpacePool& pool, const ReproductionPlan& plan, const Scene& scene);
 
 /// Targets at time t (clamped to [0, duration]; after the end the final state with zero velocity).
 void targets_at(const ReproductionPlan& plan, double t, ControlTargets& out);

@@ -204,6 +204,9 @@ class TeachingSession {
  private:
   [[nodiscard]] double person_now(double robot_now) const { return opt_.person_clock ? opt_.person_clock() : robot_now; }
   Reply reply(bool ok, const std::string& text);
+  /// "Not now: I am recording." (and reproducing, correcting, teleoperation): what is done only in idle or
+  /// learning mode is refused so; nullopt in those modes.
+  [[nodiscard]] std::optional<Reply> not_now();
   void say(const std::string& text);
   /// After the demonstrations changed: the skill relearned from them (an empty skill with the labels
   /// when there are none).
