@@ -195,8 +195,13 @@ await run(async () => {
   await page.waitForFunction(() => window.lfd3d.lastReplay?.id === "demo-1", null, { timeout: 30000 });
   const replay = await page.evaluate(() => window.lfd3d.lastReplay);
   const lastQ = recorded.samples[recorded.samples.length - 1].q;
-  check(replay.frames > 20 && replay.lastQ.every((x, i) => Math.abs(x - lastQ[i]) < 1e-12) && recorded.samples.length > 100,
-    `demo-1 replayed in 3D (${recorded.samples.length} samples at 50 Hz, ${replay.frames} frames, ending at its last recorded joints)`);
+  // How many frames a loaded host draws varies; what does not: the samples come in their order, more than
+  // one is shown (an animation, not a jump), the last one only once the recording's length has passed.
+  const span = recorded.samples[recorded.samples.length - 1].t - recorded.samples[0].t;
+  check(replay.shown > 1 && replay.inOrder && replay.seconds >= span && recorded.samples.length > 100 &&
+    replay.lastQ.every((x, i) => Math.abs(x - lastQ[i]) < 1e-12),
+    `demo-1 replayed in 3D (${recorded.samples.length} samples at 50 Hz over ${span.toFixed(1)} s: ${replay.shown} shown in order ` +
+    `in ${replay.frames} frames over ${replay.seconds.toFixed(1)} s, ending at its last recorded joints)`);
   await page.click("#view-top");
   await page.locator("#view3d").scrollIntoViewIfNeeded();
   const pixels = await page.evaluate(async () => {

@@ -96,9 +96,9 @@ async function adapt() {
   status(`adapting to ${who}'s voice… (a few seconds)`);
   const { status: code, json } = await post(`/speakers/${who}/adapt`, undefined);
   if (code !== 200) { status(`not adapted: ${json.error}${json.detail ? ` (${json.detail})` : ""}`); show(); return; }
+  await load();  // the header and the list name the voice before the status says it is done
   status(`adapted to ${who} from ${json.utterances} recordings: dictation uses it from now on`);
   note(`dictation adapted to ${who}'s voice`);
-  await load();
 }
 
 export function startEnrolment() {

@@ -35,7 +35,8 @@ export class RobotView {
   showTruth = false;
   // A demonstration replayed (its recorded joints over its own time; live joints wait meanwhile).
   replaying: { id: string; frames: number; lastQ: number[] } | null = null;
-  lastReplay: { id: string; frames: number; lastQ: number[] } | null = null;
+  /// The last replay that ran to its end: frames drawn, distinct samples shown (in order), its wall time.
+  lastReplay: { id: string; frames: number; shown: number; inOrder: boolean; seconds: number; lastQ: number[] } | null = null;
   private geometryKey = "";
   private tip: THREE.Mesh;
   private target: THREE.Mesh;
@@ -112,7 +113,8 @@ export class RobotView {
   /// resolves when it has ended (or another replay took over).
   replay(id: string, jointNames: string[], samples: { t: number; q: number[] }[], onTime?: (t: number) => void): Promise<void> {
     if (!this.robot || !samples.length) return Promise.resolve();
-    const run = { id, frames: 0, lastQ: samples[0].q };
+    const run = { id, frames: 0, shown: 0, inOrder: true, seconds: 0, lastQ: samples[0].q };
+    let last = -1;
     this.replaying = run;
     const t0 = performance.now();
     return new Promise((done) => {
@@ -121,12 +123,14 @@ export class RobotView {
         const t = (performance.now() - t0) / 1000 + samples[0].t;
         let k = 0;
         while (k + 1 < samples.length && samples[k + 1].t <= t) ++k;
+        if (k !== last) { ++run.shown; run.inOrder &&= k > last; last = k; }
         run.lastQ = samples[k].q;
         jointNames.forEach((n, i) => { if (this.robot!.joints[n] && Number.isFinite(samples[k].q[i])) this.robot!.setJointValue(n, samples[k].q[i]); });
         ++run.frames;
         onTime?.(samples[k].t - samples[0].t);
         this.renderer.render(this.scene, this.camera);
         if (k + 1 < samples.length) { requestAnimationFrame(step); return; }
+        run.seconds = (performance.now() - t0) / 1000;
         this.lastReplay = run;
         this.replaying = null;
         this.lastKey = "";  // the live state again
