@@ -27,7 +27,12 @@ add_library(lfd_loop src/loop.cpp)
 target_include_directories(lfd_loop PUBLIC include)
 target_link_libraries(lfd_loop PUBLIC lfd_core Threads::Threads)
 
+# The REST API's bodies (server/api/schemas.json) compiled in: GET /api/v1/openapi.json serves them.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/api/schemas.json LFD_API_SCHEMAS)
+configure_file(api/schemas.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/api_schemas.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS api/schemas.json)
 add_library(lfd_server
+  ${CMAKE_CURRENT_BINARY_DIR}/api_schemas.cpp
   src/app.cpp
   src/speakers.cpp
   src/experiments.cpp

@@ -59,7 +59,10 @@ set_tests_properties(study_slurm PROPERTIES TIMEOUT 300 PROCESSORS 2)
 find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
-set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480)
+set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480 COST 20000)
+# The REST API against its description (GET /api/v1/openapi.json): every route's real answers, bodies and refusals.
+add_test(NAME e2e_openapi COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/openapi.mjs $<TARGET_FILE:lfd-server> $<TARGET_FILE:make-speech-wav>)
+set_tests_properties(e2e_openapi PROPERTIES TIMEOUT 180)
 
 add_executable(test_server_crash server/test_crash.cpp)
 target_include_directories(test_server_crash PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -86,11 +89,12 @@ set_tests_properties(bench_soak_smoke PROPERTIES TIMEOUT 180 LABELS "server")
 add_executable(test_speech speech/test_speech.cpp)
 target_include_directories(test_speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_main)
-# The whole grammar (876 utterances decoded in order: ~490 s on 2 cores, longer on a busy CI host) is the
-# longest test: its COST makes ctest start it first (a clean clone has no cost data), so the others run
-# beside it instead of after it.
+# The whole grammar (546 utterances decoded in order: ~250 s of one core, twice that on a busy CI host) is
+# the longest test, the enrolment's the next: their COSTs make ctest start them first (a clean clone has
+# no cost data), so the others run beside them instead of after them (so do e2e_dashboard's and ros_stack's).
 gtest_discover_tests(test_speech TEST_FILTER "Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200 COST 100000)
-gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(test_speech TEST_FILTER "Speech.EnrolmentAdaptsTheModelToTheVoice" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST 50000)
+gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*:Speech.EnrolmentAdaptsTheModelToTheVoice" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_executable(lfd-tune-speech speech/tune_speech.cpp)
 target_include_directories(lfd-tune-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-tune-speech PRIVATE lfd_server)
@@ -127,7 +131,7 @@ set_target_properties(test_ros PROPERTIES CXX_STANDARD 17)
 target_compile_definitions(test_ros PRIVATE LFD_SERVER_BINARY="$<TARGET_FILE:lfd-server>" LFD_SIM_ROS_BINARY="$<TARGET_FILE:lfd-sim-ros>")
 add_dependencies(test_ros lfd-server lfd-sim-ros)
 add_test(NAME ros_stack COMMAND test_ros)
-set_tests_properties(ros_stack PROPERTIES TIMEOUT 300)
+set_tests_properties(ros_stack PROPERTIES TIMEOUT 300 COST 10000)
 
 # The ros backend's figures (command -> first trajectory point, arm command jitter): JSON on stdout.
 add_executable(lfd-bench-ros bench/bench_ros.cpp)

@@ -1217,7 +1217,7 @@ void App::build_routes() {
   routes_.add("GET", "/routes", "this list: method, path, summary, whether it needs the token",
               [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.list()); });
   routes_.add("GET", "/openapi.json", "this API as an OpenAPI 3.0 document",
-              [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.openapi("lfd-server", "1")); });
+              [this](const HttpRequest&, const std::string&) { return json_response(200, routes_.openapi("lfd-server", "1", api_bodies())); });
   // The simulator's scene and its teacher (the embedded world in-process, lfd-sim-ros over ROS).
   routes_.add("GET", "/sim/scene", "block cells", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     const json cells = loop_.run([this] { return sim_scene()["cells"]; });

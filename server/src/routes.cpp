@@ -1,6 +1,7 @@
 #include "lfd/server/routes.hpp"
 
 #include <cctype>
+#include <set>
 
 #include "lfd/error.hpp"
 #include "lfd/server/guard.hpp"
@@ -78,21 +79,59 @@ json RouteTable::list() const {
   return out;
 }
 
-json RouteTable::openapi(const std::string& title, const std::string& version) const {
+const char* api_schemas_json();  // generated from server/api/schemas.json (server/CMakeLists.txt)
+
+const json& api_bodies() {
+  static const json bodies = json::parse(api_schemas_json());
+  return bodies;
+}
+
+namespace {
+
+std::string route_key(const RouteTable::Route& r) { return r.method + " " + r.path; }
+
+// A schema as bodies names it: a component's name, or a schema.
+json schema_of(const json& s) { return s.is_string() ? json{{"$ref", "#/components/schemas/" + s.get<std::string>()}} : s; }
+
+}  // namespace
+
+std::vector<std::string> RouteTable::undescribed(const json& bodies) const {
+  std::vector<std::string> out;
+  const json routes = bodies.value("routes", json::object());
+  std::set<std::string> keys;
+  for (const auto& r : routes_) {
+    keys.insert(route_key(r));
+    if (!routes.contains(route_key(r))) out.push_back(route_key(r));
+  }
+  for (const auto& [key, _] : routes.items())
+    if (!keys.count(key)) out.push_back(key + " (described, no such route)");
+  return out;
+}
+
+json RouteTable::openapi(const std::string& title, const std::string& version, const json& bodies) const {
   const json error_schema = {{"type", "object"}, {"required", {"error"}},
                              {"properties", {{"error", {{"type", "string"}, {"description", "what was wrong"}}},
                                              {"detail", {{"description", "what would be accepted, or more about it"}}}}}};
   const json refused = {{"description", "refused: what was wrong and what would be accepted"},
                         {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
+  json schemas = bodies.value("components", json::object());
+  schemas["Error"] = bodies.contains("components") && bodies["components"].contains("Error") ? bodies["components"]["Error"] : error_schema;
   json paths = json::object();
   for (const auto& r : routes_) {
     const std::string path = r.path + (r.prefix ? "{rest}" : "");
     std::string method = r.method;
     for (auto& c : method) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    const json body = bodies.contains("routes") ? bodies["routes"].value(route_key(r), json::object()) : json::object();
+    json answer = json::object();
+    if (body.contains("response")) answer["application/json"] = {{"schema", schema_of(body["response"])}};
+    if (body.contains("media")) answer[body["media"].get<std::string>()] = json::object();
+    if (answer.empty()) answer["application/json"] = json::object();
+    json done = {{"description", body.value("media_when", std::string()).empty() ? "done" : "done; " + body["media"].get<std::string>() + " when " +
+                                                                                          body["media_when"].get<std::string>()},
+                 {"content", answer}};
     json op = {{"summary", r.summary},
                {"operationId", method + path},
-               {"responses", {{"200", {{"description", "done"}, {"content", {{"application/json", json::object()}}}}},
-                              {"default", refused}}}};
+               {"responses", {{std::to_string(body.value("status", 200)), done}, {"default", refused}}}};
     for (char& c : op["operationId"].get_ref<std::string&>())
       if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
     op["security"] = r.needs_token ? json::array({{{"token", json::array()}}}) : json::array();
@@ -100,7 +139,11 @@ json RouteTable::openapi(const std::string& title, const std::string& version) c
     if (r.prefix)
       op["parameters"] = json::array({{{"name", "rest"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}},
                                       {"description", "what follows " + r.path + " (an id or name, and for some routes /action)"}}});
-    if (r.method == "POST" || r.method == "PUT")
+    if (body.contains("request_media"))
+      op["requestBody"] = {{"required", true}, {"content", {{body["request_media"].get<std::string>(), json::object()}}}};
+    else if (body.contains("request"))
+      op["requestBody"] = {{"required", false}, {"content", {{"application/json", {{"schema", schema_of(body["request"])}}}}}};
+    else if (r.method == "POST" || r.method == "PUT")
       op["requestBody"] = {{"required", false}, {"content", {{"application/json", json::object()}}}};
     paths[path][method] = std::move(op);
   }
@@ -109,7 +152,7 @@ json RouteTable::openapi(const std::string& title, const std::string& version) c
           {"servers", json::array({{{"url", "/api/v1"}}})},
           {"components", {{"securitySchemes", {{"token", {{"type", "http"}, {"scheme", "bearer"},
                                                           {"description", "the server's token (<data-dir>/token, and in the URL it prints)"}}}}},
-                          {"schemas", {{"Error", error_schema}}}}},
+                          {"schemas", schemas}}},
           {"paths", paths}};
 }
 

@@ -5,7 +5,7 @@
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { check, launchBrowser, requireWeb, run, startServer } from "./harness.mjs";
+import { check, describedBy, launchBrowser, requireWeb, run, startServer } from "./harness.mjs";
 
 const [serverBin, webRoot, shot] = process.argv.slice(2);
 // axe-core (npm, locked): the WCAG 2 A and AA rules on the page as it is.
@@ -29,17 +29,25 @@ page.on("response", (r) => { if (r.status() === 404) failedRequests.push(r.url()
 // Console errors of a normal session (up to the server's restart below, which makes some on purpose).
 const consoleErrors = [];
 page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
+const restAnswers = { checked: 0, wrong: [] };  // the page's REST answers checked against the description
 let scenePuts = 0;  // PUT /sim/scene requests the page sent
 page.on("request", (r) => { if (r.method() === "PUT" && r.url().includes("/sim/scene")) scenePuts++; });
 await run(async () => {
-  // The REST API's description is a valid OpenAPI 3.0 document (checked by swagger-parser) with every route.
+  // Every REST answer the page gets in a whole session is checked against the API's description (the
+  // route-by-route check with swagger-parser and every route is tests/e2e/openapi.mjs).
   {
-    const u = new URL(url), auth = { Authorization: `Bearer ${u.searchParams.get("token")}` };
-    const api = await (await fetch(`${u.origin}/api/v1/openapi.json`, { headers: auth })).json();
-    const routes = await (await fetch(`${u.origin}/api/v1/routes`, { headers: auth })).json();
-    await requireWeb("@apidevtools/swagger-parser").validate(structuredClone(api));
-    const operations = Object.values(api.paths).reduce((n, ops) => n + Object.keys(ops).length, 0);
-    check(operations === routes.length, `GET /api/v1/openapi.json is valid OpenAPI ${api.openapi} with all ${operations} routes`);
+    const u = new URL(url);
+    const api = describedBy(await (await fetch(`${u.origin}/api/v1/openapi.json`, { headers: { Authorization: `Bearer ${u.searchParams.get("token")}` } })).json());
+    page.on("response", async (r) => {
+      const at = new URL(r.url());
+      if (!at.pathname.startsWith("/api/v1/") || at.port !== u.port) return;
+      const type = (r.headers()["content-type"] ?? "").split(";")[0];
+      let json;
+      try { json = type === "application/json" ? await r.json() : undefined; } catch { return; }  // the page went on (a reload)
+      ++restAnswers.checked;
+      const why = api.answer(r.request().method(), at.pathname.slice(7), r.status(), type, json);
+      if (why) restAnswers.wrong.push(why);
+    });
   }
   await page.goto(url);
   await page.waitForSelector("#connection.on", { timeout: 20000 });
@@ -331,6 +339,8 @@ await run(async () => {
   // (the browser logs every 4xx answer; the one expected is the 422 of the misspelt command typed on purpose above)
   const unexpected = consoleErrors.filter((e, i) => !(e.includes("status of 422") && consoleErrors.findIndex((x) => x.includes("status of 422")) === i));
   check(unexpected.length === 0, `no console error in a normal session but the misspelt command's 422 (${unexpected.slice(0, 5).join(" | ") || "none"})`);
+  check(restAnswers.checked > 0 && restAnswers.wrong.length === 0,
+    `the page's ${restAnswers.checked} REST answers match the API's description (${restAnswers.wrong.slice(0, 3).join(" | ") || "all"})`);
   check(await page.evaluate(async () => (await fetch(document.querySelector("link[rel=icon]").href)).status) === 200, "the page's icon is served");
   // A reload keeps the transcript: the server's events fill it (commands with their replies).
   await page.reload();

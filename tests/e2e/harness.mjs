@@ -48,3 +48,49 @@ export async function run(body, { browser, page, shot, cleanup }) {
   console.log(failed ? `${failed} failed` : "all passed");
   process.exit(failed ? 1 : 0);
 }
+
+// The REST API's description (GET /api/v1/openapi.json) as checks: operation(method, path) finds the
+// route (the exact path, or a prefix route's /{rest}); answer(...) and request(...) say what does not
+// match (null: it does). A 2xx must be a status the route describes, in a media type it describes, and
+// match its schema; any other status must be a described refusal matching Error. OpenAPI 3.0 schemas
+// are JSON Schema draft 4 with "nullable", which ajv knows; every $ref points into the components.
+export function describedBy(doc) {
+  const Ajv = require("ajv-draft-04");
+  const ajv = new Ajv({ strict: false, allErrors: true });
+  ajv.addSchema({ id: "api", components: doc.components });
+  const compiled = new Map();
+  const validate = (schema, value) => {
+    const key = JSON.stringify(schema);
+    if (!compiled.has(key)) compiled.set(key, ajv.compile(JSON.parse(key.replaceAll('"#/components/', '"api#/components/'))));
+    const v = compiled.get(key);
+    return v(value) ? null : ajv.errorsText(v.errors);
+  };
+  const operation = (method, path) => {
+    const m = method.toLowerCase();
+    if (doc.paths[path]?.[m]) return { key: `${method} ${path}`, op: doc.paths[path][m] };
+    const prefix = Object.keys(doc.paths).filter((p) => p.endsWith("{rest}") && path.startsWith(p.slice(0, -6)) && doc.paths[p][m])
+      .sort((a, b) => b.length - a.length)[0];
+    return prefix ? { key: `${method} ${prefix}`, op: doc.paths[prefix][m] } : null;
+  };
+  const answer = (method, path, status, type, json) => {
+    const o = operation(method, path);
+    if (!o) return `${method} ${path}: no operation in the description`;
+    const ok = status >= 200 && status < 300;
+    const described = ok ? o.op.responses[String(status)] : (o.op.responses[String(status)] ?? o.op.responses.default);
+    if (!described) return `${o.key} answered ${status}, which is not described (${Object.keys(o.op.responses)})`;
+    const content = described.content?.[type];
+    if (!content) return `${o.key} answered ${status} as ${type}, described as ${Object.keys(described.content ?? {})}`;
+    if (type !== "application/json") return null;
+    const schema = ok ? content.schema : { $ref: "#/components/schemas/Error" };
+    if (!schema) return `${o.key}: its ${status} answer has no schema`;
+    const why = validate(schema, json);
+    return why ? `${o.key} ${status}: the answer does not match its schema: ${why}` : null;
+  };
+  const request = (method, path, media, json) => {
+    const o = operation(method, path);
+    const described = o?.op.requestBody?.content?.[media];
+    if (!described) return `${method} ${path}: a ${media} body is not described`;
+    return described.schema && json !== undefined ? validate(described.schema, json) : null;
+  };
+  return { operation, answer, request };
+}

@@ -435,7 +435,9 @@ TEST(Attack, ConcurrentDictationsAndTheirMemoryReturns) {
       c->ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
     }
     EXPECT_TRUE(s.alive());
-    if (!kSanitized) EXPECT_LT(proc_status("VmRSS"), rss0 + 40 * 1024) << "the recognisers' memory is theirs, not the server's";
+    if (!kSanitized) {
+      EXPECT_LT(proc_status("VmRSS"), rss0 + 40 * 1024) << "the recognisers' memory is theirs, not the server's";
+    }
   }
   ASSERT_TRUE(eventually([&] { return s.http->stats()["streams"] == 0; }));
   EXPECT_TRUE(eventually([&] { return child_processes("lfd-recognizer").empty(); })) << "a closed stream's recogniser ends";

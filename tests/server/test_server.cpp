@@ -3,6 +3,7 @@
 #include <fstream>
 #include <atomic>
 #include <future>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -943,6 +944,30 @@ TEST(Routes, EveryRouteOfTheAppAnswersWithoutSockets) {
   EXPECT_EQ(operations, app.routes().routes().size());
   EXPECT_TRUE(api["paths"]["/reproductions/plan"].contains("get"));
   EXPECT_TRUE(api["paths"]["/skills/{rest}"].contains("post"));
+  // Every route's bodies described (server/api/schemas.json), no description without a route, and every
+  // schema named there is a component (tests/e2e/openapi.mjs checks real answers against them).
+  const std::vector<std::string> undescribed = app.routes().undescribed(api_bodies());
+  EXPECT_TRUE(undescribed.empty()) << ::testing::PrintToString(undescribed);
+  std::vector<std::string> refs;
+  std::function<void(const json&)> walk = [&](const json& j) {
+    if (j.is_object())
+      for (const auto& [k, v] : j.items()) {
+        if (k == "$ref") refs.push_back(v.get<std::string>());
+        walk(v);
+      }
+    if (j.is_array())
+      for (const auto& v : j) walk(v);
+  };
+  walk(api);
+  EXPECT_GT(refs.size(), 40u);
+  for (const auto& ref : refs) {
+    ASSERT_EQ(ref.rfind("#/components/schemas/", 0), 0u) << ref;
+    EXPECT_TRUE(api["components"]["schemas"].contains(ref.substr(21))) << ref;
+  }
+  EXPECT_EQ(api["paths"]["/state"]["get"]["responses"]["200"]["content"]["application/json"]["schema"]["$ref"], "#/components/schemas/State");
+  EXPECT_EQ(api["paths"]["/experiments"]["post"]["responses"].count("202"), 1u);
+  EXPECT_TRUE(api["paths"]["/speech/recognize"]["post"]["requestBody"]["content"].contains("audio/wav"));
+  EXPECT_TRUE(api["paths"]["/robot/urdf"]["get"]["responses"]["200"]["content"].contains("application/xml"));
   // The 3D view's robot: the URDF the model was built from, as XML.
   const HttpResponse urdf = call("GET", "/robot/urdf");
   EXPECT_EQ(urdf.status, 200);

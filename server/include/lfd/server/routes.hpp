@@ -30,6 +30,9 @@ struct HttpResponse {
 /// The request's body as JSON; lfd::Error (a 400) when it is not (parse errors, 1e400).
 [[nodiscard]] nlohmann::json body_json(const HttpRequest& req);
 
+/// The REST API's bodies: server/api/schemas.json, compiled in (parsed once).
+[[nodiscard]] const nlohmann::json& api_bodies();
+
 class RouteTable {
  public:
   /// rest: what follows a prefix route's path ("" for an exact one).
@@ -54,8 +57,13 @@ class RouteTable {
   [[nodiscard]] nlohmann::json list() const;
   /// The same table as an OpenAPI 3.0 document (GET /api/v1/openapi.json): a path per route (a prefix
   /// route as PATH{rest}, rest being what its summary says follows), its summary, the bearer token where
-  /// needed, JSON answers and the {"error", "detail"} of every refusal.
-  [[nodiscard]] nlohmann::json openapi(const std::string& title, const std::string& version) const;
+  /// needed, the {"error", "detail"} of every refusal, and from bodies (api_bodies()'s format: components
+  /// and, per "METHOD /path", the request's and the answer's schema, status and media types) what each
+  /// route takes and answers; a route bodies does not describe answers JSON of any shape.
+  [[nodiscard]] nlohmann::json openapi(const std::string& title, const std::string& version,
+                                       const nlohmann::json& bodies = nlohmann::json::object()) const;
+  /// "METHOD /path" of every route bodies does not describe, and of every description without a route.
+  [[nodiscard]] std::vector<std::string> undescribed(const nlohmann::json& bodies) const;
   [[nodiscard]] const std::vector<Route>& routes() const { return routes_; }
 
  private:
