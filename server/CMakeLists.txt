@@ -87,12 +87,14 @@ target_compile_definitions(lfd-server PRIVATE LFD_WEB_DIST="${LFD_SOURCE_DIR}/we
 if(LFD_WEB)
 find_program(NPM npm REQUIRED)
 file(GLOB LFD_WEB_SOURCES ${LFD_SOURCE_DIR}/web/src/*)
+list(REMOVE_ITEM LFD_WEB_SOURCES ${LFD_SOURCE_DIR}/web/src/api-types.ts)  # made by the build, from the API's description
 add_custom_command(
   OUTPUT ${LFD_SOURCE_DIR}/web/dist/index.html
   COMMAND ${NPM} ci --no-audit --no-fund --loglevel=error
   COMMAND ${NPM} run build --silent
   WORKING_DIRECTORY ${LFD_SOURCE_DIR}/web
   DEPENDS ${LFD_SOURCE_DIR}/web/package-lock.json ${LFD_SOURCE_DIR}/web/index.html ${LFD_SOURCE_DIR}/web/vite.config.ts ${LFD_WEB_SOURCES}
+          ${LFD_SOURCE_DIR}/web/scripts/api-types.mjs ${CMAKE_CURRENT_SOURCE_DIR}/api/schemas.json
   COMMENT "Building the dashboard (web/dist)")
 add_custom_target(web ALL DEPENDS ${LFD_SOURCE_DIR}/web/dist/index.html)
 endif()

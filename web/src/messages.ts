@@ -2,31 +2,19 @@
 // the stream (state, event, precision, trajectories, drawing, recognized, reply, speech) and the REST
 // answers the page reads. A message that does not pass is dropped (parseStreamMessage: null).
 
-export type Cell = [number, number];
-export type Point = [number, number];
+import type { components } from "./api-types";
 
-export interface State {
-  mode: string; scene: Record<string, Cell>; demonstrations: number; left_out?: number; skill_learned: boolean;
-  skill_name?: string | null; skill_saved?: boolean; pencil_cm?: Point | null;
-  joint_names?: string[]; q?: number[]; objects?: Record<string, number[]>; geometry?: any; true_objects?: Record<string, number[]> | null;  // the 3D view's
-  recording_s?: number | null;  // the demonstration being recorded has lasted this long
-  reproduction?: { t: number; duration: number } | null;  // the running reproduction's time (held during a correction)
-  reproductions?: number;  // finished since the server started: the result is fetched when this changes (no 404 before the first)
-  has_reproduction?: boolean;  // the server has a last reproduction (also one from before its restart)
-  target_cm?: Point | null;  // the server's: the middle of the cell below the blue block (none on the last row)
-  backend?: string; healthy?: boolean; status?: string;
-  question?: { text: string; answers: string[] } | null;  // what the robot waits to hear
-  calibration?: { motions: number; calibrated: boolean; recording: boolean; sigma_max: Record<string, number>; configured: Record<string, number> };
-}
-export interface Reproduction { strokes_cm: Point[][]; target_cm?: Point; drawn?: boolean; d_min_cm?: number; d_max_cm?: number; length_cm?: number; }
+// The REST API's types, generated from its description (server/api/schemas.json, GET /api/v1/openapi.json).
+type Schemas = components["schemas"];
+export type Cell = Schemas["Cell"];
+export type Point = Schemas["PointCm"];
+export type State = Schemas["State"];
+export type Reproduction = Schemas["Reproduction"];
 export interface Instruction { sentence: string; task_spaces: string[]; }
-export interface SpacePrecision { importance: string; kind: string; precision: number[]; instructions: Record<string, Instruction>; }
-export interface InstructionGroup { subject: string; task_spaces: string[]; sentences: Record<string, string>; }
-export interface Precision { learned: boolean; times: number[]; task_spaces: Record<string, SpacePrecision>; instruction_groups?: InstructionGroup[]; }
-export interface Trajectory {
-  kind: string; dim: number; importance: string; times: number[]; mean: number[][]; std: number[][];
-  demonstrations: number[][][]; reproduction: { times: number[]; values: number[][] } | null;
-}
+export type SpacePrecision = Omit<Schemas["Precision"]["task_spaces"][string], "instructions"> & { instructions: Record<string, Instruction> };
+export type InstructionGroup = NonNullable<Schemas["Precision"]["instruction_groups"]>[number];
+export type Precision = Omit<Schemas["Precision"], "task_spaces" | "times"> & { times: number[]; task_spaces: Record<string, SpacePrecision> };
+export type Trajectory = Omit<Schemas["Trajectory"], "task_space"> & { task_space?: string };
 export interface DrawnStroke { index: number; points: Point[]; }
 /// An event of the server (GET /events, the stream's "event"): its type and what that type carries.
 export interface ServerEvent { type: string; seq?: number; text?: string; id?: string; spoken?: boolean; result?: { reply?: string }; [k: string]: unknown; }
@@ -63,12 +51,12 @@ export function isReproduction(x: unknown): x is Reproduction {
     && (x.drawn !== true || (typeof x.d_min_cm === "number" && typeof x.d_max_cm === "number" && typeof x.length_cm === "number"));
 }
 
-export interface DemonstrationRow { id: string; duration: number; excluded?: boolean; }
+export type DemonstrationRow = Schemas["DemonstrationList"][number];
 export function isDemonstrationList(x: unknown): x is DemonstrationRow[] {
   return Array.isArray(x) && x.every((d) => isObject(d) && typeof d.id === "string" && typeof d.duration === "number");
 }
-export interface SkillRow { name: string; demonstrations?: number; error?: string; }
-export function isSkillList(x: unknown): x is { skills: SkillRow[]; current?: string | null } {
+export type SkillRow = Schemas["SkillList"]["skills"][number];
+export function isSkillList(x: unknown): x is Schemas["SkillList"] {
   return isObject(x) && Array.isArray(x.skills) && x.skills.every((k: unknown) => isObject(k) && typeof k.name === "string");
 }
 
