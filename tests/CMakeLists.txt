@@ -60,6 +60,10 @@ find_program(NODE node REQUIRED)
 add_test(NAME e2e_dashboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dashboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-dashboard.png)
 set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480 COST 20000)
+# A whole teaching session from the keyboard alone (no mouse or pointer event).
+add_test(NAME e2e_keyboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/keyboard.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-keyboard.png)
+set_tests_properties(e2e_keyboard PROPERTIES TIMEOUT 240)
 # The REST API against its description (GET /api/v1/openapi.json): every route's real answers, bodies and refusals.
 add_test(NAME e2e_openapi COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/openapi.mjs $<TARGET_FILE:lfd-server> $<TARGET_FILE:make-speech-wav>)
 set_tests_properties(e2e_openapi PROPERTIES TIMEOUT 180)
