@@ -99,11 +99,7 @@ void ExperimentRunner::restore() {
 
 void ExperimentRunner::keep(const Run& run) const {
   if (dir_.empty()) return;
-  json j;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    j = to_json(run, true);
-  }
+  const json j = to_json(run, true);
   try {
     write_file_atomic((dir_ / (run.id + ".json")).string(), j.dump(-1, ' ', false, json::error_handler_t::replace));
   } catch (const std::exception& e) {
@@ -178,8 +174,8 @@ HttpResponse ExperimentRunner::start(const json& body, sim::ExperimentOptions o)
       r->result = std::move(result);
       r->tables = std::move(tables);
       r->finished = std::chrono::steady_clock::now();
+      keep(*r);  // on disk before anyone can see that it ended (a GET meanwhile waits for the write)
     }
-    keep(*r);
     events_({{"type", "experiment"}, {"id", r->id}, {"status", status}, {"done", r->done.load()}, {"total", r->total.load()}});
   });
   std::lock_guard<std::mutex> lock(mu_);

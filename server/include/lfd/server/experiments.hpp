@@ -51,7 +51,7 @@ class ExperimentRunner {
   struct Run;
   static nlohmann::json to_json(const Run& run, bool full);
   void restore();
-  void keep(const Run& run) const;  // write <dir>/<id>.json (the run's thread, after it ended)
+  void keep(const Run& run) const;  // write <dir>/<id>.json (the run's thread, after it ended, under mu_)
   const RobotModel& model_;
   std::function<void(nlohmann::json)> events_;
   mutable std::mutex mu_;
