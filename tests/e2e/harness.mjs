@@ -2,14 +2,30 @@
 // through playwright-core with the flags of the env notes, a check() that counts failures, and the
 // ending (a screenshot on failure, the browser closed, the server stopped, the exit code).
 import { spawn } from "node:child_process";
+import { existsSync } from "node:fs";
 import { createRequire } from "node:module";
 
 const require = createRequire(new URL("../../web/package.json", import.meta.url));
 export const requireWeb = require;  // web/'s npm packages (package-lock.json), for the tests
 const { chromium } = require("playwright-core");
 
+// Servers started here end with this process whatever ends it: an error thrown in an event handler (an
+// uncaught exception or rejection ends node) once left a --sim-speed 0 server running a core for an hour.
+const children = new Set();
+process.on("exit", () => { for (const c of children) c.kill("SIGKILL"); });
+for (const why of ["uncaughtException", "unhandledRejection"])
+  process.on(why, (e) => { console.log(`FAILED: ${why}: ${e?.stack ?? e}`); process.exit(1); });
+for (const sig of ["SIGINT", "SIGTERM"]) process.on(sig, () => process.exit(1));
+
+// setpriv (util-linux) asks the kernel to kill the server when this process dies, also by SIGKILL (a
+// ctest timeout), where no handler runs.
+const deathSignal = existsSync("/usr/bin/setpriv") ? ["/usr/bin/setpriv", ["--pdeathsig", "KILL"]] : null;
+
 export function startServer(serverBin, args) {
-  const proc = spawn(serverBin, args, { stdio: ["ignore", "pipe", "inherit"] });
+  const proc = deathSignal ? spawn(deathSignal[0], [...deathSignal[1], serverBin, ...args], { stdio: ["ignore", "pipe", "inherit"] })
+                           : spawn(serverBin, args, { stdio: ["ignore", "pipe", "inherit"] });
+  children.add(proc);
+  proc.on("exit", () => children.delete(proc));
   const url = new Promise((resolve, reject) => {
     let out = "";
     proc.stdout.on("data", (d) => { out += d; const m = out.match(/listening on (http:\S+)/); if (m) resolve(m[1]); });

@@ -1,5 +1,5 @@
-// A whole teaching session without a mouse: Tab moves the focus, Enter and Space press buttons, keys
-// type commands and move a block. The simulated teacher demonstrates twice (the blue block moved by
+// A whole teaching session without a mouse: Tab and the skip links move the focus ("/" to the command
+// bar), Enter and Space press buttons, keys type commands and move a block. The simulated teacher demonstrates twice (the blue block moved by
 // keyboard between them), the table's and the instruction list's buttons are pressed from the keyboard,
 // "imitate" is typed, and the drawn point lands on the target. No mouse or pointer event reaches the page
 // (counted from the page's start by capturing listeners).
@@ -34,12 +34,28 @@ await run(async () => {
   };
   const transcriptHas = (text, timeout = 60000) =>
     page.waitForFunction((t) => document.querySelector("#transcript").textContent.includes(t), text, { timeout });
+  const focused = (selector) => page.evaluate((s) => document.activeElement?.matches(s) ?? false, selector);
+  // "/" goes to the command bar; from there Shift+Tab walks back over the skip links (the page's first
+  // stops), Enter on one moves the focus to its part of the page.
+  const skip = async (href) => {
+    await page.keyboard.press("/");
+    for (let k = 0; k < 8 && !(await focused(`#skip a[href="${href}"]`)); ++k) { await page.keyboard.press("Shift+Tab"); ++tabs; }
+    if (!(await focused(`#skip a[href="${href}"]`))) throw new Error(`no skip link to ${href}`);
+    await page.keyboard.press("Enter");
+  };
   const say = async (text) => {
-    await tabTo("#command", "the command box");
+    await page.keyboard.press("/");
     await page.keyboard.type(text);
     await page.keyboard.press("Enter");
   };
-  await say("pay attention");
+  // The first Tab reaches the first skip link; Enter on it puts the focus in the command box.
+  await page.keyboard.press("Tab");
+  ++tabs;
+  const firstStop = await page.evaluate(() => document.activeElement?.textContent);
+  await page.keyboard.press("Enter");
+  check(firstStop === "Skip to the command box" && await focused("#command"), `the first Tab is a skip link ("${firstStop}"), Enter on it goes to the command box`);
+  await page.keyboard.type("pay attention");
+  await page.keyboard.press("Enter");
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
   check(true, "typed from the keyboard, \"pay attention\" enters learning mode");
   await tabTo("#teacher", "the simulated teacher's button");
@@ -50,7 +66,8 @@ await run(async () => {
   const blueAt = async () => (await page.getAttribute("#scene", "aria-label")).match(/blue block at \((\d),(\d)\)/).slice(1).map(Number);
   const from = await blueAt();
   await page.waitForFunction(() => !document.querySelector("#teacher").disabled, null, { timeout: 10000 });
-  await tabTo("#scene", "the scene");
+  await skip("#scene");
+  check(await focused("#scene"), "the skip link to the scene focuses it");
   await page.keyboard.press("b");
   const dc = from[0] < 4 ? 1 : -1, dr = from[1] < 5 ? 1 : -1;
   for (let k = 0; k < 2; ++k) await page.keyboard.press(dc > 0 ? "ArrowRight" : "ArrowLeft");
@@ -59,16 +76,18 @@ await run(async () => {
   const to = [from[0] + 2 * dc, from[1] + dr];
   await transcriptHas(`blue block moved to (${to[0]},${to[1]})`, 10000);
   check(true, `the blue block moved by keyboard from (${from}) to (${to})`);
-  await tabTo("#teacher", "the simulated teacher's button");
+  await skip("#teacher");
   await page.keyboard.press(" ");
   await transcriptHas("recorded demonstration 2");
   check(true, "Space on the teacher's button records the second demonstration");
   // The thesis's selection from the keyboard: the table's button for the right hand's position, and
   // the instruction list's "very important" for the blue block.
   await page.waitForSelector('#task-spaces tr[data-space="right_hand.position"] button.unimportant', { timeout: 20000 });
+  await skip("#task-spaces");
   await tabTo('#task-spaces tr[data-space="right_hand.position"] button.unimportant', "the right hand's position's \"unimp.\" button");
   await page.keyboard.press("Enter");
   await transcriptHas("you: the right hand's position is unimportant", 10000);
+  await skip("#instructions");
   await tabTo('#instructions button[aria-label=\'say "the blue block is very important"\']', "the blue block's \"very important\"");
   await page.keyboard.press("Enter");
   await page.waitForFunction(() => document.querySelector('#task-spaces tr[data-space="right_hand.relative_position.blue_block"] td:nth-child(2)')?.textContent === "very important",
@@ -77,7 +96,7 @@ await run(async () => {
   await say("the green block is unimportant");
   await transcriptHas("the green block is unimportant.", 10000);
   // Back to the middle of the paper, then the reproduction.
-  await tabTo("#scene", "the scene");
+  await skip("#scene");
   await page.keyboard.press("b");
   await page.keyboard.press(dc > 0 ? "ArrowLeft" : "ArrowRight");
   await page.keyboard.press("Enter");
@@ -90,6 +109,6 @@ await run(async () => {
   const pointer = await page.evaluate(() => window.pointerEvents);
   await page.mouse.move(10, 10);  // the counter counts: one mouse move afterwards is seen
   const after = await page.evaluate(() => window.pointerEvents);
-  check(pointer === 0 && after > 0, `the whole session without a mouse: ${tabs} Tab presses, ${pointer} mouse or pointer events (a move afterwards: ${after})`);
+  check(pointer === 0 && after > 0, `the whole session without a mouse: ${tabs} Tab or Shift+Tab presses, ${pointer} mouse or pointer events (a move afterwards: ${after})`);
   await page.screenshot({ path: shot, fullPage: true });
 }, { browser, page, shot, cleanup: async () => { server.proc.kill("SIGTERM"); rmSync(dir, { recursive: true, force: true }); } });

@@ -82,6 +82,21 @@ document.addEventListener("keydown", (e) => {
   if (e.key !== "Escape" || e.defaultPrevented || e.repeat) return;
   void say("stop");
 });
+// "/" anywhere but a text field goes to the command bar; a skip link moves the focus to its target (a
+// table: its first button), so a keyboard needs a few Tabs, not hundreds.
+document.addEventListener("keydown", (e) => {
+  const t = e.target as HTMLElement | null;
+  if (e.key !== "/" || e.defaultPrevented || e.ctrlKey || e.altKey || e.metaKey || t?.closest("input, textarea, select, [contenteditable]")) return;
+  e.preventDefault();
+  $<HTMLInputElement>("command").focus();
+});
+document.querySelectorAll<HTMLAnchorElement>("#skip a").forEach((a) => a.addEventListener("click", (e) => {
+  e.preventDefault();
+  const target = document.querySelector<HTMLElement>(a.getAttribute("href")!);
+  const first = target?.matches("table") ? target.querySelector<HTMLElement>("button:not(:disabled)") : target;
+  (first ?? target)?.focus();
+  (first ?? target)?.scrollIntoView({ block: "center" });
+}));
 // A button whose request takes a while (the teacher's demonstration, a calibration) is disabled until
 // its answer: a second click could only be refused (409). A refusal says the robot's reason.
 async function whileBusy(b: HTMLButtonElement, work: () => Promise<void>) {
