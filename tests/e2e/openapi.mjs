@@ -129,8 +129,12 @@ try {
   await call("GET", `/experiments/${exp.id}`, undefined, { expect: 200 });
   const cancelled = await call("DELETE", `/experiments/${exp.id}`);
   verdict(cancelled.status === 202 || cancelled.status === 409, `an experiment is cancelled (${cancelled.status})`);
-  await until("the experiment's end", async () => (await call("GET", `/experiments/${exp.id}`)).json?.status !== "running");
-  await call("GET", `/experiments/${exp.id}.csv`, undefined, { expect: 409 });
+  const ended = await until("the experiment's end", async () => {
+    const st = (await call("GET", `/experiments/${exp.id}`)).json?.status;
+    return st !== "running" && st;
+  });
+  // A cancelled run has no CSV (409); one that ended before the cancel came has its trials as CSV.
+  await call("GET", `/experiments/${exp.id}.csv`, undefined, { expect: ended === "done" ? 200 : 409 });
   // Speech: a WAV transcribed; a speaker reads five prompts, is adapted to, chosen and forgotten.
   const prompts = (await call("GET", "/speakers")).json.prompts;
   const wav = (text, k) => { const f = join(dir, `say-${k}.wav`); execFileSync(makeWav, [f, "pause:0.4", text, "pause:0.6"]); return readFileSync(f); };
