@@ -1206,7 +1206,7 @@ void App::build_routes() {
     return json_response(200, {{"active", b["name"]}});
   });
   routes_.add("DELETE", "/speakers/", "{name}: forget a speaker's recordings and adaptation", [this](const HttpRequest&, const std::string& name) -> HttpResponse {
-    speakers_.remove(name);
+    if (!speakers_.remove(name)) return error(404, "there is no speaker '" + name + "'", "a name GET /speakers lists");
     return json_response(200, {{"removed", name}});
   });
   routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) { return experiments_.list(); });

@@ -115,7 +115,7 @@ json RouteTable::openapi(const std::string& title, const std::string& version, c
   const json refused = {{"description", "refused: what was wrong and what would be accepted"},
                         {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
   json schemas = bodies.value("components", json::object());
-  schemas["Error"] = bodies.contains("components") && bodies["components"].contains("Error") ? bodies["components"]["Error"] : error_schema;
+  if (!schemas.contains("Error")) schemas["Error"] = error_schema;  // a table described by no bodies (tests)
   json paths = json::object();
   for (const auto& r : routes_) {
     const std::string path = r.path + (r.prefix ? "{rest}" : "");

@@ -156,15 +156,16 @@ void SpeakerStore::choose(const std::string& name) {
   write_active(name);
 }
 
-void SpeakerStore::remove(const std::string& name) {
+bool SpeakerStore::remove(const std::string& name) {
   check_name(name);
   std::lock_guard<std::mutex> lock(mu_);
-  if (!fs::exists(speaker_dir(name))) throw Error("there is no speaker '" + name + "'", "a name GET /speakers lists");
+  if (!fs::exists(speaker_dir(name))) return false;
   if (adapting_) throw Error("a speaker is being adapted", "wait until that adaptation ends");
   std::error_code ec;
   fs::remove_all(speaker_dir(name), ec);
   if (ec) throw Error("cannot remove " + speaker_dir(name).string() + ": " + ec.message(), "a writable data directory");
   if (active_ == name) write_active("");
+  return true;
 }
 
 void SpeakerStore::write_active(const std::string& name) {  // mu_ held

@@ -146,6 +146,7 @@ try {
   await call("PUT", "/speakers/active", { name: null }, { expect: 200 });
   await call("PUT", "/speakers/active", { name: "tester" }, { expect: 200 });
   await call("DELETE", "/speakers/tester", undefined, { expect: 200 });
+  await call("DELETE", "/speakers/tester", undefined, { expect: 404 });
   await call("GET", "/diagnostics", undefined, { expect: 200 });
   await call("GET", "/openapi.json", undefined, { expect: 200 });
 

@@ -83,7 +83,7 @@ TEST(Speakers, MistakesAreClearErrors) {
   EXPECT_NE(why([&] { s.record("ann", 0, tone(20)); }).find("s long"), std::string::npos);
   EXPECT_NE(why([&] { s.record("ann", 0, tone(1, 20)); }).find("silent"), std::string::npos);
   EXPECT_NE(why([&] { s.choose("ann"); }).find("not adapted"), std::string::npos);
-  EXPECT_NE(why([&] { s.remove("bob"); }).find("no speaker 'bob'"), std::string::npos);
+  EXPECT_FALSE(s.remove("bob")) << "no speaker of that name: nothing to forget";
   EXPECT_TRUE(s.list()["speakers"].empty()) << "nothing was kept of the refused recordings";
 }
 

@@ -855,7 +855,7 @@ TEST(Speech, AnEnrolmentOverRestAdaptsTheServersDictation) {
     EXPECT_EQ(s.put("/api/v1/speakers/active", R"({"name": null})").status, 200);
     EXPECT_TRUE(s.get("/api/v1/speakers").j()["active"].is_null());
     EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 200);
-    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 400);
+    EXPECT_EQ(request(s.port, http::verb::delete_, "/api/v1/speakers/bob", "", s.app->token()).status, 404) << "no such speaker any more";
     EXPECT_TRUE(s.get("/api/v1/speakers").j()["speakers"].empty());
   }
   std::filesystem::remove_all(o.data_dir);

@@ -45,8 +45,9 @@ class SpeakerStore {
   [[nodiscard]] bool busy() const;
   /// Dictation uses this speaker's transform from now on ("": none). lfd::Error for one not adapted.
   void choose(const std::string& name);
-  /// Forget a speaker (recordings and transform); the active one becomes none.
-  void remove(const std::string& name);
+  /// Forget a speaker (recordings and transform); the active one becomes none. false: there is none of
+  /// that name (nothing changed); lfd::Error while a speaker is being adapted or the files cannot go.
+  bool remove(const std::string& name);
   /// The active speaker's transform file, "" when none.
   [[nodiscard]] std::string active_mllr() const;
   [[nodiscard]] std::string active() const;
