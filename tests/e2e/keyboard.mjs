@@ -83,8 +83,13 @@ await run(async () => {
   // The thesis's selection from the keyboard: the table's button for the right hand's position, and
   // the instruction list's "very important" for the blue block.
   await page.waitForSelector('#task-spaces tr[data-space="right_hand.position"] button.unimportant', { timeout: 20000 });
+  // In the table the arrows move between its buttons: down to the row, right to its "unimp.".
   await skip("#task-spaces");
-  await tabTo('#task-spaces tr[data-space="right_hand.position"] button.unimportant', "the right hand's position's \"unimp.\" button");
+  let arrows = 0;
+  for (; arrows < 30 && !(await focused('#task-spaces tr[data-space="right_hand.position"] button')); ++arrows) await page.keyboard.press("ArrowDown");
+  for (; arrows < 40 && !(await focused('#task-spaces tr[data-space="right_hand.position"] button.unimportant')); ++arrows) await page.keyboard.press("ArrowRight");
+  check(await focused('#task-spaces tr[data-space="right_hand.position"] button.unimportant'),
+    `the arrows reach the right hand's position's "unimp." in the task-space table (${arrows} presses)`);
   await page.keyboard.press("Enter");
   await transcriptHas("you: the right hand's position is unimportant", 10000);
   await skip("#instructions");

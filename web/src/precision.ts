@@ -12,7 +12,26 @@ export interface PrecisionPanelDeps {
   skillChanged(): void;         // a new skill or new labels arrived
 }
 let deps: PrecisionPanelDeps = { say: () => {}, skillChanged: () => {} };
-export function initPrecisionPanel(d: PrecisionPanelDeps) { deps = d; }
+export function initPrecisionPanel(d: PrecisionPanelDeps) {
+  deps = d;
+  // The two tables' buttons as a grid for the keyboard: the arrows go to the next button in the row
+  // (left, right) or to the same level in the row above or below.
+  for (const id of ["task-spaces", "instructions"])
+    $(id).addEventListener("keydown", (e) => {
+      const b = (e.target as HTMLElement).closest("button");
+      const steps: Record<string, [number, number]> = { ArrowLeft: [0, -1], ArrowRight: [0, 1], ArrowUp: [-1, 0], ArrowDown: [1, 0] };
+      if (!b || !(e.key in steps) || e.ctrlKey || e.altKey || e.metaKey) return;
+      const rows = Array.from($(id).querySelectorAll<HTMLTableRowElement>("tbody tr"), (tr) => Array.from(tr.querySelectorAll<HTMLButtonElement>("button")))
+        .filter((r) => r.length);
+      const r = rows.findIndex((row) => row.includes(b as HTMLButtonElement));
+      if (r < 0) return;
+      const [dr, dc] = steps[e.key];
+      const row = rows[Math.max(0, Math.min(rows.length - 1, r + dr))];
+      const c = Math.max(0, Math.min(row.length - 1, rows[r].indexOf(b as HTMLButtonElement) + dc));
+      e.preventDefault();
+      row[c].focus();
+    });
+}
 
 let precisionPlot: uPlot | null = null;
 const PLOTTED = ["right_hand.position", "right_hand.relative_position.blue_block", "right_hand.relative_position.green_block"];
