@@ -37,6 +37,7 @@ export function startServer(serverBin, args) {
 
 let failed = 0;
 export const check = (ok, what) => { console.log(`${ok ? "ok" : "FAILED"}: ${what}`); if (!ok) failed++; };
+export const failures = () => failed;  // how many checks failed so far
 
 export async function launchBrowser(extraArgs = []) {
   const browser = await chromium.launch({

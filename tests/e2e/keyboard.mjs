@@ -1,6 +1,7 @@
-// A whole teaching session without a mouse: Tab and the skip links move the focus ("/" to the command
-// bar), Enter and Space press buttons, keys type commands and move a block. The simulated teacher demonstrates twice (the blue block moved by
-// keyboard between them), the table's and the instruction list's buttons are pressed from the keyboard,
+// A whole teaching session without a mouse: Tab, the skip links and a table's arrows move the focus ("/"
+// to the command bar), Enter and Space press buttons, keys type commands and move a block. The simulated
+// teacher demonstrates twice (the blue block moved by keyboard between them), the table's and the
+// instruction list's buttons are pressed from the keyboard,
 // "imitate" is typed, and the drawn point lands on the target. No mouse or pointer event reaches the page
 // (counted from the page's start by capturing listeners).
 // Usage: node keyboard.mjs <lfd-server> <web/dist> <screenshot.png>
@@ -24,9 +25,10 @@ await run(async () => {
   await page.waitForSelector("#connection.on", { timeout: 20000 });
   // Tab until the focus is on what matches (as a keyboard user does; at most a page's worth of stops).
   let tabs = 0;
+  const focused = (selector) => page.evaluate((s) => document.activeElement?.matches(s) ?? false, selector);
   const tabTo = async (selector, what) => {
     for (let k = 0; k < 400; ++k) {
-      if (await page.evaluate((s) => document.activeElement?.matches(s) ?? false, selector)) return;
+      if (await focused(selector)) return;
       await page.keyboard.press("Tab");
       ++tabs;
     }
@@ -34,7 +36,6 @@ await run(async () => {
   };
   const transcriptHas = (text, timeout = 60000) =>
     page.waitForFunction((t) => document.querySelector("#transcript").textContent.includes(t), text, { timeout });
-  const focused = (selector) => page.evaluate((s) => document.activeElement?.matches(s) ?? false, selector);
   // "/" goes to the command bar; from there Shift+Tab walks back over the skip links (the page's first
   // stops), Enter on one moves the focus to its part of the page.
   const skip = async (href) => {
@@ -62,7 +63,7 @@ await run(async () => {
   await page.keyboard.press("Enter");
   await transcriptHas("recorded demonstration 1");
   check(true, "Enter on the teacher's button records a demonstration");
-  // The scene: Tab to it, B picks up the blue block, arrows move it, Enter puts it down.
+  // The scene: its skip link, B picks up the blue block, arrows move it, Enter puts it down.
   const blueAt = async () => (await page.getAttribute("#scene", "aria-label")).match(/blue block at \((\d),(\d)\)/).slice(1).map(Number);
   const from = await blueAt();
   await page.waitForFunction(() => !document.querySelector("#teacher").disabled, null, { timeout: 10000 });

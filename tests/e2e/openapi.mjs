@@ -9,14 +9,12 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { check, describedBy, requireWeb, startServer } from "./harness.mjs";
+import { check, describedBy, failures, requireWeb, startServer } from "./harness.mjs";
 
 const [serverBin, makeWav] = process.argv.slice(2);
 const dir = mkdtempSync(join(tmpdir(), "lfd-openapi-"));
 const server = startServer(serverBin, ["--port", "0", "--data-dir", join(dir, "data"), "--sim-speed", "0", "--web-root", dir]);
-let failed = 0;
-const verdict = (ok, what) => { check(ok, what); if (!ok) ++failed; };
-const fail = (what) => verdict(false, what);
+const fail = (what) => check(false, what);
 
 try {
   const url = new URL(await server.url);
@@ -25,12 +23,12 @@ try {
   await requireWeb("@apidevtools/swagger-parser").validate(structuredClone(doc));
   const operations = Object.entries(doc.paths).flatMap(([p, ops]) => Object.keys(ops).map((m) => `${m.toUpperCase()} ${p}`));
   const routes = await (await fetch(new URL("/api/v1/routes", url), { headers: auth })).json();
-  verdict(operations.length === routes.length, `GET /api/v1/openapi.json is valid OpenAPI ${doc.openapi} with all ${operations.length} routes`);
+  check(operations.length === routes.length, `GET /api/v1/openapi.json is valid OpenAPI ${doc.openapi} with all ${operations.length} routes`);
 
   const api = describedBy(doc);
   // The checks bite: a state without its fields, or in a mode that does not exist, does not pass.
   const state = await (await fetch(new URL("/api/v1/state", url), { headers: auth })).json();
-  verdict(!api.answer("GET", "/state", 200, "application/json", state) && api.answer("GET", "/state", 200, "application/json", {}) &&
+  check(!api.answer("GET", "/state", 200, "application/json", state) && api.answer("GET", "/state", 200, "application/json", {}) &&
     api.answer("GET", "/state", 200, "application/json", { ...state, mode: "flying" }) && api.answer("GET", "/state", 200, "application/json", { ...state, q: ["x"] }),
     "the State schema takes the server's state and refuses a changed one");
   const passed = new Set();
@@ -80,7 +78,7 @@ try {
   await call("GET", "/demonstrations/demo-9", undefined, { expect: 404 });
   await call("GET", "/events?since=x", undefined, { expect: 400 });
   const unknown = await call("POST", "/commands", { text: "pay attenshun" }, { expect: 422 });
-  verdict(Array.isArray(unknown.json?.suggestions), "a command not understood is refused with the sentences meant");
+  check(Array.isArray(unknown.json?.suggestions), "a command not understood is refused with the sentences meant");
   await call("PUT", "/sim/scene", { blue_block: [9, 9] });
   // A teaching session: calibration (the simulated teacher's and one by hand), two demonstrations.
   await call("POST", "/commands", { text: "pay attention" }, { expect: 200 });
@@ -128,7 +126,7 @@ try {
   await call("GET", "/experiments", undefined, { expect: 200 });
   await call("GET", `/experiments/${exp.id}`, undefined, { expect: 200 });
   const cancelled = await call("DELETE", `/experiments/${exp.id}`);
-  verdict(cancelled.status === 202 || cancelled.status === 409, `an experiment is cancelled (${cancelled.status})`);
+  check(cancelled.status === 202 || cancelled.status === 409, `an experiment is cancelled (${cancelled.status})`);
   const ended = await until("the experiment's end", async () => {
     const st = (await call("GET", `/experiments/${exp.id}`)).json?.status;
     return st !== "running" && st;
@@ -139,7 +137,7 @@ try {
   const prompts = (await call("GET", "/speakers")).json.prompts;
   const wav = (text, k) => { const f = join(dir, `say-${k}.wav`); execFileSync(makeWav, [f, "pause:0.4", text, "pause:0.6"]); return readFileSync(f); };
   const heard = await call("POST", "/speech/recognize", wav("stop", "s"), { media: "audio/wav", expect: 200 });
-  verdict(heard.json?.stop_spotted === true, `a WAV of "stop" is transcribed (${heard.text?.slice(0, 120)})`);
+  check(heard.json?.stop_spotted === true, `a WAV of "stop" is transcribed (${heard.text?.slice(0, 120)})`);
   await call("POST", "/speech/recognize", Buffer.from("RIFF...."), { media: "audio/wav", expect: 400 });
   for (let k = 0; k < 5; ++k) await call("POST", `/speakers/tester/recordings/${k}`, wav(prompts[k], k), { media: "audio/wav", expect: 200 });
   await call("POST", "/speakers/tester/adapt", undefined, { expect: 200 });
@@ -151,15 +149,15 @@ try {
   await call("GET", "/openapi.json", undefined, { expect: 200 });
 
   const missing = operations.filter((o) => !passed.has(o));
-  verdict(missing.length === 0, `every route answered a 2xx that matches its description (${passed.size} of ${operations.length}` +
+  check(missing.length === 0, `every route answered a 2xx that matches its description (${passed.size} of ${operations.length}` +
     `${missing.length ? `; not: ${missing.map((m) => `${m} ${JSON.stringify(answered.get(m) ?? [])}`).join(", ")}` : ""})`);
   const calls = [...answered.values()].reduce((n, s) => n + s.length, 0);
-  verdict(failed === 0, `${calls} answers checked against the description, ${failed} did not match`);
+  check(failures() === 0, `${calls} answers checked against the description, ${failures()} checks failed`);
 } catch (e) {
-  verdict(false, `${e.stack ?? e}`);
+  check(false, `${e.stack ?? e}`);
 } finally {
   server.proc.kill("SIGTERM");
   rmSync(dir, { recursive: true, force: true });
 }
-console.log(failed ? `${failed} failed` : "all passed");
-process.exit(failed ? 1 : 0);
+console.log(failures() ? `${failures()} failed` : "all passed");
+process.exit(failures() ? 1 : 0);
