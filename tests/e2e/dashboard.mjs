@@ -32,6 +32,37 @@ page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text(
 const restAnswers = { checked: 0, wrong: [] };  // the page's REST answers checked against the description
 let scenePuts = 0;  // PUT /sim/scene requests the page sent
 page.on("request", (r) => { if (r.method() === "PUT" && r.url().includes("/sim/scene")) scenePuts++; });
+// A picture of the 3D view kept in the page under `key` (the canvas drawn into a 2D one), with where the
+// robot's links are on it; and the pixels that differ between two such pictures, as a count and how
+// many of them lie near the given screen points.
+const ARM_LINKS = ["shoulder_pan_link", "upper_arm_link", "elbow_flex_link", "forearm_link", "wrist_flex_link", "wrist_roll_link",
+  "gripper_palm_link", "gripper_tool_frame"].flatMap((l) => [`r_${l}`, `l_${l}`]);
+// (the view is brought on screen first: it draws nothing off screen, and a click elsewhere may scroll it away)
+const picture3d = (page, key) => page.evaluate(async ([key, links]) => {
+  const v = window.lfd3d, c = v.renderer.domElement, img = document.createElement("canvas");
+  c.scrollIntoView({ block: "nearest" });
+  const frame = () => new Promise((r) => requestAnimationFrame(r));
+  await frame();
+  for (let i = 0; i < 120 && !v.upToDate; ++i) await frame();
+  img.width = c.width; img.height = c.height;
+  const x = img.getContext("2d"); x.drawImage(c, 0, 0);
+  const at = Object.fromEntries([...links, "base_link", "paper"].map((l) => [l, v.screenPoint(l)]));
+  window[key] = { data: x.getImageData(0, 0, c.width, c.height).data, w: c.width, h: c.height };
+  return { w: c.width, h: c.height, at, renders: v.renders };
+}, [key, ARM_LINKS]);
+const changed3d = (page, a, b, near, radius) => page.evaluate(([a, b, near, radius]) => {
+  const p = window[a], q = window[b];
+  let n = 0, close = 0;
+  for (let y = 0; y < p.h; ++y)
+    for (let x = 0; x < p.w; ++x) {
+      const i = 4 * (y * p.w + x);
+      if (Math.max(Math.abs(p.data[i] - q.data[i]), Math.abs(p.data[i + 1] - q.data[i + 1]), Math.abs(p.data[i + 2] - q.data[i + 2])) <= 40) continue;
+      ++n;
+      if (near.some(([u, v]) => Math.hypot(x - u, y - v) <= radius)) ++close;
+    }
+  return { changed: n, near: close };
+}, [a, b, near, radius]);
+
 await run(async () => {
   // Every REST answer the page gets in a whole session is checked against the API's description (the
   // route-by-route check with swagger-parser and every route is tests/e2e/openapi.mjs).
@@ -140,13 +171,31 @@ await run(async () => {
   await page.waitForFunction(() => window.lfd3d && window.lfd3d.planLines >= 1, null, { timeout: 20000 });
   check(true, `the planned path is drawn in 3D before "imitate" (${await page.evaluate(() => window.lfd3d.planLines)} hand(s))`);
   await say("imitate");
-  // While it reproduces: the time against the skill's duration, and a progress bar.
-  await page.waitForFunction(() => {
-    const a = document.querySelector("#activity"), bar = document.querySelector("#activity-progress");
+  // While it reproduces: the time against the skill's duration, and a progress bar (watched from now on,
+  // beside the 3D pictures below: the simulation runs as fast as it can here).
+  const progress = page.waitForFunction(() => {
+    const a = document.querySelector("#activity"), bar = document.querySelector("#activity-progress"), text = document.querySelector("#activity-text").textContent;
     return a.className === "reproducing" && !a.hidden && !bar.hidden && Number(bar.getAttribute("value")) > 0
-      && /^reproducing [0-9]+\.[0-9] \/ [0-9]+\.[0-9] s$/.test(document.querySelector("#activity-text").textContent);
-  }, null, { timeout: 30000 });
-  check(true, `reproducing, the header shows its progress (${await page.textContent("#activity-text")})`);
+      && /^reproducing [0-9]+\.[0-9] \/ [0-9]+\.[0-9] s$/.test(text) && text;
+  }, null, { timeout: 30000 }).then((h) => h.jsonValue());
+  // The 3D view during the reproduction: two pictures differ where the arms are (the hand moved on the
+  // picture), not elsewhere.
+  // (the second picture once the hand has moved 20 px on the picture, at the latest when the reproduction ends)
+  await page.waitForFunction(() => window.lfd3d.lastState?.mode === "reproducing", null, { timeout: 30000 });
+  const early = await picture3d(page, "repA");
+  await page.waitForFunction((p) => { const q = window.lfd3d.screenPoint("r_gripper_palm_link"); return Math.hypot(q[0] - p[0], q[1] - p[1]) >= 20; },
+    early.at.r_gripper_palm_link, { timeout: 60000 });
+  const late = await picture3d(page, "repB");
+  {
+    const arms = ARM_LINKS.flatMap((l) => [early.at[l], late.at[l]]).filter(Boolean);
+    const hand = [early.at.r_gripper_palm_link, late.at.r_gripper_palm_link];
+    const moved = Math.hypot(hand[1][0] - hand[0][0], hand[1][1] - hand[0][1]);
+    const d = await changed3d(page, "repA", "repB", arms, 0.12 * Math.max(late.w, late.h));
+    check(late.renders > early.renders && moved > 5 && d.changed > 100 && d.near >= 0.95 * d.changed,
+      `during the reproduction the 3D picture changes where the arms are: the right hand moved ${moved.toFixed(0)} px on it, ` +
+      `${d.changed} pixels changed, ${(100 * d.near / Math.max(1, d.changed)).toFixed(1)} % of them near the arms (${late.renders - early.renders} pictures between)`);
+  }
+  check(true, `reproducing, the header shows its progress (${await progress})`);
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("reproduction finished"), null, { timeout: 60000 });
   await page.waitForFunction(() => document.querySelector("#activity").hidden, null, { timeout: 10000 });
   await page.waitForFunction(() => document.querySelector("#result").textContent.includes("d_min"), null, { timeout: 10000 });
@@ -408,6 +457,27 @@ await run(async () => {
   await say("imitate");
   await page.waitForFunction((n) => (document.querySelector("#transcript").textContent.match(/reproduction finished/g) ?? []).length > n, finishedBefore, { timeout: 60000 });
   check(true, "the skill \"drawing\", forgotten and loaded from the list, is reproduced");
+  // Teleoperation moves the robot in the 3D view: over the floor, to where the odometry says, while the
+  // paper stays where it is in the room (the camera stays put too).
+  await page.click("#view-side");
+  const parked = await picture3d(page, "baseA");
+  const paperAt = await page.evaluate(() => window.lfd3d.worldPosition("paper"));
+  await page.click('#pad button[data-say="move backward"]');
+  await page.waitForFunction(() => (window.lfd3d.lastState?.base_pose?.[0] ?? 0) < -0.15, null, { timeout: 20000 });
+  await page.click('#pad button[data-say="stop"]');
+  await page.waitForFunction(() => window.lfd3d.lastState?.mode === "idle", null, { timeout: 10000 });
+  const driven = await picture3d(page, "baseB");
+  {
+    const v = await page.evaluate(() => ({ pose: window.lfd3d.lastState.base_pose, base: window.lfd3d.worldPosition("base_footprint"), paper: window.lfd3d.worldPosition("paper") }));
+    const baseOff = Math.hypot(v.base[0] - v.pose[0], v.base[1] - v.pose[1]);
+    const paperMoved = Math.hypot(...v.paper.map((x, i) => x - paperAt[i]));
+    const onScreen = Math.hypot(driven.at.base_link[0] - parked.at.base_link[0], driven.at.base_link[1] - parked.at.base_link[1]);
+    const paperOnScreen = Math.hypot(driven.at.paper[0] - parked.at.paper[0], driven.at.paper[1] - parked.at.paper[1]);
+    const d = await changed3d(page, "baseA", "baseB", [parked.at.base_link, driven.at.base_link], 0.25 * Math.max(driven.w, driven.h));
+    check(baseOff < 1e-6 && paperMoved < 1e-3 && onScreen > 10 && paperOnScreen < 1 && d.changed > 500,
+      `"move backward" drives the 3D robot ${(-100 * v.pose[0]).toFixed(0)} cm back over the floor (at the odometry's pose within ${baseOff.toExponential(0)} m; ` +
+      `its base moved ${onScreen.toFixed(0)} px on the picture, ${d.changed} pixels changed), the paper stays (${(1000 * paperMoved).toFixed(2)} mm, ${paperOnScreen.toFixed(1)} px)`);
+  }
   // Restarted with another data directory (another token): the banner says the token is refused.
   const gone = new Promise((r) => server.on("exit", r));
   server.kill("SIGTERM");

@@ -1,8 +1,10 @@
 // The PR2 in 3D (three.js): the robot from the URDF the server uses (GET /robot/urdf, urdf-loader), its
 // joints from the stream's state (50 Hz), the table, the paper with its cell numbers, the blocks where
 // the robot perceives them, the pencil tip, the target, the lines drawn, and the skill's hand paths
-// (the demonstrations, their mean and the last reproduction). Everything is drawn in the robot's base
-// frame, z up, as the server reports it.
+// (the demonstrations, their mean and the last reproduction). What the server reports in the robot's base
+// frame (z up) is drawn in that frame, and the base frame stands at the base's pose (the state's
+// base_pose: odometry, x, y, yaw) on the floor: teleoperation moves the robot over the floor grid, the
+// table and paper stay where they are in the room, as in RViz with the odometry frame fixed.
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import URDFLoader, { type URDFRobot } from "urdf-loader";
@@ -10,7 +12,7 @@ import { get } from "./common";
 
 type Pose = number[];  // [x, y, z, qw, qx, qy, qz]
 export interface Geometry { paper: Pose; cols: number; rows: number; cell_m: number; table: { center_paper: number[]; size_m: number[] }; block_m: number; }
-export interface View3dState { joint_names?: string[]; q?: number[]; objects?: Record<string, Pose>; geometry?: Geometry | null; pencil_cm?: number[] | null; target_cm?: number[] | null;
+export interface View3dState { joint_names?: string[]; q?: number[]; base_pose?: number[]; objects?: Record<string, Pose>; geometry?: Geometry | null; pencil_cm?: number[] | null; target_cm?: number[] | null;
   true_objects?: Record<string, Pose> | null; }  // sim: where the blocks really are
 
 // Any other block (the simulator's third, a new marker or an object named at run time) is red, as the sim draws it.
@@ -29,6 +31,7 @@ export class RobotView {
   frames = 0;  // states applied (the browser test reads it, and lastState)
   renders = 0;  // pictures drawn (an idle robot draws none: the browser test counts them)
   lastState: View3dState | null = null;
+  private base = new THREE.Group();         // the robot's base frame, at its pose on the floor (odometry)
   private paper = new THREE.Group();        // in the paper's frame
   private blocks = new Map<string, THREE.Mesh>();
   private truth = new Map<string, THREE.LineSegments>();  // the simulator's true block poses, as wireframes
@@ -65,9 +68,9 @@ export class RobotView {
     this.scene.add(sun);
     const grid = new THREE.GridHelper(4, 20, 0xb0b8c0, 0xd8dde2);
     grid.rotation.x = Math.PI / 2;  // the floor, z up
-    this.scene.add(grid);
+    this.scene.add(grid, this.base);
     this.paper.matrixAutoUpdate = false;
-    this.scene.add(this.paper, this.strokes, this.paths, this.plan);
+    this.base.add(this.paper, this.strokes, this.paths, this.plan);
     this.tip = new THREE.Mesh(new THREE.SphereGeometry(0.006), new THREE.MeshStandardMaterial({ color: 0x6a1b9a }));
     this.target = new THREE.Mesh(new THREE.RingGeometry(0.006, 0.01, 24), new THREE.MeshBasicMaterial({ color: 0xd32f2f, side: THREE.DoubleSide }));
     this.target.visible = this.tip.visible = false;
@@ -94,9 +97,9 @@ export class RobotView {
       const m = o as THREE.Mesh;
       if (m.isMesh) m.material = new THREE.MeshStandardMaterial({ color: 0x9aa4ae, roughness: 0.7 });
     });
-    if (this.robot) this.scene.remove(this.robot);
+    if (this.robot) this.base.remove(this.robot);
     this.robot = robot;
-    this.scene.add(robot);
+    this.base.add(robot);
     this.render();
   }
 
@@ -154,6 +157,22 @@ export class RobotView {
     return [p.x, p.y, p.z];
   }
 
+  /// Where a link of the robot (or "paper": the paper's corner) is in the room (the odometry frame, m), or null.
+  worldPosition(name: string): number[] | null {
+    const o = name === "paper" ? this.paper : this.robot?.links[name];
+    if (!o) return null;
+    this.scene.updateMatrixWorld();
+    const p = new THREE.Vector3().setFromMatrixPosition(o.matrixWorld);
+    return [p.x, p.y, p.z];
+  }
+  /// Where that point is on the picture (pixels of the drawing buffer from its top left), or null.
+  screenPoint(name: string): number[] | null {
+    const w = this.worldPosition(name);
+    if (!w) return null;
+    const p = new THREE.Vector3(w[0], w[1], w[2]).project(this.camera), c = this.renderer.domElement;
+    return [(p.x + 1) / 2 * c.width, (1 - p.y) / 2 * c.height];
+  }
+
   /// Where a block is drawn (base frame, m), or null.
   blockPosition(name: string): number[] | null {
     const b = this.blocks.get(name);
@@ -166,11 +185,16 @@ export class RobotView {
     ++this.frames;
     this.lastState = s;
     // Rounded to what a screen can show (0.5 mrad, 0.5 mm): an idle arm's servo jitter is not drawn again.
-    const key = JSON.stringify([s.q, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot, this.showTruth && s.true_objects],
+    const key = JSON.stringify([s.q, s.base_pose, s.objects, s.pencil_cm, s.target_cm, s.geometry, !!this.robot, this.showTruth && s.true_objects],
       (_k, v) => (typeof v === "number" ? Math.round(v * 2000) : v));
     if (this.robot && s.joint_names && s.q && !this.replaying)
       s.joint_names.forEach((n, i) => { if (this.robot!.joints[n] && Number.isFinite(s.q![i])) this.robot!.setJointValue(n, s.q![i]); });
     if (s.geometry) this.setGeometry(s.geometry);
+    const b = s.base_pose;
+    if (b && b.length === 3 && b.every(Number.isFinite)) {
+      this.base.position.set(b[0], b[1], 0);
+      this.base.rotation.set(0, 0, b[2]);
+    }
     for (const [name, pose] of Object.entries(s.objects ?? {})) {
       let b = this.blocks.get(name);
       if (!b) {
@@ -179,7 +203,7 @@ export class RobotView {
         b.matrixAutoUpdate = false;
         b.name = name;
         this.blocks.set(name, b);
-        this.scene.add(b);
+        this.base.add(b);
       }
       b.matrix.copy(toMatrix(pose));
       b.visible = true;
@@ -192,7 +216,7 @@ export class RobotView {
         t = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(size, size, size)), new THREE.LineBasicMaterial({ color: 0x212121 }));
         t.matrixAutoUpdate = false;
         this.truth.set(name, t);
-        this.scene.add(t);
+        this.base.add(t);
       }
       t.matrix.copy(toMatrix(pose));
     }
@@ -253,17 +277,15 @@ export class RobotView {
   }
   get planLines(): number { return this.plan.children.length; }
 
-  topView(render = true): void {
-    this.controls.target.set(0.6, -0.1, 0.55);
-    this.camera.position.set(0.62, -0.1, 2.2);
+  /// The presets look at the robot's workspace from where the base stands now.
+  topView(render = true): void { this.look([0.6, -0.1, 0.55], [0.62, -0.1, 2.2], render); }
+  sideView(): void { this.look([0.45, -0.1, 0.6], [1.9, -1.5, 1.4]); }
+  private look(target: number[], from: number[], render = true): void {
+    this.base.updateMatrixWorld();
+    this.controls.target.copy(this.base.localToWorld(new THREE.Vector3(target[0], target[1], target[2])));
+    this.camera.position.copy(this.base.localToWorld(new THREE.Vector3(from[0], from[1], from[2])));
     this.controls.update();
     if (render) this.render();
-  }
-  sideView(): void {
-    this.controls.target.set(0.45, -0.1, 0.6);
-    this.camera.position.set(1.9, -1.5, 1.4);
-    this.controls.update();
-    this.render();
   }
 
   private setGeometry(g: Geometry): void {
@@ -314,6 +336,9 @@ export class RobotView {
     this.camera.updateProjectionMatrix();
     this.render();
   }
+
+  /// Whether the picture shows everything applied so far (nothing waits for the screen or the next frame).
+  get upToDate(): boolean { return !this.dirty && !this.pending; }
 
   private render(): void {  // at most once per animation frame, and only on screen
     if (!this.shown) { this.dirty = true; return; }
