@@ -38,6 +38,7 @@ add_library(lfd_server
   src/experiments.cpp
   src/guard.cpp
   src/named_objects.cpp
+  src/package_files.cpp
   src/http.cpp
   src/routes.cpp
   src/session_store.cpp

@@ -11,7 +11,7 @@ foreach(t ${LFD_UNIT_TESTS})
 endforeach()
 
 # The server's own tests (also run under the sanitizers).
-add_executable(test_server server/test_server.cpp server/test_speakers.cpp)
+add_executable(test_server server/test_server.cpp server/test_speakers.cpp server/test_package_files.cpp)
 target_include_directories(test_server PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_server PRIVATE lfd_server GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "server")
@@ -64,6 +64,10 @@ set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480 COST 20000)
 add_test(NAME e2e_keyboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/keyboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-keyboard.png)
 set_tests_properties(e2e_keyboard PROPERTIES TIMEOUT 240)
+# The URDF's package:// meshes in the 3D view (a package on ROS_PACKAGE_PATH, a texture, a missing one).
+add_test(NAME e2e_meshes COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/meshes.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-meshes.png)
+set_tests_properties(e2e_meshes PROPERTIES TIMEOUT 120)
 # The REST API against its description (GET /api/v1/openapi.json): every route's real answers, bodies and refusals.
 add_test(NAME e2e_openapi COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/openapi.mjs $<TARGET_FILE:lfd-server> $<TARGET_FILE:make-speech-wav>)
 set_tests_properties(e2e_openapi PROPERTIES TIMEOUT 180)

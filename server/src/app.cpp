@@ -1002,6 +1002,13 @@ void App::build_routes() {
   routes_.add("GET", "/robot/urdf", "the robot's URDF as the server uses it (the 3D view)", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     return {200, "application/xml", parts_.urdf};
   });
+  routes_.add("GET", "/robot/meshes/", "{package}/{path}: a mesh or image the URDF references as package://{package}/{path} (the 3D view)",
+              [this](const HttpRequest&, const std::string& rest) -> HttpResponse {
+                std::string why;
+                const auto f = packages_.read(rest, &why);  // lfd::Error (a 400) for a request that could never be served
+                if (!f) return error_response(404, why, "a file of a package on ROS_PACKAGE_PATH or in ROS's share directories");
+                return {200, f->content_type, f->bytes};
+              });
   routes_.add("GET", "/grammar", "every sentence of the command language and its JSGF", [this](const HttpRequest&, const std::string&) -> HttpResponse {
     const auto g = grammar();
     return json_response(200, {{"sentences", g->sentences()}, {"jsgf", g->jsgf()}});

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
       .text("--tls-key", &tls.key, "KEY.pem", "the certificate's private key, PEM")
       .number("--sim-speed", &opt.sim_speed, 0, 1000, "sim: simulated seconds per wall second (0: as fast as possible)")
       .flag("--truth-poses", &opt.truth_poses, "sim: blocks from the world, not from the camera")
+      .text("--urdf", &opt.urdf_path, "FILE", "the robot's URDF (default: the project's core/urdf/pr2.urdf; ros: used without a /robot_description)")
       .text("--ros-config", &opt.ros_config, "FILE", "ros: topic and controller names (default server/ros/pr2.json; ROS_MASTER_URI from the environment)")
       .flag("--project-urdf", &opt.project_urdf, "ros: the project's URDF instead of the robot's /robot_description");
   try {

@@ -124,9 +124,15 @@ json RouteTable::openapi(const std::string& title, const std::string& version, c
     const json body = bodies.contains("routes") ? bodies["routes"].value(route_key(r), json::object()) : json::object();
     json answer = json::object();
     if (body.contains("response")) answer["application/json"] = {{"schema", schema_of(body["response"])}};
-    if (body.contains("media")) answer[body["media"].get<std::string>()] = json::object();
+    // "media": another media type of the answer, or a list of them
+    const json media = body.contains("media") ? (body["media"].is_array() ? body["media"] : json::array({body["media"]})) : json::array();
+    std::string media_list;
+    for (const auto& m : media) {
+      answer[m.get<std::string>()] = json::object();
+      media_list += (media_list.empty() ? "" : ", ") + m.get<std::string>();
+    }
     if (answer.empty()) answer["application/json"] = json::object();
-    json done = {{"description", body.value("media_when", std::string()).empty() ? "done" : "done; " + body["media"].get<std::string>() + " when " +
+    json done = {{"description", body.value("media_when", std::string()).empty() ? "done" : "done; " + media_list + " when " +
                                                                                           body["media_when"].get<std::string>()},
                  {"content", answer}};
     json op = {{"summary", r.summary},

@@ -2,7 +2,8 @@
 // through playwright-core with the flags of the env notes, a check() that counts failures, and the
 // ending (a screenshot on failure, the browser closed, the server stopped, the exit code).
 import { spawn } from "node:child_process";
-import { existsSync } from "node:fs";
+import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
 import { createRequire } from "node:module";
 
 const require = createRequire(new URL("../../web/package.json", import.meta.url));
@@ -110,4 +111,45 @@ export function describedBy(doc) {
     return described.schema && json !== undefined ? validate(described.schema, json) : null;
   };
   return { operation, answer, request };
+}
+
+// A ROS package for the URDF's package:// meshes (GET /api/v1/robot/meshes/...), made under `root`:
+// <root>/ws/src/lfd_test_meshes with package.xml, meshes/palm.stl (a binary STL box of `size` metres,
+// centred), meshes/palm.dae (a Collada box, Z_UP, coloured) and meshes/grey.png (a texture). Returns
+// the workspace to put on ROS_PACKAGE_PATH.
+export function meshPackage(root, size = [0.16, 0.06, 0.04]) {
+  const dir = join(root, "ws", "src", "lfd_test_meshes");
+  mkdirSync(join(dir, "meshes"), { recursive: true });
+  writeFileSync(join(dir, "package.xml"), '<?xml version="1.0"?>\n<package format="2">\n  <name>lfd_test_meshes</name>\n  <version>1.0.0</version>\n</package>\n');
+  const [a, b, c] = size.map((s) => s / 2);
+  const corners = [[-a, -b, -c], [a, -b, -c], [a, b, -c], [-a, b, -c], [-a, -b, c], [a, -b, c], [a, b, c], [-a, b, c]];
+  const faces = [[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]];
+  const stl = Buffer.alloc(84 + 50 * faces.length);
+  stl.write("binary STL of a box (lfd tests)", 0);
+  stl.writeUInt32LE(faces.length, 80);
+  faces.forEach((f, k) => f.forEach((v, i) => corners[v].forEach((x, j) => stl.writeFloatLE(x, 84 + 50 * k + 12 + 12 * i + 4 * j))));
+  writeFileSync(join(dir, "meshes", "palm.stl"), stl);
+  const positions = corners.flat().join(" "), triangles = faces.flat().join(" ");
+  writeFileSync(join(dir, "meshes", "palm.dae"), `<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_effects><effect id="orange-fx"><profile_COMMON><technique sid="common"><phong>
+    <diffuse><color>1 0.45 0 1</color></diffuse></phong></technique></profile_COMMON></effect></library_effects>
+  <library_materials><material id="orange" name="orange"><instance_effect url="#orange-fx"/></material></library_materials>
+  <library_geometries><geometry id="box" name="box"><mesh>
+    <source id="box-pos"><float_array id="box-pos-array" count="24">${positions}</float_array>
+      <technique_common><accessor source="#box-pos-array" count="8" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+    <vertices id="box-vtx"><input semantic="POSITION" source="#box-pos"/></vertices>
+    <triangles material="orange" count="12"><input semantic="VERTEX" source="#box-vtx" offset="0"/><p>${triangles}</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="scene"><node id="box-node" name="box">
+    <instance_geometry url="#box"><bind_material><technique_common><instance_material symbol="orange" target="#orange"/></technique_common></bind_material></instance_geometry>
+  </node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+`);
+  // A 1x1 grey PNG.
+  writeFileSync(join(dir, "meshes", "grey.png"), Buffer.from("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAAAAAA6fptVAAAACklEQVR4nGNoAAAAggCBd81ytgAAAABJRU5ErkJggg==", "base64"));
+  return join(root, "ws");
 }

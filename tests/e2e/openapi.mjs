@@ -9,10 +9,11 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { check, describedBy, failures, requireWeb, startServer } from "./harness.mjs";
+import { check, describedBy, failures, meshPackage, requireWeb, startServer } from "./harness.mjs";
 
 const [serverBin, makeWav] = process.argv.slice(2);
 const dir = mkdtempSync(join(tmpdir(), "lfd-openapi-"));
+process.env.ROS_PACKAGE_PATH = meshPackage(dir);  // a package for GET /robot/meshes/...
 const server = startServer(serverBin, ["--port", "0", "--data-dir", join(dir, "data"), "--sim-speed", "0", "--web-root", dir]);
 const fail = (what) => check(false, what);
 
@@ -73,6 +74,10 @@ try {
   for (const p of ["/health", "/state", "/events?since=0", "/diagnostics", "/robot/urdf", "/grammar", "/routes", "/skill", "/skill/precision",
                    "/demonstrations", "/skills", "/calibration", "/speakers", "/experiments", "/sim/scene"]) await call("GET", p, undefined, { expect: 200 });
   await call("GET", "/reproductions/last", undefined, { expect: 404 });
+  // The URDF's package:// files: a mesh of a package on ROS_PACKAGE_PATH, an unknown one, a way out.
+  for (const f of ["palm.stl", "palm.dae", "grey.png"]) await call("GET", `/robot/meshes/lfd_test_meshes/meshes/${f}`, undefined, { expect: 200 });
+  await call("GET", "/robot/meshes/lfd_missing/meshes/palm.stl", undefined, { expect: 404 });
+  await call("GET", "/robot/meshes/lfd_test_meshes/..%2F..%2Fpackage.xml", undefined, { expect: 400 });
   await call("GET", "/reproductions/plan", undefined, { expect: 409 });
   await call("GET", "/skill/trajectories?task_space=no_such", undefined, { expect: 404 });
   await call("GET", "/demonstrations/demo-9", undefined, { expect: 404 });

@@ -373,6 +373,12 @@ import("./robot3d").then(async ({ RobotView }) => {
   if (store.strokes.length) view3d.setStrokes(store.strokes);
   showHandPaths();
   if (shownPlan.length) view3d.setPlan(shownPlan);
+  let meshNoted = false;  // one line for all the meshes the server does not have
+  view3d.onMeshFailed = (path) => {
+    if (meshNoted) return;
+    meshNoted = true;
+    note(`the 3D view draws the robot without some of its meshes: the server has no ${path} (a ROS package on its ROS_PACKAGE_PATH)`, "refused");
+  };
   try {
     await view3d.load();
     if (store.state) view3d.update(store.state);

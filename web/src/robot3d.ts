@@ -8,7 +8,7 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import URDFLoader, { type URDFRobot } from "urdf-loader";
-import { get } from "./common";
+import { api, get, token } from "./common";
 
 type Pose = number[];  // [x, y, z, qw, qx, qy, qz]
 export interface Geometry { paper: Pose; cols: number; rows: number; cell_m: number; table: { center_paper: number[]; size_m: number[] }; block_m: number; }
@@ -86,14 +86,45 @@ export class RobotView {
     this.resize();
   }
 
-  /// The robot from the server's URDF (primitives; meshes a URDF references are not fetched).
+  /// The meshes the URDF references as package://: how many were asked for, loaded, and those that failed
+  /// (the server had no such package or file: the link is drawn without it).
+  meshes = { asked: 0, loaded: 0, failed: [] as string[] };
+  /// Called when a mesh could not be had (the page says so once).
+  onMeshFailed: ((path: string) => void) | null = null;
+
+  /// The robot from the server's URDF: its primitives, and the meshes (STL, Collada) and textures it
+  /// references as package://PACKAGE/PATH, from GET /robot/meshes/PACKAGE/PATH (the server finds the
+  /// package as ROS does). A mesh is in its link's frame as the URDF says (a Collada file's Z_UP is not
+  /// turned into three.js's Y up: the robot's frames are z up already). Other URLs are not fetched.
   async load(): Promise<void> {
     const r = await get("/robot/urdf");
     if (r.status !== 200) throw new Error(`GET /robot/urdf: ${r.status}`);
-    const loader = new URDFLoader();
-    loader.loadMeshCb = (_url, _manager, _material, done) => done(new THREE.Object3D());
+    const prefix = api("/robot/meshes/");
+    const manager = new THREE.LoadingManager();
+    // (the loaders fetch meshes and textures without headers: the token goes in the query, as the server accepts)
+    manager.setURLModifier((u) => (u.startsWith(prefix) && !/[?&]token=/.test(u) ? `${u}${u.includes("?") ? "&" : "?"}token=${encodeURIComponent(token)}` : u));
+    const loader = new URDFLoader(manager);
+    loader.packages = (pkg) => api(`/robot/meshes/${encodeURIComponent(pkg)}`);
+    this.meshes = { asked: 0, loaded: 0, failed: [] };
+    loader.loadMeshCb = (url, mgr, material, done) => {
+      if (!url.startsWith(prefix)) { done(new THREE.Object3D()); return; }
+      ++this.meshes.asked;
+      loader.defaultMeshLoader(url, mgr, material, (mesh, err) => {
+        if (mesh && !err) {
+          if (/\.dae$/i.test(url)) mesh.rotation.set(0, 0, 0);
+          ++this.meshes.loaded;
+          done(mesh);
+        } else {
+          const path = url.slice(prefix.length);
+          this.meshes.failed.push(path);
+          this.onMeshFailed?.(path);
+          done(new THREE.Object3D());
+        }
+        this.render();
+      });
+    };
     const robot = loader.parse(await r.text());
-    robot.traverse((o) => {
+    robot.traverse((o) => {  // the primitives (meshes come later, with their own materials)
       const m = o as THREE.Mesh;
       if (m.isMesh) m.material = new THREE.MeshStandardMaterial({ color: 0x9aa4ae, roughness: 0.7 });
     });

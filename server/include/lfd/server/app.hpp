@@ -26,6 +26,7 @@
 #include "lfd/server/histogram.hpp"
 #include "lfd/server/loop.hpp"
 #include "lfd/server/named_objects.hpp"
+#include "lfd/server/package_files.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/server/routes.hpp"
 #include "lfd/server/session_store.hpp"
@@ -193,6 +194,7 @@ class App {
   SerialWorker learner_;  // the session's learning (DTW, regression), off the control loop
   std::string token_;
   RouteTable routes_;            // built once in the constructor, for the backend it runs
+  PackageFiles packages_ = PackageFiles::from_environment();  // the URDF's package:// meshes (GET /robot/meshes/...)
   nlohmann::json instructions_;  // task space -> level -> {"sentence", "task_spaces"}
   nlohmann::json instruction_groups_;  // every selection the grammar can say (instruction_groups_view)
 
