@@ -31,6 +31,7 @@
 #include <sound_play/SoundRequest.h>
 
 #include "lfd/error.hpp"
+#include "lfd/objects.hpp"
 #include "lfd/perception/markers.hpp"
 
 namespace lfd::server {
@@ -220,10 +221,10 @@ void RosBackend::connect_loop() {
           std::lock_guard<std::mutex> lock(mu_);
           const double now = clock();
           for (const auto& mk : m->markers) {
-            std::string name;
+            // A marker no configured object carries is a new object, "marker_<id>", until the teacher names it.
+            std::string name = marker_key(static_cast<int>(mk.id));
             for (const auto& [n, id] : cfg_.marker_ids)
               if (static_cast<uint32_t>(id) == mk.id) name = n;
-            if (name.empty()) continue;
             // ar_track_alvar fills the marker's header (not pose.header) with its output_frame.
             const std::string frame = strip_slash(!mk.header.frame_id.empty() ? mk.header.frame_id : m->header.frame_id);
             Eigen::Isometry3d p = Eigen::Isometry3d::Identity();

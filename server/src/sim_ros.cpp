@@ -3,7 +3,8 @@
 //   publishes  /joint_states (100 Hz, every joint by name, torso_lift_joint included),
 //              /base_odometry/odom (nav_msgs/Odometry, 100 Hz: the base's pose in "odom_combined" and its
 //              velocity in base_footprint, as the PR2's Pr2Odometry controller),
-//              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate),
+//              /ar_pose_marker (AlvarMarkers in torso_lift_link, at the perception rate: the two blocks
+//              and a third whose marker 3 no configured object carries, at (5,1), to be named),
 //              the head camera's image and camera_info (bgr8, 640x480, at the perception rate, while
 //              someone listens; also JPEG on <image>/compressed) and its optical frame on /tf_static (relative to torso_lift_link),
 //              /lfd_sim/drawing (std_msgs/String, JSON: the pencil's strokes with their ROS start times
@@ -60,6 +61,7 @@
 
 #include "lfd/cli.hpp"
 #include "lfd/error.hpp"
+#include "lfd/objects.hpp"
 #include "lfd/server/loop.hpp"
 #include "lfd/server/ros_config.hpp"
 #include "lfd/sim/paper_scene.hpp"
@@ -461,12 +463,14 @@ class SimRosNode {
     ms.header.stamp = ros::Time::now();
     ms.header.frame_id = "torso_lift_link";
     for (const auto& [name, pose] : s.objects) {
+      // A configured block's marker id, or the third block's (its name is its marker's key, marker_<id>).
       const auto id = cfg_.marker_ids.find(name);
-      if (id == cfg_.marker_ids.end()) continue;
+      const std::optional<int> marker = id != cfg_.marker_ids.end() ? std::optional<int>(id->second) : marker_of_key(name);
+      if (!marker) continue;
       const Eigen::Isometry3d p = data_.base_to_torso().inverse() * pose;
       ar_track_alvar_msgs::AlvarMarker m;
       m.header = ms.header;
-      m.id = static_cast<uint32_t>(id->second);
+      m.id = static_cast<uint32_t>(*marker);
       const Eigen::Quaterniond r(p.linear());
       m.pose.pose.position.x = p.translation().x();
       m.pose.pose.position.y = p.translation().y();
@@ -601,6 +605,7 @@ int main(int argc, char** argv) {
     bo.truth_poses = truth;
     bo.async_perception = true;  // real time: the camera must not stall the 1 kHz physics
     bo.position_controlled = true;
+    bo.world.third_block_marker = 3;  // as the embedded world: a block no configured object names (the teacher can name it)
     SimRosNode node(cfg, model, bo);
     ros::AsyncSpinner spinner(4);
     spinner.start();

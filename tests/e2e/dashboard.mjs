@@ -282,6 +282,44 @@ await run(async () => {
   // The trajectories panel: demonstrations, band and the reproduction, for the blue block's task space.
   await page.waitForFunction(() => document.querySelector("#traj-space").value === "right_hand.relative_position.blue_block", null, { timeout: 10000 });
   check((await page.locator("#trajectories canvas").count()) > 0, "the trajectories plot is drawn");
+  // Every button of both tables changes exactly the task spaces it marks when pointed at: once the
+  // server has answered and the table shows the server's levels, the rows that changed are the marked
+  // ones that were not at the button's level yet, and every marked row is at it.
+  {
+    const bearer = { Authorization: `Bearer ${new URL(url).searchParams.get("token")}` };
+    const tableLevels = () => page.evaluate(() => Object.fromEntries([...document.querySelectorAll("#task-spaces tbody tr")].map((tr) => [tr.dataset.space, tr.children[1].textContent])));
+    const serverLevels = async () => Object.fromEntries(Object.entries((await (await fetch(new URL("/api/v1/skill/precision", url), { headers: bearer })).json()).task_spaces)
+      .map(([k, v]) => [k, v.importance.replace("_", " ")]));
+    const buttons = await page.evaluate(() => ["#instructions", "#task-spaces"].flatMap((t) =>
+      [...document.querySelectorAll(`${t} tbody button.level`)].map((b) => [t, b.getAttribute("aria-label"), b.dataset.level])));
+    const began = Date.now(), wrong = [];
+    let rowsChanged = 0;
+    for (const [table, label, level] of buttons) {
+      // (in one step in the page: the levels shown, the button focused, the rows it marks, then a click;
+      // focus marks the rows as the pointer does)
+      const { before, marked, lines } = await page.evaluate(([table, label]) => {
+        const levels = Object.fromEntries([...document.querySelectorAll("#task-spaces tbody tr")].map((tr) => [tr.dataset.space, tr.children[1].textContent]));
+        const b = [...document.querySelectorAll(`${table} tbody button.level`)].find((x) => x.getAttribute("aria-label") === label);
+        b.focus();
+        const marked = [...document.querySelectorAll("#task-spaces tr.addressed")].map((tr) => tr.dataset.space).sort();
+        const lines = document.querySelectorAll("#transcript li").length;
+        b.click();
+        return { before: levels, marked, lines };
+      }, [table, label]);
+      await page.waitForFunction((n) => document.querySelectorAll("#transcript li").length >= n + 2, lines, { timeout: 10000 });  // the sentence and the reply
+      const truth = await serverLevels();
+      await page.waitForFunction((t) => [...document.querySelectorAll("#task-spaces tbody tr")].every((tr) => tr.children[1].textContent === t[tr.dataset.space]), truth, { timeout: 10000 });
+      const after = await tableLevels(), shown = level.replace("_", " ");
+      const changed = Object.keys(after).filter((k) => after[k] !== before[k]).sort();
+      const expected = marked.filter((k) => before[k] !== shown);
+      rowsChanged += changed.length;
+      if (!marked.length || JSON.stringify(changed) !== JSON.stringify(expected) || marked.some((k) => after[k] !== shown))
+        wrong.push(`${table} ${label}: marked ${marked.join(" ")}, changed ${changed.join(" ")}`);
+    }
+    await page.evaluate(() => document.activeElement?.blur());
+    check(buttons.length >= 40 && wrong.length === 0,
+      `each of the ${buttons.length} buttons of the two tables changes exactly the rows it marks (${rowsChanged} row changes, ${((Date.now() - began) / 1000).toFixed(0)} s)${wrong.length ? ": " + wrong.slice(0, 3).join(" | ") : ""}`);
+  }
   // The robot's question is shown with a button per answer: "forget everything" asks, "no" is a click.
   await say("forget everything");
   await page.waitForSelector("#question:not([hidden])", { timeout: 10000 });
@@ -404,8 +442,8 @@ await run(async () => {
   await page.waitForSelector("#connection.off", { timeout: 10000 });
   // Offline: the banner says why, every control is disabled, the blocks cannot be dragged (nothing
   // would move them), and nothing throws (a page error fails this test).
-  await page.waitForFunction(() => document.querySelector("#offline").textContent.includes("does not answer"), null, { timeout: 10000 });
-  check(await page.isVisible("#offline"), `offline, the banner says why: ${await page.textContent("#offline")}`);
+  await page.waitForFunction(() => document.querySelector("#offline-text").textContent.includes("does not answer"), null, { timeout: 10000 });
+  check(await page.isVisible("#offline"), `offline, the banner says why: ${await page.textContent("#offline-text")}`);
   const offlineControls = await page.evaluate(() => [...document.querySelectorAll("main button, main input, main select")].filter((e) => !e.disabled).map((e) => e.id || e.textContent));
   check(offlineControls.length === 0, `offline, every control is disabled (enabled: ${offlineControls.join(", ") || "none"})`);
   const putsBefore = scenePuts;
@@ -486,7 +524,28 @@ await run(async () => {
   const other = startServer(serverBin, ["--port", new URL(url).port, "--sim-speed", "0", "--data-dir", otherDir, "--web-root", webRoot]);
   server = other.proc;
   await other.url;
-  await page.waitForFunction(() => document.querySelector("#offline").textContent.includes("token"), null, { timeout: 20000 });
-  check(true, `a server with another token: ${await page.textContent("#offline")}`);
+  await page.waitForFunction(() => document.querySelector("#offline-text").textContent.includes("token"), null, { timeout: 20000 });
+  check(true, `a server with another token: ${await page.textContent("#offline-text")}`);
+  // Started again on another port (the data directory of the session): the page cannot know where, the
+  // address the server printed is pasted into the banner (something else pasted is refused with why).
+  const otherGone = new Promise((r) => server.on("exit", r));
+  server.kill("SIGTERM");
+  await otherGone;
   rmSync(otherDir, { recursive: true, force: true });
+  const moved = startServer(serverBin, ["--port", "0", "--sim-speed", "0", "--data-dir", dataDir, "--web-root", webRoot]);
+  server = moved.proc;
+  const movedUrl = await moved.url;
+  await page.waitForFunction(() => document.querySelector("#offline-text").textContent.includes("does not answer"), null, { timeout: 20000 });
+  check(await page.isEnabled("#server-url") && await page.isEnabled("#reconnect-open"), "offline, the banner's address field and its button are enabled");
+  await page.fill("#server-url", movedUrl.replace(/\?token=.*/, ""));
+  await page.click("#reconnect-open");
+  await page.waitForFunction(() => document.querySelector("#reconnect-error").textContent.includes("no ?token="), null, { timeout: 5000 });
+  check(true, `an address without its token is refused: ${await page.textContent("#reconnect-error")}`);
+  await page.fill("#server-url", movedUrl);
+  await Promise.all([page.waitForNavigation({ timeout: 20000 }), page.click("#reconnect-open")]);
+  await page.waitForSelector("#connection.on", { timeout: 20000 });
+  await page.waitForFunction(() => document.querySelector("#counts").textContent.includes("1 demonstration(s), skill learned")
+    && document.querySelector("#skill-badge").textContent === "skill: drawing", null, { timeout: 20000 });
+  check(new URL(page.url()).port === new URL(movedUrl).port && new URL(movedUrl).port !== new URL(url).port && await page.isEnabled("#command"),
+    `the address pasted opens the server on its new port (${new URL(url).port} -> ${new URL(movedUrl).port}): online, the stored skill "drawing" shown`);
 }, { browser, page, shot, cleanup: async () => { server.kill("SIGTERM"); rmSync(dataDir, { recursive: true, force: true }); } });

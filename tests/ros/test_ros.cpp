@@ -376,6 +376,30 @@ TEST_F(Ros, RefusedControllerSwitchIsReportedAndTheArmStaysHeld) {
   stack->start_server();
 }
 
+// A marker no configured object carries, over ROS: lfd-sim-ros's third block (marker 3 on
+// /ar_pose_marker) is in the state as marker_3 until the teacher names it; named, the scene, the state
+// and PUT /sim/scene call it by its name, and the block moves on /lfd_sim/place_block.
+TEST_F(Ros, ANewMarkerIsNamedAndPlacedOverRos) {
+  ASSERT_TRUE(wait_for([] { return stack->get("/api/v1/state").j()["objects"].contains("marker_3"); }, 5.0)) << stack->get("/api/v1/state").body;
+  EXPECT_EQ(stack->get("/api/v1/sim/scene").j()["marker_3"], json({5, 1}));
+  const Result named = stack->say("the new object is the red cup");
+  ASSERT_EQ(named.status, 200) << named.body;
+  EXPECT_TRUE(named.j()["accepted"].get<bool>()) << named.body;
+  ASSERT_TRUE(wait_for([] {
+    const json st = stack->get("/api/v1/state").j();
+    return st["objects"].contains("red_cup") && !st["objects"].contains("marker_3");
+  }, 5.0)) << stack->get("/api/v1/state").body;
+  const double x0 = stack->get("/api/v1/state").j()["objects"]["red_cup"][0].get<double>();
+  const Result moved = request(stack->port, http::verb::put, "/api/v1/sim/scene", R"({"red_cup": [5, 3]})", stack->token);
+  ASSERT_EQ(moved.status, 200) << moved.body;
+  EXPECT_EQ(moved.j()["red_cup"], json({5, 3}));
+  // Two rows further (5 cm each) along the paper, seen where the marker now is.
+  EXPECT_TRUE(wait_for([&] { return std::abs(stack->get("/api/v1/state").j()["objects"]["red_cup"][0].get<double>() - x0) > 0.08; }, 5.0))
+      << stack->get("/api/v1/state").body;
+  const Result grammar = stack->get("/api/v1/grammar");
+  EXPECT_NE(grammar.body.find("the red cup is very important"), std::string::npos) << "the grammar names it";
+}
+
 // No ROS master when the server starts: it serves the dashboard and says why the robot is not there,
 // keeps trying, and takes the robot when a master and the robot come up.
 TEST(RosStart, WithoutAMasterTheServerServesAndRetries) {

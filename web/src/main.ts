@@ -189,7 +189,7 @@ function setOnline(on: boolean, why = "") {
   $("connection").className = `badge ${on ? "on" : "off"}`;
   $("offline").hidden = on;
   if (!on) {
-    $("offline").textContent = why;
+    setText("offline-text", why);
     $("robot").textContent = "robot ?";  // not known until the server answers again
     $("robot").className = "badge unknown";
   }
@@ -199,13 +199,29 @@ function setOnline(on: boolean, why = "") {
   });
   drawScene();
 }
+// A server started on another port (or another machine, or with another data directory) cannot tell this
+// page: its address, as printed (and written to <data-dir>/url), is pasted into the banner and opened.
+function serverAddressProblem(text: string): string | null {
+  let u: URL;
+  try { u = new URL(text); } catch { return `"${text.slice(0, 80)}" is not an address: paste the whole line the server printed, http://HOST:PORT/?token=…`; }
+  if (u.protocol !== "http:" && u.protocol !== "https:") return `${u.protocol} is not the server's: its address starts with http:// (or https:// with TLS)`;
+  if (!u.searchParams.get("token")) return "that address has no ?token=…: the server prints it whole, and writes it to <data-dir>/url";
+  return null;
+}
+$("reconnect").addEventListener("submit", (e) => {
+  e.preventDefault();
+  const text = $<HTMLInputElement>("server-url").value.trim();
+  const problem = serverAddressProblem(text);
+  setText("reconnect-error", problem ?? "opening…");
+  if (!problem) location.assign(new URL(text).href);
+});
 // Why the stream is closed: the server is down (or elsewhere), or it no longer takes this page's token.
 async function whyOffline(): Promise<string> {
   const where = location.host;
   const up = await fetch(api("/health")).then((r) => r.ok).catch(() => false);
-  if (!up) return `Offline: the server at ${where} does not answer. Retrying every few seconds; if it was started on another port, open the address it printed.`;
+  if (!up) return `Offline: the server at ${where} does not answer. Retrying every few seconds; if it was started on another port, paste the address it printed below.`;
   const s = await get("/state");
-  if (s.status === 401) return `Offline: the server at ${where} does not accept this page's token (it was started with another data directory?). Open the address it printed (…?token=…).`;
+  if (s.status === 401) return `Offline: the server at ${where} does not accept this page's token (it was started with another data directory?). Paste the address it printed (…?token=…) below.`;
   if (s.status === 403) return `Offline: the server at ${where} refuses this page's address (${location.hostname}); start it with --allow-host ${location.hostname} or open it by the address it printed.`;
   return `Offline: the stream from ${where} closed; reconnecting.`;
 }
