@@ -45,18 +45,27 @@ void Controller::acceleration_bounds(const Eigen::VectorXd& q, const Eigen::Vect
 }
 
 // Constraint k of the bounded problem, 4 per joint i = k / 4: qdd_i >= lo_i, qdd_i <= hi_i,
-// (M qdd + h)_i >= -effort_i, (M qdd + h)_i <= effort_i. Written as g^T qdd <= r.
-void Controller::constraint(int k, Eigen::VectorXd& g, double& r) const {
+// (M qdd + h)_i >= -effort_i, (M qdd + h)_i <= effort_i. Written as g_k^T qdd <= r_k: g_k is -e_i, e_i,
+// -M_i or M_i (M_i: row i of the mass matrix), so g_k^T v is read off v or M v, computed once for all 64.
+double Controller::bound(int k) const {
   const int i = k / 4, type = k % 4;
   const double e = model_.limits()[i].effort;
+  return type == 0 ? -lo_[i] : type == 1 ? hi_[i] : type == 2 ? e + h_[i] : e - h_[i];
+}
+namespace {
+double row_dot(int k, const Controller::VecN& v, const Controller::VecN& Mv) {
+  const int i = k / 4, type = k % 4;
+  return type == 0 ? -v[i] : type == 1 ? v[i] : type == 2 ? -Mv[i] : Mv[i];
+}
+}  // namespace
+void Controller::constraint_row(int k, Eigen::Ref<VecN> g) const {
+  const int i = k / 4, type = k % 4;
   if (type < 2) {
-    g.setZero(RobotModel::kNq);
+    g.setZero();
     g[i] = type == 0 ? -1.0 : 1.0;
-    r = type == 0 ? -lo_[i] : hi_[i];
   } else {
     g = M_.row(i).transpose();
     if (type == 2) g = -g;
-    r = type == 2 ? e + h_[i] : e - h_[i];
   }
 }
 
@@ -64,56 +73,71 @@ void Controller::constraint(int k, Eigen::VectorXd& g, double& r) const {
 // the bounds k with use[k]: from the feasible x, step toward the minimum of the active bounds' equality
 // problem, stop at the first bound in the way and add it, drop a bound whose multiplier turns negative.
 // Every iterate stays feasible, so the fixed step budget can only cost optimality, never safety.
-void Controller::active_set_qp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& c, const std::vector<char>& use,
-                               Eigen::VectorXd& x) {
+// The equality problem [Q G^T; G 0] [x; l] = [c; r] of the m active bounds G is solved through Q's
+// Cholesky factor L (once per problem): l = S^-1 (G Q^-1 c - r) with S = W^T W, W = L^-1 G^T, and
+// x = Q^-1 c - L^-T W l; an active bound that depends on the others (S singular) is dropped, as the
+// KKT system's residual shows.
+void Controller::active_set_qp(const MatN& Q, const Eigen::LLT<MatN>& chol, const VecN& c, const std::vector<char>& use, VecN& x) {
   const int n = RobotModel::kNq;
-  Eigen::VectorXd g(n);
-  double r;
+  const VecN x0 = chol.solve(c);
+  VecN Mx = M_ * x;
   active_.clear();
   for (int k = 0; k < 4 * n; ++k) {
     if (!use[k]) continue;
-    constraint(k, g, r);
-    if (std::abs(r - g.dot(x)) < 1e-12 * (1 + std::abs(r)) && static_cast<int>(active_.size()) < n) active_.push_back(k);
+    const double r = bound(k);
+    if (std::abs(r - row_dot(k, x, Mx)) < 1e-12 * (1 + std::abs(r)) && static_cast<int>(active_.size()) < n) active_.push_back(k);
   }
+  using Cols = Eigen::Matrix<double, RobotModel::kNq, Eigen::Dynamic, Eigen::ColMajor, RobotModel::kNq, RobotModel::kNq>;
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, RobotModel::kNq, RobotModel::kNq>;
+  using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, RobotModel::kNq, 1>;
+  Cols G, W;
+  Small S;
+  SmallVec r, l;
   for (int iter = 0; iter < 8 * n; ++iter) {
     const int m = static_cast<int>(active_.size());
-    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
-    Eigen::VectorXd rhs(n + m);
-    K.topLeftCorner(n, n) = Q;
-    rhs.head(n) = c;
+    G.resize(n, m);
+    r.resize(m);
     for (int a = 0; a < m; ++a) {
-      constraint(active_[a], g, r);
-      K.block(0, n + a, n, 1) = g;
-      K.block(n + a, 0, 1, n) = g.transpose();
-      rhs[n + a] = r;
+      constraint_row(active_[a], G.col(a));
+      r[a] = bound(active_[a]);
     }
-    const Eigen::VectorXd sol = Eigen::PartialPivLU<Eigen::MatrixXd>(K).solve(rhs);
-    if (!sol.allFinite() || (K * sol - rhs).norm() > 1e-8 * (1 + rhs.norm())) {
+    VecN sol = x0;
+    l.resize(m);
+    if (m > 0) {
+      W = chol.matrixL().solve(G);
+      S.noalias() = W.transpose() * W;
+      l = S.ldlt().solve(G.transpose() * x0 - r);
+      sol.noalias() -= chol.matrixU().solve(W * l);
+    }
+    // The KKT system's residual, relative to its right-hand side (as a factorisation of it would be judged).
+    const double residual = std::sqrt((Q * sol + G * l - c).squaredNorm() + (G.transpose() * sol - r).squaredNorm());
+    if (!sol.allFinite() || !l.allFinite() || residual > 1e-8 * (1 + std::sqrt(c.squaredNorm() + r.squaredNorm()))) {
       active_.pop_back();  // degenerate vertex: the last bound depends on the others
       continue;
     }
-    const Eigen::VectorXd p = sol.head(n) - x;
+    const VecN p = sol - x;
     if (p.norm() < 1e-12 * (1 + x.norm())) {
       if (m == 0) return;
       Eigen::Index j;
-      if (sol.tail(m).minCoeff(&j) >= -1e-9) return;  // KKT point: optimal
+      if (l.minCoeff(&j) >= -1e-9) return;  // KKT point: optimal
       active_.erase(active_.begin() + j);
       continue;
     }
+    const VecN Mp = M_ * p;
     double alpha = 1.0;
     int blocking = -1;
     for (int k = 0; k < 4 * n; ++k) {
       if (!use[k] || std::find(active_.begin(), active_.end(), k) != active_.end()) continue;
-      constraint(k, g, r);
-      const double gp = g.dot(p);
+      const double gp = row_dot(k, p, Mp);
       if (gp <= 1e-15) continue;
-      const double a = std::max(0.0, (r - g.dot(x)) / gp);
+      const double a = std::max(0.0, (bound(k) - row_dot(k, x, Mx)) / gp);
       if (a < alpha) {
         alpha = a;
         blocking = k;
       }
     }
     x += alpha * p;
+    Mx.noalias() = M_ * x;
     if (blocking < 0) continue;
     if (static_cast<int>(active_.size()) >= n) return;
     active_.push_back(blocking);
@@ -128,35 +152,36 @@ void Controller::active_set_qp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& 
 // the accelerations are as close to the bounds as the motors allow.
 void Controller::solve_bounded() {
   const int n = RobotModel::kNq;
-  Eigen::VectorXd& x = out_.qdd;
-  Eigen::VectorXd g(n);
-  double r;
-  auto feasible = [&](const Eigen::VectorXd& v, int first_type) {
+  auto feasible = [&](const VecN& v, int first_type) {
+    const VecN Mv = M_ * v;
     for (int k = 0; k < 4 * n; ++k) {
       if (k % 4 < first_type) continue;
-      constraint(k, g, r);
-      if (g.dot(v) - r > 1e-9 * (1 + std::abs(r))) return false;
+      const double r = bound(k);
+      if (row_dot(k, v, Mv) - r > 1e-9 * (1 + std::abs(r))) return false;
     }
     return true;
   };
-  x = A_.ldlt().solve(b_);
+  out_.qdd = A_.ldlt().solve(b_);
   active_.clear();
-  if (feasible(x, 0)) return;
+  if (feasible(out_.qdd, 0)) return;
   std::vector<char> all(4 * n, 1), torque(4 * n, 0);
   for (int k = 0; k < 4 * n; ++k) torque[k] = k % 4 >= 2;
-  Eigen::VectorXd start = Eigen::VectorXd::Zero(n).cwiseMax(lo_).cwiseMin(hi_);
+  VecN start = VecN::Zero().cwiseMax(lo_).cwiseMin(hi_);
   if (!feasible(start, 0)) {
-    const Eigen::VectorXd target = start;
+    const VecN target = start;
     start = M_.ldlt().solve(-h_);
     // Phase 1: min 1/2 |x - target|^2 under the torque limits; the box is reached when it can be.
-    active_set_qp(Eigen::MatrixXd::Identity(n, n), target, torque, start);
+    const MatN I = MatN::Identity();
+    active_set_qp(I, Eigen::LLT<MatN>(I), target, torque, start);
     if (!feasible(start, 0)) {
-      x = start;
+      out_.qdd = start;
       return;
     }
   }
-  x = start;
-  active_set_qp(A_, b_, all, x);
+  VecN x = start;
+  const MatN A = A_;
+  active_set_qp(A, Eigen::LLT<MatN>(A), b_, all, x);
+  out_.qdd = x;
 }
 
 const ControlOutput& Controller::step(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, const Scene& scene,

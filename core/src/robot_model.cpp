@@ -170,8 +170,9 @@ int RobotModel::joint_index(const std::string& name) const {
 // KDL::Joint caches its last pose in mutable members, so a chain must not be shared by threads: every
 // ModelData owns copies of the chains its solvers work on, and the RobotModel stays read-only.
 struct ModelData::Arm {
-  Arm(const KDL::Chain& original, const KDL::Vector& g)
-      : chain(original), fk(chain), jac_solver(chain), dyn(chain, g), rne(chain, g), q(chain.getNrOfJoints()), qd(chain.getNrOfJoints()),
+  Arm(const KDL::Chain& original, const KDL::Vector& gravity)
+      : chain(original), fk(chain), jac_solver(chain), dyn(chain, gravity), rne(chain, gravity), g(gravity.x(), gravity.y(), gravity.z()),
+        q(chain.getNrOfJoints()), qd(chain.getNrOfJoints()),
         qdd(chain.getNrOfJoints()), tau(chain.getNrOfJoints()), jac(chain.getNrOfJoints()), mass(chain.getNrOfJoints()),
         f_ext(chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
   KDL::Chain chain;
@@ -179,6 +180,7 @@ struct ModelData::Arm {
   KDL::ChainJntToJacSolver jac_solver;
   KDL::ChainDynParam dyn;
   KDL::ChainIdSolver_RNE rne;
+  Eigen::Vector3d g;  // gravity in the chain's base frame
   KDL::JntArray q, qd, qdd, tau;
   KDL::Jacobian jac;
   KDL::JntSpaceInertiaMatrix mass;
@@ -214,19 +216,89 @@ void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eig
   (void)model;
   auto& arm = *data.arm_[static_cast<int>(h)];
   const int off = RobotModel::arm_offset(h);
-  for (int i = 0; i < RobotModel::kArmDof; ++i) arm.q(i) = q[off + i];
-  KDL::Frame f;
-  arm.fk.JntToCart(arm.q, f);
+  // One pass along the chain: the segments' frames composed as KDL's ChainFkSolverPos_recursive does
+  // (the same pose, bit for bit), and with each moving joint's axis and a point on it in the chain's
+  // base frame, before the joint moves, the geometric Jacobian at the tip: a revolute joint's column is
+  // (z x (p_tip - o), z), a prismatic one's (z, 0). KDL's ChainJntToJacSolver composes the same frames
+  // again and moves every earlier column's reference point at every segment (tested equal to 1e-12).
+  KDL::Frame f = KDL::Frame::Identity();
+  Eigen::Matrix<double, 3, RobotModel::kArmDof> axis, point;
+  std::array<bool, RobotModel::kArmDof> revolute{};
+  int j = 0;
+  for (unsigned s = 0; s < arm.chain.getNrOfSegments(); ++s) {
+    const KDL::Segment& seg = arm.chain.getSegment(s);
+    const KDL::Joint& joint = seg.getJoint();
+    if (joint.getType() == KDL::Joint::None) {
+      f = f * seg.pose(0.0);
+      continue;
+    }
+    if (with_jacobian) {
+      const KDL::Vector z = f.M * joint.JointAxis(), o = f * joint.JointOrigin();
+      axis.col(j) = Eigen::Vector3d(z.x(), z.y(), z.z());
+      point.col(j) = Eigen::Vector3d(o.x(), o.y(), o.z());
+      revolute[j] = joint.getType() <= KDL::Joint::RotZ;  // RotAxis, RotX, RotY, RotZ come first in KDL's order
+    }
+    arm.q(j) = q[off + j];
+    f = f * seg.pose(arm.q(j));
+    ++j;
+  }
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) T.linear()(r, c) = f.M(r, c);
   T.translation() = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
   out.pose = data.base_to_torso_ * T;
   if (!with_jacobian) return;
-  arm.jac_solver.JntToJac(arm.q, arm.jac);
+  const Eigen::Vector3d tip = T.translation();
   const Eigen::Matrix3d& R = data.base_to_torso_.linear();
-  out.jacobian.topRows<3>() = R * arm.jac.data.topRows<3>();
-  out.jacobian.bottomRows<3>() = R * arm.jac.data.bottomRows<3>();
+  for (int c = 0; c < j; ++c) {
+    const Eigen::Vector3d z = R * axis.col(c);
+    if (revolute[c]) {
+      out.jacobian.block<3, 1>(0, c) = R * axis.col(c).cross(tip - point.col(c));
+      out.jacobian.block<3, 1>(3, c) = z;
+    } else {
+      out.jacobian.block<3, 1>(0, c) = z;
+      out.jacobian.block<3, 1>(3, c).setZero();
+    }
+  }
+}
+
+void chain_gravity(const KDL::Chain& chain, const KDL::JntArray& q, const Eigen::Vector3d& g, KDL::JntArray& tau) {
+  const unsigned n = chain.getNrOfSegments();
+  constexpr unsigned kMax = 32;
+  if (n > kMax || q.rows() != chain.getNrOfJoints() || tau.rows() != chain.getNrOfJoints())
+    throw Error("chain_gravity: a chain of at most 32 segments, q and tau with one entry per joint");
+  std::array<Eigen::Vector3d, kMax> axis, point, com;
+  std::array<double, kMax> mass;
+  std::array<int, kMax> joint;  // the joint's index in q, -1 for a fixed segment
+  KDL::Frame f = KDL::Frame::Identity();
+  int j = 0;
+  for (unsigned s = 0; s < n; ++s) {
+    const KDL::Segment& seg = chain.getSegment(s);
+    const KDL::Joint& jt = seg.getJoint();
+    joint[s] = -1;
+    if (jt.getType() != KDL::Joint::None) {
+      const KDL::Vector z = f.M * jt.JointAxis(), o = f * jt.JointOrigin();
+      axis[s] = {z.x(), z.y(), z.z()};
+      point[s] = {o.x(), o.y(), o.z()};
+      joint[s] = j;
+      f = f * seg.pose(q(j++));
+    } else {
+      f = f * seg.pose(0.0);
+    }
+    const KDL::Vector c = f * seg.getInertia().getCOG();  // the inertia is in the segment's tip frame
+    com[s] = {c.x(), c.y(), c.z()};
+    mass[s] = seg.getInertia().getMass();
+  }
+  double M = 0;
+  Eigen::Vector3d S = Eigen::Vector3d::Zero();  // sum of m c beyond the joint
+  for (unsigned s = n; s-- > 0;) {
+    M += mass[s];
+    S += mass[s] * com[s];
+    if (joint[s] < 0) continue;
+    const auto type = chain.getSegment(s).getJoint().getType();
+    const bool revolute = type <= KDL::Joint::RotZ;  // RotAxis, RotX, RotY, RotZ come first in KDL's order
+    tau(joint[s]) = revolute ? axis[s].dot((S - M * point[s]).cross(-g)) : axis[s].dot(-M * g);
+  }
 }
 
 void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, Eigen::VectorXd& G) {
@@ -236,7 +308,7 @@ void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q,
     auto& arm = *data.arm_[static_cast<int>(hand)];
     const int off = RobotModel::arm_offset(hand);
     for (int i = 0; i < RobotModel::kArmDof; ++i) arm.q(i) = q[off + i];
-    arm.dyn.JntToGravity(arm.q, arm.tau);
+    chain_gravity(arm.chain, arm.q, arm.g, arm.tau);
     G.segment<7>(off) = arm.tau.data;
   }
 }

@@ -10,7 +10,6 @@
 #include <functional>
 #include <mutex>
 
-#include <kdl/chaindynparam.hpp>
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/treefksolverpos_recursive.hpp>
 #include <kdl/treeidsolver_recursive_newton_euler.hpp>
@@ -114,8 +113,7 @@ struct World::Impl {
   // Faster, where the URDF allows: per arm one chain from torso_lift_link to the gripper's finger
   // link that moves with the gap joint, which then carries every massive link of the arm.
   struct ArmGravity {
-    KDL::Chain chain;
-    std::unique_ptr<KDL::ChainDynParam> dyn;
+    KDL::Chain chain;     // (lfd::chain_gravity: what KDL's ChainDynParam::JntToGravity gives, faster)
     std::vector<int> qi;  // q index of each chain joint
     KDL::JntArray q, g;
   };
@@ -226,11 +224,7 @@ World::World(const RobotModel& model, const WorldOptions& opt) : model_(model), 
       exact = std::abs(arm_mass[h] - chain_mass[h]) < 1e-9;
       for (int qi : arms[h].qi) exact = exact && qi >= 0;
     }
-    if (exact) {
-      m.arm_gravity = std::move(arms);
-      // KDL solvers keep a reference to their chain: build them once the chains sit where they stay.
-      for (auto& a : m.arm_gravity) a.dyn = std::make_unique<KDL::ChainDynParam>(a.chain, KDL::Vector(0, 0, -9.81));
-    }
+    if (exact) m.arm_gravity = std::move(arms);
   }
   m.tau = Eigen::VectorXd::Zero(RobotModel::kNq);
   m.applied = m.tau;
@@ -603,7 +597,7 @@ void World::step() {
   if (!m.arm_gravity.empty()) {
     for (auto& a : m.arm_gravity) {
       for (size_t k = 0; k < a.qi.size(); ++k) a.q(k) = qv[a.qi[k]];
-      a.dyn->JntToGravity(a.q, a.g);
+      chain_gravity(a.chain, a.q, Eigen::Vector3d(0, 0, -9.81), a.g);
       for (size_t k = 0; k < a.qi.size(); ++k) counter[a.qi[k]] = a.g(k);
     }
   } else {

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
 
 #include "fixture.hpp"
 #include "lfd/error.hpp"
@@ -85,6 +86,68 @@ TEST(RobotModel, JacobianMatchesFiniteDifferences) {
       }
     }
   }
+}
+
+// hand_kinematics composes the chain once and builds the Jacobian from the joints' axes: the same pose
+// as KDL's FK solver bit for bit, the same Jacobian as KDL's ChainJntToJacSolver to 1e-12, for both
+// arms at random postures and with the torso raised.
+TEST(RobotModel, HandKinematicsAreKdlsSolversInOnePass) {
+  const RobotModel& m = pr2();
+  ModelData d(m);
+  d.set_torso(0.15);
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd q = lfd::test::random_q(rng);
+    for (Hand h : {Hand::right, Hand::left}) {
+      KDL::Chain chain = m.arm_chain(h);
+      KDL::ChainFkSolverPos_recursive fk(chain);
+      KDL::ChainJntToJacSolver jac(chain);
+      KDL::JntArray qa(7);
+      for (int j = 0; j < 7; ++j) qa(j) = q[RobotModel::arm_offset(h) + j];
+      KDL::Frame f;
+      KDL::Jacobian J(7);
+      fk.JntToCart(qa, f);
+      jac.JntToJac(qa, J);
+      HandKinematics hk;
+      hand_kinematics(m, d, h, q, hk);
+      const Eigen::Isometry3d T = d.base_to_torso().inverse() * hk.pose;
+      const Eigen::Matrix3d R = d.base_to_torso().linear();
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_NEAR(T.translation()[r], f.p(r), 1e-15);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(T.linear()(r, c), f.M(r, c), 1e-15);
+      }
+      const Eigen::Matrix<double, 6, 7> kdl = J.data;
+      EXPECT_LT((R.transpose() * hk.jacobian.topRows<3>() - kdl.topRows<3>()).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT((R.transpose() * hk.jacobian.bottomRows<3>() - kdl.bottomRows<3>()).cwiseAbs().maxCoeff(), 1e-12);
+    }
+  }
+}
+
+// chain_gravity is KDL's JntToGravity, faster: the arms' chains and the world's chains to the finger
+// links (the gap joint, prismatic, included), at random postures, to 1e-12 relative.
+TEST(RobotModel, ChainGravityIsKdlsJntToGravity) {
+  const RobotModel& m = pr2();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-2.5, 2.5);
+  std::vector<KDL::Chain> chains = {m.arm_chain(Hand::right), m.arm_chain(Hand::left)};
+  for (const char* finger : {"r_gripper_l_finger_tip_link", "l_gripper_l_finger_tip_link"}) {
+    KDL::Chain c;
+    ASSERT_TRUE(m.tree().getChain("torso_lift_link", finger, c));
+    chains.push_back(c);
+  }
+  for (auto& chain : chains) {
+    const unsigned n = chain.getNrOfJoints();
+    KDL::ChainDynParam dyn(chain, KDL::Vector(0.3, -0.2, -9.81));
+    for (int trial = 0; trial < 20; ++trial) {
+      KDL::JntArray q(n), kdl(n), ours(n);
+      for (unsigned j = 0; j < n; ++j) q(j) = u(rng) * (j == 7 ? 0.01 : 1.0);
+      dyn.JntToGravity(q, kdl);
+      chain_gravity(chain, q, Eigen::Vector3d(0.3, -0.2, -9.81), ours);
+      EXPECT_LT((ours.data - kdl.data).cwiseAbs().maxCoeff(), 1e-12 * (1 + kdl.data.cwiseAbs().maxCoeff())) << "chain of " << n << " joints";
+    }
+  }
+  KDL::JntArray wrong(3), tau(7);
+  EXPECT_THROW(chain_gravity(m.arm_chain(Hand::right), wrong, Eigen::Vector3d(0, 0, -9.81), tau), lfd::Error);
 }
 
 TEST(RobotModel, MassMatrixAndBiasAgreeWithInverseDynamicsTwoWays) {

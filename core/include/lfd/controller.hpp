@@ -19,6 +19,7 @@
 // torques produce are the ones that respect the bounds.
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "lfd/robot_model.hpp"
@@ -63,10 +64,15 @@ class Controller {
   /// Acceleration bounds [lo, hi] per joint from the velocity and position limits (exposed for tests).
   void acceleration_bounds(const Eigen::VectorXd& q, const Eigen::VectorXd& qd, Eigen::VectorXd& lo, Eigen::VectorXd& hi) const;
 
+  using VecN = Eigen::Matrix<double, RobotModel::kNq, 1>;
+  using MatN = Eigen::Matrix<double, RobotModel::kNq, RobotModel::kNq>;
+
  private:
-  void constraint(int k, Eigen::VectorXd& g, double& r) const;
+  // The bounded problem's constraint k (see controller.cpp): its right-hand side, and its row g_k.
+  [[nodiscard]] double bound(int k) const;
+  void constraint_row(int k, Eigen::Ref<VecN> g) const;
   void solve_bounded();
-  void active_set_qp(const Eigen::MatrixXd& Q, const Eigen::VectorXd& c, const std::vector<char>& use, Eigen::VectorXd& x);
+  void active_set_qp(const MatN& Q, const Eigen::LLT<MatN>& chol, const VecN& c, const std::vector<char>& use, VecN& x);
   const RobotModel& model_;
   const TaskSpacePool& pool_;
   ControllerConfig cfg_;

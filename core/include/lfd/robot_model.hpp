@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <kdl/chain.hpp>
+#include <kdl/jntarray.hpp>
 #include <kdl/tree.hpp>
 
 namespace urdf { class ModelInterface; }
@@ -121,6 +122,13 @@ void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eig
 
 /// Gravity torques G(q) (kNq; zero for the grippers).
 void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, Eigen::VectorXd& G);
+
+/// The torques that hold a KDL chain still against gravity g (in the chain's base frame), one per
+/// moving joint: what KDL's ChainDynParam::JntToGravity gives (tested equal to 1e-12), by one pass out
+/// (each segment's frame and centre of mass, each joint's axis and a point on it) and one back (the mass
+/// and first moment of everything beyond each joint): a revolute joint holds z . ((S - M o) x -g), a
+/// prismatic one z . (-M g). (KDL's joints cache their last pose: a chain is one thread's.)
+void chain_gravity(const KDL::Chain& chain, const KDL::JntArray& q, const Eigen::Vector3d& g, KDL::JntArray& tau);
 
 /// Joint-space dynamics M(q) qdd + h(q, qd) = tau, with h = C(q,qd) qd + G(q).
 /// \param[out] M (kNq x kNq), block diagonal: the two arms (KDL) and the gripper gap masses.
