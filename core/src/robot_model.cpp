@@ -313,6 +313,99 @@ void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q,
   }
 }
 
+namespace {
+using Vec6 = Eigen::Matrix<double, 6, 1>;  // spatial vectors [angular; linear] in the chain's base frame, at its origin
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+Vec6 motion_cross(const Vec6& v, const Vec6& m) {  // v x m (Featherstone's crm)
+  Vec6 r;
+  r.head<3>() = v.head<3>().cross(m.head<3>());
+  r.tail<3>() = v.tail<3>().cross(m.head<3>()) + v.head<3>().cross(m.tail<3>());
+  return r;
+}
+Vec6 force_cross(const Vec6& v, const Vec6& f) {  // v x* f (crf)
+  Vec6 r;
+  r.head<3>() = v.head<3>().cross(f.head<3>()) + v.tail<3>().cross(f.tail<3>());
+  r.tail<3>() = v.head<3>().cross(f.tail<3>());
+  return r;
+}
+}  // namespace
+
+void chain_dynamics(const KDL::Chain& chain, const KDL::JntArray& q, const KDL::JntArray& qd, const Eigen::Vector3d& g,
+                    Eigen::Ref<Eigen::MatrixXd> M, Eigen::Ref<Eigen::VectorXd> h) {
+  const unsigned n = chain.getNrOfSegments(), dof = chain.getNrOfJoints();
+  constexpr unsigned kMax = 32;
+  if (n > kMax || q.rows() != dof || qd.rows() != dof || M.rows() != dof || M.cols() != dof || h.size() != dof)
+    throw Error("chain_dynamics: a chain of at most 32 segments; q, qd, h with one entry per joint and M square of that size");
+  std::array<Mat6, kMax> inertia;  // each segment's spatial inertia
+  std::array<Vec6, kMax> axis, force;
+  std::array<int, kMax> joint;
+  // Out: frames, joint axes as spatial motions, velocities and (with the base accelerating at -g, which
+  // carries gravity) accelerations for qdd = 0, and each body's force I a + v x* I v.
+  KDL::Frame f = KDL::Frame::Identity();
+  Vec6 v = Vec6::Zero(), a = Vec6::Zero();
+  a.tail<3>() = -g;
+  int j = 0;
+  for (unsigned s = 0; s < n; ++s) {
+    const KDL::Segment& seg = chain.getSegment(s);
+    const KDL::Joint& jt = seg.getJoint();
+    joint[s] = -1;
+    if (jt.getType() != KDL::Joint::None) {
+      const KDL::Vector z = f.M * jt.JointAxis(), o = f * jt.JointOrigin();
+      const Eigen::Vector3d ze(z.x(), z.y(), z.z()), oe(o.x(), o.y(), o.z());
+      Vec6 S;
+      if (jt.getType() <= KDL::Joint::RotZ) S << ze, oe.cross(ze);  // a rotation about the axis through o
+      else S << Eigen::Vector3d::Zero(), ze;
+      axis[s] = S;
+      joint[s] = j;
+      const Vec6 vj = S * qd(j);
+      v += vj;
+      a += motion_cross(v, vj);
+      f = f * seg.pose(q(j++));
+    } else {
+      f = f * seg.pose(0.0);
+    }
+    const KDL::RigidBodyInertia& I = seg.getInertia();
+    const double m = I.getMass();
+    const KDL::Vector cl = I.getCOG(), cw = f * cl;
+    Eigen::Matrix3d Io;  // about the tip frame's origin, in the tip frame
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Io(r, c) = I.getRotationalInertia().data[3 * r + c];
+    const Eigen::Vector3d c_local(cl.x(), cl.y(), cl.z()), c(cw.x(), cw.y(), cw.z());
+    const Eigen::Matrix3d Cl = cross_matrix(c_local), C = cross_matrix(c);
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) R(r, k) = f.M(r, k);
+    const Eigen::Matrix3d Ic = R * (Io + m * Cl * Cl) * R.transpose();  // about the centre of mass, in the base frame
+    Mat6& Iw = inertia[s];
+    Iw.topLeftCorner<3, 3>() = Ic - m * C * C;
+    Iw.topRightCorner<3, 3>() = m * C;
+    Iw.bottomLeftCorner<3, 3>() = -m * C;
+    Iw.bottomRightCorner<3, 3>() = m * Eigen::Matrix3d::Identity();
+    force[s] = Iw * a + force_cross(v, Iw * v);
+  }
+  // Back: each joint carries the forces of everything beyond it (h), and the composite inertia beyond
+  // it gives its column of M (M_ij = S_i^T Ic_j S_j for i before j).
+  Vec6 carried = Vec6::Zero();
+  Mat6 composite = Mat6::Zero();
+  std::array<Vec6, kMax> F;  // Ic_j S_j per joint
+  std::array<unsigned, kMax> seg_of;
+  for (unsigned s = n; s-- > 0;) {
+    carried += force[s];
+    composite += inertia[s];
+    if (joint[s] < 0) continue;
+    h[joint[s]] = axis[s].dot(carried);
+    F[joint[s]] = composite * axis[s];
+    seg_of[joint[s]] = s;
+  }
+  for (unsigned jj = 0; jj < dof; ++jj)
+    for (unsigned ii = 0; ii <= jj; ++ii) M(ii, jj) = M(jj, ii) = axis[seg_of[ii]].dot(F[jj]);
+}
+
 void dynamics(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q, const Eigen::VectorXd& qd,
               Eigen::MatrixXd& M, Eigen::VectorXd& h) {
   M.setZero(RobotModel::kNq, RobotModel::kNq);
@@ -325,10 +418,7 @@ void dynamics(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q
       arm.qd(i) = qd[off + i];
       arm.qdd(i) = 0;
     }
-    arm.dyn.JntToMass(arm.q, arm.mass);
-    arm.rne.CartToJnt(arm.q, arm.qd, arm.qdd, arm.f_ext, arm.tau);
-    M.block<7, 7>(off, off) = arm.mass.data;
-    h.segment<7>(off) = arm.tau.data;
+    chain_dynamics(arm.chain, arm.q, arm.qd, arm.g, M.block<7, 7>(off, off), h.segment<7>(off));
     const int g = RobotModel::gripper_index(hand);
     M(g, g) = model.gripper_mass(hand);
   }

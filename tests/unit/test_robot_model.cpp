@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainjnttojacsolver.hpp>
 
 #include "fixture.hpp"
@@ -148,6 +149,42 @@ TEST(RobotModel, ChainGravityIsKdlsJntToGravity) {
   }
   KDL::JntArray wrong(3), tau(7);
   EXPECT_THROW(chain_gravity(m.arm_chain(Hand::right), wrong, Eigen::Vector3d(0, 0, -9.81), tau), lfd::Error);
+}
+
+// chain_dynamics is KDL's JntToMass and RNE (qdd = 0) in one pass out and one back: the arms' chains and
+// the chains to the finger links, random postures and velocities, a tilted gravity, to 1e-10 relative.
+TEST(RobotModel, ChainDynamicsIsKdlsMassMatrixAndRne) {
+  const RobotModel& m = pr2();
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-2.5, 2.5);
+  std::vector<KDL::Chain> chains = {m.arm_chain(Hand::right), m.arm_chain(Hand::left)};
+  for (const char* finger : {"r_gripper_l_finger_tip_link", "l_gripper_l_finger_tip_link"}) {
+    KDL::Chain c;
+    ASSERT_TRUE(m.tree().getChain("torso_lift_link", finger, c));
+    chains.push_back(c);
+  }
+  const KDL::Vector g(0.4, 0.1, -9.81);
+  for (auto& chain : chains) {
+    const unsigned n = chain.getNrOfJoints();
+    KDL::ChainDynParam dyn(chain, g);
+    KDL::ChainIdSolver_RNE rne(chain, g);
+    for (int trial = 0; trial < 20; ++trial) {
+      KDL::JntArray q(n), qd(n), zero(n), tau(n);
+      for (unsigned j = 0; j < n; ++j) {
+        q(j) = u(rng) * (j == 7 ? 0.01 : 1.0);
+        qd(j) = u(rng);
+      }
+      KDL::JntSpaceInertiaMatrix mass(n);
+      dyn.JntToMass(q, mass);
+      KDL::Wrenches none(chain.getNrOfSegments(), KDL::Wrench::Zero());
+      ASSERT_GE(rne.CartToJnt(q, qd, zero, none, tau), 0);
+      Eigen::MatrixXd M(n, n);
+      Eigen::VectorXd h(n);
+      chain_dynamics(chain, q, qd, Eigen::Vector3d(g.x(), g.y(), g.z()), M, h);
+      EXPECT_LT((M - mass.data).cwiseAbs().maxCoeff(), 1e-10 * (1 + mass.data.cwiseAbs().maxCoeff())) << n << " joints";
+      EXPECT_LT((h - tau.data).cwiseAbs().maxCoeff(), 1e-10 * (1 + tau.data.cwiseAbs().maxCoeff())) << n << " joints";
+    }
+  }
 }
 
 TEST(RobotModel, MassMatrixAndBiasAgreeWithInverseDynamicsTwoWays) {

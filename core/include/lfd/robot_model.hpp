@@ -130,6 +130,12 @@ void gravity(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q,
 /// prismatic one z . (-M g). (KDL's joints cache their last pose: a chain is one thread's.)
 void chain_gravity(const KDL::Chain& chain, const KDL::JntArray& q, const Eigen::Vector3d& g, KDL::JntArray& tau);
 
+/// A KDL chain's joint-space dynamics: M(q) (CRBA) and h(q, qd) = C(q, qd) qd + G(q) (RNE with the base
+/// accelerating at -g), as spatial vectors in the chain's base frame from one pass along the chain and one
+/// back: what KDL's ChainDynParam::JntToMass and ChainIdSolver_RNE give (tested equal to 1e-10).
+void chain_dynamics(const KDL::Chain& chain, const KDL::JntArray& q, const KDL::JntArray& qd, const Eigen::Vector3d& g,
+                    Eigen::Ref<Eigen::MatrixXd> M, Eigen::Ref<Eigen::VectorXd> h);
+
 /// Joint-space dynamics M(q) qdd + h(q, qd) = tau, with h = C(q,qd) qd + G(q).
 /// \param[out] M (kNq x kNq), block diagonal: the two arms (KDL) and the gripper gap masses.
 /// \param[out] h (kNq): Coriolis, centrifugal and gravity torques; joint damping is not included.
