@@ -1,13 +1,11 @@
 #include "lfd/robot_model.hpp"
 
+#include <array>
 #include <fstream>
 #include <map>
 #include <sstream>
 
-#include <kdl/chaindynparam.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
-#include <kdl/chainidsolver_recursive_newton_euler.hpp>
-#include <kdl/chainjnttojacsolver.hpp>
 #include <urdf_parser/urdf_parser.h>
 
 #include "lfd/error.hpp"
@@ -171,20 +169,11 @@ int RobotModel::joint_index(const std::string& name) const {
 // ModelData owns copies of the chains its solvers work on, and the RobotModel stays read-only.
 struct ModelData::Arm {
   Arm(const KDL::Chain& original, const KDL::Vector& gravity)
-      : chain(original), fk(chain), jac_solver(chain), dyn(chain, gravity), rne(chain, gravity), g(gravity.x(), gravity.y(), gravity.z()),
-        q(chain.getNrOfJoints()), qd(chain.getNrOfJoints()),
-        qdd(chain.getNrOfJoints()), tau(chain.getNrOfJoints()), jac(chain.getNrOfJoints()), mass(chain.getNrOfJoints()),
-        f_ext(chain.getNrOfSegments(), KDL::Wrench::Zero()) {}
-  KDL::Chain chain;
-  KDL::ChainFkSolverPos_recursive fk;
-  KDL::ChainJntToJacSolver jac_solver;
-  KDL::ChainDynParam dyn;
-  KDL::ChainIdSolver_RNE rne;
+      : chain(original), g(gravity.x(), gravity.y(), gravity.z()), q(chain.getNrOfJoints()), qd(chain.getNrOfJoints()),
+        tau(chain.getNrOfJoints()) {}
+  KDL::Chain chain;   // hand_kinematics, chain_gravity and chain_dynamics compose its segments' frames
   Eigen::Vector3d g;  // gravity in the chain's base frame
-  KDL::JntArray q, qd, qdd, tau;
-  KDL::Jacobian jac;
-  KDL::JntSpaceInertiaMatrix mass;
-  KDL::Wrenches f_ext;
+  KDL::JntArray q, qd, tau;
 };
 
 ModelData::ModelData(const RobotModel& model) : model_(model), torso_chain_(model.torso_chain()) {
@@ -416,7 +405,6 @@ void dynamics(const RobotModel& model, ModelData& data, const Eigen::VectorXd& q
     for (int i = 0; i < RobotModel::kArmDof; ++i) {
       arm.q(i) = q[off + i];
       arm.qd(i) = qd[off + i];
-      arm.qdd(i) = 0;
     }
     chain_dynamics(arm.chain, arm.q, arm.qd, arm.g, M.block<7, 7>(off, off), h.segment<7>(off));
     const int g = RobotModel::gripper_index(hand);
