@@ -3,6 +3,7 @@
 #include <array>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <kdl/chainfksolverpos_recursive.hpp>
@@ -200,6 +201,27 @@ void ModelData::set_torso(double z) {
   base_to_torso_.translation() = Eigen::Vector3d(f.p.x(), f.p.y(), f.p.z());
 }
 
+namespace {
+// One segment of a pass along a KDL chain: f (the chain's base to the segment's start) becomes the base to
+// its tip, composed as KDL's FK solver composes it, and a moving joint's axis z and a point o on it, in
+// the chain's base frame before the joint moves, are returned (j: the next joint's index in q, advanced).
+struct JointLine {
+  Eigen::Vector3d z, o;
+  bool revolute;  // else prismatic
+};
+std::optional<JointLine> compose_segment(const KDL::Segment& seg, const KDL::JntArray& q, int& j, KDL::Frame& f) {
+  const KDL::Joint& joint = seg.getJoint();
+  if (joint.getType() == KDL::Joint::None) {
+    f = f * seg.pose(0.0);
+    return std::nullopt;
+  }
+  const KDL::Vector z = f.M * joint.JointAxis(), o = f * joint.JointOrigin();
+  f = f * seg.pose(q(j++));
+  // RotAxis, RotX, RotY, RotZ come first in KDL's order
+  return JointLine{{z.x(), z.y(), z.z()}, {o.x(), o.y(), o.z()}, joint.getType() <= KDL::Joint::RotZ};
+}
+}  // namespace
+
 void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eigen::VectorXd& q,
                      HandKinematics& out, bool with_jacobian) {
   (void)model;
@@ -210,26 +232,13 @@ void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eig
   // base frame, before the joint moves, the geometric Jacobian at the tip: a revolute joint's column is
   // (z x (p_tip - o), z), a prismatic one's (z, 0). KDL's ChainJntToJacSolver composes the same frames
   // again and moves every earlier column's reference point at every segment (tested equal to 1e-12).
+  for (int i = 0; i < RobotModel::kArmDof; ++i) arm.q(i) = q[off + i];
   KDL::Frame f = KDL::Frame::Identity();
-  Eigen::Matrix<double, 3, RobotModel::kArmDof> axis, point;
-  std::array<bool, RobotModel::kArmDof> revolute{};
+  std::array<JointLine, RobotModel::kArmDof> line;
   int j = 0;
   for (unsigned s = 0; s < arm.chain.getNrOfSegments(); ++s) {
-    const KDL::Segment& seg = arm.chain.getSegment(s);
-    const KDL::Joint& joint = seg.getJoint();
-    if (joint.getType() == KDL::Joint::None) {
-      f = f * seg.pose(0.0);
-      continue;
-    }
-    if (with_jacobian) {
-      const KDL::Vector z = f.M * joint.JointAxis(), o = f * joint.JointOrigin();
-      axis.col(j) = Eigen::Vector3d(z.x(), z.y(), z.z());
-      point.col(j) = Eigen::Vector3d(o.x(), o.y(), o.z());
-      revolute[j] = joint.getType() <= KDL::Joint::RotZ;  // RotAxis, RotX, RotY, RotZ come first in KDL's order
-    }
-    arm.q(j) = q[off + j];
-    f = f * seg.pose(arm.q(j));
-    ++j;
+    const int k = j;
+    if (const auto l = compose_segment(arm.chain.getSegment(s), arm.q, j, f)) line[k] = *l;
   }
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   for (int r = 0; r < 3; ++r)
@@ -240,9 +249,9 @@ void hand_kinematics(const RobotModel& model, ModelData& data, Hand h, const Eig
   const Eigen::Vector3d tip = T.translation();
   const Eigen::Matrix3d& R = data.base_to_torso_.linear();
   for (int c = 0; c < j; ++c) {
-    const Eigen::Vector3d z = R * axis.col(c);
-    if (revolute[c]) {
-      out.jacobian.block<3, 1>(0, c) = R * axis.col(c).cross(tip - point.col(c));
+    const Eigen::Vector3d z = R * line[c].z;
+    if (line[c].revolute) {
+      out.jacobian.block<3, 1>(0, c) = R * line[c].z.cross(tip - line[c].o);
       out.jacobian.block<3, 1>(3, c) = z;
     } else {
       out.jacobian.block<3, 1>(0, c) = z;
@@ -256,24 +265,16 @@ void chain_gravity(const KDL::Chain& chain, const KDL::JntArray& q, const Eigen:
   constexpr unsigned kMax = 32;
   if (n > kMax || q.rows() != chain.getNrOfJoints() || tau.rows() != chain.getNrOfJoints())
     throw Error("chain_gravity: a chain of at most 32 segments, q and tau with one entry per joint");
-  std::array<Eigen::Vector3d, kMax> axis, point, com;
+  std::array<std::optional<JointLine>, kMax> line;  // none for a fixed segment
+  std::array<int, kMax> joint;                       // the moving joint's index in q
+  std::array<Eigen::Vector3d, kMax> com;
   std::array<double, kMax> mass;
-  std::array<int, kMax> joint;  // the joint's index in q, -1 for a fixed segment
   KDL::Frame f = KDL::Frame::Identity();
   int j = 0;
   for (unsigned s = 0; s < n; ++s) {
     const KDL::Segment& seg = chain.getSegment(s);
-    const KDL::Joint& jt = seg.getJoint();
-    joint[s] = -1;
-    if (jt.getType() != KDL::Joint::None) {
-      const KDL::Vector z = f.M * jt.JointAxis(), o = f * jt.JointOrigin();
-      axis[s] = {z.x(), z.y(), z.z()};
-      point[s] = {o.x(), o.y(), o.z()};
-      joint[s] = j;
-      f = f * seg.pose(q(j++));
-    } else {
-      f = f * seg.pose(0.0);
-    }
+    joint[s] = j;
+    line[s] = compose_segment(seg, q, j, f);
     const KDL::Vector c = f * seg.getInertia().getCOG();  // the inertia is in the segment's tip frame
     com[s] = {c.x(), c.y(), c.z()};
     mass[s] = seg.getInertia().getMass();
@@ -283,10 +284,9 @@ void chain_gravity(const KDL::Chain& chain, const KDL::JntArray& q, const Eigen:
   for (unsigned s = n; s-- > 0;) {
     M += mass[s];
     S += mass[s] * com[s];
-    if (joint[s] < 0) continue;
-    const auto type = chain.getSegment(s).getJoint().getType();
-    const bool revolute = type <= KDL::Joint::RotZ;  // RotAxis, RotX, RotY, RotZ come first in KDL's order
-    tau(joint[s]) = revolute ? axis[s].dot((S - M * point[s]).cross(-g)) : axis[s].dot(-M * g);
+    if (!line[s]) continue;
+    const JointLine& l = *line[s];
+    tau(joint[s]) = l.revolute ? l.z.dot((S - M * l.o).cross(-g)) : l.z.dot(-M * g);
   }
 }
 
@@ -341,22 +341,17 @@ void chain_dynamics(const KDL::Chain& chain, const KDL::JntArray& q, const KDL::
   int j = 0;
   for (unsigned s = 0; s < n; ++s) {
     const KDL::Segment& seg = chain.getSegment(s);
-    const KDL::Joint& jt = seg.getJoint();
     joint[s] = -1;
-    if (jt.getType() != KDL::Joint::None) {
-      const KDL::Vector z = f.M * jt.JointAxis(), o = f * jt.JointOrigin();
-      const Eigen::Vector3d ze(z.x(), z.y(), z.z()), oe(o.x(), o.y(), o.z());
+    const int k = j;
+    if (const auto l = compose_segment(seg, q, j, f)) {
       Vec6 S;
-      if (jt.getType() <= KDL::Joint::RotZ) S << ze, oe.cross(ze);  // a rotation about the axis through o
-      else S << Eigen::Vector3d::Zero(), ze;
+      if (l->revolute) S << l->z, l->o.cross(l->z);  // a rotation about the axis through o
+      else S << Eigen::Vector3d::Zero(), l->z;
       axis[s] = S;
-      joint[s] = j;
-      const Vec6 vj = S * qd(j);
+      joint[s] = k;
+      const Vec6 vj = S * qd(k);
       v += vj;
       a += motion_cross(v, vj);
-      f = f * seg.pose(q(j++));
-    } else {
-      f = f * seg.pose(0.0);
     }
     const KDL::RigidBodyInertia& I = seg.getInertia();
     const double m = I.getMass();

@@ -124,19 +124,26 @@ TEST(RobotModel, HandKinematicsAreKdlsSolversInOnePass) {
   }
 }
 
+// The chains the model's own dynamics use (the arms to their tool frames) and those of the world's
+// counterbalance (to the finger links, the prismatic gap joint included).
+std::vector<KDL::Chain> dynamics_chains(const RobotModel& m) {
+  std::vector<KDL::Chain> chains = {m.arm_chain(Hand::right), m.arm_chain(Hand::left)};
+  for (const char* finger : {"r_gripper_l_finger_tip_link", "l_gripper_l_finger_tip_link"}) {
+    KDL::Chain c;
+    if (!m.tree().getChain("torso_lift_link", finger, c)) throw lfd::Error(std::string("no chain to ") + finger);
+    chains.push_back(c);
+  }
+  return chains;
+}
+
 // chain_gravity is KDL's JntToGravity, faster: the arms' chains and the world's chains to the finger
 // links (the gap joint, prismatic, included), at random postures, to 1e-12 relative.
 TEST(RobotModel, ChainGravityIsKdlsJntToGravity) {
   const RobotModel& m = pr2();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-2.5, 2.5);
-  std::vector<KDL::Chain> chains = {m.arm_chain(Hand::right), m.arm_chain(Hand::left)};
-  for (const char* finger : {"r_gripper_l_finger_tip_link", "l_gripper_l_finger_tip_link"}) {
-    KDL::Chain c;
-    ASSERT_TRUE(m.tree().getChain("torso_lift_link", finger, c));
-    chains.push_back(c);
-  }
-  for (auto& chain : chains) {
+  const std::vector<KDL::Chain> chains = dynamics_chains(m);
+  for (const auto& chain : chains) {
     const unsigned n = chain.getNrOfJoints();
     KDL::ChainDynParam dyn(chain, KDL::Vector(0.3, -0.2, -9.81));
     for (int trial = 0; trial < 20; ++trial) {
@@ -157,14 +164,9 @@ TEST(RobotModel, ChainDynamicsIsKdlsMassMatrixAndRne) {
   const RobotModel& m = pr2();
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> u(-2.5, 2.5);
-  std::vector<KDL::Chain> chains = {m.arm_chain(Hand::right), m.arm_chain(Hand::left)};
-  for (const char* finger : {"r_gripper_l_finger_tip_link", "l_gripper_l_finger_tip_link"}) {
-    KDL::Chain c;
-    ASSERT_TRUE(m.tree().getChain("torso_lift_link", finger, c));
-    chains.push_back(c);
-  }
+  const std::vector<KDL::Chain> chains = dynamics_chains(m);
   const KDL::Vector g(0.4, 0.1, -9.81);
-  for (auto& chain : chains) {
+  for (const auto& chain : chains) {
     const unsigned n = chain.getNrOfJoints();
     KDL::ChainDynParam dyn(chain, g);
     KDL::ChainIdSolver_RNE rne(chain, g);
