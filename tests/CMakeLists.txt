@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 
-set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn timing config command objects session cli)
+set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn timing conditioning config command objects session cli)
 foreach(t ${LFD_UNIT_TESTS})
   add_executable(test_${t} unit/test_${t}.cpp)
   target_include_directories(test_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -53,6 +53,10 @@ Config config_from_json(const json& j) {
     if (!j["timing"].is_string()) throw Error("config: 'timing' must be a string", "\"reference\" or \"phase\"");
     c.learn.timing = timing_from_name(j["timing"].get<std::string>());
   }
+  if (j.contains("covariance")) {
+    if (!j["covariance"].is_string()) throw Error("config: 'covariance' must be a string", "\"sample\" or \"shrinkage\"");
+    c.learn.covariance = covariance_from_name(j["covariance"].get<std::string>());
+  }
   if (!j.contains("precision")) throw Error("config: missing 'precision' (p_max, sigma_max per task-map kind)");
   c.learn.precision = precision_config_from_json(j["precision"]);
   if (j.contains("controller")) {

@@ -49,8 +49,9 @@ std::vector<int> concurrent_groups(const Skill& s) {
 // Skill::loo_error of the position-like and orientation-like task spaces: for each demonstration j,
 // the ProMP of the others' weights conditioned on j's start (as plan_reproduction conditions on the
 // current state), and per time the squared error of its mean against j (averaged over the task space's
-// dimensions); the root of the mean over j. W: each demonstration's weights (K x D).
-Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::MatrixXd>& W) {
+// dimensions); the root of the mean over j. W: each demonstration's weights (K x D). With
+// Covariance::shrinkage the others' ProMP is conditioned as a reproduction would condition it.
+Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::MatrixXd>& W, Covariance cov) {
   const int N = static_cast<int>(W.size()), K = s.basis.num_basis, n = s.n_points;
   const Eigen::MatrixXd Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(n, 0.0, 1.0));
   Eigen::MatrixXd err = Eigen::MatrixXd::Zero(n, s.pool.size());
@@ -67,7 +68,8 @@ Eigen::MatrixXd leave_one_out_error(const Skill& s, const std::vector<Eigen::Mat
         for (int d = 0; d < ts.dim; ++d) Wi.block(d * K, c, K, 1) = W[k].col(ts.offset + d);
         ++c;
       }
-      const ProMP others = promp_from_weights(Wi, ts.dim, K, prior * prior);
+      ProMP others = promp_from_weights(Wi, ts.dim, K, prior * prior);
+      if (cov == Covariance::shrinkage) others.shrinkage = shrinkage_intensity(Wi);
       // Demonstration j as its own weights give it (its regression), so that the errors depend only on
       // the spread of the weights, as sigma does, and not on how far the frame's origin is.
       const Eigen::MatrixXd held = Phi * W[j].middleCols(ts.offset, ts.dim);
@@ -232,8 +234,9 @@ Skill learn_skill(const TaskSpacePool& pool, const std::vector<Demonstration>& d
       for (int d = 0; d < ts.dim; ++d) Wi.block(d * K, k, K, 1) = W[k].col(ts.offset + d);
     const double prior = opt.precision.of(ts.kind).prior_std;
     s.promps.push_back(promp_from_weights(Wi, ts.dim, K, prior * prior));
+    if (opt.covariance == Covariance::shrinkage) s.promps.back().shrinkage = shrinkage_intensity(Wi);
   }
-  if (opt.precision.selection == SelectionRule::leave_one_out && N >= 2) s.loo_error = leave_one_out_error(s, W);
+  if (opt.precision.selection == SelectionRule::leave_one_out && N >= 2) s.loo_error = leave_one_out_error(s, W, opt.covariance);
   s.std_dev = task_std(s);
   update_precision(s);
   return s;

@@ -1,6 +1,8 @@
 #include "lfd/promp.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Cholesky>
 
@@ -79,6 +81,42 @@ ProMP promp_from_weights(const Eigen::MatrixXd& W, int dim, int num_basis, doubl
   return p;
 }
 
+double shrinkage_intensity(const Eigen::MatrixXd& W) {
+  const Eigen::Index p = W.rows(), N = W.cols();
+  if (N < 3 || p < 2) return 0;
+  // Standardised deviations: x_ki = (w_ki - mean_i) / sd_i; rows that do not vary take no part.
+  Eigen::MatrixXd X = W.colwise() - W.rowwise().mean();
+  const Eigen::VectorXd var = X.rowwise().squaredNorm() / static_cast<double>(N - 1);
+  const double tiny = 1e-24 * std::max(var.maxCoeff(), 1e-300);
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index i = 0; i < p; ++i)
+    if (var[i] > tiny) {
+      X.row(i) /= std::sqrt(var[i]);
+      rows.push_back(i);
+    }
+  // r_ij = N / (N - 1) * mean_k(x_ki x_kj); Var(r_ij) = N / (N - 1)^3 * sum_k (x_ki x_kj - mean_k(x_ki x_kj))^2.
+  const double n = static_cast<double>(N);
+  double num = 0, den = 0;
+  Eigen::ArrayXd prod(N);
+  for (size_t a = 0; a < rows.size(); ++a)
+    for (size_t b = a + 1; b < rows.size(); ++b) {
+      prod = X.row(rows[a]).array() * X.row(rows[b]).array();
+      const double m = prod.mean();
+      const double r = n / (n - 1) * m;
+      num += n / ((n - 1) * (n - 1) * (n - 1)) * (prod - m).square().sum();
+      den += r * r;
+    }
+  if (!(den > 0)) return 0;
+  return std::clamp(num / den, 0.0, 1.0);
+}
+
+Eigen::MatrixXd conditioning_covariance(const ProMP& p) {
+  if (p.shrinkage == 0) return p.sigma;
+  Eigen::MatrixXd s = (1 - p.shrinkage) * p.sigma;
+  s.diagonal() = p.sigma.diagonal();
+  return s;
+}
+
 Eigen::MatrixXd promp_mean(const ProMP& p, const Eigen::MatrixXd& Phi) {
   // y_t,d = phi_t^T w_d: with the weights as a K x d matrix, the mean is Phi * Wm.
   const Eigen::Map<const Eigen::MatrixXd> Wm(p.mu.data(), p.num_basis, p.dim);
@@ -106,12 +144,14 @@ ProMP promp_condition(const ProMP& p, const Eigen::VectorXd& phi, const Eigen::V
   // Psi (dK x d): block diagonal with phi in each block, so Psi^T w = (phi^T w_1, ..., phi^T w_d).
   Eigen::MatrixXd Psi = Eigen::MatrixXd::Zero(d * K, d);
   for (int k = 0; k < d; ++k) Psi.block(k * K, k, K, 1) = phi;
-  const Eigen::MatrixXd SPsi = p.sigma * Psi;                        // dK x d
+  const Eigen::MatrixXd sigma = conditioning_covariance(p);
+  const Eigen::MatrixXd SPsi = sigma * Psi;                          // dK x d
   const Eigen::MatrixXd S = sigma_y + Psi.transpose() * SPsi;        // d x d
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
   ProMP out = p;
   out.mu = p.mu + SPsi * ldlt.solve(y - Psi.transpose() * p.mu);
-  out.sigma = p.sigma - SPsi * ldlt.solve(SPsi.transpose());
+  out.sigma = sigma - SPsi * ldlt.solve(SPsi.transpose());
+  out.shrinkage = 0;
   return out;
 }
 

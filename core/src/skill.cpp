@@ -22,6 +22,12 @@ using nlohmann::json;
 
 Eigen::VectorXd Skill::times() const { return Eigen::VectorXd::LinSpaced(n_points, 0.0, duration); }
 
+const char* covariance_name(Covariance c) { return c == Covariance::shrinkage ? "shrinkage" : "sample"; }
+Covariance covariance_from_name(const std::string& s) {
+  for (Covariance c : {Covariance::sample, Covariance::shrinkage})
+    if (s == covariance_name(c)) return c;
+  throw Error("unknown covariance '" + s + "'", "sample or shrinkage");
+}
 const char* timing_name(Timing t) { return t == Timing::phase ? "phase" : "reference"; }
 Timing timing_from_name(const std::string& s) {
   for (Timing t : {Timing::reference, Timing::phase})
@@ -141,6 +147,7 @@ json skill_to_json(const Skill& s) {
       const ProMP& p = s.promps.at(i);
       js["mu_w"] = to_json(p.mu);
       js["sigma_w"] = to_json(p.sigma);
+      if (p.shrinkage != 0) js["shrinkage"] = p.shrinkage;
       js["precision"] = to_json(Eigen::VectorXd(s.precision.col(i)));
       if (s.loo_error.size() > 0) js["loo_error"] = to_json(Eigen::VectorXd(s.loo_error.col(i)));
     }
@@ -211,6 +218,11 @@ Skill skill_from_json(const json& j) {
     p.num_basis = K;
     p.mu = vector_from_json(need(spaces[i], "mu_w", w), w + ".mu_w", dk);
     p.sigma = matrix_from_json(need(spaces[i], "sigma_w", w), w + ".sigma_w", dk, dk);
+    // Optional (covariance shrinkage): absent is 0, the sample covariance.
+    if (spaces[i].contains("shrinkage")) {
+      p.shrinkage = number(spaces[i], "shrinkage", w);
+      if (!(p.shrinkage >= 0 && p.shrinkage <= 1)) throw Error("skill: " + w + ".shrinkage must be a number in [0, 1]", "0 (the sample covariance) .. 1");
+    }
     s.precision.col(i) = vector_from_json(need(spaces[i], "precision", w), w + ".precision", s.n_points);
     // Optional (selection leave_one_out): all task spaces have it or none.
     if (spaces[i].contains("loo_error") != spaces[0].contains("loo_error")) throw Error("skill: " + w + " must have loo_error like the other task spaces");

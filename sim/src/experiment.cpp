@@ -344,7 +344,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
   for (Condition c : opt.conditions) {
     if (is_correction(c)) {
       LearnOptions lc = learn;
-      if (c == Condition::correction_plus) lc.precision.correction_window = CorrectionWindow::adaptive;
+      if (c == Condition::correction_plus) {
+        lc.precision.correction_window = CorrectionWindow::adaptive;
+        lc.covariance = opt.covariance_plus;
+      }
       auto base = std::make_unique<Skill>(learn_skill(pool, demos, lc));
       if (res.precision.empty()) {
         res.precision.push_back(base->precision);
@@ -359,6 +362,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     LearnOptions lc = learn;
     if (c == Condition::automatic_plus) lc.precision.selection = opt.selection_plus;
     if (c == Condition::spoken_plus) lc.timing = Timing::phase;
+    if (c == Condition::automatic_plus || c == Condition::spoken_plus) lc.covariance = opt.covariance_plus;
     for (int n = 1; n <= opt.max_demos; ++n) {
       check_cancelled();
       auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), lc));
@@ -772,7 +776,8 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
   return {{"options", {{"demos", opt.max_demos}, {"trials", opt.trials}, {"seed", opt.seed}, {"test_cells", cells},
                        {"poses", opt.truth_poses ? "truth" : "aruco"}, {"teacher", opt.teacher},
                        {"teacher_variability", opt.teacher_variability}, {"sigma_max", opt.calibrate ? "calibrated" : "config"},
-                       {"calibration_motions", opt.calibration_motions}, {"calibration_divisor", opt.calibration_divisor}}},
+                       {"calibration_motions", opt.calibration_motions}, {"calibration_divisor", opt.calibration_divisor},
+                       {"selection_plus", selection_name(opt.selection_plus)}, {"covariance_plus", covariance_name(opt.covariance_plus)}}},
           {"calibrated", r.calibrated},
           {"sigma_max", sigma_max},
           {"teacher_demonstrations", training},

@@ -30,7 +30,9 @@ Options experiment_options(ExperimentCli& c) {
        }, "sigma_max from the teacher's random motions (§6.1) or from the config")
       .integer("--calibration-motions", &opt.calibration_motions, 2, 100, "random motions of the calibration (default 6)")
       .custom("--selection", "inverse_variance|leave_one_out|thesis", [&opt](const std::string& v) { opt.selection_plus = selection_from_name(v); },
-              "the auto+ condition's rule");
+              "the auto+ condition's rule")
+      .custom("--covariance-plus", "shrinkage|sample", [&opt](const std::string& v) { opt.covariance_plus = covariance_from_name(v); },
+              "what the + conditions' reproductions condition on (default shrinkage)");
   return cli;
 }
 

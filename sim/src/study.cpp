@@ -51,6 +51,7 @@ const std::map<std::string, json>& config_keys() {
     std::map<std::string, json> k;
     leaves(read_json(LFD_DEFAULT_CONFIG, "the default config"), "", k);
     k["timing"] = "reference";
+    k["covariance"] = "sample";
     return k;
   }();
   return keys;

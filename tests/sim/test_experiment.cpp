@@ -89,6 +89,7 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
 TEST(Experiment, PhaseTimingKeepsTheJointsBelowTheirVelocityLimits) {
   ExperimentOptions opt;
   opt.conditions = {Condition::spoken, Condition::spoken_plus};
+  opt.covariance_plus = Covariance::sample;  // the timing's effect alone
   opt.max_demos = 4;
   opt.test_cells = {{2, 5}, {3, 4}};
   opt.trials = 1;
@@ -112,6 +113,41 @@ TEST(Experiment, PhaseTimingKeepsTheJointsBelowTheirVelocityLimits) {
   const std::string plus = tables.substr(tables.find("Condition spoken+"));
   EXPECT_NE(plus.find("   spoken "), std::string::npos) << "printed beside the faithful spoken condition";
   EXPECT_NE(plus.find("peak_speed"), std::string::npos);
+}
+
+// Issue 14: four human demonstrations whose three start offsets span the 3D space of starts (seed 2's
+// first four training cells) fit any start exactly; the sample covariance's conditioning extrapolates
+// their few millimetres of imprecision to the test cells' starts and draws centimetres off (the thesis
+// rule and every selection alike: auto+ at N = 4 with seed 2 4.67 cm over the six cells). The shrunk
+// covariance keeps every cell within 1 cm; with two demonstrations there is nothing to shrink.
+TEST(Experiment, AShrunkCovarianceKeepsFourHumanDemonstrationsWithinACentimetre) {
+  ExperimentOptions opt;
+  opt.conditions = {Condition::automatic_plus};
+  opt.max_demos = 4;
+  opt.seed = 2;
+  opt.test_cells = {{1, 1}, {2, 5}, {3, 4}};
+  opt.trials = 1;
+  opt.covariance_plus = Covariance::sample;
+  const ExperimentResult sample = run_experiment(pr2(), opt);
+  opt.covariance_plus = Covariance::shrinkage;
+  const ExperimentResult shrunk = run_experiment(pr2(), opt);
+  ASSERT_EQ(sample.trials.size(), 12u);
+  ASSERT_EQ(shrunk.trials.size(), 12u);
+  double sample_sum = 0;
+  for (size_t k = 0; k < shrunk.trials.size(); ++k) {
+    const TrialResult &a = sample.trials[k], &b = shrunk.trials[k];
+    ASSERT_EQ(a.n, b.n);
+    std::printf("N=%d (%d,%d): sample covariance d_min %.2f cm, shrunk %.2f cm (l %.2f cm)\n", a.n, a.cell[0], a.cell[1],
+                100 * a.metrics.d_min, 100 * b.metrics.d_min, 100 * b.metrics.length);
+    if (a.n <= 2) EXPECT_EQ(a.metrics.d_min, b.metrics.d_min) << "nothing to shrink with two demonstrations";
+    if (a.n != 4) continue;
+    sample_sum += a.metrics.d_min;
+    EXPECT_TRUE(b.metrics.drawn);
+    EXPECT_LE(b.metrics.d_min, 0.01);
+    EXPECT_LE(b.metrics.length, 0.01);
+  }
+  EXPECT_GE(sample_sum / 3, 0.03) << "the sample covariance's extrapolation";
+  EXPECT_EQ(experiment_json(shrunk, opt)["options"]["covariance_plus"], "shrinkage");
 }
 
 TEST(Experiment, UnknownTeacherIsAClearError) {

@@ -25,6 +25,7 @@ struct LearnOptions {
   bool align = true;           // false skips DTW (demonstrations are then only resampled)
   PrecisionConfig precision;
   Timing timing = Timing::reference;  // how a reproduction's time follows the skill (skill.hpp)
+  Covariance covariance = Covariance::sample;  // what a reproduction conditions on (skill.hpp)
 };
 
 /// Learn a skill from demonstrations (all of the pool's task spaces). Importance labels and

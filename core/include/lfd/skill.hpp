@@ -27,6 +27,20 @@ enum class Timing { reference, phase };
 /// "reference" or "phase"; throws lfd::Error naming the accepted ones.
 [[nodiscard]] Timing timing_from_name(const std::string& s);
 
+/// Which covariance a reproduction conditions each ProMP on (eq. 5.3).
+///   sample:    the weights' sample covariance (the thesis).
+///   shrinkage: the same with its correlations shrunk towards 0 by Schafer & Strimmer's intensity
+///              (shrinkage_intensity() in promp.hpp, ProMP::shrinkage, computed when learning). With few
+///              demonstrations against 20 weights per dimension the sample covariance's correlations are
+///              mostly noise: four demonstrations whose three start offsets span the 3D start space fit
+///              any start exactly and the conditioned mean extrapolates their noise to starts outside
+///              them (the pencil several cm off at N = 4 and 5). The precision's variances keep the sample
+///              covariance.
+enum class Covariance { sample, shrinkage };
+[[nodiscard]] const char* covariance_name(Covariance c);
+/// "sample" or "shrinkage"; throws lfd::Error naming the accepted ones.
+[[nodiscard]] Covariance covariance_from_name(const std::string& s);
+
 struct Skill {
   static constexpr int kFormatVersion = 1;
   static constexpr int kMaxPoints = 100000;  // n_points accepted from a file
