@@ -118,35 +118,42 @@ TEST(Experiment, PhaseTimingKeepsTheJointsBelowTheirVelocityLimits) {
 // Issue 14: four human demonstrations whose three start offsets span the 3D space of starts (seed 2's
 // first four training cells) fit any start exactly; the sample covariance's conditioning extrapolates
 // their few millimetres of imprecision to the test cells' starts and draws centimetres off (the thesis
-// rule and every selection alike: auto+ at N = 4 with seed 2 4.67 cm over the six cells). The shrunk
-// covariance keeps every cell within 1 cm; with two demonstrations there is nothing to shrink.
+// rule and every selection alike: auto+ at N = 4 with seed 2 4.67 cm over the six cells). With the shrunk
+// covariance auto+ keeps every cell within 1 cm, where the thesis's automatic condition misses by
+// centimetres; with two demonstrations there is nothing to shrink.
 TEST(Experiment, AShrunkCovarianceKeepsFourHumanDemonstrationsWithinACentimetre) {
   ExperimentOptions opt;
-  opt.conditions = {Condition::automatic_plus};
   opt.max_demos = 4;
   opt.seed = 2;
   opt.test_cells = {{1, 1}, {2, 5}, {3, 4}};
   opt.trials = 1;
+  opt.conditions = {Condition::automatic, Condition::automatic_plus};  // the same jobs (and start postures) in both runs
   opt.covariance_plus = Covariance::sample;
   const ExperimentResult sample = run_experiment(pr2(), opt);
   opt.covariance_plus = Covariance::shrinkage;
   const ExperimentResult shrunk = run_experiment(pr2(), opt);
-  ASSERT_EQ(sample.trials.size(), 12u);
-  ASSERT_EQ(shrunk.trials.size(), 12u);
-  double sample_sum = 0;
-  for (size_t k = 0; k < shrunk.trials.size(); ++k) {
-    const TrialResult &a = sample.trials[k], &b = shrunk.trials[k];
+  ASSERT_EQ(sample.trials.size(), 24u);
+  ASSERT_EQ(shrunk.trials.size(), 24u);
+  double sample_sum = 0, thesis_sum = 0;
+  for (size_t k = 0; k < 12; ++k) {
+    const TrialResult &t = shrunk.trials[k], &a = sample.trials[k + 12], &b = shrunk.trials[k + 12];
+    ASSERT_EQ(t.condition, Condition::automatic);
+    ASSERT_EQ(b.condition, Condition::automatic_plus);
+    EXPECT_EQ(t.metrics.d_min, sample.trials[k].metrics.d_min) << "the thesis's condition does not use the option";
     ASSERT_EQ(a.n, b.n);
-    std::printf("N=%d (%d,%d): sample covariance d_min %.2f cm, shrunk %.2f cm (l %.2f cm)\n", a.n, a.cell[0], a.cell[1],
-                100 * a.metrics.d_min, 100 * b.metrics.d_min, 100 * b.metrics.length);
+    ASSERT_EQ(t.n, b.n);
+    std::printf("N=%d (%d,%d): thesis rule d_min %.2f cm; auto+ with the sample covariance %.2f cm, shrunk %.2f cm (l %.2f cm)\n", a.n,
+                a.cell[0], a.cell[1], 100 * t.metrics.d_min, 100 * a.metrics.d_min, 100 * b.metrics.d_min, 100 * b.metrics.length);
     if (a.n <= 2) EXPECT_EQ(a.metrics.d_min, b.metrics.d_min) << "nothing to shrink with two demonstrations";
     if (a.n != 4) continue;
     sample_sum += a.metrics.d_min;
+    thesis_sum += t.metrics.d_min;
     EXPECT_TRUE(b.metrics.drawn);
     EXPECT_LE(b.metrics.d_min, 0.01);
     EXPECT_LE(b.metrics.length, 0.01);
   }
   EXPECT_GE(sample_sum / 3, 0.03) << "the sample covariance's extrapolation";
+  EXPECT_GE(thesis_sum / 3, 0.03) << "the thesis's automatic condition";
   EXPECT_EQ(experiment_json(shrunk, opt)["options"]["covariance_plus"], "shrinkage");
 }
 
@@ -212,6 +219,7 @@ TEST(Experiment, CellListsAreParsedOrRejected) {
 TEST(Experiment, CorrectionConditionAndPlotsAreProduced) {
   ExperimentOptions opt;
   opt.conditions = {Condition::correction, Condition::correction_plus};
+  opt.covariance_plus = Covariance::sample;  // the window's effect alone
   opt.max_demos = 3;
   opt.test_cells = {{2, 2}};
   opt.trials = 1;
