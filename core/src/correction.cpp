@@ -22,6 +22,21 @@ int violation_sign(Violation v) {
   }
 }
 
+std::optional<Eigen::VectorXd> worst_positive(const TaskSpace& ts, const Correction& c) {
+  const Eigen::VectorXd des = c.desired.segment(ts.offset, ts.dim);
+  std::optional<Eigen::VectorXd> worst;
+  double d = -1;
+  for (const auto& e : c.examples)
+    if (e.positive) {
+      const double de = task_distance(ts, e.y.segment(ts.offset, ts.dim), des);
+      if (de > d) {
+        d = de;
+        worst = e.y.segment(ts.offset, ts.dim);
+      }
+    }
+  return worst;
+}
+
 std::vector<Violation> judge(const TaskSpacePool& pool, const PrecisionConfig& cfg, const Correction& c) {
   const int D = pool.total_dim();
   if (c.desired.size() != D || c.stopped.size() != D)
@@ -31,18 +46,12 @@ std::vector<Violation> judge(const TaskSpacePool& pool, const PrecisionConfig& c
   std::vector<Violation> out;
   for (const TaskSpace& ts : pool.spaces()) {
     const Eigen::VectorXd des = c.desired.segment(ts.offset, ts.dim);
-    double d_pos = 0;  // worst positive example
+    const std::optional<Eigen::VectorXd> worst = worst_positive(ts, c);
+    const bool any_pos = worst.has_value();
+    const double d_pos = any_pos ? task_distance(ts, *worst, des) : 0.0;           // worst positive example
     double d_neg = task_distance(ts, c.stopped.segment(ts.offset, ts.dim), des);  // closest negative
-    bool any_pos = false;
-    for (const auto& e : c.examples) {
-      const double d = task_distance(ts, e.y.segment(ts.offset, ts.dim), des);
-      if (e.positive) {
-        d_pos = std::max(d_pos, d);
-        any_pos = true;
-      } else {
-        d_neg = std::min(d_neg, d);
-      }
-    }
+    for (const auto& e : c.examples)
+      if (!e.positive) d_neg = std::min(d_neg, task_distance(ts, e.y.segment(ts.offset, ts.dim), des));
     const double v = cfg.of(ts.kind).violation;
     const bool pos_bad = any_pos && d_pos >= v;
     const bool neg_bad = d_neg >= v;
@@ -66,6 +75,24 @@ std::pair<double, double> adaptive_window(const Eigen::VectorXd& times, const Ei
   Eigen::Index a = k0, b = k0;
   while (a > 0 && spread[a - 1] <= limit) --a;
   while (b + 1 < times.size() && spread[b + 1] <= limit) ++b;
+  return {times[a], times[b]};
+}
+
+std::pair<double, double> broken_window(const TaskSpace& ts, const Eigen::VectorXd& times, const Eigen::MatrixXd& mean,
+                                        const Eigen::VectorXd& desired, const Eigen::VectorXd& corrected, double t_cor, double v) {
+  if (times.size() == 0 || mean.rows() != times.size() || mean.cols() != ts.dim || desired.size() != ts.dim || corrected.size() != ts.dim)
+    throw Error("broken_window: times, mean, desired and corrected do not match the task space");
+  Eigen::Index k0 = 0;
+  for (Eigen::Index k = 1; k < times.size(); ++k)
+    if (std::abs(times[k] - t_cor) < std::abs(times[k0] - t_cor)) k0 = k;
+  // The plan at time t: the mean through `desired` at t_cor (the conditioning's offset carried along).
+  auto breaks = [&](Eigen::Index k) {
+    const Eigen::VectorXd plan = desired + (mean.row(k) - mean.row(k0)).transpose();
+    return task_distance(ts, corrected, plan) >= v;
+  };
+  Eigen::Index a = k0, b = k0;
+  while (a > 0 && breaks(a - 1)) --a;
+  while (b + 1 < times.size() && breaks(b + 1)) ++b;
   return {times[a], times[b]};
 }
 

@@ -274,6 +274,12 @@ void update_precision(Skill& s) {
   const Eigen::MatrixXd sd = task_std(s);
   const Eigen::VectorXd times = s.times();
   s.precision.resize(s.n_points, s.pool.size());
+  // The adaptive window of a decrease needs the task space's mean trajectory (computed when needed).
+  Eigen::MatrixXd Phi;
+  auto mean_of = [&](int i) {
+    if (Phi.size() == 0) Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(s.n_points, 0.0, 1.0));
+    return promp_mean(s.promps[i], Phi);
+  };
   // The concurrent task spaces' weights: (e_min / e)^2 within each group, e the spread each frame is
   // judged by (sigma for inverse_variance, the held-out prediction error for leave_one_out; without
   // one, as for a single demonstration, no weights: the thesis rule).
@@ -302,7 +308,14 @@ void update_precision(Skill& s) {
         const int sign = violation_sign(c.verdict.at(i));
         if (sign == 0) continue;
         if (s.precision_config.correction_window == CorrectionWindow::adaptive) {
-          const auto [a, b] = adaptive_window(times, sd.col(i), c.t, kp.prior_std);
+          auto [a, b] = sign < 0 ? broken_window(ts, times, mean_of(i), c.desired.segment(ts.offset, ts.dim),
+                                                 worst_positive(ts, c).value_or(c.desired.segment(ts.offset, ts.dim)), c.t, kp.violation)
+                                 : adaptive_window(times, sd.col(i), c.t, kp.prior_std);
+          // Each correction speaks for the times nearer to it than to any other correction.
+          for (const Correction& o : s.corrections) {
+            if (o.t < c.t) a = std::max(a, 0.5 * (o.t + c.t));
+            if (o.t > c.t) b = std::min(b, 0.5 * (o.t + c.t));
+          }
           window_bias(p, times, a, b, sign * kp.p_max, s.precision_config.smoothing_sigma / 10, kp.p_max);
         } else {
           smooth_bias(p, times, c.t, sign * kp.p_max, s.precision_config.smoothing_sigma, kp.p_max);

@@ -147,3 +147,89 @@ TEST(Smoothing, AnAdaptiveCorrectionRaisesOnlyThePhaseWhereTheRelationHolds) {
   EXPECT_EQ(skill_from_text(skill_to_json(b).dump()).precision_config.correction_window, CorrectionWindow::adaptive);
   EXPECT_THROW((void)correction_window_from_name("wide"), Error);
 }
+
+// The adaptive window of a decrease: where the teacher's corrected state breaks the relation. The hand's
+// mean path goes 10 cm along x in 5 s; stopped at 1 s (x = 2 cm), the teacher puts it 2 cm further
+// along. That is a violation (1 cm) of the plan until the path has come within 1 cm of it, at 1.5 s, and
+// from the start on: the window is [0, 1.5 s], not the whole skill.
+TEST(Smoothing, AnAdaptiveDecreaseLowersOnlyWhereTheCorrectionBreaksTheRelation) {
+  const TaskSpacePool pool = TaskSpacePool::from_names({"right_hand.position"});
+  const TaskSpace& ts = pool.spaces()[0];
+  const int n = 501;
+  const Eigen::VectorXd times = Eigen::VectorXd::LinSpaced(n, 0.0, 5.0);
+  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(n, 3);
+  mean.col(0) = 0.02 * times;
+  // The plan at 1 s is the mean moved 1 mm up (a reproduction's conditioning); it is carried along.
+  const Eigen::Vector3d desired(0.02, 0.0, 0.001), corrected(0.04, 0.0, 0.001);
+  const auto [a, b] = broken_window(ts, times, mean, desired, corrected, 1.0, 0.01);
+  EXPECT_DOUBLE_EQ(a, 0.0);
+  EXPECT_NEAR(b, 1.5, 0.01 + 1e-12);
+  // Put 2 cm back instead: broken from 1.5 s before it, the start, to 0.5 s.
+  const auto [a2, b2] = broken_window(ts, times, mean, desired, Eigen::Vector3d(0.0, 0.0, 0.001), 1.0, 0.01);
+  EXPECT_NEAR(a2, 0.5, 0.01 + 1e-12);
+  EXPECT_DOUBLE_EQ(b2, 5.0);
+  // 5 cm to the side breaks it everywhere.
+  const auto [a3, b3] = broken_window(ts, times, mean, desired, Eigen::Vector3d(0.02, 0.05, 0.001), 1.0, 0.01);
+  EXPECT_DOUBLE_EQ(a3, 0.0);
+  EXPECT_DOUBLE_EQ(b3, 5.0);
+  EXPECT_THROW((void)broken_window(ts, times, mean.leftCols(2), desired, corrected, 1.0, 0.01), Error);
+  EXPECT_THROW((void)broken_window(ts, times, mean, Eigen::Vector2d(0, 0), corrected, 1.0, 0.01), Error);
+}
+
+// Two corrections with the adaptive window: each speaks for the times nearer to it than to the other. A
+// first correction at 3.5 s raises the blue block's frame (over the whole skill, where its spread is as
+// at 3.5 s); a second at 1 s, whose corrected state is 5 cm from the hand's (never moving) position,
+// lowers that position where it breaks it — everywhere — but only up to the midpoint, 2.25 s: beyond it
+// the precision is what the first correction left, before it what the second says.
+TEST(Smoothing, AnAdaptiveCorrectionDoesNotReachPastTheMidpointToAnother) {
+  const TaskSpacePool pool = TaskSpacePool::from_names({"right_hand.position", "right_hand.relative_position.blue_block"});
+  const int n = 100;
+  std::vector<Demonstration> demos;
+  for (int k = 0; k < 4; ++k)
+    demos.push_back(lfd::test::values_demonstration("demo-" + std::to_string(k + 1), pool, n, 5.0, [&](int, auto row) {
+      row(0) = 0.4 + 0.002 * (k - 1.5);
+      row(3) = 0.1 + 0.02 * (k - 1.5);
+    }));
+  LearnOptions lo;
+  lo.align = false;
+  for (TaskKind k : {TaskKind::position, TaskKind::relative_position}) lo.precision.of(k).sigma_max = 0.05;
+  lo.precision.correction_window = CorrectionWindow::adaptive;
+  Skill s = learn_skill(pool, demos, lo);
+  const double p_max = lo.precision.of(TaskKind::position).p_max;
+  ASSERT_GT(s.precision.col(0).minCoeff(), 0.5 * p_max) << "the hand's position is precise before the corrections";
+  const Eigen::MatrixXd before = s.precision;
+  Correction first;
+  first.t = 3.5;
+  first.desired = first.stopped = Eigen::VectorXd::Zero(pool.total_dim());
+  first.verdict = {Violation::none, Violation::demonstration};
+  s.corrections.push_back(first);
+  update_precision(s);
+  const Eigen::MatrixXd after_first = s.precision;
+  Correction second;
+  second.t = 1.0;
+  second.desired = second.stopped = Eigen::VectorXd::Zero(pool.total_dim());
+  second.desired(0) = 0.4;
+  CorrectionExample moved;
+  moved.y = second.desired;
+  moved.y(1) = 0.05;
+  second.examples.push_back(moved);
+  second.verdict = {Violation::corrected, Violation::none};
+  s.corrections.push_back(second);
+  update_precision(s);
+  const Eigen::VectorXd times = s.times();
+  for (int t = 0; t < n; ++t) {
+    if (times[t] <= 2.25) EXPECT_DOUBLE_EQ(s.precision(t, 0), 0.0) << times[t];
+    if (times[t] >= 2.25 + 4 * 0.25) {
+      EXPECT_NEAR(s.precision(t, 0), after_first(t, 0), 1e-3 * p_max) << times[t];
+      EXPECT_NEAR(s.precision(t, 1), after_first(t, 1), 1e-3 * p_max) << times[t];
+    }
+    // The first correction's raise of the frame (over the whole skill, where its spread is the same)
+    // now stops at the midpoint too: before it the second correction, which left the frame alone, speaks.
+    if (times[t] <= 2.25 - 4 * 0.25) EXPECT_NEAR(s.precision(t, 1), before(t, 1), 1e-3 * p_max) << times[t];
+  }
+  EXPECT_DOUBLE_EQ(after_first.col(1).minCoeff(), p_max) << "alone, the first raised the whole skill";
+  // Without the first correction the same second one lowers the whole skill.
+  s.corrections.erase(s.corrections.begin());
+  update_precision(s);
+  EXPECT_DOUBLE_EQ(s.precision.col(0).maxCoeff(), 0.0);
+}

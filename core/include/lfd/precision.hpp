@@ -42,10 +42,15 @@ enum class SelectionRule { thesis, inverse_variance, leave_one_out };
 
 /// Over which stretch of the skill a correction raises or lowers a task space's precision.
 ///   fixed:    eq. 4.3, a Gaussian of smoothing_sigma seconds around t_cor (the thesis).
-///   adaptive: the stretch around t_cor over which the task space's spread stays within twice its
-///             spread at t_cor plus the kind's prior_std (the phase of the skill in which its relation is as tight, or as loose,
-///             as where it was corrected: the drawing phase for the blue block's frame, the approach
-///             for the start's), full bias inside, a Gaussian edge of smoothing_sigma / 10 outside.
+///   adaptive: an increase (the reproduction broke the relation, the correction keeps it): the stretch
+///             around t_cor over which the task space's spread stays within twice its spread at t_cor
+///             plus the kind's prior_std (the phase of the skill in which its relation is as tight as
+///             where it was corrected: the drawing phase for the blue block's frame); a decrease (the
+///             correction breaks it): the stretch over which the corrected state stays a violation away
+///             from the plan (correction.hpp, broken_window); either bounded by the midpoints to the
+///             skill's other corrections (each speaks for the times nearer to it than to any other, so a
+///             later correction does not undo an earlier one where that one was made); full bias
+///             inside, a Gaussian edge of smoothing_sigma / 10 outside.
 enum class CorrectionWindow { fixed, adaptive };
 [[nodiscard]] const char* correction_window_name(CorrectionWindow w);
 /// "fixed" or "adaptive"; throws lfd::Error naming the accepted ones.
