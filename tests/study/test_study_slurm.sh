@@ -45,10 +45,15 @@ munged --foreground --force --socket="$work/munge/socket" --key-file="$work/mung
 pids+=($!)
 wait_for 20 test -S "$work/munge/socket" || fail "munged did not open its socket"
 
-# Two free ports for slurmctld and slurmd.
+# Two free ports for slurmctld and slurmd, below the kernel's ephemeral range: a port in it can be held
+# by any outgoing connection's local end, which a connect probe does not see (slurmd once failed to bind
+# 34722, "Address already in use", after the probe had found it free).
 free_port() { ! (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
-port=$((20000 + RANDOM % 20000))
-until free_port "$port" && free_port $((port + 1)); do port=$((20000 + RANDOM % 20000)); done
+read -r ephemeral_low _ < /proc/sys/net/ipv4/ip_local_port_range || ephemeral_low=32768
+span=$((ephemeral_low - 10002))
+if [ "$span" -lt 1000 ]; then span=1000; fi
+port=$((10000 + RANDOM % span))
+until free_port "$port" && free_port $((port + 1)); do port=$((10000 + RANDOM % span)); done
 host=$(hostname -s)
 user=$(id -un)
 node=$(slurmd -C | head -n 1)  # NodeName=<host> CPUs=... RealMemory=...: this machine as slurmd sees it
