@@ -64,6 +64,10 @@ set_tests_properties(e2e_dashboard PROPERTIES TIMEOUT 480 COST 20000)
 add_test(NAME e2e_keyboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/keyboard.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-keyboard.png)
 set_tests_properties(e2e_keyboard PROPERTIES TIMEOUT 240)
+# An object named at run time, taught and drawn under from the page (issue 14, item 4).
+add_test(NAME e2e_named_object COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/named_object.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-named-object.png)
+set_tests_properties(e2e_named_object PROPERTIES TIMEOUT 300)
 # The URDF's package:// meshes in the 3D view (a package on ROS_PACKAGE_PATH, a texture, a missing one).
 add_test(NAME e2e_meshes COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/meshes.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-meshes.png)
