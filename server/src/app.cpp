@@ -785,8 +785,12 @@ HttpResponse App::speaker_route(const HttpRequest& req, const std::string& rest)
   const std::string name = rest.substr(0, slash), what = slash == std::string::npos ? "" : rest.substr(slash + 1);
   SpeakerStore::check_name(name);
   if (what == "adapt") {
-    if (speakers_.busy()) return error_response(409, "another speaker is being adapted", "wait until that adaptation ends");
-    const Adaptation a = speakers_.adapt(name, 5);
+    Adaptation a;
+    try {
+      a = speakers_.adapt(name, 5);
+    } catch (const SpeakerBusy& e) {
+      return error_response(409, e.what(), e.accepted());
+    }
     event({{"type", "speaker"}, {"name", name}, {"utterances", a.utterances}});
     return json_response(200, {{"name", name}, {"utterances", a.utterances}, {"seconds", a.seconds}, {"active", name}});
   }
@@ -1213,7 +1217,11 @@ void App::build_routes() {
     return json_response(200, {{"active", b["name"]}});
   });
   routes_.add("DELETE", "/speakers/", "{name}: forget a speaker's recordings and adaptation", [this](const HttpRequest&, const std::string& name) -> HttpResponse {
-    if (!speakers_.remove(name)) return error(404, "there is no speaker '" + name + "'", "a name GET /speakers lists");
+    try {
+      if (!speakers_.remove(name)) return error(404, "there is no speaker '" + name + "'", "a name GET /speakers lists");
+    } catch (const SpeakerBusy& e) {
+      return error_response(409, e.what(), e.accepted());
+    }
     return json_response(200, {{"removed", name}});
   });
   routes_.add("GET", "/experiments", "experiments run or running", [this](const HttpRequest&, const std::string&) { return experiments_.list(); });

@@ -120,7 +120,7 @@ Adaptation SpeakerStore::adapt(const std::string& name, size_t min_prompts) {
   std::vector<EnrolmentUtterance> utts;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (adapting_) throw Error("another speaker is being adapted", "wait until that adaptation ends");
+    if (adapting_) throw SpeakerBusy("another speaker is being adapted", "wait until that adaptation ends");
     for (size_t k = 0; k < prompts_.size(); ++k) {
       if (take_of(speaker_dir(name), k)) utts.push_back({prompts_[k], parse_wav(read_text_file(speaker_dir(name) / (std::to_string(k) + ".wav"), 16u << 20))});
     }
@@ -160,7 +160,7 @@ bool SpeakerStore::remove(const std::string& name) {
   check_name(name);
   std::lock_guard<std::mutex> lock(mu_);
   if (!fs::exists(speaker_dir(name))) return false;
-  if (adapting_) throw Error("a speaker is being adapted", "wait until that adaptation ends");
+  if (adapting_) throw SpeakerBusy("a speaker is being adapted", "wait until that adaptation ends");
   std::error_code ec;
   fs::remove_all(speaker_dir(name), ec);
   if (ec) throw Error("cannot remove " + speaker_dir(name).string() + ": " + ec.message(), "a writable data directory");

@@ -104,8 +104,8 @@ TEST(Speakers, OneAdaptationAtATime) {
   auto first = std::async(std::launch::async, [&] { return s.adapt("ann", 1); });
   entered.get_future().wait();
   EXPECT_TRUE(s.busy());
-  EXPECT_THROW(s.adapt("bob", 1), Error);
-  EXPECT_THROW(s.remove("bob"), Error);
+  EXPECT_THROW(s.adapt("bob", 1), SpeakerBusy);   // the server's 409
+  EXPECT_THROW(s.remove("bob"), SpeakerBusy);
   release.set_value();
   EXPECT_EQ(first.get().utterances, 1);
   EXPECT_FALSE(s.busy());

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/command.hpp"
+#include "lfd/error.hpp"
 #include "lfd/server/adapt.hpp"
 #include "lfd/server/speech.hpp"
 
@@ -24,6 +25,11 @@ namespace lfd::server {
 /// ("stop", "yes", "no"), then n of the grammar's command sentences, every k-th of its list (k =
 /// size/n), so that they cover its words and sounds (naming sentences, said once per object, left out).
 [[nodiscard]] std::vector<std::string> enrolment_prompts(const CommandGrammar& g, size_t n = 20);
+
+/// What adapt() and remove() throw while an adaptation runs (the server answers 409: try again later).
+struct SpeakerBusy : lfd::Error {
+  using Error::Error;
+};
 
 class SpeakerStore {
  public:
@@ -40,13 +46,14 @@ class SpeakerStore {
   /// bad name, prompt or recording (shorter than 0.3 s or longer than 15 s, or silent).
   void record(const std::string& name, size_t k, const Audio& a);
   /// Adapt to the speaker's recordings (at least `min_prompts` of them) and make them the active speaker.
-  /// lfd::Error when there are too few, another adaptation is running (busy() then), or it fails.
+  /// SpeakerBusy while another adaptation runs; lfd::Error when there are too few or it fails.
   Adaptation adapt(const std::string& name, size_t min_prompts);
   [[nodiscard]] bool busy() const;
   /// Dictation uses this speaker's transform from now on ("": none). lfd::Error for one not adapted.
   void choose(const std::string& name);
   /// Forget a speaker (recordings and transform); the active one becomes none. false: there is none of
-  /// that name (nothing changed); lfd::Error while a speaker is being adapted or the files cannot go.
+  /// that name (nothing changed); SpeakerBusy while a speaker is being adapted; lfd::Error when the files
+  /// cannot go.
   bool remove(const std::string& name);
   /// The active speaker's transform file, "" when none.
   [[nodiscard]] std::string active_mllr() const;
