@@ -48,6 +48,10 @@ Config config_from_json(const json& j) {
   if (j.contains("dtw")) {
     c.learn.dtw.band = num(j["dtw"], "band", c.learn.dtw.band, "dtw");
     c.learn.dtw.max_points = static_cast<int>(num(j["dtw"], "max_points", c.learn.dtw.max_points, "dtw"));
+    if (j["dtw"].contains("features")) {
+      if (!j["dtw"]["features"].is_string()) throw Error("config: 'dtw.features' must be a string", "\"values\" or \"derivatives\"");
+      c.learn.dtw.features = dtw_features_from_name(j["dtw"]["features"].get<std::string>());
+    }
   }
   if (j.contains("timing")) {
     if (!j["timing"].is_string()) throw Error("config: 'timing' must be a string", "\"reference\" or \"phase\"");

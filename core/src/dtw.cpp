@@ -8,6 +8,13 @@
 
 namespace lfd {
 
+const char* dtw_features_name(DtwFeatures f) { return f == DtwFeatures::derivatives ? "derivatives" : "values"; }
+DtwFeatures dtw_features_from_name(const std::string& s) {
+  for (DtwFeatures f : {DtwFeatures::values, DtwFeatures::derivatives})
+    if (s == dtw_features_name(f)) return f;
+  throw Error("unknown dtw features '" + s + "'", "values or derivatives");
+}
+
 DtwResult dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const DtwOptions& opt) {
   if (a.rows() != b.rows()) throw Error("dtw: signals have different dimensions", "two D x T matrices with equal D");
   const int Ta = static_cast<int>(a.cols()), Tb = static_cast<int>(b.cols());

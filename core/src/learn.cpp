@@ -94,10 +94,24 @@ std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, con
   for (size_t k = 1; k < out.size(); ++k) match_quaternion_signs(pool, out[0], out[k]);
   if (warps) warps->assign(out.size(), Eigen::VectorXd::LinSpaced(n, 0.0, n - 1.0));
   if (out.size() == 1) return out;
+  // What is compared: the values, or their rates of change over +-1 % of the rows (DtwFeatures).
+  std::vector<Eigen::MatrixXd> compared;
+  if (opt.features == DtwFeatures::derivatives) {
+    const int h = std::max(1, n / 100);
+    for (const auto& y : out) {
+      Eigen::MatrixXd d(n, D);
+      for (int i = 0; i < n; ++i) {
+        const int a = std::max(0, i - h), b = std::min(n - 1, i + h);
+        d.row(i) = b > a ? Eigen::RowVectorXd((y.row(b) - y.row(a)) / static_cast<double>(b - a)) : Eigen::RowVectorXd::Zero(D);
+      }
+      compared.push_back(std::move(d));
+    }
+  }
+  const std::vector<Eigen::MatrixXd>& cmp = compared.empty() ? out : compared;
   // Normalise each dimension by its standard deviation over all demonstrations; constant ones drop out.
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(D), sq = Eigen::VectorXd::Zero(D);
   double count = 0;
-  for (const auto& y : out) {
+  for (const auto& y : cmp) {
     mean += y.colwise().sum().transpose();
     sq += y.array().square().colwise().sum().matrix().transpose();
     count += static_cast<double>(y.rows());
@@ -108,9 +122,9 @@ std::vector<Eigen::MatrixXd> align_demonstrations(const TaskSpacePool& pool, con
   auto features = [&](const Eigen::MatrixXd& y) {
     return Eigen::MatrixXd(((y.rowwise() - mean.transpose()).array().rowwise() * scale.transpose().array()).transpose());
   };
-  const Eigen::MatrixXd ref = features(out[0]);
+  const Eigen::MatrixXd ref = features(cmp[0]);
   for (size_t k = 1; k < out.size(); ++k) {
-    const Eigen::VectorXd w = dtw_warp(ref, features(out[k]), opt);
+    const Eigen::VectorXd w = dtw_warp(ref, features(cmp[k]), opt);
     out[k] = sample_rows(out[k], w);
     if (warps) (*warps)[k] = w;
   }

@@ -347,6 +347,7 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       if (c == Condition::correction_plus) {
         lc.precision.correction_window = CorrectionWindow::adaptive;
         lc.covariance = opt.covariance_plus;
+        lc.dtw.features = opt.dtw_features_plus;
       }
       auto base = std::make_unique<Skill>(learn_skill(pool, demos, lc));
       if (res.precision.empty()) {
@@ -362,7 +363,10 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
     LearnOptions lc = learn;
     if (c == Condition::automatic_plus) lc.precision.selection = opt.selection_plus;
     if (c == Condition::spoken_plus) lc.timing = Timing::phase;
-    if (c == Condition::automatic_plus || c == Condition::spoken_plus) lc.covariance = opt.covariance_plus;
+    if (c == Condition::automatic_plus || c == Condition::spoken_plus) {
+      lc.covariance = opt.covariance_plus;
+      lc.dtw.features = opt.dtw_features_plus;
+    }
     for (int n = 1; n <= opt.max_demos; ++n) {
       check_cancelled();
       auto s = std::make_unique<Skill>(learn_skill(pool, std::vector<Demonstration>(demos.begin(), demos.begin() + n), lc));
@@ -777,7 +781,8 @@ nlohmann::json experiment_json(const ExperimentResult& r, const ExperimentOption
                        {"poses", opt.truth_poses ? "truth" : "aruco"}, {"teacher", opt.teacher},
                        {"teacher_variability", opt.teacher_variability}, {"sigma_max", opt.calibrate ? "calibrated" : "config"},
                        {"calibration_motions", opt.calibration_motions}, {"calibration_divisor", opt.calibration_divisor},
-                       {"selection_plus", selection_name(opt.selection_plus)}, {"covariance_plus", covariance_name(opt.covariance_plus)}}},
+                       {"selection_plus", selection_name(opt.selection_plus)}, {"covariance_plus", covariance_name(opt.covariance_plus)},
+                       {"dtw_features_plus", dtw_features_name(opt.dtw_features_plus)}}},
           {"calibrated", r.calibrated},
           {"sigma_max", sigma_max},
           {"teacher_demonstrations", training},

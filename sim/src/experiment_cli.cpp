@@ -32,7 +32,9 @@ Options experiment_options(ExperimentCli& c) {
       .custom("--selection", "inverse_variance|leave_one_out|thesis", [&opt](const std::string& v) { opt.selection_plus = selection_from_name(v); },
               "the auto+ condition's rule")
       .custom("--covariance-plus", "shrinkage|sample", [&opt](const std::string& v) { opt.covariance_plus = covariance_from_name(v); },
-              "what the + conditions' reproductions condition on (default shrinkage)");
+              "what the + conditions' reproductions condition on (default shrinkage)")
+      .custom("--dtw-features-plus", "derivatives|values", [&opt](const std::string& v) { opt.dtw_features_plus = dtw_features_from_name(v); },
+              "what the + conditions' alignment compares (default derivatives)");
   return cli;
 }
 

@@ -52,6 +52,7 @@ const std::map<std::string, json>& config_keys() {
     leaves(read_json(LFD_DEFAULT_CONFIG, "the default config"), "", k);
     k["timing"] = "reference";
     k["covariance"] = "sample";
+    k["dtw.features"] = "values";
     return k;
   }();
   return keys;

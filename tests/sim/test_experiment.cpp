@@ -90,6 +90,7 @@ TEST(Experiment, PhaseTimingKeepsTheJointsBelowTheirVelocityLimits) {
   ExperimentOptions opt;
   opt.conditions = {Condition::spoken, Condition::spoken_plus};
   opt.covariance_plus = Covariance::sample;  // the timing's effect alone
+  opt.dtw_features_plus = DtwFeatures::values;
   opt.max_demos = 4;
   opt.test_cells = {{2, 5}, {3, 4}};
   opt.trials = 1;
@@ -128,6 +129,7 @@ TEST(Experiment, AShrunkCovarianceKeepsFourHumanDemonstrationsWithinACentimetre)
   opt.test_cells = {{1, 1}, {2, 5}, {3, 4}};
   opt.trials = 1;
   opt.conditions = {Condition::automatic, Condition::automatic_plus};  // the same jobs (and start postures) in both runs
+  opt.dtw_features_plus = DtwFeatures::values;  // the covariance's effect alone
   opt.covariance_plus = Covariance::sample;
   const ExperimentResult sample = run_experiment(pr2(), opt);
   opt.covariance_plus = Covariance::shrinkage;
@@ -155,6 +157,38 @@ TEST(Experiment, AShrunkCovarianceKeepsFourHumanDemonstrationsWithinACentimetre)
   EXPECT_GE(sample_sum / 3, 0.03) << "the sample covariance's extrapolation";
   EXPECT_GE(thesis_sum / 3, 0.03) << "the thesis's automatic condition";
   EXPECT_EQ(experiment_json(shrunk, opt)["options"]["covariance_plus"], "shrinkage");
+}
+
+// Issue 14: seed 5's seventh demonstration (cell (5,5)) presses later in its motion than the others; the
+// values' alignment, which weighs each demonstration's offset from the reference in every position
+// against the timing, leaves the presses unaligned, the skill's mean never comes down to the paper and
+// on the cells to the left the pencil draws nothing. Aligned by the rates of change, the presses
+// coincide and every reproduction draws within 1 cm.
+TEST(Experiment, DerivativeAlignmentBringsThePencilDownWhereTheValuesAlignmentDoesNot) {
+  ExperimentOptions opt;
+  opt.conditions = {Condition::automatic_plus};
+  opt.max_demos = 7;
+  opt.seed = 5;
+  opt.test_cells = {{1, 4}, {3, 4}};
+  opt.trials = 1;
+  opt.dtw_features_plus = DtwFeatures::values;
+  const ExperimentResult values = run_experiment(pr2(), opt);
+  opt.dtw_features_plus = DtwFeatures::derivatives;
+  const ExperimentResult rates = run_experiment(pr2(), opt);
+  ASSERT_EQ(values.trials.size(), 14u);
+  int undrawn = 0;
+  for (size_t k = 0; k < values.trials.size(); ++k) {
+    const TrialResult &a = values.trials[k], &b = rates.trials[k];
+    std::printf("N=%d (%d,%d): values' alignment %s, derivatives' %s\n", a.n, a.cell[0], a.cell[1],
+                a.metrics.drawn ? (std::to_string(100 * a.metrics.d_min).substr(0, 4) + " cm").c_str() : "nothing drawn",
+                b.metrics.drawn ? (std::to_string(100 * b.metrics.d_min).substr(0, 4) + " cm").c_str() : "nothing drawn");
+    if (a.n < 7) continue;
+    undrawn += !a.metrics.drawn;
+    EXPECT_TRUE(b.metrics.drawn);
+    EXPECT_LE(b.metrics.d_min, 0.01);
+  }
+  EXPECT_EQ(undrawn, 2) << "the values' alignment draws nothing on either cell at N = 7";
+  EXPECT_EQ(experiment_json(rates, opt)["options"]["dtw_features_plus"], "derivatives");
 }
 
 TEST(Experiment, UnknownTeacherIsAClearError) {
@@ -220,6 +254,7 @@ TEST(Experiment, CorrectionConditionAndPlotsAreProduced) {
   ExperimentOptions opt;
   opt.conditions = {Condition::correction, Condition::correction_plus};
   opt.covariance_plus = Covariance::sample;  // the window's effect alone
+  opt.dtw_features_plus = DtwFeatures::values;
   opt.max_demos = 3;
   opt.test_cells = {{2, 2}};
   opt.trials = 1;

@@ -230,3 +230,69 @@ TEST(PlannedPath, IsThePrecisionWeightedMeanOfTheHandsPositionPlans) {
   EXPECT_LT((unseen[0].points[1] - p1).norm(), 1e-15);
   EXPECT_TRUE(unseen[1].points.empty());
 }
+
+// Derivative alignment (DtwFeatures::derivatives): the same drawing motion towards two targets 12 cm
+// apart (the start the same, the block moved with the target), the second on a known time warp
+// w(t) = t + 0.08 sin(pi t). Matching the values weighs the 12 cm offset of every absolute and relative
+// position against the timing and misses the warp; matching their rates of change recovers it.
+TEST_F(LearnFixture, DerivativeAlignmentRecoversTheWarpOfTheSameMotionTowardsAnotherTarget) {
+  const int n = 1000;
+  const int hand = pool.spaces()[idx("right_hand.position")].offset, rel = pool.spaces()[idx("right_hand.relative_position.blue_block")].offset;
+  const Eigen::Vector3d start(0.45, -0.35, 0.90);
+  auto smooth = [](double u) { u = std::clamp(u, 0.0, 1.0); return u * u * (3 - 2 * u); };
+  // Phase u in [0, 1]: approach above the target (to 0.4), down 5 cm (to 0.5), rest (to 0.6), up (to 0.7),
+  // back to the start (to 1).
+  auto path = [&](double u, const Eigen::Vector3d& target) -> Eigen::Vector3d {
+    const Eigen::Vector3d above = target + Eigen::Vector3d(0, 0, 0.05);
+    if (u < 0.4) return start + (above - start) * smooth(u / 0.4);
+    if (u < 0.5) return above + (target - above) * smooth((u - 0.4) / 0.1);
+    if (u < 0.6) return target;
+    if (u < 0.7) return target + (above - target) * smooth((u - 0.6) / 0.1);
+    return above + (start - above) * smooth((u - 0.7) / 0.3);
+  };
+  auto demo = [&](const std::string& id, const Eigen::Vector3d& target, auto warp) {
+    const Eigen::Vector3d block = target + Eigen::Vector3d(0.06, 0, -0.08);  // the block beside its cell
+    return values_demonstration(id, pool, n, 6.0, [&](int t, auto row) {
+      const Eigen::Vector3d p = path(warp(t / (n - 1.0)), target);
+      for (int d = 0; d < 3; ++d) {
+        row[hand + d] = p[d];
+        row[rel + d] = p[d] - block[d];
+      }
+    });
+  };
+  auto w = [](double t) { return t + 0.08 * std::sin(M_PI * t); };
+  const std::vector<Demonstration> demos = {demo("a", Eigen::Vector3d(0.70, -0.20, 0.65), [](double t) { return t; }),
+                                            demo("b", Eigen::Vector3d(0.78, -0.29, 0.65), w)};
+  // The true warp: reference row i (its phase t_i) is demonstration b's row j with w(t_j) = t_i.
+  auto expected = [&](int i) {
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 60; ++k) (w(0.5 * (lo + hi)) < i / (n - 1.0) ? lo : hi) = 0.5 * (lo + hi);
+    return 0.5 * (lo + hi) * (n - 1);
+  };
+  // The mean error over the rows, and the largest at the press's four events (u = 0.4, 0.5, 0.6, 0.7:
+  // above the target, on the paper, lifting, above it again); within the rest on the paper and at the
+  // still start and end any matching is as good as another.
+  struct Errors { double mean = 0, events = 0; };
+  auto errors = [&](DtwFeatures f) {
+    DtwOptions o = cfg.learn.dtw;
+    o.features = f;
+    std::vector<Eigen::VectorXd> warps;
+    (void)align_demonstrations(pool, demos, o, &warps);
+    Errors e;
+    for (int i = 0; i < n; ++i) e.mean += std::abs(warps[1][i] - expected(i)) / n;
+    for (double u : {0.4, 0.5, 0.6, 0.7}) {
+      const int i = static_cast<int>(std::lround(u * (n - 1)));
+      e.events = std::max(e.events, std::abs(warps[1][i] - expected(i)));
+    }
+    std::printf("%s: mean warp error %.1f rows of 1000, at the press's events at most %.1f\n", dtw_features_name(f), e.mean, e.events);
+    return e;
+  };
+  const Errors values = errors(DtwFeatures::values), derivatives = errors(DtwFeatures::derivatives);
+  // Measured: values 23.3 mean, 43.6 at the events; derivatives 8.5 and 2.0.
+  EXPECT_LT(derivatives.events, 5.0);
+  EXPECT_GT(values.events, 25.0);
+  EXPECT_LT(derivatives.mean, 10.0);
+  EXPECT_GT(values.mean, 2 * derivatives.mean);
+  EXPECT_EQ(dtw_features_from_name("derivatives"), DtwFeatures::derivatives);
+  EXPECT_THROW((void)dtw_features_from_name("slopes"), Error);
+}

@@ -1,6 +1,7 @@
 #pragma once
 // Dynamic time warping, thesis Algorithm 3.1: Euclidean distance between samples, cumulative cost with
 // steps (i-1,j), (i,j-1), (i-1,j-1), back-tracking of the minimal path from the goal to the start.
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -8,12 +9,26 @@
 
 namespace lfd {
 
+/// What align_demonstrations (learn.hpp) compares, per task-space dimension normalised over all
+/// demonstrations (dtw() itself compares whatever rows it is given):
+///   values:      the task-space values (the thesis, §5.4.3);
+///   derivatives: their rate of change (derivative DTW, Keogh & Pazzani 2001), over +-1 % of the
+///                demonstration: the same motion towards another target differs from the reference
+///                by an offset in every absolute and relative position, which the values' distance
+///                weighs against the timing; the rates do not (the pencil's descent, its rest on the
+///                paper and its lift are matched as events).
+enum class DtwFeatures { values, derivatives };
+[[nodiscard]] const char* dtw_features_name(DtwFeatures f);
+/// "values" or "derivatives"; throws lfd::Error naming the accepted ones.
+[[nodiscard]] DtwFeatures dtw_features_from_name(const std::string& s);
+
 struct DtwOptions {
   /// Sakoe-Chiba band: |i/Ta - j/Tb| <= band (fraction of the length); 0 disables the band.
   double band = 0.0;
   /// When > 0 and a signal is longer, both signals are linearly resampled to this many points before the
   /// dynamic programme and the warp is interpolated back (a coarse-to-fine speed-up); 0 = full resolution.
   int max_points = 0;
+  DtwFeatures features = DtwFeatures::values;  // align_demonstrations' comparison (above)
 };
 
 struct DtwResult {
