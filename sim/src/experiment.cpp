@@ -347,7 +347,6 @@ ExperimentResult run_experiment(const RobotModel& model, const ExperimentOptions
       if (c == Condition::correction_plus) {
         lc.precision.correction_window = CorrectionWindow::adaptive;
         lc.covariance = opt.covariance_plus;
-        lc.dtw.features = opt.dtw_features_plus;
       }
       auto base = std::make_unique<Skill>(learn_skill(pool, demos, lc));
       if (res.precision.empty()) {

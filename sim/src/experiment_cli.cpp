@@ -34,7 +34,7 @@ Options experiment_options(ExperimentCli& c) {
       .custom("--covariance-plus", "shrinkage|sample", [&opt](const std::string& v) { opt.covariance_plus = covariance_from_name(v); },
               "what the + conditions' reproductions condition on (default shrinkage)")
       .custom("--dtw-features-plus", "derivatives|values", [&opt](const std::string& v) { opt.dtw_features_plus = dtw_features_from_name(v); },
-              "what the + conditions' alignment compares (default derivatives)");
+              "what auto+'s and spoken+'s alignment compares (default derivatives)");
   return cli;
 }
 

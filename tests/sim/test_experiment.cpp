@@ -254,7 +254,6 @@ TEST(Experiment, CorrectionConditionAndPlotsAreProduced) {
   ExperimentOptions opt;
   opt.conditions = {Condition::correction, Condition::correction_plus};
   opt.covariance_plus = Covariance::sample;  // the window's effect alone
-  opt.dtw_features_plus = DtwFeatures::values;
   opt.max_demos = 3;
   opt.test_cells = {{2, 2}};
   opt.trials = 1;

@@ -37,9 +37,10 @@ namespace lfd::sim {
 // spoken_plus ("spoken+"): the spoken selection with the phase timing (Timing::phase) instead of the
 // reference demonstration's.
 // All three plus conditions condition their reproductions on ExperimentOptions::covariance_plus (by
-// default the shrunk covariance, Covariance::shrinkage) instead of the sample covariance, and align the
-// demonstrations by ExperimentOptions::dtw_features_plus (by default their rates of change,
-// DtwFeatures::derivatives) instead of their values.
+// default the shrunk covariance, Covariance::shrinkage) instead of the sample covariance; auto+ and
+// spoken+ align the demonstrations by ExperimentOptions::dtw_features_plus (by default their rates of
+// change, DtwFeatures::derivatives) instead of their values (correction+ keeps the values: measured,
+// its one-correction result is nearer with them, README).
 enum class Condition { automatic, spoken, correction, automatic_plus, correction_plus, spoken_plus };
 [[nodiscard]] const char* condition_name(Condition c);  // "auto", "spoken", "correction", "auto+", "correction+", "spoken+"
 /// correction and correction+: one and two corrections at N = max_demos.
@@ -72,7 +73,7 @@ struct ExperimentOptions {
   double calibration_divisor = 5.0;   // §6.1: "reduced by a factor of five"
   SelectionRule selection_plus = SelectionRule::inverse_variance;  // the rule of the auto+ condition
   Covariance covariance_plus = Covariance::shrinkage;              // the + conditions' (learn.hpp, skill.hpp)
-  DtwFeatures dtw_features_plus = DtwFeatures::derivatives;        // the + conditions' alignment (dtw.hpp)
+  DtwFeatures dtw_features_plus = DtwFeatures::derivatives;        // auto+'s and spoken+'s alignment (dtw.hpp)
   CameraOptions camera;
   std::string config_path = LFD_DEFAULT_CONFIG;
   std::function<void(int done, int total)> progress;  // called from worker threads, serialised
