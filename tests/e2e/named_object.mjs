@@ -40,16 +40,33 @@ await run(async () => {
     if (!m) throw new Error(`the scene does not say where the ${name} is: ${label}`);
     return [Number(m[1]), Number(m[2])];
   };
+  // Where the robot perceives an object (GET /state: the camera's pose, m), and a wait until that has
+  // followed a move (the camera looks every 0.2 s of simulated time; a demonstration or a reproduction
+  // started before it would use the old pose).
+  const seenAt = async (object) => {
+    const p = (await rest("GET", "/state")).body.objects?.[object];
+    return p ? [p[0], p[1], p[2]] : null;
+  };
+  const seenMoved = async (object, before) => {
+    for (let k = 0; k < 200; ++k) {
+      const now = await seenAt(object);
+      if (now && before && Math.hypot(now[0] - before[0], now[1] - before[1]) > 0.03) return;
+      await page.waitForTimeout(50);
+    }
+    throw new Error(`the camera did not see the ${object} move`);
+  };
   // Move a block from the keyboard: its letter picks it up, the arrows move it, Enter puts it down.
-  const moveBlock = async (key, name, to) => {
+  const moveBlock = async (key, name, to, object) => {
     const from = await cellOf(name);
     if (from[0] === to[0] && from[1] === to[1]) return;
+    const before = await seenAt(object);
     await page.focus("#scene");
     await page.keyboard.press(key);
     for (let dx = to[0] - from[0]; dx !== 0; dx -= Math.sign(dx)) await page.keyboard.press(dx > 0 ? "ArrowRight" : "ArrowLeft");
     for (let dy = to[1] - from[1]; dy !== 0; dy -= Math.sign(dy)) await page.keyboard.press(dy > 0 ? "ArrowDown" : "ArrowUp");
     await page.keyboard.press("Enter");
     await page.waitForFunction(([n, c]) => document.querySelector("#scene").getAttribute("aria-label").includes(`${n} at (${c[0]},${c[1]})`), [name, to], { timeout: 10000 });
+    await seenMoved(object, before);
   };
 
   await page.waitForFunction(() => document.querySelector("#scene").getAttribute("aria-label").includes("new object (marker 3) at (5,1)"), null, { timeout: 10000 });
@@ -63,10 +80,10 @@ await run(async () => {
   await say("pay attention");
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "learning", null, { timeout: 10000 });
   // The blue block to the near right corner, where its higher board hides none of the cup's cells.
-  await moveBlock("b", "blue block", [5, 6]);
+  await moveBlock("b", "blue block", [5, 6], "blue_block");
   const cells = [[4, 1], [2, 3], [5, 3], [1, 2], [3, 3], [2, 4], [3, 1], [5, 2], [1, 3], [4, 2]];
   for (let k = 0; k < cells.length; ++k) {
-    await moveBlock("n", "red cup", cells[k]);
+    await moveBlock("n", "red cup", cells[k], "red_cup");
     await page.waitForFunction(() => !document.querySelector("#teacher").disabled, null, { timeout: 20000 });
     await page.click("#teacher");
     await transcriptHas(`recorded demonstration ${k + 1}`, 90000);
@@ -86,7 +103,7 @@ await run(async () => {
   check(true, "typed instructions: the red cup very important, the rest unimportant (the table shows it)");
 
   // A cell the teacher never drew under.
-  await moveBlock("n", "red cup", [3, 4]);
+  await moveBlock("n", "red cup", [3, 4], "red_cup");
   const finished = await count("reproduction finished");
   await say("imitate");
   await page.waitForFunction((n) => document.querySelector("#transcript").textContent.split("reproduction finished").length - 1 > n, finished, { timeout: 90000 });
