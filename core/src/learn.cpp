@@ -330,6 +330,7 @@ void update_precision(Skill& s) {
             if (o.t < c.t) a = std::max(a, 0.5 * (o.t + c.t));
             if (o.t > c.t) b = std::min(b, 0.5 * (o.t + c.t));
           }
+          if (a > b) continue;  // all of its window is nearer to other corrections
           window_bias(p, times, a, b, sign * kp.p_max, s.precision_config.smoothing_sigma / 10, kp.p_max);
         } else {
           smooth_bias(p, times, c.t, sign * kp.p_max, s.precision_config.smoothing_sigma, kp.p_max);
