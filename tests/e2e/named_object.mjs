@@ -40,21 +40,14 @@ await run(async () => {
     if (!m) throw new Error(`the scene does not say where the ${name} is: ${label}`);
     return [Number(m[1]), Number(m[2])];
   };
-  // Where the robot perceives an object (GET /state: the camera's pose, m), and a wait until that has
-  // followed a move (the camera looks every 0.2 s of simulated time; a demonstration or a reproduction
-  // started before it would use the old pose).
-  const seenAt = async (object) => {
-    const p = (await rest("GET", "/state")).body.objects?.[object];
-    return p ? [p[0], p[1], p[2]] : null;
-  };
-  const seenMoved = async (object, before) => {
-    for (let k = 0; k < 200; ++k) {
-      const now = await seenAt(object);
-      if (now && before && Math.hypot(now[0] - before[0], now[1] - before[1]) > 0.03) return;
-      await page.waitForTimeout(50);
-    }
-    throw new Error(`the camera did not see the ${object} move`);
-  };
+  // Where the robot perceives an object (the stream's state the page's 3D view last drew: the camera's
+  // pose, m), and a wait until that has followed a move (the camera looks every 0.2 s of simulated time;
+  // a demonstration or a reproduction started before it would use the old pose).
+  const seenAt = (object) => page.evaluate((o) => window.lfd3d.lastState?.objects?.[o]?.slice(0, 3) ?? null, object);
+  const seenMoved = (object, before) => page.waitForFunction(([o, b]) => {
+    const p = window.lfd3d.lastState?.objects?.[o];
+    return p && b && Math.hypot(p[0] - b[0], p[1] - b[1]) > 0.03;
+  }, [object, before], { timeout: 10000 });
   // Move a block from the keyboard: its letter picks it up, the arrows move it, Enter puts it down.
   const moveBlock = async (key, name, to, object) => {
     const from = await cellOf(name);
