@@ -66,11 +66,19 @@ std::vector<Violation> judge(const TaskSpacePool& pool, const PrecisionConfig& c
   return out;
 }
 
-std::pair<double, double> adaptive_window(const Eigen::VectorXd& times, const Eigen::VectorXd& spread, double t_cor, double floor) {
-  if (times.size() == 0 || spread.size() != times.size()) throw Error("adaptive_window: times and spread differ in length");
+namespace {
+// The row of `times` (not empty) nearest to t.
+Eigen::Index nearest_row(const Eigen::VectorXd& times, double t) {
   Eigen::Index k0 = 0;
   for (Eigen::Index k = 1; k < times.size(); ++k)
-    if (std::abs(times[k] - t_cor) < std::abs(times[k0] - t_cor)) k0 = k;
+    if (std::abs(times[k] - t) < std::abs(times[k0] - t)) k0 = k;
+  return k0;
+}
+}  // namespace
+
+std::pair<double, double> adaptive_window(const Eigen::VectorXd& times, const Eigen::VectorXd& spread, double t_cor, double floor) {
+  if (times.size() == 0 || spread.size() != times.size()) throw Error("adaptive_window: times and spread differ in length");
+  const Eigen::Index k0 = nearest_row(times, t_cor);
   const double limit = 2 * spread[k0] + floor;
   Eigen::Index a = k0, b = k0;
   while (a > 0 && spread[a - 1] <= limit) --a;
@@ -82,9 +90,7 @@ std::pair<double, double> broken_window(const TaskSpace& ts, const Eigen::Vector
                                         const Eigen::VectorXd& desired, const Eigen::VectorXd& corrected, double t_cor, double v) {
   if (times.size() == 0 || mean.rows() != times.size() || mean.cols() != ts.dim || desired.size() != ts.dim || corrected.size() != ts.dim)
     throw Error("broken_window: times, mean, desired and corrected do not match the task space");
-  Eigen::Index k0 = 0;
-  for (Eigen::Index k = 1; k < times.size(); ++k)
-    if (std::abs(times[k] - t_cor) < std::abs(times[k0] - t_cor)) k0 = k;
+  const Eigen::Index k0 = nearest_row(times, t_cor);
   // The plan at time t: the mean through `desired` at t_cor (the conditioning's offset carried along).
   auto breaks = [&](Eigen::Index k) {
     const Eigen::VectorXd plan = desired + (mean.row(k) - mean.row(k0)).transpose();

@@ -288,11 +288,16 @@ void update_precision(Skill& s) {
   const Eigen::MatrixXd sd = task_std(s);
   const Eigen::VectorXd times = s.times();
   s.precision.resize(s.n_points, s.pool.size());
-  // The adaptive window of a decrease needs the task space's mean trajectory (computed when needed).
-  Eigen::MatrixXd Phi;
-  auto mean_of = [&](int i) {
+  // The adaptive window of a decrease needs the task space's mean trajectory (computed when needed, once).
+  Eigen::MatrixXd Phi, mean;
+  int mean_of_space = -1;
+  auto mean_of = [&](int i) -> const Eigen::MatrixXd& {
     if (Phi.size() == 0) Phi = basis_matrix(s.basis, Eigen::VectorXd::LinSpaced(s.n_points, 0.0, 1.0));
-    return promp_mean(s.promps[i], Phi);
+    if (mean_of_space != i) {
+      mean = promp_mean(s.promps[i], Phi);
+      mean_of_space = i;
+    }
+    return mean;
   };
   // The concurrent task spaces' weights: (e_min / e)^2 within each group, e the spread each frame is
   // judged by (sigma for inverse_variance, the held-out prediction error for leave_one_out; without

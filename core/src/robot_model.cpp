@@ -363,7 +363,7 @@ void chain_dynamics(const KDL::Chain& chain, const KDL::JntArray& q, const KDL::
     const Eigen::Matrix3d Cl = cross_matrix(c_local), C = cross_matrix(c);
     Eigen::Matrix3d R;
     for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) R(r, k) = f.M(r, k);
+      for (int c2 = 0; c2 < 3; ++c2) R(r, c2) = f.M(r, c2);
     const Eigen::Matrix3d Ic = R * (Io + m * Cl * Cl) * R.transpose();  // about the centre of mass, in the base frame
     Mat6& Iw = inertia[s];
     Iw.topLeftCorner<3, 3>() = Ic - m * C * C;
