@@ -43,9 +43,9 @@ await run(async () => {
   // Where the robot perceives an object (the stream's state the page's 3D view last drew: the camera's
   // pose, m), and a wait until that has followed a move (the camera looks every 0.2 s of simulated time;
   // a demonstration or a reproduction started before it would use the old pose).
-  const seenAt = (object) => page.evaluate((o) => window.lfd3d.lastState?.objects?.[o]?.slice(0, 3) ?? null, object);
+  const seenAt = async (object) => (await page.waitForFunction((o) => window.lfd3d?.lastState?.objects?.[o]?.slice(0, 3), object, { timeout: 20000 })).jsonValue();
   const seenMoved = (object, before) => page.waitForFunction(([o, b]) => {
-    const p = window.lfd3d.lastState?.objects?.[o];
+    const p = window.lfd3d?.lastState?.objects?.[o];
     return p && b && Math.hypot(p[0] - b[0], p[1] - b[1]) > 0.03;
   }, [object, before], { timeout: 10000 });
   // Move a block from the keyboard: its letter picks it up, the arrows move it, Enter puts it down.
