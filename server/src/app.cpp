@@ -79,6 +79,7 @@ App::App(AppOptions opt, Robot robot)
             simulator_->time() ? std::function<double()>([this] { return *simulator_->time(); }) : nullptr),
       data_(model_), store_(opt_.data_dir, loop_, [this](const std::string& text) { event({{"type", "said"}, {"text", text}}); }) {
   opt_.backend = parts_.kind;
+  if (opt_.backend == "ros") opt_.robot_loudspeaker = true;
   token_ = store_.token();
   const TaskSpacePool pool = TaskSpacePool::full(named_.catalog().names());  // configured and named objects
   const auto grammar = named_.grammar();
@@ -369,6 +370,11 @@ void App::event(json e) {
   if (e["type"] == "command" && e["result"].contains("reply")) speak = e["result"]["reply"].get<std::string>();
   if (!speak.empty()) {
     std::lock_guard<std::mutex> lock(speech_mu_);
+    // espeak-ng at its default 175 words/min says ~15 characters a second; 12 and a second's start
+    // leave room for a slower voice and sound_play's queue.
+    const auto now = std::chrono::steady_clock::now();
+    robot_voice_until_ = std::max(robot_voice_until_, now) +
+                         std::chrono::milliseconds(1000 + static_cast<long>(1000.0 * static_cast<double>(speak.size()) / 12.0));
     to_speak_.push_back(speak);
     if (to_speak_.size() > 8) to_speak_.pop_front();  // never fall far behind
     speech_cv_.notify_one();
@@ -727,6 +733,7 @@ void App::speech_loop() {
 }
 
 json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop) {
+  if (h.onset) return halt_on_voice(h, seconds_ago);
   const Mutation mutation(&mutations_);
   event({{"type", "heard"}, {"text", h.text}, {"heard", h.heard}, {"rejected", h.rejected()}, {"keyword", h.keyword},
          {"start", h.start}, {"end", h.end}});
@@ -758,22 +765,47 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
   return out;
 }
 
-std::unique_ptr<Recognizer> App::recognizer(int nice, std::string* mllr_used) {
+json App::halt_on_voice(const Hypothesis& h, double seconds_ago) {
+  if (!opt_.halt_on_voice) return nullptr;
+  if (opt_.robot_loudspeaker) {  // perhaps the robot's own voice (see robot_voice_until_)
+    std::lock_guard<std::mutex> lock(speech_mu_);
+    if (std::chrono::steady_clock::now() - std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds_ago)) <
+        robot_voice_until_)
+      return nullptr;
+  }
+  const Mutation mutation(&mutations_);
+  const Command stop = grammar()->parse("stop");
+  auto [out, unstored] = on_loop_stored([&]() -> json {
+    const Mode m = session_->mode();
+    if (m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
+    const double now = robot_time();
+    const Reply r = session_->apply(stop, now, now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0));
+    return json{{"accepted", r.accepted}, {"command", command_name(stop.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
+                {"spoken", true}, {"keyword", false}, {"onset", true}, {"asked", false}};
+  });
+  if (out.is_null()) return out;
+  if (!unstored.empty()) out["reply"] = out["reply"].get<std::string>() + " (" + unstored + ")";
+  event({{"type", "heard"}, {"text", "stop"}, {"heard", ""}, {"rejected", false}, {"keyword", false}, {"onset", true}, {"start", h.start}, {"end", h.end}});
+  event({{"type", "command"}, {"text", "stop"}, {"result", out}, {"spoken", true}});
+  return out;
+}
+
+std::unique_ptr<Recognizer> App::recognizer(int nice, std::string* mllr_used, bool onsets) {
   const std::string mllr = speakers_.active_mllr();
   if (mllr_used) *mllr_used = mllr;
   if (!mllr.empty()) {
     try {
-      return std::make_unique<RecognizerProcess>(named_.objects(), nice, mllr);
+      return std::make_unique<RecognizerProcess>(named_.objects(), nice, mllr, onsets);
     } catch (const Error& e) {  // a transform that no longer loads must not take dictation away
       event({{"type", "said"}, {"text", "I cannot use the adaptation to " + speakers_.active() + "'s voice (" + e.what() + "); I listen without it."}});
     }
   }
-  return std::make_unique<RecognizerProcess>(named_.objects(), nice);
+  return std::make_unique<RecognizerProcess>(named_.objects(), nice, "", onsets);
 }
 
 std::unique_ptr<Dictation> App::dictation(int nice) {
   const long version = named_.version();  // before the grammar is read: a naming meanwhile makes it stale
-  auto d = std::make_unique<Dictation>(recognizer(nice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
+  auto d = std::make_unique<Dictation>(recognizer(nice, nullptr, opt_.halt_on_voice), [this](const Hypothesis& h, double seconds_ago, bool duplicate_stop) {
     return apply_heard(h, seconds_ago, duplicate_stop);
   });
   d->grammar_version = version;

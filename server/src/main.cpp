@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   int port = 8080;
   TlsFiles tls;
   long max_connections = static_cast<long>(limits.max_connections);
+  bool no_voice_halt = false;
   Options cli("lfd-server", "[options]: the operator server on the simulated PR2 (or a PR2 over ROS1)");
   cli.text("--backend", &opt.backend, "sim|ros", "the robot: the embedded ODE world (default) or a PR2 over ROS1")
       .integer("--port", &port, 0, 65535, "TCP port (default 8080; 0: a free one)")
@@ -41,10 +42,12 @@ int main(int argc, char** argv) {
       .flag("--truth-poses", &opt.truth_poses, "sim: blocks from the world, not from the camera")
       .text("--urdf", &opt.urdf_path, "FILE", "the robot's URDF (default: the project's core/urdf/pr2.urdf; ros: used without a /robot_description)")
       .text("--ros-config", &opt.ros_config, "FILE", "ros: topic and controller names (default server/ros/pr2.json; ROS_MASTER_URI from the environment)")
-      .flag("--project-urdf", &opt.project_urdf, "ros: the project's URDF instead of the robot's /robot_description");
+      .flag("--project-urdf", &opt.project_urdf, "ros: the project's URDF instead of the robot's /robot_description")
+      .flag("--no-voice-halt", &no_voice_halt, "a dictating voice does not halt a moving robot before its words are recognised (only \"stop\" does)");
   try {
     if (const auto code = cli.run(argc, argv)) return *code;
     limits.max_connections = static_cast<size_t>(max_connections);
+    opt.halt_on_voice = !no_voice_halt;
     // The dashboard built from web/ is served by default when it exists.
     if (opt.web_root.empty() && std::filesystem::exists(std::string(LFD_WEB_DIST) + "/index.html")) opt.web_root = LFD_WEB_DIST;
     if (opt.backend != "sim" && opt.backend != "ros") throw Error("unknown backend '" + opt.backend + "'", "sim or ros");

@@ -76,7 +76,7 @@ std::string recognizer_executable() {
 }
 
 RecognizerProcess::RecognizerProcess(const std::map<std::string, std::vector<std::string>>& objects, int nice, const std::string& mllr,
-                                     const std::string& executable) {
+                                     bool onsets, const std::string& executable) {
   int sv[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) throw Error(std::string("cannot make the recogniser's socket: ") + std::strerror(errno));
   posix_spawn_file_actions_t fa;
@@ -98,7 +98,7 @@ RecognizerProcess::RecognizerProcess(const std::map<std::string, std::vector<std
   }
   fd_ = sv[0];
   pid_ = pid;
-  const std::string hello = json{{"objects", objects}, {"nice", nice}, {"mllr", mllr}}.dump() + "\n";
+  const std::string hello = json{{"objects", objects}, {"nice", nice}, {"mllr", mllr}, {"onsets", onsets}}.dump() + "\n";
   if (!write_all(fd_, hello.data(), hello.size())) fail("did not take its configuration");
   const json ready = json::parse(read_line(120), nullptr, false);
   if (!ready.is_object() || !ready.value("ready", false))
@@ -217,6 +217,7 @@ int recognizer_main(int in_fd, int out_fd) {
     // The model loads at the normal priority (the client waits for it), then decoding runs at nice.
     SphinxOptions o;
     o.mllr = h.value("mllr", std::string());
+    o.report_onsets = h.value("onsets", false);
     rec = std::make_unique<SphinxRecognizer>(*grammar, o);
     const int nice = h.value("nice", 0);
     if (nice != 0) (void)::setpriority(PRIO_PROCESS, 0, nice);

@@ -557,6 +557,14 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
       m.speech_start = std::max(0L, m.samples - kStartSpeech * 160L - static_cast<long>(k));
       m.keyword_fired = false;
       if (m.pending && m.samples - m.pending->closed <= window) m.pending->joining = true;
+      if (m.opt.report_onsets) {
+        Hypothesis h;
+        h.onset = true;
+        h.risk = Risk::halts;
+        h.start = static_cast<double>(m.speech_start) / kSpeechRate;
+        h.end = static_cast<double>(m.samples) / kSpeechRate;
+        out.push_back(h);
+      }
     }
     if (m.pending && !m.pending->joining && m.samples - m.pending->closed > window) m.flush(out);
     // The keyword: reported at once, with the time its stretch of speech began; only while the voice
@@ -635,7 +643,7 @@ nlohmann::json hypothesis_json(const Hypothesis& h) {
   return {{"text", h.text},         {"heard", h.heard},     {"start", h.start},       {"end", h.end},
           {"keyword", h.keyword},   {"margin", h.margin},   {"frames", h.frames},     {"verified", h.verified},
           {"garbage", h.garbage},   {"garbage_coverage", h.garbage_coverage},         {"risk", risk_name(h.risk)},
-          {"phone_errors", h.phone_errors}, {"ask", h.ask}};
+          {"phone_errors", h.phone_errors}, {"ask", h.ask}, {"onset", h.onset}};
 }
 
 Hypothesis hypothesis_from_json(const nlohmann::json& j) {
@@ -653,6 +661,7 @@ Hypothesis hypothesis_from_json(const nlohmann::json& j) {
     h.garbage_coverage = j.at("garbage_coverage").get<double>();
     h.phone_errors = j.at("phone_errors").get<double>();
     h.ask = j.at("ask").get<bool>();
+    h.onset = j.at("onset").get<bool>();
     const std::string r = j.at("risk").get<std::string>();
     const auto risk = risk_from_name(r);
     if (!risk) throw Error("malformed hypothesis: unknown risk '" + r + "'", "halts, confirms, moves, teaches or harmless");

@@ -200,6 +200,11 @@ struct RealScore {
   // "stop" clips: when the spotter fired (the first keyword hypothesis' end, the clip fed in 20 ms chunks
   // as a stream is), in s after the voice's onset: the recogniser's part of the onset -> halt latency.
   std::vector<double> spotted_after_onset;
+  // With SphinxOptions::report_onsets: the clips whose voice the detector heard begin (per word folder;
+  // on a moving robot each of them halts it, AppOptions::halt_on_voice), and for the "stop" clips when,
+  // in s after the voice's onset.
+  std::map<std::string, int> voiced;
+  std::vector<double> voiced_after_onset;
   [[nodiscard]] double recall(const std::string& w) const {
     const auto n = clips.find(w);
     return n == clips.end() || n->second == 0 ? 0 : static_cast<double>(recalled.count(w) ? recalled.at(w) : 0) / n->second;
@@ -209,11 +214,18 @@ struct RealScore {
   void add(const Clip& c, const std::vector<server::Hypothesis>& hs, const CommandGrammar& g, double lead = 0) {
     std::vector<std::string> accepted;
     std::string heard;
+    bool onset = false;
     for (const auto& h : hs) {
+      if (h.onset) {
+        if (!onset && c.word == "stop") voiced_after_onset.push_back(h.end - lead - voice_onset(c.audio));
+        onset = true;
+        continue;
+      }
       heard += "[" + h.heard + (h.keyword ? " (spotted)" : h.rejected() ? " (rejected)" : "") + "]";
       if (h.keyword || !h.rejected()) accepted.push_back(h.keyword ? "stop" : h.text);
     }
     ++clips[c.word];
+    if (onset) ++voiced[c.word];
     const std::string name = c.file.substr(c.file.find_last_of('/') + 1);
     if (c.word == "stop")
       for (const auto& h : hs)
@@ -247,13 +259,26 @@ struct RealScore {
                   100.0 * moving_or_confirming / std::max(1, non_command));
     std::string out = b;
     for (const auto& [k, v] : taken_by_risk) out += ", " + std::to_string(v) + " " + k;
-    if (!spotted_after_onset.empty()) {
-      std::vector<double> t = spotted_after_onset;
+    auto times = [&](std::vector<double> t, const char* what) {
+      if (t.empty()) return;
       std::sort(t.begin(), t.end());
       auto at = [&](double q) { return 1000 * t[std::min(t.size() - 1, static_cast<size_t>(std::ceil(q * static_cast<double>(t.size()))) - 1)]; };
-      std::snprintf(b, sizeof b, "; spotter fired on %zu of %d \"stop\" clips, onset -> fired p50 %.0f ms, p95 %.0f ms, max %.0f ms", t.size(),
+      std::snprintf(b, sizeof b, "; %s on %zu of %d \"stop\" clips, onset -> then p50 %.0f ms, p95 %.0f ms, max %.0f ms", what, t.size(),
                     get(clips, "stop"), at(0.5), at(0.95), 1000 * t.back());
       out += b;
+    };
+    times(spotted_after_onset, "spotter fired");
+    // The detector may open on a microphone's noise floor at a stream's first frames, before the voice
+    // (its noise floor is the warm-up's): such a clip halts a moving robot too, earlier; counted apart.
+    std::vector<double> after;
+    for (double t : voiced_after_onset)
+      if (t >= 0) after.push_back(t);
+    times(after, "voice detector opened after the voice began");
+    if (after.size() < voiced_after_onset.size())
+      out += " (and on " + std::to_string(voiced_after_onset.size() - after.size()) + " before it, on the noise floor)";
+    if (!voiced.empty()) {
+      out += "; voice heard begin in";
+      for (const auto& [w, n] : clips) out += " " + w + " " + std::to_string(get(voiced, w)) + "/" + std::to_string(n);
     }
     return out;
   }

@@ -548,6 +548,183 @@ TEST(Speech, DictationAppliesWhatItHearsThroughItsFunction) {
   (void)b0;
 }
 
+// A voice onset (SphinxOptions::report_onsets) is applied at once; when it halted the robot (the
+// function returns a result), the "stop" the spotter and the grammar then hear in the same stretch of
+// speech is the same word (marked duplicate), and so is nothing else: the stretch's own result ends it,
+// an earlier utterance's late result does not. Scripted results, one list per chunk fed.
+TEST(Speech, AVoiceThatHaltedTheRobotMakesItsStopTheSameWord) {
+  struct Scripted final : Recognizer {
+    std::vector<std::vector<Hypothesis>> chunks;
+    size_t next = 0;
+    void reset() override {}
+    std::vector<Hypothesis> feed(const int16_t*, size_t) override { return next < chunks.size() ? chunks[next++] : std::vector<Hypothesis>{}; }
+    std::vector<Hypothesis> finish() override { return {}; }
+  };
+  auto hyp = [](const std::string& text, double start, double end, bool keyword = false, bool onset = false) {
+    Hypothesis h;
+    h.text = h.heard = text;
+    h.start = start, h.end = end, h.keyword = keyword, h.onset = onset;
+    return h;
+  };
+  auto rec = std::make_unique<Scripted>();
+  rec->chunks = {
+      {hyp("", 1.0, 1.12, false, true)},           // a voice begins: it halts the robot
+      {hyp("stop", 1.0, 1.3, true)},               // the spotter's "stop" of the same stretch
+      {hyp("", 0.2, 0.5), hyp("stop", 1.05, 1.4)}, // an earlier utterance's late "Sorry", then the grammar's "stop"
+      {hyp("", 3.0, 3.12, false, true)},           // another voice: the robot no longer moves (nothing done)
+      {hyp("stop", 3.05, 3.4)},                    // ... its "stop" is a command of its own
+      {hyp("", 5.0, 5.12, false, true)},           // a voice halts a moving robot again
+      {hyp("", 5.0, 5.6)},                         // ... and it was nothing the grammar knows
+      {hyp("stop", 7.0, 7.3, true)},               // a later "stop": not the same word
+  };
+  std::vector<std::string> calls;
+  bool moving = true;
+  size_t k = 0;  // the chunk being fed
+  Dictation d(std::move(rec), [&](const Hypothesis& h, double ago, bool duplicate) -> json {
+    calls.push_back((h.onset ? "onset" : h.keyword ? "spotted " + h.text : h.text.empty() ? "rejected" : h.text) + (duplicate ? " (same)" : ""));
+    EXPECT_NEAR(ago + h.start, 0.02 * static_cast<double>(k + 1), 1e-9) << calls.back();  // how long ago, in audio fed
+    if (h.onset) {
+      if (!moving) return nullptr;
+      moving = false;
+      return json{{"accepted", true}, {"reply", "Stopped. Which hand?"}};
+    }
+    return duplicate ? json(nullptr) : json{{"accepted", !h.rejected()}};
+  });
+  std::vector<json> out;
+  const std::vector<int16_t> chunk(320, 0);
+  for (k = 0; k < 8; ++k) {
+    if (k == 5) moving = true;  // "continue"
+    for (auto& m : d.feed(chunk.data(), chunk.size())) out.push_back(m);
+  }
+  const std::vector<std::string> expected = {"onset", "spotted stop (same)", "rejected", "stop (same)", "onset", "stop", "onset", "rejected", "spotted stop"};
+  EXPECT_EQ(calls, expected);
+  // The client is told of the two onsets that halted the robot, as a "stop" heard, then the reply; of
+  // the one that did nothing, nothing.
+  int onsets = 0;
+  for (size_t i = 0; i < out.size(); ++i)
+    if (out[i]["type"] == "recognized" && out[i].value("onset", false)) {
+      ++onsets;
+      EXPECT_EQ(out[i]["text"], "stop");
+      EXPECT_EQ(out[i]["rejected"], false);
+      ASSERT_LT(i + 1, out.size());
+      EXPECT_EQ(out[i + 1]["type"], "reply");
+      EXPECT_EQ(out[i + 1]["result"]["reply"], "Stopped. Which hand?");
+    }
+  EXPECT_EQ(onsets, 2);
+}
+
+// A dictating teacher's voice halts a moving robot at once, before its words are decoded
+// (AppOptions::halt_on_voice: a needless stop is cheap, a missed one is not); the "stop" then heard
+// in the same words is not applied a second time; a robot that does not move is not halted; with the
+// option off, and while a robot with a loudspeaker of its own still speaks, only a recognised "stop" halts. Real recordings: a word that is no command, and a "stop"
+// that both the spotter and the grammar hear (chosen by a recogniser here, so any such clip would do).
+TEST(Speech, AVoiceHaltsAMovingRobotBeforeItsWordsAreKnown) {
+  SphinxOptions so;
+  so.report_onsets = true;
+  SphinxRecognizer here(grammar(), so);
+  // Each clip with 0.3 s of its own noise floor before it and 0.8 s after, then 1.5 s of a quiet room:
+  // the detector closes the utterance and a rejected one's join window passes (the grammar's result
+  // then comes without the stream ending).
+  auto padded = [](const Clip& c) {
+    Audio a = pad_clip(resample(c.audio, kSpeechRate), 0.3, 0.8, 7);
+    std::mt19937 rng(8);
+    std::normal_distribution<double> quiet(0, 8);
+    for (int k = 0; k < kSpeechRate * 3 / 2; ++k) a.samples.push_back(static_cast<int16_t>(quiet(rng)));
+    return a;
+  };
+  std::optional<Audio> word, stop;
+  for (const Clip& c : real_clips()) {
+    if ((c.word != "_unknown_" || word) && (c.word != "stop" || stop)) continue;
+    const Audio a = padded(c);
+    const auto hs = here.recognize(a);
+    const bool onset = std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.onset; });
+    const bool spotted = std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.keyword; });
+    const bool grammar_stop = std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return !h.keyword && h.text == "stop"; });
+    const bool rejected = std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return !h.keyword && !h.onset && h.rejected(); });
+    if (c.word == "_unknown_" && onset && !spotted && rejected && std::none_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return !h.rejected(); }))
+      word = a;  // heard as a voice, and rejected by the grammar: no command
+    if (c.word == "stop" && onset && spotted && grammar_stop) stop = a;
+  }
+  ASSERT_TRUE(word && stop);
+  AppOptions o;
+  o.data_dir = ::testing::TempDir() + "/lfd-voice-halt-" + std::to_string(::getpid());
+  std::filesystem::remove_all(o.data_dir);
+  {
+    AppOptions fast = o;
+    fast.sim_speed = 0;
+    App app(fast);
+    HttpServer http(app, "127.0.0.1", 0);
+    app.start();
+    http.start();
+    teach_skill(http.port(), app.token());
+  }
+  // Three servers: voices halt; voices do not halt (--no-voice-halt); voices halt, but the robot has a
+  // loudspeaker of its own and has just said "Watch this.": a voice then may be its own.
+  for (const int pass : {0, 1, 2}) {
+    const bool halt = pass != 1;
+    AppOptions ro = o;  // in real time: the reproduction lasts while the audio is decoded
+    ro.halt_on_voice = halt;
+    ro.robot_loudspeaker = pass == 2;
+    App app(ro);
+    HttpServer http(app, "127.0.0.1", 0);
+    app.start();
+    http.start();
+    WsClient c(http.port(), app.token());
+    c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
+    ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
+    auto mode = [&] { return request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"].get<std::string>(); };
+    auto say = [&](const std::string& t) { return request(http.port(), http::verb::post, "/api/v1/commands", json{{"text", t}}.dump(), app.token()).j(); };
+    // The audio, then what the stream says until the grammar's own result for it.
+    auto speak = [&](const Audio& a) {
+      send_audio(c, a);
+      std::vector<json> got;
+      EXPECT_TRUE(c.until([&](const json& m) {
+        if (m["type"] == "recognized" || m["type"] == "reply") got.push_back(m);
+        return m["type"] == "recognized" && !m["keyword"].get<bool>() && !m["onset"].get<bool>();
+      }, 1500));  // 30 s of state frames
+      return got;
+    };
+    auto onsets = [](const std::vector<json>& got) {
+      return std::count_if(got.begin(), got.end(), [](const json& m) { return m["type"] == "recognized" && m["onset"] == true; });
+    };
+    ASSERT_EQ(say("imitate")["mode"], "reproducing");
+    std::vector<json> got = speak(*word);
+    if (pass > 0) {
+      EXPECT_EQ(onsets(got), 0) << pass;
+      EXPECT_EQ(mode(), "reproducing") << pass;  // the word was no command: the robot goes on
+      if (pass == 2) continue;
+      // A recognised "stop" halts it all the same (the spotter's or the grammar's).
+      got = speak(*stop);
+      EXPECT_EQ(onsets(got), 0);
+      EXPECT_EQ(mode(), "correcting");
+      continue;
+    }
+    ASSERT_GE(got.size(), 2u);
+    EXPECT_EQ(got[0]["onset"], true) << got[0].dump();
+    EXPECT_EQ(got[0]["text"], "stop");
+    EXPECT_EQ(got[1]["type"], "reply");
+    EXPECT_EQ(got[1]["result"]["command"], "stop");
+    EXPECT_EQ(got[1]["result"]["mode"], "correcting") << got[1].dump();
+    EXPECT_EQ(mode(), "correcting");
+    // A voice while the robot does not move by itself halts nothing.
+    EXPECT_EQ(onsets(speak(*word)), 0);
+    EXPECT_EQ(mode(), "correcting");
+    // Moving again, a real "stop": the voice halts it, the spotter's and the grammar's "stop" are the same word.
+    ASSERT_EQ(say("continue")["mode"], "reproducing");
+    got = speak(*stop);
+    int stops = 0;
+    for (const auto& m : got)
+      if (m["type"] == "reply" && m["result"]["command"] == "stop") {
+        ++stops;
+        EXPECT_EQ(m["result"]["onset"], true) << m.dump();
+      }
+    EXPECT_EQ(stops, 1);
+    EXPECT_EQ(onsets(got), 1);
+    EXPECT_EQ(mode(), "correcting");
+  }
+  std::filesystem::remove_all(o.data_dir);
+}
+
 // The server's recognisers run in processes of their own (build/lfd-recognizer): one hears what the
 // same recogniser in this process hears, every field of every result — the scores up to the warm-up's
 // difference: the warm-up utterance is synthesized by espeak-ng, whose output depends on what it
@@ -631,13 +808,13 @@ TEST(Speech, ADictationWhoseRecogniserDiesSaysSoOnce) {
 // A recogniser process that cannot start is a clear error, not a hang.
 TEST(Speech, ARecogniserThatCannotStartIsAnError) {
   try {
-    RecognizerProcess p(load_config().objects, 0, "", "/nonexistent/lfd-recognizer");
+    RecognizerProcess p(load_config().objects, 0, "", false, "/nonexistent/lfd-recognizer");
     FAIL() << "started";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/lfd-recognizer"), std::string::npos) << e.what();
   }
   try {
-    RecognizerProcess p(load_config().objects, 0, "", "/bin/true");  // ends without answering
+    RecognizerProcess p(load_config().objects, 0, "", false, "/bin/true");  // ends without answering
     FAIL() << "started";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("exited with status 0"), std::string::npos) << e.what();

@@ -7,11 +7,11 @@
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T] [--kws-delay F]
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
-//                         [--real DIR|default] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
+//                         [--real DIR|default] [--onsets] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
 //                         [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
 // --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
-// that folder) instead, one JSON line per clip with every hypothesis and its scores (summarised by
-// tests/speech/real_summary.py).
+// that folder) instead, one JSON line per clip with every hypothesis and its scores (the summary on
+// stderr).
 // --set stop: the word "stop" alone, by 13 voices (en-us and its m1-m7, f1-f5 variants) at 120, 160 and 200
 // words/min, twice each: how often the spotter and the grammar hear it. With the in-grammar and
 // out-of-grammar sets the spotter's false alarms (a hit in an utterance without "stop") are counted.
@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
       .number("--pad-lead", &pad_lead, 0, 10, "s of the clip's own noise floor fed before each real clip")
       .number("--pad-tail", &pad_tail, 0, 10, "... and after it")
       .action("--no-batch-cmn", [&] { o.batch_cmn = false; }, "no whole-utterance second pass")
+      .action("--onsets", [&] { o.report_onsets = true; }, "report voice onsets (as a dictation does): with --real, which clips would halt a moving robot")
       .number("--cmn-pad", &o.batch_cmn_pad, 0, 10, "s of audio around an utterance in the second pass")
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
       .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")

@@ -283,7 +283,8 @@ function streamMessage(msg: StreamMessage) {
     case "trajectories": showTrajectories(msg.task_spaces); return;
     case "drawing": applyDrawing(msg.reset, msg.strokes); return;
     case "recognized":
-      if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
+      if (msg.onset) note("heard your voice while the robot moved: stopped (say \"continue\" to go on)", "heard");
+      else if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
       else note(`heard: ${msg.text}${msg.keyword ? " (spotted)" : ""}`, "heard");
       return;
     case "reply":

@@ -25,7 +25,7 @@ export type StreamMessage =
   | { type: "precision"; precision: Precision }
   | { type: "trajectories"; task_spaces: Record<string, Trajectory> }
   | { type: "drawing"; reset: boolean; strokes: DrawnStroke[] }
-  | { type: "recognized"; rejected: boolean; text: string; heard: string; keyword: boolean }
+  | { type: "recognized"; rejected: boolean; text: string; heard: string; keyword: boolean; onset: boolean }
   | { type: "reply"; spoken: boolean; accepted: boolean; reply: string }
   | { type: "speech"; wav_base64: string };
 
@@ -78,7 +78,7 @@ export function parseStreamMessage(text: string): StreamMessage | null {
     }
     case "recognized":
       return { type: "recognized", rejected: m.rejected === true, text: typeof m.text === "string" ? m.text : "", heard: typeof m.heard === "string" ? m.heard : "",
-               keyword: m.keyword === true };
+               keyword: m.keyword === true, onset: m.onset === true };
     case "reply":
       return isObject(m.result) && typeof m.result.reply === "string"
         ? { type: "reply", spoken: m.result.spoken === true, accepted: m.result.accepted === true, reply: m.result.reply } : null;

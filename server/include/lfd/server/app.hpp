@@ -50,6 +50,15 @@ struct AppOptions : RobotOptions {
   std::string config_path = LFD_DEFAULT_CONFIG;
   double stream_rate = 50;         // Hz of state frames on the stream
   std::vector<std::string> allow_hosts;  // Host names served besides IP literals and localhost (--allow-host)
+  // A dictating teacher's voice halts a moving robot (a reproduction or teleoperation) at its onset,
+  // before any word is known, as "stop" would (at the time the voice began); what the words were is
+  // applied afterwards to the stopped robot. A needless stop is cheap, a missed one is not: real
+  // people's "stop" was heard by the grammar or the spotter in 32 of 35 recordings, their voice in 35.
+  // Off: --no-voice-halt (only a recognised "stop" halts).
+  bool halt_on_voice = true;
+  // The robot says its replies through a loudspeaker of its own (a PR2's sound_play; set for the ROS
+  // backend): a voice onset while it probably still speaks may be its own and does not halt it.
+  bool robot_loudspeaker = false;
 };
 
 /// The options of POST /experiments from its body, validated (lfd::Error names what is wrong and
@@ -106,7 +115,8 @@ class App {
   /// Whether a dictation's grammar has every object named so far (else the stream makes a new one).
   [[nodiscard]] bool current(const Dictation& d) const { return d.grammar_version == named_.version(); }
   /// What a dictation applies for each result (Dictation::Apply): a rejected one gets "Sorry", one it
-  /// was not sure of (Hypothesis::ask) is asked about, any other is applied like a typed command.
+  /// was not sure of (Hypothesis::ask) is asked about, any other is applied like a typed command; a
+  /// voice onset halts a moving robot (AppOptions::halt_on_voice), else nothing (null).
   nlohmann::json apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop);
 
   /// A stream client that sent commands is gone (closed, dropped): a teleoperated base stops.
@@ -238,6 +248,10 @@ class App {
   std::mutex speech_mu_;
   std::condition_variable speech_cv_;
   std::deque<std::string> to_speak_;
+  // Until when (steady clock) the robot's own loudspeaker is probably still saying what was queued:
+  // a voice onset then may be the robot's (a PR2 speaks through sound_play, which the dashboard's
+  // echo cancellation does not hear) and does not halt it; a recognised "stop" still does.
+  std::chrono::steady_clock::time_point robot_voice_until_{};
   std::mutex file_rec_mu_;
   std::unique_ptr<Recognizer> file_rec_;
   std::string file_rec_mllr_;  // the speaker's adaptation file_rec_ was started with
@@ -245,7 +259,10 @@ class App {
   HttpResponse speaker_route(const HttpRequest& req, const std::string& rest);
   /// A recogniser process with the active speaker's adaptation (mllr_used: its file), or without one
   /// when that does not load (said on the event log). Throws lfd::Error when none can be started.
-  std::unique_ptr<Recognizer> recognizer(int nice, std::string* mllr_used = nullptr);
+  /// A voice onset: "stop" (at the onset's time) when the robot moves by itself; null otherwise.
+  nlohmann::json halt_on_voice(const Hypothesis& h, double seconds_ago);
+  /// onsets: the process reports voice onsets (a dictation's, for halt_on_voice).
+  std::unique_ptr<Recognizer> recognizer(int nice, std::string* mllr_used = nullptr, bool onsets = false);
 
 
   std::mutex events_mu_;

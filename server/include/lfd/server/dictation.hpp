@@ -2,8 +2,9 @@
 // Dictation on one stream: 16 kHz mono audio in, messages for the client out ({"type": "recognized"}
 // for each utterance or spotted "stop", before it is applied, then {"type": "reply"}). What is heard
 // is applied by the function it is given (the App applies it like a typed command; a spotted "stop"
-// at once, reproducing or teleoperating, with the time it was begun; speech outside the grammar gets
-// "Sorry, I did not understand that."). One per stream, used from one thread at a time. When its
+// at once, reproducing or teleoperating, with the time it was begun; a voice onset (Hypothesis::onset)
+// halts a moving robot, {"type": "recognized", "onset": true, "text": "stop"} then; speech outside the
+// grammar gets "Sorry, I did not understand that."). One per stream, used from one thread at a time. When its
 // recogniser fails (its process ended), it says so once ({"type": "error"}) and hears nothing more:
 // failed() tells the stream to make a new one at the next audio_start.
 #include <atomic>
@@ -44,6 +45,7 @@ class Dictation {
   std::atomic<bool> failed_{false};
   long samples_ = 0;
   std::optional<Hypothesis> last_stop_;  // the last "stop" applied (spotted or the grammar's)
+  std::optional<double> voice_stopped_;  // a voice onset (begun then) halted the robot; its stretch's result not yet heard
 };
 
 }  // namespace lfd::server

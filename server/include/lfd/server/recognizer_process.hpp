@@ -8,7 +8,7 @@
 //     the server's own heap the freed decoders left 8-15 MB resident after a burst of dictations;
 //   - it runs at its own priority (nice), below the control loop and the typed commands.
 // Protocol (one request at a time, answered in order): the server sends one JSON line {"objects",
-// "nice", "mllr"}, the process answers {"ready": true} once its model is loaded (or {"error"} and exits); then
+// "nice", "mllr", "onsets"}, the process answers {"ready": true} once its model is loaded (or {"error"} and exits); then
 // requests of one byte — 'R' reset, 'E' finish, 'F' feed followed by a uint32 count and that many int16
 // samples (native byte order: both ends are one machine) — each answered by one JSON line, the array of
 // hypothesis_json() results, or {"error"}. End of input: the process exits.
@@ -28,9 +28,10 @@ class RecognizerProcess final : public Recognizer {
   /// Starts the process and waits for its model (a few seconds). Throws lfd::Error when it cannot be
   /// started or reports an error (the model, the grammar).
   /// objects: the command grammar's objects (Config::objects); nice: the process's priority.
-  /// mllr: a speaker's adaptation (SphinxOptions::mllr, "" none).
+  /// mllr: a speaker's adaptation (SphinxOptions::mllr, "" none); onsets: report voice onsets
+  /// (SphinxOptions::report_onsets: a dictation's, not a file's).
   RecognizerProcess(const std::map<std::string, std::vector<std::string>>& objects, int nice = 0, const std::string& mllr = "",
-                    const std::string& executable = recognizer_executable());
+                    bool onsets = false, const std::string& executable = recognizer_executable());
   ~RecognizerProcess() override;
   RecognizerProcess(const RecognizerProcess&) = delete;
   RecognizerProcess& operator=(const RecognizerProcess&) = delete;

@@ -67,6 +67,10 @@ struct Hypothesis {
   Risk risk = Risk::moves;  // of the command heard (what accepting it wrongly would cost; halts for the spotter's)
   double phone_errors = 0;  // phone_error_rate of the phone loop's decode against the hypothesis' pronunciation
   bool ask = false;         // accepted, but the verifier heard another command: ask "Did you say ...?" before doing it
+  // The voice detector heard speech begin (SphinxOptions::report_onsets), reported at once: not a
+  // command (text empty), but what halts a moving robot before any word is known (App::apply_heard).
+  // start: where the speech began; end: when the detector said so.
+  bool onset = false;
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
@@ -201,6 +205,10 @@ struct SphinxOptions {
   // More PocketSphinx options ("-name", "value") for the grammar decoder, the phone loop and the "stop" spotter (tuning).
   std::vector<std::pair<std::string, std::string>> grammar_args, phone_loop_args, keyword_args;
   bool warm_up = true;
+  // Report each voice onset at once (Hypothesis::onset): a dictation halts a moving robot on it, before
+  // any word is decoded (the recogniser's part: the detector's vad_startspeech, 10 frames, and a 20 ms
+  // chunk). Off for whole files: a transcript has no use for it.
+  bool report_onsets = false;
   bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
                                      // together with it (a pause inside a sentence split it at the detector);
