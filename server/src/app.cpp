@@ -370,7 +370,7 @@ void App::event(json e) {
   if (e["type"] == "command" && e["result"].contains("reply")) speak = e["result"]["reply"].get<std::string>();
   if (!speak.empty()) {
     std::lock_guard<std::mutex> lock(speech_mu_);
-    // espeak-ng at its default 175 words/min says ~15 characters a second; 12 and a second's start
+    // espeak-ng at 165 words/min (speech_loop) says ~15 characters a second; 12 and a second's start
     // leave room for a slower voice and sound_play's queue.
     const auto now = std::chrono::steady_clock::now();
     robot_voice_until_ = std::max(robot_voice_until_, now) +

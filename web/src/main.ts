@@ -244,7 +244,7 @@ async function backfill() {
   for (const e of Array.isArray(list) ? list.filter(isEvent) : []) {
     if (typeof e.seq === "number") upTo = Math.max(upTo, e.seq);
     if (e.type === "command" && typeof e.text === "string") {
-      past.push(`${e.spoken ? "heard" : "you"}: ${e.text}`);
+      past.push(e.result?.onset === true ? "heard your voice while the robot moved: stopped" : `${e.spoken ? "heard" : "you"}: ${e.text}`);
       if (typeof e.result?.reply === "string") past.push(`robot: ${e.result.reply}`);
     } else if (e.type === "said" && typeof e.text === "string") past.push(`robot: ${e.text}`);
     else if (e.type === "reproduction") past.push("robot: reproduction finished");

@@ -17,7 +17,7 @@ export type Precision = Omit<Schemas["Precision"], "task_spaces" | "times"> & { 
 export type Trajectory = Omit<Schemas["Trajectory"], "task_space"> & { task_space?: string };
 export interface DrawnStroke { index: number; points: Point[]; }
 /// An event of the server (GET /events, the stream's "event"): its type and what that type carries.
-export interface ServerEvent { type: string; seq?: number; text?: string; id?: string; spoken?: boolean; result?: { reply?: string }; [k: string]: unknown; }
+export interface ServerEvent { type: string; seq?: number; text?: string; id?: string; spoken?: boolean; result?: { reply?: string; onset?: boolean }; [k: string]: unknown; }
 
 export type StreamMessage =
   | { type: "state"; state: State }
