@@ -116,6 +116,11 @@ target_link_libraries(make-speech-wav PRIVATE lfd_server)
 add_test(NAME e2e_speech COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/speech.mjs $<TARGET_FILE:lfd-server>
          ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_BINARY_DIR}/e2e-speech.png)
 set_tests_properties(e2e_speech PROPERTIES TIMEOUT 120)
+# A real person's word (no command) from the fake microphone halts a reproduction on the voice.
+add_test(NAME e2e_voice_halt COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/voice_halt.mjs $<TARGET_FILE:lfd-server>
+         ${LFD_SOURCE_DIR}/web/dist $<TARGET_FILE:make-speech-wav> ${CMAKE_CURRENT_SOURCE_DIR}/data/speech-commands-dev/_unknown_/bed_28497c5b_nohash_0.wav
+         ${CMAKE_BINARY_DIR}/e2e-voice-halt.png)
+set_tests_properties(e2e_voice_halt PROPERTIES TIMEOUT 120)
 # The web toolchain on Debian 12's Node 18: the dashboard built and a browser test run with it.
 add_test(NAME web_node18 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/node18.sh $<TARGET_FILE:lfd-server> $<TARGET_FILE:make-speech-wav>)
 set_tests_properties(web_node18 PROPERTIES TIMEOUT 180)

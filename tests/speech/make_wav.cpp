@@ -1,7 +1,9 @@
 // Test helper: make-speech-wav OUT.wav [--rate R] ITEM... where ITEM is a sentence to speak (espeak-ng,
-// US voice) or "pause:S" for S seconds of quiet; the whole file gets a 25 dB noise floor.
+// US voice), "pause:S" for S seconds of quiet or "file:WAV" for a recording (a real person's); the whole
+// file gets a 25 dB noise floor.
 #include <cstdio>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "speech/corpus.hpp"
@@ -10,7 +12,7 @@ using namespace lfd::server;
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: make-speech-wav OUT.wav [--rate R] (\"sentence\" | pause:S)...\n");
+    std::fprintf(stderr, "usage: make-speech-wav OUT.wav [--rate R] (\"sentence\" | pause:S | file:WAV)...\n");
     return 2;
   }
   int rate = kSpeechRate;
@@ -21,6 +23,16 @@ int main(int argc, char** argv) {
       rate = std::stoi(argv[++i]);
     } else if (a.rfind("pause:", 0) == 0) {
       all.samples.insert(all.samples.end(), static_cast<size_t>(std::stod(a.substr(6)) * kSpeechRate), 0);
+    } else if (a.rfind("file:", 0) == 0) {
+      std::ifstream in(a.substr(5), std::ios::binary);
+      if (!in) {
+        std::fprintf(stderr, "make-speech-wav: cannot read %s\n", a.substr(5).c_str());
+        return 1;
+      }
+      std::ostringstream bytes;
+      bytes << in.rdbuf();
+      const Audio clip = resample(parse_wav(bytes.str()), kSpeechRate);
+      all.samples.insert(all.samples.end(), clip.samples.begin(), clip.samples.end());
     } else {
       const lfd::test::Utterance u = lfd::test::make_utterance(a, "en-us", 160, 1, 0.0, 0.0);
       all.samples.insert(all.samples.end(), u.audio.samples.begin(), u.audio.samples.end());

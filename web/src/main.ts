@@ -17,7 +17,7 @@ import { initTrajectoriesPanel, showHandPaths, showTrajectories } from "./trajec
 import { initLibrary, refreshDemonstrations, refreshSkills } from "./library";
 import { drawScene } from "./scene2d";
 import { store } from "./store";
-import { connectionLost, initVoice, playReply, restartListening } from "./voice";
+import { connectionLost, initVoice, playReply, recogniserReady, restartListening } from "./voice";
 
 
 // ---- transcript and commands -------------------------------------------------------------------
@@ -291,6 +291,7 @@ function streamMessage(msg: StreamMessage) {
       if (msg.spoken) note(`robot: ${msg.reply}`, msg.accepted ? "robot" : "refused");
       return;
     case "speech": playReply(msg.wav_base64); return;
+    case "audio_ready": recogniserReady(); return;
     case "state": showState(msg.state); return;
   }
 }

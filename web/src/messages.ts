@@ -27,7 +27,8 @@ export type StreamMessage =
   | { type: "drawing"; reset: boolean; strokes: DrawnStroke[] }
   | { type: "recognized"; rejected: boolean; text: string; heard: string; keyword: boolean; onset: boolean }
   | { type: "reply"; spoken: boolean; accepted: boolean; reply: string }
-  | { type: "speech"; wav_base64: string };
+  | { type: "speech"; wav_base64: string }
+  | { type: "audio_ready" };
 
 const isObject = (x: unknown): x is Record<string, any> => typeof x === "object" && x !== null && !Array.isArray(x);
 const isNumbers = (x: unknown): x is number[] => Array.isArray(x) && x.every((v) => typeof v === "number");
@@ -83,6 +84,7 @@ export function parseStreamMessage(text: string): StreamMessage | null {
       return isObject(m.result) && typeof m.result.reply === "string"
         ? { type: "reply", spoken: m.result.spoken === true, accepted: m.result.accepted === true, reply: m.result.reply } : null;
     case "speech": return typeof m.wav_base64 === "string" ? { type: "speech", wav_base64: m.wav_base64 } : null;
+    case "audio_ready": return { type: "audio_ready" };  // this stream's recogniser has its model
     default: return null;
   }
 }

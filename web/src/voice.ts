@@ -21,7 +21,7 @@ async function startTalking() {
     await openMic();
     if (!send(JSON.stringify({ type: "audio_start" }))) { voiceStatus("offline"); return; }
     sending = true;
-    voiceStatus("listening");
+    voiceStatus("starting the recogniser…");  // what is said meanwhile is heard once it has its model
   } catch (e) {
     voiceStatus(`no microphone: ${e}`);
   }
@@ -46,6 +46,8 @@ export function playReply(wavBase64: string) {
   a.play().catch(() => { /* autoplay may be refused until the page was clicked */ });
 }
 
+/// The server's recogniser for this dictation has loaded its model ({"type": "audio_ready"}).
+export function recogniserReady() { if (sending) voiceStatus("listening"); }
 /// The stream closed: a dictation under way ends (hands-free off).
 export function connectionLost() {
   if (!sending) return;
