@@ -42,7 +42,7 @@ await run(async () => {
   check(true, "the dictation's status says when the recogniser is ready");
   const imitated = await call("POST", "/commands", { text: "imitate" });
   check(imitated.mode === "reproducing", `the robot reproduces the skill (${imitated.mode})`);
-  await page.waitForFunction(() => document.querySelector("#mode").textContent === "reproducing", null, { timeout: 5000 });
+  // (The page may never show "reproducing": a word under way halts the robot within its first frames.)
   await page.waitForFunction(() => document.querySelector("#transcript").textContent.includes("heard your voice while the robot moved: stopped"), null, { timeout: 20000 });
   check(true, "the transcript says the voice stopped the robot");
   await page.waitForFunction(() => document.querySelector("#mode").textContent === "correcting", null, { timeout: 5000 });
