@@ -433,12 +433,7 @@ int main(int argc, char** argv) {
     o.data_dir = (fs::temp_directory_path() / ("lfd-bench-soak-" + std::to_string(::getpid()))).string();
     fs::remove_all(o.data_dir);
     std::fprintf(stderr, "teaching the skill ...\n");
-    {
-      AppOptions fast = o;
-      fast.sim_speed = 0;
-      RunningServer t(fast);
-      teach_skill(t.port, t.app->token());
-    }
+    teach_skill_into(o);
     RunningServer s(o);  // real time, on the taught skill
     std::fprintf(stderr, "warm-up round ...\n");
     write_line(out, std::to_string(s.port) + " " + s.app->token());

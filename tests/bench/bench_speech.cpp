@@ -29,6 +29,7 @@
 #include "lfd/server/http.hpp"
 #include "bench/stats.hpp"
 #include "server/client.hpp"
+#include "server/running.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -96,17 +97,7 @@ int main(int argc, char** argv) {
     AppOptions o;
     o.data_dir = (fs::temp_directory_path() / ("lfd-bench-speech-" + std::to_string(::getpid()))).string();
     fs::remove_all(o.data_dir);
-    {
-      AppOptions fast = o;
-      fast.sim_speed = 0;
-      App app(fast);
-      HttpServer http(app, "127.0.0.1", 0);
-      app.start();
-      http.start();
-      teach_skill(http.port(), app.token());
-      http.stop();
-      app.stop();
-    }
+    teach_skill_into(o);
     App app(o);
     HttpServer http(app, "127.0.0.1", 0);
     app.start();

@@ -39,6 +39,15 @@ struct RunningServer {
   bool alive() { return request(port, http::verb::get, "/api/v1/health").status == 200; }
 };
 
+/// Teach the drawing skill (teach_skill) into opt's data directory with a server that runs as fast as
+/// it can, then stop it: a real-time server started on that directory afterwards has the skill.
+inline void teach_skill_into(const server::AppOptions& opt) {
+  server::AppOptions fast = opt;
+  fast.sim_speed = 0;
+  RunningServer t(fast);
+  teach_skill(t.port, t.app->token());
+}
+
 /// A field of /proc/self/status as a number ("Threads"; "VmRSS" in kB); -1 when absent.
 inline long proc_status(const char* key) {
   std::ifstream in("/proc/self/status");

@@ -649,15 +649,7 @@ TEST(Speech, AVoiceHaltsAMovingRobotBeforeItsWordsAreKnown) {
   AppOptions o;
   o.data_dir = ::testing::TempDir() + "/lfd-voice-halt-" + std::to_string(::getpid());
   std::filesystem::remove_all(o.data_dir);
-  {
-    AppOptions fast = o;
-    fast.sim_speed = 0;
-    App app(fast);
-    HttpServer http(app, "127.0.0.1", 0);
-    app.start();
-    http.start();
-    teach_skill(http.port(), app.token());
-  }
+  teach_skill_into(o);
   // Three servers: voices halt; voices do not halt (--no-voice-halt); voices halt, but the robot has a
   // loudspeaker of its own and has just said "Watch this.": a voice then may be its own.
   for (const int pass : {0, 1, 2}) {
