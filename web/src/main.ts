@@ -236,6 +236,8 @@ function showEvent(e: ServerEvent) {
   if (e.type === "reproduction") note("robot: reproduction finished", "robot");
   if (e.type === "experiment" && typeof e.id === "string") void refreshExperiment(e.id);
 }
+// A dictating voice halted the moving robot before its words were known (the server's halt_on_voice).
+const VOICE_HALTED = "heard your voice while the robot moved: stopped";
 async function backfill() {
   let upTo = -1;
   const r = await get("/events?since=0");
@@ -244,7 +246,7 @@ async function backfill() {
   for (const e of Array.isArray(list) ? list.filter(isEvent) : []) {
     if (typeof e.seq === "number") upTo = Math.max(upTo, e.seq);
     if (e.type === "command" && typeof e.text === "string") {
-      past.push(e.result?.onset === true ? "heard your voice while the robot moved: stopped" : `${e.spoken ? "heard" : "you"}: ${e.text}`);
+      past.push(e.result?.onset === true ? VOICE_HALTED : `${e.spoken ? "heard" : "you"}: ${e.text}`);
       if (typeof e.result?.reply === "string") past.push(`robot: ${e.result.reply}`);
     } else if (e.type === "said" && typeof e.text === "string") past.push(`robot: ${e.text}`);
     else if (e.type === "reproduction") past.push("robot: reproduction finished");
@@ -283,7 +285,7 @@ function streamMessage(msg: StreamMessage) {
     case "trajectories": showTrajectories(msg.task_spaces); return;
     case "drawing": applyDrawing(msg.reset, msg.strokes); return;
     case "recognized":
-      if (msg.onset) note("heard your voice while the robot moved: stopped (say \"continue\" to go on)", "heard");
+      if (msg.onset) note(`${VOICE_HALTED} (say "continue" to go on)`, "heard");
       else if (msg.rejected) note(`heard (not a command): ${msg.heard || "…"}`, "error");
       else note(`heard: ${msg.text}${msg.keyword ? " (spotted)" : ""}`, "heard");
       return;
