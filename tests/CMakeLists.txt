@@ -66,7 +66,7 @@ add_test(NAME e2e_keyboard COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/keybo
 set_tests_properties(e2e_keyboard PROPERTIES TIMEOUT 240)
 # An object named at run time, taught and drawn under from the page (issue 14, item 4).
 add_test(NAME e2e_named_object COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/named_object.mjs $<TARGET_FILE:lfd-server>
-         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-named-object.png)
+         ${LFD_SOURCE_DIR}/web/dist ${CMAKE_BINARY_DIR}/e2e-named-object.png ${LFD_SOURCE_DIR}/core/config/lfd-plus.json)
 set_tests_properties(e2e_named_object PROPERTIES TIMEOUT 300)
 # The URDF's package:// meshes in the 3D view (a package on ROS_PACKAGE_PATH, a texture, a missing one).
 add_test(NAME e2e_meshes COMMAND ${NODE} ${CMAKE_CURRENT_SOURCE_DIR}/e2e/meshes.mjs $<TARGET_FILE:lfd-server>

@@ -1,5 +1,6 @@
 #include "lfd/config.hpp"
 
+#include <filesystem>
 #include <fstream>
 
 #include "lfd/error.hpp"
@@ -78,16 +79,30 @@ Config config_from_json(const json& j) {
   return c;
 }
 
-Config load_config(const std::string& path) {
+namespace {
+json read_config_document(const std::filesystem::path& path, int depth) {
   std::ifstream in(path);
-  if (!in) throw Error("cannot read config file '" + path + "'");
+  if (!in) throw Error("cannot read config file '" + path.string() + "'");
   json j;
   try {
     j = json::parse(in);
   } catch (const json::parse_error& e) {
-    throw Error("config '" + path + "': malformed JSON: " + e.what());
+    throw Error("config '" + path.string() + "': malformed JSON: " + e.what());
   }
-  return config_from_json(j);
+  if (!j.is_object() || !j.contains("extends")) return j;
+  if (!j["extends"].is_string())
+    throw Error("config '" + path.string() + "': 'extends' must be a file name", "a config file, relative to this one's folder (e.g. \"lfd.json\")");
+  if (depth >= 8) throw Error("config '" + path.string() + "': more than 8 files extend one another (a cycle?)");
+  const std::filesystem::path base = path.parent_path() / j["extends"].get<std::string>();
+  j.erase("extends");
+  json doc = read_config_document(base, depth + 1);
+  doc.merge_patch(j);
+  return doc;
 }
+}  // namespace
+
+json read_config_json(const std::string& path) { return read_config_document(path, 0); }
+
+Config load_config(const std::string& path) { return config_from_json(read_config_json(path)); }
 
 }  // namespace lfd

@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
       .text("--bind", &bind, "ADDR", "address to listen on (default 127.0.0.1; others print what is exposed)")
       .text("--data-dir", &opt.data_dir, "DIR", "token, demonstrations, skill, calibration (default lfd-data)")
       .text("--web-root", &opt.web_root, "DIR", "the dashboard's files (default: web/dist when built)")
+      .text("--config", &opt.config_path, "FILE", "learning and control config (default core/config/lfd.json, the thesis's rules; core/config/lfd-plus.json: the improvements beyond it)")
       .texts("--allow-host", &opt.allow_hosts, "NAME", "a Host name served besides addresses and localhost (repeatable)")
       .integer("--max-connections", &max_connections, 1, 1000000, "open connections; beyond: 503 (default 4096)")
       .text("--tls-cert", &tls.cert, "CERT.pem", "HTTPS and WSS with this certificate (chain), PEM")

@@ -49,7 +49,7 @@ void leaves(const json& j, const std::string& prefix, std::map<std::string, json
 const std::map<std::string, json>& config_keys() {
   static const std::map<std::string, json> keys = [] {
     std::map<std::string, json> k;
-    leaves(read_json(LFD_DEFAULT_CONFIG, "the default config"), "", k);
+    leaves(read_config_json(LFD_DEFAULT_CONFIG), "", k);
     k["timing"] = "reference";
     k["covariance"] = "sample";
     k["dtw.features"] = "values";
@@ -137,7 +137,7 @@ std::optional<json> config_of(const json& options, const std::string& base) {
   for (auto it = options.begin(); it != options.end(); ++it) {
     const auto known = config_keys().find(it.key());
     if (known == config_keys().end()) continue;
-    if (!changed) doc = read_json(base, "the config");
+    if (!changed) doc = read_config_json(base);  // "extends" resolved: the run's file stands alone
     changed = true;
     const json& v = it.value();
     const bool same = (known->second.is_number() && v.is_number()) || (known->second.is_string() && v.is_string());

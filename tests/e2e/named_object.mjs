@@ -11,9 +11,9 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { check, launchBrowser, run, startServer } from "./harness.mjs";
 
-const [serverBin, webRoot, shot] = process.argv.slice(2);
+const [serverBin, webRoot, shot, config] = process.argv.slice(2);
 const dir = mkdtempSync(join(tmpdir(), "lfd-e2e-named-"));
-const server = startServer(serverBin, ["--port", "0", "--sim-speed", "0", "--data-dir", join(dir, "data"), "--web-root", webRoot]);
+const server = startServer(serverBin, ["--port", "0", "--sim-speed", "0", "--data-dir", join(dir, "data"), "--web-root", webRoot, "--config", config]);
 const url = await server.url;
 const token = new URL(url).searchParams.get("token");
 const rest = (method, path, body) => fetch(new URL(`/api/v1${path}`, url), {

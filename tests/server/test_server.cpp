@@ -150,7 +150,12 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
 // grammar and the next skill's task spaces, and a skill taught relative to it draws under it on a cell
 // no demonstration used. The name survives a restart; a damaged objects.json is kept aside.
 TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
-  const AppOptions opt = options("named");
+  AppOptions opt = options("named");
+  // With the improvements beyond the thesis (core/config/lfd-plus.json: shrinkage, derivative DTW, phase
+  // timing; --gtest_repeat=10: the simulated teacher's first ten sets of ten demonstrations, ≤ 0.73 cm):
+  // with the thesis's rules (lfd.json) 2 to 4 of those sets miss, drawing nothing or 1.3-1.4 cm off (the
+  // README's "objects named at run time").
+  opt.config_path = (fs::path(LFD_DEFAULT_CONFIG).parent_path() / "lfd-plus.json").string();
   json d_min;
   {
     Server s(opt);

@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
 #include "lfd/config.hpp"
 #include "lfd/error.hpp"
 
@@ -38,4 +43,60 @@ TEST(Config, BadConfigsAreRejectedWithTheField) {
   }
   EXPECT_THROW((void)config_from_json({{"precision", precision_config_to_json(good.learn.precision)}, {"controller", {{"dt", "fast"}}}}), Error);
   EXPECT_THROW((void)load_config("/nonexistent.json"), Error);
+}
+
+// A config that extends another gives only what differs (core/config/lfd-plus.json: the improvements
+// beyond the thesis on top of lfd.json); chains, a bad "extends" and cycles are said.
+TEST(Config, AConfigExtendsAnotherWithOnlyWhatDiffers) {
+  const Config thesis = load_config();
+  const Config plus = load_config(std::filesystem::path(LFD_DEFAULT_CONFIG).parent_path() / "lfd-plus.json");
+  EXPECT_EQ(plus.learn.timing, Timing::phase);
+  EXPECT_EQ(plus.learn.covariance, Covariance::shrinkage);
+  EXPECT_EQ(plus.learn.dtw.features, DtwFeatures::derivatives);
+  EXPECT_EQ(plus.learn.precision.selection, SelectionRule::inverse_variance);
+  EXPECT_EQ(plus.learn.precision.correction_window, CorrectionWindow::adaptive);
+  EXPECT_EQ(thesis.learn.timing, Timing::reference);  // the thesis's file is unchanged
+  EXPECT_EQ(thesis.learn.covariance, Covariance::sample);
+  // Everything else is lfd.json's, nested sections merged key by key.
+  EXPECT_EQ(plus.objects, thesis.objects);
+  EXPECT_EQ(plus.n_points, thesis.n_points);
+  EXPECT_DOUBLE_EQ(plus.learn.precision.smoothing_sigma, thesis.learn.precision.smoothing_sigma);
+  for (int k = 0; k < kNumTaskKinds; ++k) {
+    EXPECT_DOUBLE_EQ(plus.learn.precision.kinds[k].sigma_max, thesis.learn.precision.kinds[k].sigma_max);
+    EXPECT_DOUBLE_EQ(plus.learn.precision.kinds[k].p_max, thesis.learn.precision.kinds[k].p_max);
+  }
+  EXPECT_EQ(plus.learn.dtw.max_points, thesis.learn.dtw.max_points);
+  EXPECT_DOUBLE_EQ(plus.controller.kp, thesis.controller.kp);
+
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("lfd-config-extends-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "sub");
+  auto write = [&](const std::filesystem::path& p, const std::string& text) { std::ofstream(dir / p) << text; };
+  // Relative to the extending file's folder, two deep; null removes a key (RFC 7386).
+  write("base.json", R"({"precision": {"smoothing_sigma": 4.0, "kinds": {}}, "n_points": 300, "timing": "phase"})");
+  write("sub/mid.json", R"({"extends": "../base.json", "n_points": 400})");
+  write("sub/top.json", R"({"extends": "mid.json", "precision": {"smoothing_sigma": 1.5}, "timing": null})");
+  const nlohmann::json doc = read_config_json((dir / "sub/top.json").string());
+  EXPECT_FALSE(doc.contains("extends"));
+  EXPECT_EQ(doc["n_points"], 400);
+  EXPECT_EQ(doc["precision"]["smoothing_sigma"], 1.5);
+  EXPECT_TRUE(doc["precision"].contains("kinds"));
+  EXPECT_FALSE(doc.contains("timing"));
+  auto error_of = [&](const std::string& name) -> std::string {
+    try {
+      (void)read_config_json((dir / name).string());
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  write("number.json", R"({"extends": 3})");
+  EXPECT_NE(error_of("number.json").find("'extends' must be a file name"), std::string::npos);
+  write("missing.json", R"({"extends": "nowhere.json"})");
+  EXPECT_NE(error_of("missing.json").find("nowhere.json"), std::string::npos);
+  write("a.json", R"({"extends": "b.json"})");
+  write("b.json", R"({"extends": "a.json"})");
+  EXPECT_NE(error_of("a.json").find("more than 8"), std::string::npos);
+  write("bad.json", R"({"extends": )");
+  EXPECT_NE(error_of("bad.json").find("malformed JSON"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }

@@ -22,6 +22,12 @@ struct Config {
 
 /// Throws lfd::Error naming the bad field. Missing sections keep their defaults, except "precision".
 [[nodiscard]] Config config_from_json(const nlohmann::json& j);
+/// The config document at `path` with its "extends" resolved: a file may name another ("extends":
+/// "lfd.json", relative to its own folder) and give only what differs; its keys are merged onto that
+/// one's (RFC 7386 merge patch: objects key by key, any other value replaces, null removes). Throws
+/// lfd::Error for an unreadable or malformed file, a non-string "extends" and a chain of more than 8.
+[[nodiscard]] nlohmann::json read_config_json(const std::string& path);
+/// config_from_json(read_config_json(path)).
 [[nodiscard]] Config load_config(const std::string& path = LFD_DEFAULT_CONFIG);
 
 }  // namespace lfd
