@@ -125,3 +125,84 @@ TEST_F(ControllerFixture, AccelerationBoundsBrakeBeforePositionLimits) {
   EXPECT_NEAR(lo[3], -ControllerConfig{}.max_accel, 1e-12);
   EXPECT_THROW((void)ctl.step(Eigen::VectorXd::Zero(3), qd, {}, targets(right0, left0, 0, 0)), Error);
 }
+
+// The bounded problem's solution is its optimum: at states where the acceleration box, a position
+// limit and the motors' effort limits bind, the output meets the Karush-Kuhn-Tucker conditions of
+//   min 1/2 x^T A x - b^T x  s.t.  lo <= x <= hi,  -effort <= M x + h <= effort,
+// A = w M + sum_i p_i J_i^T J_i and b = w M qdd_reg + sum_i p_i J_i^T a_i rebuilt here from the model's
+// public parts (at rest, so J-dot qd = 0): feasible, and A x - b = -G^T lambda with lambda >= 0 on the
+// constraints that hold with equality (least squares, its residual relative to |A x - b|).
+TEST_F(ControllerFixture, TheBoundedSolutionMeetsTheKktConditions) {
+  const int n = RobotModel::kNq;
+  struct Case {
+    const char* what;
+    double kp;
+    Eigen::Vector3d right, left;
+    int elbow_at_limit;  // -1: no joint moved; else the joint put at its upper limit minus the margin
+  };
+  const std::vector<Case> cases = {
+      {"the acceleration box", 400, right0 + Eigen::Vector3d(0.06, -0.04, 0.04), left0 + Eigen::Vector3d(-0.04, 0.06, -0.04), -1},
+      {"the effort limits", 1e5, right0 + Eigen::Vector3d(0.3, 0.3, 0.3), left0 - Eigen::Vector3d(0.3, 0.3, 0.3), -1},
+      {"the elbow's position limit", 800, right0 + Eigen::Vector3d(0.5, 0.0, 0.0), left0, 3},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    ControllerConfig cfg;
+    cfg.kp = c.kp;
+    Eigen::VectorXd q = q0;
+    if (c.elbow_at_limit >= 0) q[c.elbow_at_limit] = m.limits()[c.elbow_at_limit].upper - cfg.limit_margin;
+    const Eigen::VectorXd qd = Eigen::VectorXd::Zero(n);
+    Controller ctl(m, pool, cfg);
+    const ControlTargets tg = targets(c.right, c.left, 100, 60);
+    const ControlOutput out = ctl.step(q, qd, {}, tg);
+    const Eigen::VectorXd& x = out.qdd;
+    ASSERT_GT(out.limited, 0) << "the case binds no bound";
+    // The problem, rebuilt.
+    ModelData d(m);
+    Eigen::MatrixXd M;
+    Eigen::VectorXd h, G;
+    dynamics(m, d, q, qd, M, h);
+    gravity(m, d, q, G);
+    h -= cfg.counterbalance * G;  // qd = 0: no damping torque
+    PoolValues v;
+    evaluate(m, d, pool, q, {}, &tg.y, v, true);
+    Eigen::MatrixXd A = cfg.regulariser * M;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);  // qdd_reg = -joint_damping qd = 0
+    for (int i = 0; i < pool.size(); ++i) {
+      const TaskSpace& ts = pool.spaces()[i];
+      const Eigen::MatrixXd J = v.J.middleRows(ts.offset, ts.dim);
+      const Eigen::VectorXd a = cfg.kp * (tg.y.segment(ts.offset, ts.dim) - v.y.segment(ts.offset, ts.dim));
+      A += tg.precision[i] * J.transpose() * J;
+      b += tg.precision[i] * J.transpose() * a;
+    }
+    Eigen::VectorXd lo, hi;
+    ctl.acceleration_bounds(q, qd, lo, hi);
+    // Feasible, and which constraints are active (g_k^T x = r_k).
+    const Eigen::VectorXd tau = M * x + h;
+    std::vector<Eigen::VectorXd> rows;
+    const double tol = 1e-7;
+    for (int i = 0; i < n; ++i) {
+      const double e = m.limits()[i].effort;
+      EXPECT_GE(x[i], lo[i] - tol * (1 + std::abs(lo[i]))) << m.joint_names()[i];
+      EXPECT_LE(x[i], hi[i] + tol * (1 + std::abs(hi[i]))) << m.joint_names()[i];
+      EXPECT_LE(std::abs(tau[i]), e * (1 + 1e-9)) << m.joint_names()[i];
+      EXPECT_NEAR(out.tau[i], tau[i], 1e-9 * (1 + e)) << "the torques are the ones that produce qdd";
+      const Eigen::VectorXd unit = Eigen::VectorXd::Unit(n, i);
+      if (std::abs(x[i] - lo[i]) <= tol * (1 + std::abs(lo[i]))) rows.push_back(-unit);
+      if (std::abs(x[i] - hi[i]) <= tol * (1 + std::abs(hi[i]))) rows.push_back(unit);
+      if (std::abs(tau[i] + e) <= tol * (1 + e)) rows.push_back(-M.row(i).transpose());
+      if (std::abs(tau[i] - e) <= tol * (1 + e)) rows.push_back(M.row(i).transpose());
+    }
+    ASSERT_FALSE(rows.empty()) << "no constraint holds with equality";
+    Eigen::MatrixXd Gt(n, static_cast<int>(rows.size()));
+    for (size_t k = 0; k < rows.size(); ++k) Gt.col(static_cast<int>(k)) = rows[k];
+    const Eigen::VectorXd grad = A * x - b;
+    const Eigen::VectorXd lambda = Gt.completeOrthogonalDecomposition().solve(-grad);
+    EXPECT_LT((Gt * lambda + grad).norm(), 1e-6 * (1 + grad.norm())) << "stationarity";
+    EXPECT_GE(lambda.minCoeff(), -1e-6 * (1 + lambda.cwiseAbs().maxCoeff())) << "a multiplier of the wrong sign: the bound is not what held x";
+    // And the unconstrained optimum is not feasible (else the bounds would not be active).
+    const Eigen::VectorXd free = A.ldlt().solve(b);
+    EXPECT_GT((free - x).norm(), 1e-3) << "the bounds changed the answer";
+    std::printf("%s: %zu active constraints, |grad| %.3g, stationarity residual %.2g\n", c.what, rows.size(), grad.norm(), (Gt * lambda + grad).norm());
+  }
+}
