@@ -470,7 +470,7 @@ TEST(Server, ANamedSkillIsSavedForgottenLoadedAndReproduced) {
     const json drawn = reproduce(s);
     ASSERT_EQ(drawn.value("drawn", false), true) << drawn.dump();
     EXPECT_LE(drawn["d_min_cm"].get<double>(), 1.0) << drawn.dump();
-    if (std::getenv("LFD_PRINT_DMIN")) std::printf("saved skill d_min %.3f\n", drawn["d_min_cm"].get<double>());
+    std::printf("the loaded skill drew at d_min %.2f cm\n", drawn["d_min_cm"].get<double>());
     const json taken = s.get("/api/v1/skill/trajectories?task_space=right_hand.position&points=400").j()["reproduction"];
     ASSERT_TRUE(taken.is_object()) << "the reproduction's hand path";
     // Where the plan presses the pencil into the paper, the paper stops the hand: there the plan is
