@@ -625,7 +625,8 @@ sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) 
   const json example = {{"conditions", "auto,spoken"}, {"demos", 3}, {"trials", 1}, {"test_cells", "1,1;2,2"}, {"seed", 1}};
   if (!b.is_object()) throw Error("the body must be a JSON object", example.dump());
   static const std::set<std::string> known = {"conditions", "demos", "trials", "test_cells", "seed", "truth_poses", "threads",
-                                              "teacher", "teacher_variability", "sigma_max"};
+                                              "teacher", "teacher_variability", "sigma_max", "selection", "covariance_plus",
+                                              "dtw_features_plus"};
   for (auto it = b.begin(); it != b.end(); ++it)
     if (!known.count(it.key())) throw Error("unknown field '" + it.key() + "'", example.dump());
   sim::ExperimentOptions o;
@@ -670,6 +671,15 @@ sim::ExperimentOptions experiment_options(const json& b, const AppOptions& app) 
       throw Error("\"sigma_max\" must be \"calibrated\" or \"config\"", "\"calibrated\" (§6.1, the default) or \"config\"");
     o.calibrate = b["sigma_max"] == "calibrated";
   }
+  // The + conditions' options, as lfd-experiment's --selection, --covariance-plus, --dtw-features-plus.
+  auto name = [&](const char* key, const char* accepted) -> std::optional<std::string> {
+    if (!b.contains(key)) return std::nullopt;
+    if (!b[key].is_string()) throw Error(std::string("\"") + key + "\" must be a string", accepted);
+    return b[key].get<std::string>();
+  };
+  if (auto v = name("selection", "inverse_variance (the default), leave_one_out or thesis")) o.selection_plus = selection_from_name(*v);
+  if (auto v = name("covariance_plus", "shrinkage (the default) or sample")) o.covariance_plus = covariance_from_name(*v);
+  if (auto v = name("dtw_features_plus", "derivatives (the default) or values")) o.dtw_features_plus = dtw_features_from_name(*v);
   if (b.contains("test_cells")) {
     const json& c = b["test_cells"];
     std::string text;

@@ -757,11 +757,18 @@ TEST(Server, ExperimentRunner) {
   EXPECT_NE(teacher.body.find("precise"), std::string::npos) << teacher.body;
   EXPECT_EQ(s.post("/api/v1/experiments", R"({"teacher_variability": -1})").status, 400);
   EXPECT_EQ(s.post("/api/v1/experiments", R"({"sigma_max": "guessed"})").status, 400);
+  for (const char* bad : {R"({"selection": "best"})", R"({"selection": 2})", R"({"covariance_plus": "ledoit"})", R"({"dtw_features_plus": "phases"})"}) {
+    const Result r = s.post("/api/v1/experiments", bad);
+    EXPECT_EQ(r.status, 400) << bad;
+    EXPECT_TRUE(r.body.find("leave_one_out") != std::string::npos || r.body.find("sample") != std::string::npos ||
+                r.body.find("derivatives") != std::string::npos) << "what would be accepted: " << r.body;
+  }
   EXPECT_EQ(s.post("/api/v1/experiments", R"([])").status, 400);
   EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/experiments", "{}").status, 401);
   EXPECT_EQ(s.get("/api/v1/experiments/exp-99").status, 404);
   // A small experiment: spoken, N = 1..2, one cell, one trial.
-  const Result started = s.post("/api/v1/experiments", R"({"conditions": ["spoken"], "demos": 2, "trials": 1, "test_cells": "2,2"})");
+  const Result started = s.post("/api/v1/experiments", R"({"conditions": ["spoken"], "demos": 2, "trials": 1, "test_cells": "2,2", "selection": "leave_one_out",
+                                                            "covariance_plus": "sample", "dtw_features_plus": "values"})");
   ASSERT_EQ(started.status, 202) << started.body;
   const std::string id = started.j()["id"];
   EXPECT_EQ(s.post("/api/v1/experiments", "{}").status, 409);  // one at a time
@@ -775,6 +782,10 @@ TEST(Server, ExperimentRunner) {
   ASSERT_EQ(e["status"], "done") << e.dump();
   EXPECT_EQ(e["done"], 2);
   EXPECT_EQ(e["total"], 2);
+  // The + conditions' options are the experiment's, and its result says them.
+  EXPECT_EQ(e["result"]["options"]["selection_plus"], "leave_one_out") << e["result"]["options"].dump();
+  EXPECT_EQ(e["result"]["options"]["covariance_plus"], "sample");
+  EXPECT_EQ(e["result"]["options"]["dtw_features_plus"], "values");
   const json& per_n = e["result"]["summary"]["spoken"];
   ASSERT_EQ(per_n.size(), 2u);
   for (const auto& row : per_n) EXPECT_LE(row["d_min_mean_cm"].get<double>(), 1.0) << row.dump();
