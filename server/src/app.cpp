@@ -742,6 +742,19 @@ void App::speech_loop() {
   }
 }
 
+std::pair<json, std::string> App::apply_spoken(const Command& c, double seconds_ago, bool only_if_moving, bool ask) {
+  return on_loop_stored([&]() -> json {
+    const Mode m = session_->mode();
+    if (only_if_moving && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
+    const double now = robot_time();
+    const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
+    // Not sure which command it was (SphinxOptions::RiskRule::ask_when_heard_otherwise): asked, not done.
+    const Reply r = ask ? session_->ask(c, now) : session_->apply(c, now, said_at);
+    return json{{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
+                {"spoken", true}, {"asked", ask}};
+  });
+}
+
 json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplicate_stop) {
   if (h.onset) return halt_on_voice(h, seconds_ago);
   const Mutation mutation(&mutations_);
@@ -754,19 +767,11 @@ json App::apply_heard(const Hypothesis& h, double seconds_ago, bool skip_duplica
     return {{"accepted", false}, {"reply", sorry}, {"heard", h.heard}};
   }
   const Command c = grammar()->parse(h.text);
-  auto [out, unstored] = on_loop_stored([&]() -> json {
-    const Mode m = session_->mode();
-    // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
-    if (h.keyword && m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
-    if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the same word already stopped (spotter or grammar)
-    const double now = robot_time();
-    const double said_at = now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0);
-    // Not sure which command it was (SphinxOptions::RiskRule::ask_when_heard_otherwise): asked, not done.
-    const Reply r = h.ask ? session_->ask(c, now) : session_->apply(c, now, said_at);
-    return json{{"accepted", r.accepted}, {"command", command_name(c.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
-                {"spoken", true}, {"keyword", h.keyword}, {"asked", h.ask}};
-  });
+  if (skip_duplicate_stop && c.type == CommandType::stop) return nullptr;  // the same word already stopped (spotter or grammar)
+  // A spotted "stop" acts only where it must act fast; the grammar's own result follows anyway.
+  auto [out, unstored] = apply_spoken(c, seconds_ago, h.keyword, h.ask);
   if (out.is_null()) return out;
+  out["keyword"] = h.keyword;
   if (!unstored.empty()) {
     out["accepted"] = false;
     out["reply"] = "I could not store that, so I did not keep it: " + unstored;
@@ -784,16 +789,10 @@ json App::halt_on_voice(const Hypothesis& h, double seconds_ago) {
       return nullptr;
   }
   const Mutation mutation(&mutations_);
-  const Command stop = grammar()->parse("stop");
-  auto [out, unstored] = on_loop_stored([&]() -> json {
-    const Mode m = session_->mode();
-    if (m != Mode::reproducing && m != Mode::teleoperation) return nullptr;
-    const double now = robot_time();
-    const Reply r = session_->apply(stop, now, now - seconds_ago * (opt_.sim_speed > 0 ? opt_.sim_speed : 1.0));
-    return json{{"accepted", r.accepted}, {"command", command_name(stop.type)}, {"reply", r.text}, {"mode", mode_name(r.mode)},
-                {"spoken", true}, {"keyword", false}, {"onset", true}, {"asked", false}};
-  });
+  auto [out, unstored] = apply_spoken(grammar()->parse("stop"), seconds_ago, true, false);
   if (out.is_null()) return out;
+  out["keyword"] = false;
+  out["onset"] = true;
   if (!unstored.empty()) out["reply"] = out["reply"].get<std::string>() + " (" + unstored + ")";
   event({{"type", "heard"}, {"text", "stop"}, {"heard", ""}, {"rejected", false}, {"keyword", false}, {"onset", true}, {"start", h.start}, {"end", h.end}});
   event({{"type", "command"}, {"text", "stop"}, {"result", out}, {"spoken", true}});

@@ -259,6 +259,10 @@ class App {
   HttpResponse speaker_route(const HttpRequest& req, const std::string& rest);
   /// A recogniser process with the active speaker's adaptation (mllr_used: its file), or without one
   /// when that does not load (said on the event log). Throws lfd::Error when none can be started.
+  /// A spoken command applied on the loop as said seconds_ago (robot time, at the sim's speed), or
+  /// asked about ("Did you say ...?"); only_if_moving: only in a reproduction or teleoperation, else
+  /// null. The result ({"accepted", "command", "reply", "mode", "spoken", "asked"}) and what could not be stored.
+  std::pair<nlohmann::json, std::string> apply_spoken(const Command& c, double seconds_ago, bool only_if_moving, bool ask);
   /// A voice onset: "stop" (at the onset's time) when the robot moves by itself; null otherwise.
   nlohmann::json halt_on_voice(const Hypothesis& h, double seconds_ago);
   /// onsets: the process reports voice onsets (a dictation's, for halt_on_voice).
