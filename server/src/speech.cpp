@@ -9,7 +9,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <atomic>
+#include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -17,6 +20,8 @@
 #include <sstream>
 #include <system_error>
 #include <thread>
+
+#include <unistd.h>
 
 #include <espeak-ng/speak_lib.h>
 #include <pocketsphinx.h>
@@ -253,6 +258,43 @@ std::vector<std::string> frequent_words(const std::string& model_dir, size_t n) 
   return {words.begin(), words.begin() + static_cast<long>(std::min(n, words.size()))};
 }
 
+// A pronunciation dictionary of only the words a recogniser's decoders use (every pronunciation the
+// model's has), in a file of its own while they load it: a decoder holds its dictionary whole, and the
+// model's 134,000 words cost 22 MB and 0.15 s per decoder (pocketsphinx_continuous, maximum resident
+// 37 MB with it, 14.5 MB with two words). Without a file to write, path() is empty: the model's.
+class SmallDictionary {
+ public:
+  SmallDictionary(Decoder& full, const std::set<std::string>& words) {
+    std::string text;
+    for (const auto& w : words) {
+      const auto said = full.pronunciations(w);
+      for (size_t k = 0; k < said.size(); ++k) text += (k == 0 ? w : w + "(" + std::to_string(k + 1) + ")") + " " + said[k] + "\n";
+    }
+    std::error_code ec;
+    std::string path = (std::filesystem::temp_directory_path(ec) / "lfd-dict-XXXXXX").string();
+    const int fd = ec ? -1 : ::mkstemp(path.data());
+    if (fd < 0) return;
+    bool written = true;
+    for (size_t at = 0; at < text.size() && written;) {
+      const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
+      written = n > 0;
+      at += written ? static_cast<size_t>(n) : 0;
+    }
+    ::close(fd);
+    if (written) path_ = path;
+    else std::remove(path.c_str());
+  }
+  SmallDictionary(const SmallDictionary&) = delete;
+  SmallDictionary& operator=(const SmallDictionary&) = delete;
+  ~SmallDictionary() {
+    if (!path_.empty()) std::remove(path_.c_str());
+  }
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
 }  // namespace
 
 // Frames of speech before the voice activity detector says "speech" (its -vad_startspeech).
@@ -285,27 +327,65 @@ struct SphinxRecognizer::Impl {
   };
   std::optional<Pending> pending;
 
+  // The second pass begun early (SphinxOptions::early_end_frames): its own grammar and phone-loop
+  // decoders (the live ones go on listening meanwhile), the pass running, and the early detector's state.
+  Decoder grammar_whole, phones_whole;
+  [[nodiscard]] bool early() const { return opt.batch_cmn && opt.early_end_frames > 0 && opt.early_end_frames < opt.vad_postspeech; }
+  struct Early {
+    long start = 0, end = 0;  // the speech it decodes, stream samples
+    std::optional<Hypothesis> result;
+    bool failed = false;
+    std::atomic<bool> done{false};
+    std::thread worker;
+  };
+  std::unique_ptr<Early> early_pass;
+  SphinxRecognizer::SecondPasses passes;
+  bool early_speaking = false;  // the live phone loop's detector, which ends speech after early_end_frames
+  std::vector<int16_t> untracked;  // live audio the second pass's front ends have not heard yet (a pass ran)
+
+  ~Impl() { settle(); }
+  // Wait for the pass begun early, if one runs (one pass at a time: they share the verifier).
+  void settle() {
+    if (early_pass && early_pass->worker.joinable()) early_pass->worker.join();
+  }
+  // The second pass's front ends hear the live stream too, so that their noise estimate is this
+  // microphone's, as the live decoders' is (it decides the noise removal: on the real recordings, a
+  // second pass whose estimate came from the earlier passes only heard 2 "stop"s fewer and took "yes"
+  // from 3 clips that were not); while a pass runs, what they have not heard waits.
+  void track(const int16_t* p, size_t n) {
+    untracked.insert(untracked.end(), p, p + n);
+    if (early_pass && !early_pass->done.load(std::memory_order_acquire)) return;
+    catch_up();
+  }
+  void catch_up() {
+    settle();
+    for (Decoder* d : {&grammar_whole, &phones_whole}) d->front_end(untracked.data(), untracked.size());
+    untracked.clear();
+  }
+
   // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
   void restart(long at) {
     utterance.clear();
     grammar.start(at);
     phones.start(at);
+    early_speaking = false;  // a new utterance starts its detectors in silence
   }
 
-  // End both decoders' utterance and judge it; nullopt when nothing was heard.
-  std::optional<Hypothesis> judge(long start, long end) {
+  // End the decoders' utterance and judge it; nullopt when nothing was heard. `g` and `p`: the grammar and
+  // phone-loop decoders that heard it (the live ones, or the second pass's).
+  std::optional<Hypothesis> judge(Decoder& g, Decoder& p, long start, long end) {
     int32 gs = 0, ps = 0;
     int sf = 0, ef = 0, psf = 0, pef = 0;
     std::vector<std::string> words, loop;
-    const std::string heard = grammar.end(gs, sf, ef, &words);
-    phones.end(ps, psf, pef, &loop);
+    const std::string heard = g.end(gs, sf, ef, &words);
+    p.end(ps, psf, pef, &loop);
     int32 vs = 0;  // the verifier's score: not comparable with the grammar's (its grammar differs)
     std::vector<std::string> vwords;
     std::string verified;
     const bool verifying = verifier.in_utt;
     int vsf = -1, vef = -1;
     if (verifying) verified = verifier.end(vs, vsf, vef, &vwords);
-    const int frames = ps_get_n_frames(grammar.ps);
+    const int frames = ps_get_n_frames(g.ps);
     if (heard.empty() || sf < 0 || frames <= 0) return std::nullopt;
     Hypothesis h;
     h.heard = heard;
@@ -315,7 +395,7 @@ struct SphinxRecognizer::Impl {
     h.margin = static_cast<double>(gs - ps) / std::max(1, h.frames);
     std::vector<std::string> expected;
     for (const auto& w : words)
-      for (auto& p : grammar.pronunciation(w)) expected.push_back(std::move(p));
+      for (auto& ph : g.pronunciation(w)) expected.push_back(std::move(ph));
     h.phone_errors = phone_error_rate(loop, expected);
     if (verifying) {
       h.verified = verified;
@@ -336,7 +416,7 @@ struct SphinxRecognizer::Impl {
     h.risk = r;
     bool out_of_grammar = h.garbage;
     if (out_of_grammar && words.size() == 1 && !opt.by_risk[static_cast<size_t>(r)].veto_vowel_variants)
-      out_of_grammar = !vowel_variant(grammar.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
+      out_of_grammar = !vowel_variant(g.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
     if (opt.accepts(r, h.margin, h.frames, h.phone_errors, out_of_grammar)) h.text = heard;
     if (!h.text.empty() && verifying && !h.garbage && opt.by_risk[static_cast<size_t>(r)].ask_when_heard_otherwise) {
       try {
@@ -347,17 +427,20 @@ struct SphinxRecognizer::Impl {
     return h;
   }
 
-  // Decode a stretch of the stream again as one utterance (the decoders are between utterances).
+  // Decode a stretch of the stream again as one utterance (the decoders are between utterances): on
+  // the second pass's own decoders when it may begin early, else on the live ones.
   std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
+    Decoder& g = early() ? grammar_whole : grammar;
+    Decoder& p = early() ? phones_whole : phones;
     std::vector<Decoder*> decoders;
-    for (Decoder* d : {&grammar, &phones, &verifier})
+    for (Decoder* d : {&g, &p, &verifier})
       if (d->ps) {
         d->start(start);
         decoders.push_back(d);
       }
     if (!opt.batch_cmn) {
       for (Decoder* d : decoders) d->process(audio.data(), audio.size());
-      return judge(start, end);
+      return judge(g, p, start, end);
     }
     // The whole-utterance passes are independent (one decoder each): side by side, the reply comes
     // sooner after the end of the voice. Without a thread to spare, one after the other.
@@ -374,16 +457,62 @@ struct SphinxRecognizer::Impl {
     }
     decoders[0]->process_whole(audio.data(), audio.size());
     for (auto& t : helpers) t.join();
-    return judge(start, end);
+    return judge(g, p, start, end);
   }
 
-  // The audio of the open utterance around its speech (batch_cmn_pad before and after): what the batch
-  // normalisation averages over.
-  std::vector<int16_t> speech_audio() const {
+  // The audio of the open utterance around its speech, which ended at `end`: what the second pass
+  // decodes, batch_cmn_pad before it and as much after it, or early_end_frames when the pass may begin
+  // early (then it is the same stretch whether it began early or at the end).
+  std::vector<int16_t> speech_audio(long end) const {
     const long pad = static_cast<long>(opt.batch_cmn_pad * kSpeechRate);
+    const long tail = early() ? std::min(pad, opt.early_end_frames * 160L) : pad;
     const long from = std::clamp(speech_start - pad - grammar.utt_start, 0L, static_cast<long>(utterance.size()));
-    const long to = std::clamp(std::max(speech_start, speech_end) + pad - grammar.utt_start, from, static_cast<long>(utterance.size()));
+    const long to = std::clamp(std::max(speech_start, end) + tail - grammar.utt_start, from, static_cast<long>(utterance.size()));
     return {utterance.begin() + from, utterance.begin() + to};
+  }
+
+  // The early detector ended speech at `end` while the utterance's detector still waits: decode it now,
+  // beside the live decoders.
+  void begin_early(long end) {
+    if (early_pass) ++passes.early_discarded;  // speech resumed since it began
+    catch_up();
+    for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+    auto e = std::make_unique<Early>();
+    e->start = speech_start;
+    e->end = end;
+    Early* pass = e.get();
+    try {
+      e->worker = std::thread([this, pass, audio = speech_audio(end)] {
+        const IeeeFloats ieee;
+        try {
+          pass->result = decode(audio, pass->start, pass->end);
+        } catch (...) {  // decoded again at the end
+          pass->failed = true;
+        }
+        pass->done.store(true, std::memory_order_release);
+      });
+    } catch (const std::system_error&) {
+      return;  // no thread to spare: decoded at the end
+    }
+    early_pass = std::move(e);
+  }
+
+  // The utterance's result: the early pass's when it decoded this very speech (the same start, and the
+  // detector ended vad_postspeech frames after its end, give or take the chunk's rounding: no speech
+  // in between, which would have restarted the count), else decoded now.
+  std::optional<Hypothesis> early_or_decode(long start, long end) {
+    settle();
+    std::unique_ptr<Early> e = std::move(early_pass);
+    if (e && !e->failed && e->start == start && std::abs(e->end - end) <= 160) {
+      ++passes.early_used;
+      if (e->result) e->result->end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+      return std::move(e->result);
+    }
+    if (e) ++passes.early_discarded;
+    ++passes.at_end;
+    catch_up();
+    for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+    return decode(speech_audio(end), start, end);
   }
 
   // The grammar decoder heard the end of speech (or the stream ended): judge the utterance, join it
@@ -396,15 +525,36 @@ struct SphinxRecognizer::Impl {
       int sf, ef;
       grammar.end(score, sf, ef);
       phones.end(score, sf, ef);
-      h = decode(speech_audio(), start, end);
+      if (early()) {
+        h = early_or_decode(start, end);
+        // The live decoders' front ends hear the utterance again as a whole, as they do when they decode
+        // it (their noise estimate then evolves as it does without the early pass).
+        const std::vector<int16_t> again = speech_audio(end);
+        for (Decoder* d : {&grammar, &phones}) {
+          d->front_end(again.data(), again.size(), true);
+          d->follow_mean(grammar_whole);  // and go on from the mean the pass ended with
+        }
+      } else {
+        ++passes.at_end;
+        h = decode(speech_audio(end), start, end);
+      }
     } else {
-      h = judge(start, end);
+      h = judge(grammar, phones, start, end);
     }
     if (pending && pending->joining) {
       std::vector<int16_t> both = pending->audio;
       both.insert(both.end(), utterance.begin(), utterance.end());
       const long joined_start = pending->h.heard.empty() ? start : pending->start;
+      if (early()) {
+        catch_up();
+        for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+      }
       std::optional<Hypothesis> j = decode(both, joined_start, end);
+      if (early())
+        for (Decoder* d : {&grammar, &phones}) {
+          d->front_end(both.data(), both.size(), true);
+          d->follow_mean(grammar_whole);
+        }
       if (j && !j->rejected()) {
         pending.reset();
         out.push_back(std::move(*j));
@@ -480,19 +630,49 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     if (pub == std::string::npos || alts.empty()) throw Error("cannot add out-of-grammar words to the grammar", "a grammar from CommandGrammar::jsgf()");
     full.replace(pub, 18, "<command> =");
     full += "<garbage> = " + alts + ";\npublic <utterance> = <command> | <garbage>;\n";
-    impl_->verifier.init(opt, vad, opt.grammar_args);
+  }
+  // The other decoders load only the words they use: the grammar's (every token of its JSGF text: rule
+  // names and keywords too, which are left out if the dictionary does not have them), the verifier's
+  // and "stop".
+  std::set<std::string> used(impl_->garbage_words.begin(), impl_->garbage_words.end());
+  used.insert("stop");
+  for (size_t i = 0; i < jsgf.size();) {
+    auto in_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '\'' || c == '-' || c == '_' || c == '.'; };
+    size_t j = i;
+    while (j < jsgf.size() && in_word(jsgf[j])) ++j;
+    if (j > i) used.insert(jsgf.substr(i, j - i));
+    i = j + 1;
+  }
+  const SmallDictionary dict(impl_->grammar, used);
+  if (opt.garbage_words > 0) {
+    impl_->verifier.init(opt, vad, opt.grammar_args, dict.path());
     if (ps_set_jsgf_string(impl_->verifier.ps, "verifier", full.c_str()) != 0) throw Error("PocketSphinx rejected the grammar with out-of-grammar words");
     ps_set_search(impl_->verifier.ps, "verifier");
   }
   Decoder::Args loop = {{"-allphone_ci", "yes"}};  // context-dependent phones: 50x slower
   loop.insert(loop.end(), opt.phone_loop_args.begin(), opt.phone_loop_args.end());
-  impl_->phones.init(opt, vad, loop);
-  if (ps_set_allphone_file(impl_->phones.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
-    throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
-  ps_set_search(impl_->phones.ps, "phones");
+  // With the early pass, the live phone loop's detector is the early one (its live result is not used:
+  // the second pass's is), and the pass has decoders of its own, set up as the live ones were.
+  const Decoder::Args early_vad = {{"-vad_postspeech", std::to_string(opt.early_end_frames)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
+                                   {"-vad_threshold", std::to_string(opt.vad_threshold)}};
+  impl_->phones.init(opt, impl_->early() ? early_vad : vad, loop, dict.path());
+  for (Decoder* d : {&impl_->phones, &impl_->phones_whole}) {
+    if (d == &impl_->phones_whole) {
+      if (!impl_->early()) break;
+      d->init(opt, vad, loop, dict.path());
+    }
+    if (ps_set_allphone_file(d->ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
+      throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
+    ps_set_search(d->ps, "phones");
+  }
+  if (impl_->early()) {
+    impl_->grammar_whole.init(opt, vad, opt.grammar_args, dict.path());
+    if (ps_set_jsgf_string(impl_->grammar_whole.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
+    ps_set_search(impl_->grammar_whole.ps, "grammar");
+  }
   char threshold[32];
   std::snprintf(threshold, sizeof threshold, "%g", opt.keyword_threshold);
-  impl_->keyword.init(opt, {{"-kws_threshold", threshold}, {"-kws_delay", std::to_string(opt.keyword_delay)}}, opt.keyword_args);
+  impl_->keyword.init(opt, {{"-kws_threshold", threshold}, {"-kws_delay", std::to_string(opt.keyword_delay)}}, opt.keyword_args, dict.path());
   if (ps_set_keyphrase(impl_->keyword.ps, "stop", "stop") != 0) throw Error("PocketSphinx rejected the keyphrase \"stop\"");
   ps_set_search(impl_->keyword.ps, "stop");
   loading.unlock();
@@ -515,9 +695,14 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
 
 SphinxRecognizer::~SphinxRecognizer() = default;
 
+SphinxRecognizer::SecondPasses SphinxRecognizer::second_passes() const { return impl_->passes; }
+
 void SphinxRecognizer::reset() {
   const IeeeFloats ieee;
   Impl& m = *impl_;
+  m.settle();
+  m.early_pass.reset();
+  m.untracked.clear();
   int32 s;
   int a, b;
   if (m.grammar.in_utt) m.grammar.end(s, a, b);
@@ -549,6 +734,7 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
     m.phones.process(p, k);
     m.utterance.insert(m.utterance.end(), p, p + k);
     m.keyword.process(p, k);
+    if (m.early()) m.track(p, k);
     m.samples += static_cast<long>(k);
     off += k;
     const bool speaking = ps_get_in_speech(m.grammar.ps) != 0;
@@ -590,6 +776,12 @@ std::vector<Hypothesis> SphinxRecognizer::feed(const int16_t* pcm, size_t n) {
       m.keyword.end(s, a, b);
       m.keyword.start(m.samples);
     }
+    // The early detector's end of speech begins the second pass while the utterance's detector waits.
+    if (m.early()) {
+      const bool early_speaking = ps_get_in_speech(m.phones.ps) != 0;
+      if (m.early_speaking && !early_speaking && speaking) m.begin_early(m.samples - m.opt.early_end_frames * 160L);
+      m.early_speaking = early_speaking;
+    }
     // The grammar decoder's end of speech closes the utterance.
     if (m.speaking && !speaking) {
       m.silence_since = m.samples;
@@ -619,8 +811,10 @@ std::vector<Hypothesis> SphinxRecognizer::finish() {
   const IeeeFloats ieee;
   Impl& m = *impl_;
   std::vector<Hypothesis> out;
-  if (m.grammar.in_utt) {
-    if (m.speaking) m.speech_end = m.samples;
+  // An open utterance with speech in it ends with the stream (without speech since the last end
+  // there is nothing to decode).
+  if (m.grammar.in_utt && m.speaking) {
+    m.speech_end = m.samples;
     m.close_utterance(out);
   }
   m.flush(out);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -14,6 +15,7 @@
 
 #include <pocketsphinx.h>
 #include <sphinxbase/cmn.h>
+#include <sphinxbase/fe.h>
 #include <sphinxbase/feat.h>
 
 #include "lfd/error.hpp"
@@ -51,8 +53,9 @@ struct Decoder {
     if (ps) ps_free(ps);
   }
   using Args = std::vector<std::pair<std::string, std::string>>;
-  void init(const SphinxOptions& o, const Args& extra, const Args& more = {}) {
-    std::vector<std::string> args = {"-hmm", o.model_dir + "/en-us", "-dict", o.model_dir + "/cmudict-en-us.dict", "-logfn", "/dev/null"};
+  // `dict`: a pronunciation dictionary other than the model's.
+  void init(const SphinxOptions& o, const Args& extra, const Args& more = {}, const std::string& dict = {}) {
+    std::vector<std::string> args = {"-hmm", o.model_dir + "/en-us", "-dict", dict.empty() ? o.model_dir + "/cmudict-en-us.dict" : dict, "-logfn", "/dev/null"};
     if (o.warp != 1.0) {
       char w[32];
       std::snprintf(w, sizeof w, "%g", o.warp);
@@ -82,6 +85,22 @@ struct Decoder {
   void restore_mean() {
     if (!mean.empty()) cmn_live_set(ps_get_feat(ps)->cmn_struct, mean.data());
   }
+  // Take over another decoder's running cepstral mean as it stands, with what it has heard of its open
+  // utterance folded in (as the end of that utterance would), and normalise by the running mean from
+  // then on. PocketSphinx switches a decoder that has heard audio live to the running mean for good
+  // (feat_cmn: CMN_LIVE once a block is not a whole utterance), so the live decoders' whole-utterance
+  // passes are normalised by it, not by the model's batch mean: a decoder of the second pass alone
+  // does the same so.
+  void follow_mean(const Decoder& live) {
+    feat_t* f = ps_get_feat(ps);
+    const cmn_t* from = ps_get_feat(live.ps)->cmn_struct;
+    cmn_t* to = f->cmn_struct;
+    std::copy(from->cmn_mean, from->cmn_mean + from->veclen, to->cmn_mean);
+    std::copy(from->sum, from->sum + from->veclen, to->sum);
+    to->nframe = from->nframe;
+    f->cmn = CMN_LIVE;
+    cmn_live_update(to);
+  }
   void start(long at) {
     ps_start_utt(ps);
     utt_start = at;
@@ -90,6 +109,28 @@ struct Decoder {
   void process(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, FALSE); }
   // A whole utterance at once: the cepstral mean is the utterance's own (the model's batch CMN).
   void process_whole(const int16_t* pcm, size_t n) { ps_process_raw(ps, pcm, n, FALSE, TRUE); }
+  // The front end alone over audio, which the search does not hear: its noise estimate (which its
+  // noise removal and voice detector go by) follows that audio. `whole`: as one utterance, the way
+  // process_whole runs it.
+  void front_end(const int16_t* pcm, size_t n, bool whole = false) {
+    fe_t* fe = ps_get_fe(ps);
+    const int dim = fe_get_output_size(fe);
+    constexpr int32 kRows = 64;
+    std::vector<mfcc_t> cells(static_cast<size_t>(kRows * dim));
+    std::vector<mfcc_t*> rows(kRows);
+    for (int32 i = 0; i < kRows; ++i) rows[static_cast<size_t>(i)] = cells.data() + static_cast<size_t>(i * dim);
+    if (whole) fe_start_utt(fe);
+    const int16* p = pcm;
+    for (size_t left = n; left > 0;) {
+      int32 frames = kRows;
+      const size_t before = left;
+      if (fe_process_frames(fe, &p, &left, rows.data(), &frames, nullptr) < 0 || (left == before && frames == 0)) break;
+    }
+    if (whole) {
+      int32 tail = 0;
+      fe_end_utt(fe, rows[0], &tail);
+    }
+  }
   // End the utterance; the hypothesis, its score, the first/last word frames (-1 if none) and its
   // words (silence and fillers left out).
   std::string end(int32& score, int& sf, int& ef, std::vector<std::string>* words = nullptr) {

@@ -10,7 +10,7 @@
 //            apart);
 //   real_noise: the background-noise recordings as a room's noise, 3 s of it before a reproduction and
 //            1.5 s during it: how many halt the robot.
-//   build/lfd-bench-speech [--quick]     (LFD_BENCH_TRACE=1: every message read while speaking, on stderr;
+//   build/lfd-bench-speech [--quick | --latency]   (--latency: rtf and latency only; LFD_BENCH_TRACE=1: every message read while speaking, on stderr;
 //                                         LFD_BENCH_ONLY=TEXT: only the real clips whose file name holds TEXT)
 #include <algorithm>
 #include <chrono>
@@ -59,7 +59,13 @@ std::optional<std::pair<json, clk::time_point>> say_until(WsClient& c, const Aud
   };
   for (size_t off = 0; off < a.samples.size(); off += 320) {
     const size_t n = std::min<size_t>(320, a.samples.size() - off);
-    std::this_thread::sleep_until(t0 + std::chrono::microseconds(static_cast<long>((off + n) * 1e6 / kSpeechRate)));
+    // Until this chunk is due, what arrives is read within a millisecond (read only between writes,
+    // a message was timed up to a chunk, 20 ms, late).
+    const auto due = t0 + std::chrono::microseconds(static_cast<long>((off + n) * 1e6 / kSpeechRate));
+    while (clk::now() < due) {
+      check_available();
+      std::this_thread::sleep_until(std::min(due, clk::now() + std::chrono::milliseconds(1)));
+    }
     c.ws.binary(true);
     c.ws.write(net::buffer(a.samples.data() + off, n * 2));
     check_available();
@@ -74,6 +80,7 @@ std::optional<std::pair<json, clk::time_point>> say_until(WsClient& c, const Aud
 int main(int argc, char** argv) {
   keep_heap_resident();
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const bool latency_only = argc > 1 && std::string(argv[1]) == "--latency";
   try {
     const CommandGrammar grammar(load_config().objects);
     // Real-time factor on one core.
@@ -117,7 +124,7 @@ int main(int argc, char** argv) {
     // Latency: commands that are accepted in turn (learning mode and back).
     std::vector<double> latency;
     const std::vector<std::string> turns = {"pay attention", "that's all"};
-    const int rounds = quick ? 1 : 10;
+    const int rounds = quick ? 1 : 20;
     for (int r = 0; r < rounds; ++r)
       for (const auto& t : turns) {
         const Utterance u = make_utterance(t, us_voices()[r % 3], 160, static_cast<unsigned>(100 + r), 0.3, 0.8);
@@ -127,6 +134,14 @@ int main(int argc, char** argv) {
         else std::fprintf(stderr, "not recognised: %s\n", t.c_str());
       }
     std::fprintf(stderr, "end of utterance -> reply: %zu measured\n", latency.size());
+    if (latency_only) {
+      const json out = {{"benchmark", "lfd-bench-speech"}, {"recognition", rtf}, {"end_of_utterance_to_reply", percentiles(latency, "ms")}};
+      std::printf("%s\n", out.dump(2).c_str());
+      http.stop();
+      app.stop();
+      fs::remove_all(o.data_dir);
+      return 0;
+    }
     // Stop: imitate, then "stop" 1.5 s into the reproduction; from the voice's onset to the state stream
     // showing the robot halted (mode "correcting"). Returns whether it halted.
     int before_voice = 0;

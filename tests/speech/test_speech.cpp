@@ -158,12 +158,13 @@ TEST(Speech, RealPeopleRecordings) {
   for (const auto& n : score.notes) std::printf("  %s\n", n.c_str());
   std::printf("%s\n", score.summary().c_str());
   EXPECT_EQ(score.clips["stop"], 35);
-  EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
-  EXPECT_GE(score.recalled["yes"], 28);   // of 41: 68.3 %
+  // With the second pass begun early (SphinxOptions::early_end_frames, 10; before: 32, 28, 40, 7, 1):
+  EXPECT_GE(score.recalled["stop"], 31);  // 88.6 % (grammar or spotter; the spotter alone 30)
+  EXPECT_GE(score.recalled["yes"], 29);   // of 41: 70.7 %
   EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
-  EXPECT_LE(score.any_command, 7);            // 3.3 %: "stop" 5 times ("off" three times, "up", "house"), "no" once ("go")
-  EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: one "left" after a pause as "move left"
+  EXPECT_LE(score.any_command, 7);            // 3.3 %: "stop" 6 times ("up" three times, "off" twice, "house"), "yes" once
+  EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: one "sheila" as "yes"
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
@@ -212,6 +213,100 @@ TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
   EXPECT_LT(keywords[0].known_at, utterances[1].known_at);
   std::printf("\"stop\": onset %.2f s, spotted after %.2f s of audio (grammar result at %.2f s); utterance ends at %.2f s\n",
               starts[1], keywords[0].known_at, utterances[1].known_at, ends[1]);
+}
+
+// The second pass begins while the detector still waits for the end of speech (early_end_frames of
+// silence heard, of vad_postspeech): its result is the utterance's when no speech came in between, and
+// a pass begun in a pause that speech ends is not used.
+namespace {
+struct Fed {
+  std::vector<Hypothesis> utterances;
+  std::vector<double> known_at;  // s of audio fed when each was reported
+};
+Fed feed_stream(SphinxRecognizer& rec, const std::vector<int16_t>& s, bool finish = true) {
+  Fed out;
+  rec.reset();
+  for (size_t off = 0; off < s.size(); off += 320) {
+    const size_t n = std::min<size_t>(320, s.size() - off);
+    for (auto& h : rec.feed(s.data() + off, n))
+      if (!h.keyword && !h.onset) {
+        out.utterances.push_back(h);
+        out.known_at.push_back(static_cast<double>(off + n) / kSpeechRate);
+      }
+  }
+  if (finish)
+    for (auto& h : rec.finish())
+      if (!h.keyword && !h.onset) {
+        out.utterances.push_back(h);
+        out.known_at.push_back(static_cast<double>(s.size()) / kSpeechRate);
+      }
+  return out;
+}
+}  // namespace
+
+TEST(Speech, TheSecondPassBegunEarlyIsTheResultWhenNoSpeechFollows) {
+  SphinxOptions o;
+  ASSERT_EQ(o.early_end_frames, 10);  // the default: begun 150 ms before the detector's end
+  SphinxRecognizer rec(grammar(), o);
+  const auto before = rec.second_passes();
+  for (const std::string sentence : {"pay attention", "the blue block is very important", "show me what you've learned"}) {
+    const Utterance u = make_utterance(sentence, "en-us", 160, 41, 0.5, 1.0);
+    const Fed got = feed_stream(rec, u.audio.samples);
+    ASSERT_EQ(got.utterances.size(), 1u) << sentence;
+    EXPECT_EQ(got.utterances[0].text, sentence) << got.utterances[0].heard;
+    // Reported in the chunk where the detector ends the utterance, vad_postspeech frames after the
+    // voice (give or take its fading end and a chunk), not a decode later.
+    EXPECT_LE(got.known_at[0] - u.speech_end, 0.25 + 0.04) << sentence;
+    EXPECT_NEAR(got.utterances[0].end, u.speech_end, 0.25) << sentence;
+  }
+  const auto after = rec.second_passes();
+  EXPECT_EQ(after.early_used - before.early_used, 3);
+  EXPECT_EQ(after.at_end - before.at_end, 0);
+  EXPECT_EQ(after.early_discarded - before.early_discarded, 0);
+}
+
+TEST(Speech, ASecondPassBegunInAPauseThatSpeechEndsIsNotUsed) {
+  SphinxRecognizer rec(grammar());
+  // "the left hand", 0.18 s of quiet (longer than the early detector's 0.1 s, shorter than the
+  // detector's 0.25 s), "is important": one sentence, decoded as a whole.
+  const Utterance a = make_utterance("the left hand", "en-us", 160, 42, 0.5, 0.0);
+  const Utterance b = make_utterance("is important", "en-us", 160, 43, 0.18, 1.0);
+  std::vector<int16_t> s = a.audio.samples;
+  s.insert(s.end(), b.audio.samples.begin(), b.audio.samples.end());
+  const auto before = rec.second_passes();
+  const Fed got = feed_stream(rec, s);
+  const auto after = rec.second_passes();
+  ASSERT_EQ(got.utterances.size(), 1u);
+  EXPECT_EQ(got.utterances[0].text, "the left hand is important") << got.utterances[0].heard;
+  EXPECT_GE(after.early_discarded - before.early_discarded, 1);  // begun in the pause
+  EXPECT_EQ(after.early_used - before.early_used + after.at_end - before.at_end, 1);
+}
+
+TEST(Speech, ARecogniserStoppedWhileASecondPassRunsWaitsForIt) {
+  // The sentence and 0.12 s of quiet: the early pass has begun, the detector has not ended the
+  // utterance. A reset then (a new stream) and the end of the recogniser wait for the pass (it uses the
+  // recogniser's decoders); the next stream is heard as if nothing had been left over.
+  const Utterance cut = make_utterance("start demonstration", "en-us", 160, 44, 0.5, 0.12);
+  const Utterance next = make_utterance("stop demonstration", "en-us+m3", 160, 45, 0.5, 1.0);
+  {
+    // The stream ends there: the pass had begun (not used: the utterance's end is the stream's).
+    SphinxRecognizer rec(grammar());
+    const auto before = rec.second_passes();
+    const Fed got = feed_stream(rec, cut.audio.samples);
+    ASSERT_EQ(got.utterances.size(), 1u);
+    EXPECT_EQ(got.utterances[0].text, "start demonstration");
+    EXPECT_EQ(rec.second_passes().early_discarded - before.early_discarded, 1);
+    EXPECT_EQ(rec.second_passes().at_end - before.at_end, 1);
+  }
+  for (int k = 0; k < 3; ++k) {
+    auto rec = std::make_unique<SphinxRecognizer>(grammar());
+    EXPECT_TRUE(feed_stream(*rec, cut.audio.samples, false).utterances.empty());
+    const Fed got = feed_stream(*rec, next.audio.samples);  // reset() with the pass running
+    ASSERT_EQ(got.utterances.size(), 1u);
+    EXPECT_EQ(got.utterances[0].text, "stop demonstration");
+    EXPECT_TRUE(feed_stream(*rec, cut.audio.samples, false).utterances.empty());
+    rec = nullptr;  // destroyed with the pass running
+  }
 }
 
 TEST(Speech, EveryVoiceSaysStopAndIsHeard) {

@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   lfd::Options cli("lfd-tune-speech", "[options]: decode the speech corpora with given recogniser settings (one JSON line per utterance)");
   cli.text("--set", &set, "in|oog|all|stop", "which synthesized sentences")
       .integer("--postspeech", &o.vad_postspeech, 1, 1000, "frames of silence that end an utterance")
+      .integer("--early", &o.early_end_frames, 0, 1000, "frames of silence after which the second pass begins (0: at the end)")
       .number("--vad", &o.vad_threshold, 0, big, "the voice detector's threshold")
       .number("--reject", &o.reject_margin, -big, big, "the margin a long utterance needs")
       .number("--reject-short", &o.reject_margin_short, -big, big, "the margin a short utterance needs")

@@ -191,6 +191,14 @@ struct SphinxOptions {
   // warm-up's. On the real recordings (build/lfd-tune-speech --real default) "yes" heard 29 -> 32 of 41.
   bool batch_cmn = true;
   double batch_cmn_pad = 0.3;      // s of audio before and after the speech kept for it
+  // The second pass begins before the detector ends the utterance: a second detector, the same but for
+  // ending speech after early_end_frames of silence (the live phone loop's, whose live result the second
+  // pass replaces), starts it then on decoders of its own, on the audio until that moment (the speech and
+  // early_end_frames after it). When the detector ends the utterance vad_postspeech - early_end_frames
+  // frames later without speech in between, that result is the utterance's; if speech resumed, the
+  // utterance is decoded again at its end, on the same decoders and the same stretch around its speech.
+  // 0: the second pass runs after the end, on the live decoders (vad_postspeech frames after the speech).
+  int early_end_frames = 10;
   // Out-of-grammar words: a verifier decoder hears each whole utterance with garbage_words of them
   // beside the commands: the most frequent words of the model's language model (en-us.lm.bin's
   // unigrams) and the grammar's own words ("left" alone is not "move left"), but no one-word command
@@ -223,6 +231,12 @@ class SphinxRecognizer final : public Recognizer {
   void reset() override;
   std::vector<Hypothesis> feed(const int16_t* pcm, size_t n) override;
   std::vector<Hypothesis> finish() override;
+  /// How the utterances' second passes went since construction (SphinxOptions::early_end_frames): begun
+  /// early and used, begun early but not used (speech resumed: decoded again at the end), run at the end.
+  struct SecondPasses {
+    int early_used = 0, early_discarded = 0, at_end = 0;
+  };
+  [[nodiscard]] SecondPasses second_passes() const;
 
  private:
   struct Impl;
