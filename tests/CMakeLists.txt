@@ -106,7 +106,10 @@ target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_m
 # no cost data), so the others run beside them instead of after them (so do e2e_dashboard's and ros_stack's).
 gtest_discover_tests(test_speech TEST_FILTER "Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200 COST 100000)
 gtest_discover_tests(test_speech TEST_FILTER "Speech.EnrolmentAdaptsTheModelToTheVoice" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST 50000)
-gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*:Speech.EnrolmentAdaptsTheModelToTheVoice" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*:Speech.EnrolmentAdaptsTheModelToTheVoice:Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The second pass begun early runs on a thread beside the live decoders: its tests run in the sanitizer
+# build too (label server).
+gtest_discover_tests(test_speech TEST_FILTER "Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "server")
 add_executable(lfd-tune-speech speech/tune_speech.cpp)
 target_include_directories(lfd-tune-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-tune-speech PRIVATE lfd_server)

@@ -273,7 +273,13 @@ class SmallDictionary {
     std::error_code ec;
     std::string path = (std::filesystem::temp_directory_path(ec) / "lfd-dict-XXXXXX").string();
     const int fd = ec ? -1 : ::mkstemp(path.data());
-    if (fd < 0) return;
+    if (fd < 0 || words.empty()) {
+      if (fd >= 0) {
+        ::close(fd);
+        std::remove(path.c_str());
+      }
+      return;
+    }
     bool written = true;
     for (size_t at = 0; at < text.size() && written;) {
       const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
@@ -643,7 +649,7 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     if (j > i) used.insert(jsgf.substr(i, j - i));
     i = j + 1;
   }
-  const SmallDictionary dict(impl_->grammar, used);
+  const SmallDictionary dict(impl_->grammar, opt.small_dictionary ? used : std::set<std::string>{});
   if (opt.garbage_words > 0) {
     impl_->verifier.init(opt, vad, opt.grammar_args, dict.path());
     if (ps_set_jsgf_string(impl_->verifier.ps, "verifier", full.c_str()) != 0) throw Error("PocketSphinx rejected the grammar with out-of-grammar words");
@@ -700,9 +706,11 @@ SphinxRecognizer::SecondPasses SphinxRecognizer::second_passes() const { return 
 void SphinxRecognizer::reset() {
   const IeeeFloats ieee;
   Impl& m = *impl_;
-  m.settle();
+  // A pass begun early is finished (its result dropped with the stream); what the second pass's front
+  // ends have not heard yet they hear now (the noise estimate carries over to the next stream, as the
+  // live decoders' does).
+  if (m.early()) m.catch_up();
   m.early_pass.reset();
-  m.untracked.clear();
   int32 s;
   int a, b;
   if (m.grammar.in_utt) m.grammar.end(s, a, b);

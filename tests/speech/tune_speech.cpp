@@ -52,10 +52,12 @@ int main(int argc, char** argv) {
   std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
   long enrol_n = 20;
   long every_n = 1;
+  bool full_dictionary = false;
   const double big = 1e9;
   lfd::Options cli("lfd-tune-speech", "[options]: decode the speech corpora with given recogniser settings (one JSON line per utterance)");
   cli.text("--set", &set, "in|oog|all|stop", "which synthesized sentences")
       .integer("--postspeech", &o.vad_postspeech, 1, 1000, "frames of silence that end an utterance")
+      .flag("--full-dictionary", &full_dictionary, "every decoder loads the model's whole dictionary")
       .integer("--early", &o.early_end_frames, 0, 1000, "frames of silence after which the second pass begins (0: at the end)")
       .number("--vad", &o.vad_threshold, 0, big, "the voice detector's threshold")
       .number("--reject", &o.reject_margin, -big, big, "the margin a long utterance needs")
@@ -115,6 +117,7 @@ int main(int argc, char** argv) {
       .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only")
       .custom("--kws-arg", "-name=value", decoder_arg(false, false, true), "... of the \"stop\" spotter (e.g. -kws_plp=1e-2)");
   if (const auto code = cli.run(argc, argv)) return *code;
+  o.small_dictionary = !full_dictionary;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
   if (!enrol.empty()) {

@@ -198,7 +198,10 @@ struct SphinxOptions {
   // frames later without speech in between, that result is the utterance's; if speech resumed, the
   // utterance is decoded again at its end, on the same decoders and the same stretch around its speech.
   // 0: the second pass runs after the end, on the live decoders (vad_postspeech frames after the speech).
-  int early_end_frames = 10;
+  int early_end_frames = 15;
+  // The decoders but the grammar's load a dictionary of only the words they use (written from the
+  // model's at start): the model's 134,000 words cost 22 MB per decoder. false: every decoder the model's.
+  bool small_dictionary = true;
   // Out-of-grammar words: a verifier decoder hears each whole utterance with garbage_words of them
   // beside the commands: the most frequent words of the model's language model (en-us.lm.bin's
   // unigrams) and the grammar's own words ("left" alone is not "move left"), but no one-word command
