@@ -356,8 +356,8 @@ struct SphinxRecognizer::Impl {
   }
   // The second pass's front ends hear the live stream too, so that their noise estimate is this
   // microphone's, as the live decoders' is (it decides the noise removal: on the real recordings, a
-  // second pass whose estimate came from the earlier passes only heard 2 "stop"s fewer and took "yes"
-  // from 3 clips that were not); while a pass runs, what they have not heard waits.
+  // second pass whose estimate and running mean came from its earlier passes only heard 2 "stop"s fewer
+  // and took "yes" from 3 clips that were not); while a pass runs, what they have not heard waits.
   void track(const int16_t* p, size_t n) {
     untracked.insert(untracked.end(), p, p + n);
     if (early_pass && !early_pass->done.load(std::memory_order_acquire)) return;

@@ -815,16 +815,18 @@ TEST(Speech, AVoiceHaltsAMovingRobotBeforeItsWordsAreKnown) {
 }
 
 // The server's recognisers run in processes of their own (build/lfd-recognizer): one hears what the
-// same recogniser in this process hears, every field of every result — the scores up to the warm-up's
-// difference: the warm-up utterance is synthesized by espeak-ng, whose output depends on what it
-// synthesized before in the same process (the same text twice: 19436 and 19441 samples), so a fresh
-// process starts from a slightly different cepstral mean than a recogniser made here after other speech.
+// same recogniser in this process hears, every field of every result (the scores within 10 %). The
+// recogniser here is made before anything else is synthesized here: its warm-up utterance is synthesized
+// by espeak-ng, whose output depends on what it synthesized before in the same process (the same text
+// twice: 19436 and 19441 samples), and a recogniser made after other speech started from another noise
+// estimate and mean (with the early second pass, "stop"'s phone error rate then came out 0.25 here and
+// 0.75 there).
 TEST(Speech, ARecogniserInItsOwnProcessHearsWhatItWouldHearHere) {
+  SphinxRecognizer here(grammar());  // before anything else is synthesized here: the same warm-up as there
   const Utterance a = make_utterance("the blue block is very important", "en-us+m3", 160, 61, 0.5, 0.8);
   const Utterance b = make_utterance("stop", "en-us", 160, 62, 0.0, 1.0);
   Audio both = a.audio;
   both.samples.insert(both.samples.end(), b.audio.samples.begin(), b.audio.samples.end());
-  SphinxRecognizer here(grammar());
   RecognizerProcess there(load_config().objects);
   EXPECT_GT(there.pid(), 0);
   EXPECT_NE(there.pid(), ::getpid());
