@@ -24,8 +24,15 @@ gtest_discover_tests(test_attacks DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LA
 if(LFD_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# Speech (the rest of its tests below): the second pass begun early runs on a thread beside the live
+# decoders, so its tests run in the sanitizer build too (label server).
+add_executable(test_speech speech/test_speech.cpp)
+target_include_directories(test_speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_speech PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
+gtest_discover_tests(test_speech TEST_FILTER "Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "server")
 if(LFD_SANITIZE)
-  return()  # the sanitizer build runs the core, server and fuzz tests only
+  return()  # the sanitizer build runs the core, server and fuzz tests only (and the speech tests above)
 endif()
 
 add_executable(lfd-bench bench/bench_core.cpp)
@@ -97,19 +104,14 @@ target_link_libraries(lfd-bench-soak PRIVATE lfd_server)
 add_test(NAME bench_soak_smoke COMMAND lfd-bench-soak --quick)
 set_tests_properties(bench_soak_smoke PROPERTIES TIMEOUT 180 LABELS "server")
 
-# Speech: a corpus synthesized at test time with espeak-ng (nothing recorded is committed).
-add_executable(test_speech speech/test_speech.cpp)
-target_include_directories(test_speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+# Speech: a corpus synthesized at test time with espeak-ng (nothing recorded is committed); test_speech is
+# defined above (its early-second-pass tests run in the sanitizer build too).
 # The whole grammar (546 utterances decoded in order: ~250 s of one core, twice that on a busy CI host) is
 # the longest test, the enrolment's the next: their COSTs make ctest start them first (a clean clone has
 # no cost data), so the others run beside them instead of after them (so do e2e_dashboard's and ros_stack's).
 gtest_discover_tests(test_speech TEST_FILTER "Speech.EveryGrammarSentence*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200 COST 100000)
 gtest_discover_tests(test_speech TEST_FILTER "Speech.EnrolmentAdaptsTheModelToTheVoice" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST 50000)
 gtest_discover_tests(test_speech TEST_FILTER "-Speech.EveryGrammarSentence*:Speech.EnrolmentAdaptsTheModelToTheVoice:Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-# The second pass begun early runs on a thread beside the live decoders: its tests run in the sanitizer
-# build too (label server).
-gtest_discover_tests(test_speech TEST_FILTER "Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "server")
 add_executable(lfd-tune-speech speech/tune_speech.cpp)
 target_include_directories(lfd-tune-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-tune-speech PRIVATE lfd_server)
@@ -137,7 +139,7 @@ target_include_directories(lfd-bench-speech PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lfd-bench-speech PRIVATE lfd_server)
 add_test(NAME bench_speech_smoke COMMAND lfd-bench-speech --quick)
 # The real recordings in tests/data/speech-commands-dev (their README and LICENSE beside them).
-foreach(t test_speech lfd-tune-speech lfd-bench-speech make-speech-wav)
+foreach(t lfd-tune-speech lfd-bench-speech make-speech-wav)
   target_compile_definitions(${t} PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
 endforeach()
 
