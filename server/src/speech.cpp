@@ -265,6 +265,7 @@ std::vector<std::string> frequent_words(const std::string& model_dir, size_t n) 
 class SmallDictionary {
  public:
   SmallDictionary(Decoder& full, const std::set<std::string>& words) {
+    if (words.empty()) return;
     std::string text;
     for (const auto& w : words) {
       const auto said = full.pronunciations(w);
@@ -273,13 +274,7 @@ class SmallDictionary {
     std::error_code ec;
     std::string path = (std::filesystem::temp_directory_path(ec) / "lfd-dict-XXXXXX").string();
     const int fd = ec ? -1 : ::mkstemp(path.data());
-    if (fd < 0 || words.empty()) {
-      if (fd >= 0) {
-        ::close(fd);
-        std::remove(path.c_str());
-      }
-      return;
-    }
+    if (fd < 0) return;
     bool written = true;
     for (size_t at = 0; at < text.size() && written;) {
       const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
@@ -661,16 +656,14 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
   // the second pass's is), and the pass has decoders of its own, set up as the live ones were.
   const Decoder::Args early_vad = {{"-vad_postspeech", std::to_string(opt.early_end_frames)}, {"-vad_startspeech", std::to_string(kStartSpeech)},
                                    {"-vad_threshold", std::to_string(opt.vad_threshold)}};
-  impl_->phones.init(opt, impl_->early() ? early_vad : vad, loop, dict.path());
-  for (Decoder* d : {&impl_->phones, &impl_->phones_whole}) {
-    if (d == &impl_->phones_whole) {
-      if (!impl_->early()) break;
-      d->init(opt, vad, loop, dict.path());
-    }
-    if (ps_set_allphone_file(d->ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
+  const auto phone_loop = [&](Decoder& d, const Decoder::Args& detector) {
+    d.init(opt, detector, loop, dict.path());
+    if (ps_set_allphone_file(d.ps, "phones", (opt.model_dir + "/en-us-phone.lm.bin").c_str()) != 0)
       throw Error("PocketSphinx could not load the phone model " + opt.model_dir + "/en-us-phone.lm.bin");
-    ps_set_search(d->ps, "phones");
-  }
+    ps_set_search(d.ps, "phones");
+  };
+  phone_loop(impl_->phones, impl_->early() ? early_vad : vad);
+  if (impl_->early()) phone_loop(impl_->phones_whole, vad);
   if (impl_->early()) {
     impl_->grammar_whole.init(opt, vad, opt.grammar_args, dict.path());
     if (ps_set_jsgf_string(impl_->grammar_whole.ps, "grammar", jsgf.c_str()) != 0) throw Error("PocketSphinx rejected the JSGF grammar", "a grammar from CommandGrammar::jsgf()");
