@@ -15,7 +15,7 @@ PACKAGES=(
   libboost-dev libssl-dev openssl
   # speech: offline recognition (PocketSphinx 5prealpha, US English model), synthesis (espeak-ng),
   # resampling of recorded and synthesized audio to 16 kHz, speaker adaptation (sphinxtrain: bw, mllr_solve)
-  pocketsphinx pocketsphinx-en-us sphinxtrain libpocketsphinx-dev libsphinxbase-dev espeak-ng libespeak-ng-dev libsamplerate0-dev
+  pocketsphinx pocketsphinx-en-us pocketsphinx-testdata sphinxtrain libpocketsphinx-dev libsphinxbase-dev espeak-ng libespeak-ng-dev libsamplerate0-dev
   # ros backend and lfd-sim-ros: roscpp and the standard messages (Noetic era), tf2 for the camera frame, gencpp for the PR2 types
   # Debian does not package; roscore, rostopic, rosservice and the Python messages for the ROS tests
   ros-core-dev libroscpp-dev libsensor-msgs-dev libgeometry-msgs-dev libtrajectory-msgs-dev libstd-srvs-dev libtf2-ros-dev libnav-msgs-dev

@@ -4,6 +4,7 @@
 // noise floor at 20-30 dB SNR (pure digital silence hurts the recogniser).
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -125,6 +126,43 @@ inline std::vector<Clip> real_clips(const std::string& dir = real_speech_dir()) 
         c.speaker = name.substr(from == std::string::npos ? 0 : from + 1, hash - (from == std::string::npos ? 0 : from + 1));
       }
       out.push_back(std::move(c));
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const Clip& a, const Clip& b) { return a.file < b.file; });
+  return out;
+}
+
+// ---- real read speech that is not a command (Debian's pocketsphinx-testdata: PocketSphinx's own test
+// recordings, BSD-style licence, /usr/share/doc/pocketsphinx-testdata/copyright) ----------------------
+
+inline std::string read_speech_dir() { return "/usr/share/pocketsphinx/test/data"; }
+
+/// Every recording of people in the package (sorted by file): five LibriVox sentences of "Sense and
+/// Sensibility" (3 to 7 s), five card names ("eight of spades four of clubs seven of hearts"), "go forward
+/// ten meters", numbers, a sentence and a digit string, as clips of the word "_read_" (not a command),
+/// speaker: the recording's folder. The raw files are 16 kHz 16-bit mono, as the package's tests read them.
+inline std::vector<Clip> read_speech_clips(const std::string& dir = read_speech_dir()) {
+  namespace fs = std::filesystem;
+  std::vector<Clip> out;
+  for (const char* sub : {"", "librivox", "cards", "tidigits"}) {
+    const fs::path d = fs::path(dir) / sub;
+    if (!fs::is_directory(d)) continue;
+    for (const auto& f : fs::directory_iterator(d)) {
+      const std::string ext = f.path().extension().string();
+      if (!f.is_regular_file() || (ext != ".wav" && ext != ".raw")) continue;
+      std::ifstream in(f.path(), std::ios::binary);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      const std::string bytes = ss.str();
+      server::Audio a;
+      if (ext == ".wav") {
+        a = server::parse_wav(bytes);
+      } else {
+        a.rate = server::kSpeechRate;  // little-endian samples, as this machine's
+        a.samples.resize(bytes.size() / 2);
+        std::memcpy(a.samples.data(), bytes.data(), a.samples.size() * 2);
+      }
+      out.push_back({"_read_", *sub ? sub : "misc", f.path().string(), std::move(a)});
     }
   }
   std::sort(out.begin(), out.end(), [](const Clip& a, const Clip& b) { return a.file < b.file; });

@@ -169,6 +169,23 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
+// Real people's speech that is not a command, sentences and digits read aloud (Debian's pocketsphinx-testdata;
+// the "go forward ten meters" among them): none becomes a command, as it is or streamed in its own
+// noise floor as the server hears a person (build/lfd-tune-speech --real read [--pad-lead 0.3 --pad-tail 0.8]).
+TEST(Speech, RealReadSpeechIsNeverACommand) {
+  const std::vector<Clip> clips = read_speech_clips();
+  ASSERT_EQ(clips.size(), 14u) << "pocketsphinx-testdata's recordings are missing from " << read_speech_dir() << " (setup.sh installs the package)";
+  SphinxRecognizer rec(grammar());
+  for (const bool padded : {false, true}) {
+    RealScore score;
+    for (const Clip& c : clips) score.add(c, rec.recognize(padded ? pad_clip(c.audio, 0.3, 0.8, 300) : c.audio), grammar(), padded ? 0.3 : 0);
+    for (const auto& n : score.notes) std::printf("  %s\n", n.c_str());
+    std::printf("%s%s\n", padded ? "padded: " : "", score.summary().c_str());
+    EXPECT_EQ(score.non_command, 14);
+    EXPECT_EQ(score.any_command, 0) << (padded ? "padded" : "as recorded");
+  }
+}
+
 TEST(Speech, StreamingGivesTimedUtterancesAndStopAtOnce) {
   SphinxRecognizer rec(grammar());
   // "start demonstration", a pause, "stop", a pause, "show me what you've learned": in one stream, fed in 20 ms chunks as a

@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
       .text("--only", &only, "SENTENCE", "decode this sentence only")
       .flag("--calibration", &calibration, "the calibration voices and sentences instead of the tests'")
       .text("--voices", &voices_given, "V1,V2", "espeak-ng voices instead of the set's own")
-      .text("--real", &real, "DIR|default", "recordings of people (class folders) instead")
+      .text("--real", &real, "DIR|default|read", "recordings of people (class folders; read: pocketsphinx-testdata's sentences, none a command) instead")
       .text("--enrol", &enrol, "VOICE", "adapt to an espeak-ng voice from its first --enrol-n sentences, then decode the rest with and without")
       .text("--mllr", &o.mllr, "FILE", "a speaker's adaptation (an MLLR transform)")
       .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
   }
   if (!real.empty()) {
     if (real == "default") real = real_speech_dir();
-    std::vector<Clip> clips = real_clips(real);
+    std::vector<Clip> clips = real == "read" ? read_speech_clips() : real_clips(real);
     if (!fold.empty()) {
       // Speakers split by their id (a hash already): fold K of N is scored, the others adapted to.
       const size_t slash = fold.find('/');
