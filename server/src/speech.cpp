@@ -364,6 +364,13 @@ struct SphinxRecognizer::Impl {
     untracked.clear();
   }
 
+  // The second pass's own decoders take the live grammar decoder's running mean, unless they normalise
+  // by the utterance's own (SphinxOptions::utterance_mean).
+  void pass_follows_live() {
+    if (!opt.utterance_mean)
+      for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+  }
+
   // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
   void restart(long at) {
     utterance.clear();
@@ -443,6 +450,10 @@ struct SphinxRecognizer::Impl {
       for (Decoder* d : decoders) d->process(audio.data(), audio.size());
       return judge(g, p, start, end);
     }
+    // The utterance's own mean (PocketSphinx's batch CMN, for a whole utterance at once; the next live
+    // audio switches a live decoder back to its running mean).
+    if (opt.utterance_mean)
+      for (Decoder* d : decoders) ps_get_feat(d->ps)->cmn = CMN_BATCH;
     // The whole-utterance passes are independent (one decoder each): side by side, the reply comes
     // sooner after the end of the voice. Without a thread to spare, one after the other.
     std::vector<std::thread> helpers;
@@ -477,7 +488,7 @@ struct SphinxRecognizer::Impl {
   void begin_early(long end) {
     if (early_pass) ++passes.early_discarded;  // speech resumed since it began
     catch_up();
-    for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+    pass_follows_live();
     auto e = std::make_unique<Early>();
     e->start = speech_start;
     e->end = end;
@@ -512,7 +523,7 @@ struct SphinxRecognizer::Impl {
     if (e) ++passes.early_discarded;
     ++passes.at_end;
     catch_up();
-    for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+    pass_follows_live();
     return decode(speech_audio(end), start, end);
   }
 
@@ -533,7 +544,7 @@ struct SphinxRecognizer::Impl {
         const std::vector<int16_t> again = speech_audio(end);
         for (Decoder* d : {&grammar, &phones}) {
           d->front_end(again.data(), again.size(), true);
-          d->follow_mean(grammar_whole);  // and go on from the mean the pass ended with
+          if (!opt.utterance_mean) d->follow_mean(grammar_whole);  // and go on from the mean the pass ended with
         }
       } else {
         ++passes.at_end;
@@ -548,13 +559,13 @@ struct SphinxRecognizer::Impl {
       const long joined_start = pending->h.heard.empty() ? start : pending->start;
       if (early()) {
         catch_up();
-        for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
+        pass_follows_live();
       }
       std::optional<Hypothesis> j = decode(both, joined_start, end);
       if (early())
         for (Decoder* d : {&grammar, &phones}) {
           d->front_end(both.data(), both.size(), true);
-          d->follow_mean(grammar_whole);
+          if (!opt.utterance_mean) d->follow_mean(grammar_whole);
         }
       if (j && !j->rejected()) {
         pending.reset();

@@ -193,6 +193,18 @@ inline server::Audio pad_clip(const server::Audio& a, double lead, double tail, 
   return out;
 }
 
+/// A clip as a microphone `db` dB quieter (or louder) would have recorded it: scaled, with a white floor of
+/// `floor` LSB RMS added (a converter's own noise, which a scaled recording lacks), seeded, clipped at full scale.
+inline server::Audio with_gain(const server::Audio& a, double db, double floor, unsigned seed) {
+  const double g = std::pow(10.0, db / 20);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, floor);
+  server::Audio out{a.rate, std::vector<int16_t>(a.samples.size())};
+  for (size_t i = 0; i < a.samples.size(); ++i)
+    out.samples[i] = static_cast<int16_t>(std::clamp(std::round(g * a.samples[i] + n(rng)), -32768.0, 32767.0));
+  return out;
+}
+
 /// Where the voice starts in a clip (s): the start of the stretch of sound that holds the loudest 10 ms,
 /// walking back from it over 10 ms windows louder than 4 times the floor (the 10th percentile of the
 /// windows that are not digital silence) and a thirtieth of the loudest, across quieter gaps of up to

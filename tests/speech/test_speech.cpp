@@ -169,6 +169,29 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
+// SphinxOptions::utterance_mean (not the default): the second pass normalises by the utterance's own mean,
+// so a recording 20 dB quieter gives the same result and nearly the same margin, where on the running mean
+// (which starts at the warm-up's level) the margin falls.
+TEST(Speech, OnTheUtterancesOwnMeanTheLevelDoesNotMatter) {
+  SphinxOptions o;
+  o.utterance_mean = true;
+  SphinxRecognizer own(grammar(), o);
+  SphinxRecognizer running(grammar());
+  const Utterance u = make_utterance("the blue block is very important", "en-us", 160, 11, 0.5, 1.0);
+  auto heard = [](SphinxRecognizer& r, const Audio& a) {
+    for (const auto& h : r.recognize(a))
+      if (!h.keyword && !h.onset) return h;
+    return Hypothesis{};
+  };
+  const Hypothesis loud = heard(own, u.audio), quiet = heard(own, with_gain(u.audio, -20, 1.5, 3));
+  EXPECT_EQ(loud.text, "the blue block is very important");
+  EXPECT_EQ(quiet.text, loud.text);
+  const Hypothesis running_loud = heard(running, u.audio), running_quiet = heard(running, with_gain(u.audio, -20, 1.5, 3));
+  std::printf("margin: own mean %.1f -> %.1f at -20 dB, running mean %.1f -> %.1f\n", loud.margin, quiet.margin, running_loud.margin, running_quiet.margin);
+  EXPECT_NEAR(quiet.margin, loud.margin, 3.0);
+  EXPECT_LT(running_quiet.margin, running_loud.margin - 3.0);
+}
+
 // Real people's speech that is not a command, sentences and digits read aloud (Debian's pocketsphinx-testdata;
 // the "go forward ten meters" among them): none becomes a command, as it is or streamed in its own
 // noise floor as the server hears a person (build/lfd-tune-speech --real read [--pad-lead 0.3 --pad-tail 0.8]).

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
   std::string voices_given;  // comma-separated espeak-ng voices instead of the set's own
   std::string real;          // --real DIR: the recordings of people in DIR's class folders instead
   double pad_lead = 0, pad_tail = 0;  // --pad: s of the clip's own noise floor before and after it
+  double gain_db = 0;                 // --gain: the real clips as a microphone this much louder (dB) recorded them
   std::string enrol;                  // --enrol VOICE: adapt to this voice, then compare
   std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
   long enrol_n = 20;
@@ -73,6 +74,7 @@ int main(int argc, char** argv) {
       .text("--mllr", &o.mllr, "FILE", "a speaker's adaptation (an MLLR transform)")
       .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
       .integer("--enrol-n", &enrol_n, 1, 1000, "sentences of the enrolment (every k-th of the grammar's)")
+      .number("--gain", &gain_db, -60, 30, "dB: each real clip scaled so, with a 1.5 LSB noise floor (a quieter or louder microphone)")
       .number("--pad-lead", &pad_lead, 0, 10, "s of the clip's own noise floor fed before each real clip")
       .number("--pad-tail", &pad_tail, 0, 10, "... and after it")
       .action("--no-batch-cmn", [&] { o.batch_cmn = false; }, "no whole-utterance second pass")
@@ -80,6 +82,7 @@ int main(int argc, char** argv) {
       .number("--cmn-pad", &o.batch_cmn_pad, 0, 10, "s of audio around an utterance in the second pass")
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
       .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")
+      .action("--utterance-mean", [&] { o.utterance_mean = true; }, "the second pass normalises by the utterance's own cepstral mean, not the stream's running mean")
       .number("--garbage-coverage", &o.garbage_coverage, 0, 1, "a competitor's share of the command that vetoes it")
       .custom("--risk", "NAME=VETO,OFFSET[,ASK]", [&](const std::string& v) {
          const size_t eq = v.find('='), comma = v.find(','), comma2 = comma == std::string::npos ? comma : v.find(',', comma + 1);
@@ -172,7 +175,8 @@ int main(int argc, char** argv) {
     SphinxRecognizer rec(g, o);
     RealScore score;
     for (const Clip& c : clips) {
-      const auto hs = rec.recognize(pad_lead + pad_tail > 0 ? pad_clip(c.audio, pad_lead, pad_tail, 300) : c.audio);
+      const server::Audio level = gain_db != 0 ? with_gain(c.audio, gain_db, 1.5, 301) : c.audio;
+      const auto hs = rec.recognize(pad_lead + pad_tail > 0 ? pad_clip(level, pad_lead, pad_tail, 300) : level);
       score.add(c, hs, g, pad_lead);
       // onset: where the clip's voice begins (s), for the spotter's delay (a keyword hypothesis' end is
       // when it fired, fed in 20 ms chunks as a stream is).

@@ -185,12 +185,22 @@ struct SphinxOptions {
                                      // but not the calibration voices (m1, f2, f4, m7: 31 errors and 7 of 96
                                      // out-of-grammar taken, for 32 and 5), nor does the best margin of 1.0/1.1/1.2
                                      // per utterance (23 errors, 10 taken): left at 1
-  // Each utterance is decoded again as a whole once its end is heard, normalised by its own cepstral
-  // mean (the model's batch CMN), not by the running mean of the stream: real microphones differ from
-  // one another far more than the synthesized voices, and the running mean of a new stream is the
-  // warm-up's. On the real recordings (build/lfd-tune-speech --real default) "yes" heard 29 -> 32 of 41.
+  // Each utterance is decoded again as a whole once its end is heard (normalised as utterance_mean
+  // says). On the real recordings (build/lfd-tune-speech --real default) "yes" heard 29 -> 32 of 41 when
+  // it was introduced (it then ran on the running mean, which was not known). false: the live pass only.
   bool batch_cmn = true;
   double batch_cmn_pad = 0.3;      // s of audio before and after the speech kept for it
+  // Whether the second pass's grammar and phone-loop decoders normalise by the utterance's own cepstral
+  // mean (PocketSphinx's batch CMN, as the verifier does) instead of the stream's running mean (they
+  // follow the live grammar decoder's: follow_mean). A running mean begins at the warm-up's and moves by
+  // a fraction of each utterance, and its first coefficient is the log energy: a microphone 20 dB quieter
+  // than the recordings (build/lfd-tune-speech --real default --gain -20) heard "stop" 20, "yes" 13, "no"
+  // 29 times of 35/41/51, against 28, 31, 39 on the utterance's mean (with by_risk's "stop" at 0 and "yes"
+  // at -5: --risk halts=0,0 --risk confirms=0,-5). Not the default: on the utterance's mean the grammar
+  // heard the synthesized "stop" alone 33 times of 78 instead of 76 (short words in a clean noise floor,
+  // as a browser's noise suppression gives: the silence around them weighs on the mean), and the tests'
+  // voices' corpus lost 3 of 1092 (lfd-tune-speech --utterance-mean; README, speech section).
+  bool utterance_mean = false;
   // The second pass begins before the detector ends the utterance: a second detector, the same but for
   // ending speech after early_end_frames of silence (the live phone loop's, whose live result the second
   // pass replaces), starts it then on decoders of its own, on the audio until that moment (the speech and
