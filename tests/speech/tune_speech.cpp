@@ -7,11 +7,12 @@
 //                         [--voices V1,V2,...] [--warp W] [--carry-mean] [--kws T] [--kws-delay F]
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
-//                         [--real DIR|default] [--onsets] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
-//                         [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
+//                         [--real DIR|default|read] [--gain DB] [--onsets] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
+//                         [--utterance-mean] [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
 // --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
-// that folder) instead, one JSON line per clip with every hypothesis and its scores (the summary on
-// stderr).
+// that folder; "read": pocketsphinx-testdata's read sentences, none a command) instead, one JSON line per
+// clip with every hypothesis and its scores (the summary on stderr); --gain: each clip as a microphone DB
+// louder (negative: quieter) would have recorded it. --help lists every flag.
 // --set stop: the word "stop" alone, by 13 voices (en-us and its m1-m7, f1-f5 variants) at 120, 160 and 200
 // words/min, twice each: how often the spotter and the grammar hear it. With the in-grammar and
 // out-of-grammar sets the spotter's false alarms (a hit in an utterance without "stop") are counted.
