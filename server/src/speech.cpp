@@ -371,6 +371,16 @@ struct SphinxRecognizer::Impl {
       for (Decoder* d : {&grammar_whole, &phones_whole}) d->follow_mean(grammar);
   }
 
+  // After a second pass on its own decoders: the live ones' front ends hear its audio again as a whole, as
+  // when they decoded it themselves (their noise estimate then evolves as without the early pass), and on
+  // the running mean they go on from the mean the pass ended with.
+  void live_hear_again(const std::vector<int16_t>& audio) {
+    for (Decoder* d : {&grammar, &phones}) {
+      d->front_end(audio.data(), audio.size(), true);
+      if (!opt.utterance_mean) d->follow_mean(grammar_whole);
+    }
+  }
+
   // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
   void restart(long at) {
     utterance.clear();
@@ -539,13 +549,7 @@ struct SphinxRecognizer::Impl {
       phones.end(score, sf, ef);
       if (early()) {
         h = early_or_decode(start, end);
-        // The live decoders' front ends hear the utterance again as a whole, as they do when they decode
-        // it (their noise estimate then evolves as it does without the early pass).
-        const std::vector<int16_t> again = speech_audio(end);
-        for (Decoder* d : {&grammar, &phones}) {
-          d->front_end(again.data(), again.size(), true);
-          if (!opt.utterance_mean) d->follow_mean(grammar_whole);  // and go on from the mean the pass ended with
-        }
+        live_hear_again(speech_audio(end));
       } else {
         ++passes.at_end;
         h = decode(speech_audio(end), start, end);
@@ -562,11 +566,7 @@ struct SphinxRecognizer::Impl {
         pass_follows_live();
       }
       std::optional<Hypothesis> j = decode(both, joined_start, end);
-      if (early())
-        for (Decoder* d : {&grammar, &phones}) {
-          d->front_end(both.data(), both.size(), true);
-          if (!opt.utterance_mean) d->follow_mean(grammar_whole);
-        }
+      if (early()) live_hear_again(both);
       if (j && !j->rejected()) {
         pending.reset();
         out.push_back(std::move(*j));

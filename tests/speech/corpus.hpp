@@ -17,6 +17,7 @@
 #include "lfd/server/adapt.hpp"
 #include "lfd/server/speakers.hpp"
 #include "lfd/server/speech.hpp"
+#include "lfd/server/storage.hpp"
 
 namespace lfd::test {
 
@@ -105,6 +106,8 @@ struct Clip {
   server::Audio audio;
 };
 
+constexpr uintmax_t kMaxClipBytes = 64u << 20;  // a recording the tests read (the largest is 230 kB)
+
 inline std::string real_speech_dir() { return LFD_SOURCE_DIR "/tests/data/speech-commands-dev"; }
 
 /// Every clip of the folder, sorted by class and file name (a stable order).
@@ -115,10 +118,7 @@ inline std::vector<Clip> real_clips(const std::string& dir = real_speech_dir()) 
     if (!d.is_directory()) continue;
     for (const auto& f : fs::directory_iterator(d.path())) {
       if (f.path().extension() != ".wav") continue;
-      std::ifstream in(f.path(), std::ios::binary);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      Clip c{d.path().filename().string(), "", f.path().string(), server::parse_wav(ss.str())};
+      Clip c{d.path().filename().string(), "", f.path().string(), server::parse_wav(server::read_text_file(f.path(), kMaxClipBytes))};
       const std::string name = f.path().stem().string();
       const size_t hash = name.find("_nohash_");
       if (hash != std::string::npos) {
@@ -150,10 +150,7 @@ inline std::vector<Clip> read_speech_clips(const std::string& dir = read_speech_
     for (const auto& f : fs::directory_iterator(d)) {
       const std::string ext = f.path().extension().string();
       if (!f.is_regular_file() || (ext != ".wav" && ext != ".raw")) continue;
-      std::ifstream in(f.path(), std::ios::binary);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      const std::string bytes = ss.str();
+      const std::string bytes = server::read_text_file(f.path(), kMaxClipBytes);
       server::Audio a;
       if (ext == ".wav") {
         a = server::parse_wav(bytes);

@@ -199,7 +199,9 @@ struct SphinxOptions {
   // at -5: --risk halts=0,0 --risk confirms=0,-5). Not the default: on the utterance's mean the grammar
   // heard the synthesized "stop" alone 33 times of 78 instead of 76 (short words in a clean noise floor,
   // as a browser's noise suppression gives: the silence around them weighs on the mean), and the tests'
-  // voices' corpus lost 3 of 1092 (lfd-tune-speech --utterance-mean; README, speech section).
+  // voices' corpus lost 3 of 1092 (lfd-tune-speech --utterance-mean; README, speech section). With
+  // early_end_frames 0 the live decoders run the pass: their mean is then the last utterance's until
+  // their running mean next updates (their live results are not used).
   bool utterance_mean = false;
   // The second pass begins before the detector ends the utterance: a second detector, the same but for
   // ending speech after early_end_frames of silence (the live phone loop's, whose live result the second
