@@ -170,6 +170,12 @@ await run(async () => {
   // Before "imitate", the 3D view shows the path it would take (GET /reproductions/plan, dashed).
   await page.waitForFunction(() => window.lfd3d && window.lfd3d.planLines >= 1, null, { timeout: 20000 });
   check(true, `the planned path is drawn in 3D before "imitate" (${await page.evaluate(() => window.lfd3d.planLines)} hand(s))`);
+  // The 3D view during the reproduction: two pictures differ where the arms are (the hand moved on the
+  // picture), not elsewhere. The first is the robot at rest before "imitate", where the reproduction starts
+  // (and, this skill, ends: the hand goes out about 50 px on the picture and back, in a second or two at
+  // --sim-speed 0, so a first picture taken once it runs may come too late to see it move 20 px more: CI, a
+  // loaded machine, once saw that); the second once the hand is 20 px from there, while it reproduces.
+  const early = await picture3d(page, "repA");
   await say("imitate");
   // While it reproduces: the time against the skill's duration, and a progress bar (watched from now on,
   // beside the 3D pictures below: the simulation runs as fast as it can here).
@@ -178,13 +184,12 @@ await run(async () => {
     return a.className === "reproducing" && !a.hidden && !bar.hidden && Number(bar.getAttribute("value")) > 0
       && /^reproducing [0-9]+\.[0-9] \/ [0-9]+\.[0-9] s$/.test(text) && text;
   }, null, { timeout: 30000 }).then((h) => h.jsonValue());
-  // The 3D view during the reproduction: two pictures differ where the arms are (the hand moved on the
-  // picture), not elsewhere.
-  // (the second picture once the hand has moved 20 px on the picture, at the latest when the reproduction ends)
-  await page.waitForFunction(() => window.lfd3d.lastState?.mode === "reproducing", null, { timeout: 30000 });
-  const early = await picture3d(page, "repA");
-  await page.waitForFunction((p) => { const q = window.lfd3d.screenPoint("r_gripper_palm_link"); return Math.hypot(q[0] - p[0], q[1] - p[1]) >= 20; },
-    early.at.r_gripper_palm_link, { timeout: 60000 });
+  // (or the reproduction over without it: then the check below says so instead of a timeout)
+  await page.waitForFunction((p) => {
+    const v = window.lfd3d, q = v.screenPoint("r_gripper_palm_link");
+    return (v.lastState?.mode === "reproducing" && Math.hypot(q[0] - p[0], q[1] - p[1]) >= 20)
+      || document.querySelector("#transcript").textContent.includes("reproduction finished");
+  }, early.at.r_gripper_palm_link, { timeout: 60000 });
   const late = await picture3d(page, "repB");
   {
     const arms = ARM_LINKS.flatMap((l) => [early.at[l], late.at[l]]).filter(Boolean);
