@@ -6,6 +6,7 @@
 #endif
 #include <cctype>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -202,6 +203,22 @@ double phone_error_rate(const std::vector<std::string>& heard, const std::vector
   return static_cast<double>(row.back()) / static_cast<double>(std::max<size_t>(1, expected.size()));
 }
 
+std::optional<double> speech_level(const int16_t* pcm, size_t n) {
+  constexpr size_t kFrame = 400, kHop = 160, kLoudest = 20;  // 25 ms, 10 ms at 16 kHz
+  if (n < kFrame) return std::nullopt;
+  std::vector<double> log_energy;
+  for (size_t at = 0; at + kFrame <= n; at += kHop) {
+    double e = 1.0;  // one LSB squared: digital silence has a level too
+    for (size_t i = at; i < at + kFrame; ++i) e += static_cast<double>(pcm[i]) * pcm[i];
+    log_energy.push_back(std::log(e));
+  }
+  const size_t k = std::min(kLoudest, log_energy.size());
+  std::nth_element(log_energy.begin(), log_energy.begin() + static_cast<long>(k - 1), log_energy.end(), std::greater<>());
+  double sum = 0;
+  for (size_t i = 0; i < k; ++i) sum += log_energy[i];
+  return sum / static_cast<double>(k);
+}
+
 namespace {
 using detail::Decoder;
 using detail::IeeeFloats;
@@ -343,6 +360,10 @@ struct SphinxRecognizer::Impl {
   SphinxRecognizer::SecondPasses passes;
   bool early_speaking = false;  // the live phone loop's detector, which ends speech after early_end_frames
   std::vector<int16_t> untracked;  // live audio the second pass's front ends have not heard yet (a pass ran)
+  // The speech level the running mean stands for (SphinxOptions::level_shift): the warm-up's, then each
+  // pass's weighted as the mean weighs its frames; nullopt until a first pass. `level_warm`: restored
+  // with the warmed-up mean per stream.
+  std::optional<double> level, level_warm;
 
   ~Impl() { settle(); }
   // Wait for the pass begun early, if one runs (one pass at a time: they share the verifier).
@@ -460,6 +481,17 @@ struct SphinxRecognizer::Impl {
       for (Decoder* d : decoders) d->process(audio.data(), audio.size());
       return judge(g, p, start, end);
     }
+    // On the running mean, the pass's mean moved to the utterance's level (SphinxOptions::level_shift):
+    // the first coefficient only, not its sum, so that the mean the pass ends with (PocketSphinx
+    // recomputes it from the sum at the end of the utterance) is the running mean unshifted. A whole
+    // utterance is one block of the front end: it is normalised by the shifted mean throughout.
+    const double heard_level = opt.level_shift > 0 && !opt.utterance_mean ? speech_level(audio.data(), audio.size()).value_or(NAN) : NAN;
+    const int32 frames_before = ps_get_feat(g.ps)->cmn_struct->nframe;
+    if (std::isfinite(heard_level) && level) {
+      const auto shift = static_cast<mfcc_t>(opt.level_shift * (heard_level - *level));
+      for (Decoder* d : {&g, &p})
+        if (d->ps) ps_get_feat(d->ps)->cmn_struct->cmn_mean[0] += shift;
+    }
     // The utterance's own mean (PocketSphinx's batch CMN, for a whole utterance at once; the next live
     // audio switches a live decoder back to its running mean).
     if (opt.utterance_mean)
@@ -479,7 +511,13 @@ struct SphinxRecognizer::Impl {
     }
     decoders[0]->process_whole(audio.data(), audio.size());
     for (auto& t : helpers) t.join();
-    return judge(g, p, start, end);
+    std::optional<Hypothesis> h = judge(g, p, start, end);
+    if (std::isfinite(heard_level)) {
+      // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for).
+      const double n = ps_get_n_frames(g.ps), before = std::max(0, frames_before);
+      level = level ? (before * *level + n * heard_level) / std::max(1.0, before + n) : heard_level;
+    }
+    return h;
   }
 
   // The audio of the open utterance around its speech, which ended at `end`: what the second pass
@@ -696,8 +734,10 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
       w.samples.insert(w.samples.end(), 8000, 0);
       return add_noise(w, 30, 1);
     }();
+    impl_->level = speech_level(warm.samples.data(), warm.samples.size());
     for (int i = 0; i < 2; ++i) (void)recognize(warm);
   }
+  impl_->level_warm = impl_->level;
   if (opt.fresh_mean_per_stream)
     for (Decoder* d : {&impl_->grammar, &impl_->phones, &impl_->keyword}) d->save_mean();
   reset();
@@ -724,6 +764,7 @@ void SphinxRecognizer::reset() {
   // Each stream starts from the same cepstral mean (the warmed-up one): a file's result does not
   // depend on what was decoded before, nor a new speaker's first words on the last one's voice.
   for (Decoder* d : {&m.grammar, &m.phones, &m.keyword}) d->restore_mean();
+  if (m.opt.fresh_mean_per_stream) m.level = m.level_warm;
   m.samples = 0;
   m.speaking = false;
   m.keyword_fired = false;

@@ -158,14 +158,14 @@ TEST(Speech, RealPeopleRecordings) {
   for (const auto& n : score.notes) std::printf("  %s\n", n.c_str());
   std::printf("%s\n", score.summary().c_str());
   EXPECT_EQ(score.clips["stop"], 35);
-  // With the second pass begun early (SphinxOptions::early_end_frames, 15; before: 32, 28, 40, 7, 1; the
-  // changes are within what any small change does to these clips' margins, see the README):
-  EXPECT_GE(score.recalled["stop"], 31);  // 88.6 % (grammar or spotter; the spotter alone 30)
-  EXPECT_GE(score.recalled["yes"], 27);   // of 41: 65.9 %
+  // With the second pass's mean moved to the utterance's level (SphinxOptions::level_shift 3; before:
+  // 31, 27, 40, 10, 2; these clips' figures move by 1-3 with any small change, see the README):
+  EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
+  EXPECT_GE(score.recalled["yes"], 30);   // of 41: 73.2 %
   EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
-  EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "yes", "move left"
-  EXPECT_LE(score.moving_or_confirming, 2);   // 0.9 %: a "sheila" as "yes", a "left" after a pause as "move left"
+  EXPECT_LE(score.any_command, 11);           // 5.1 %: "stop" 9 times ("up" four times, "off" three times, "house", "five"), "half speed", "move left"
+  EXPECT_LE(score.moving_or_confirming, 2);   // 0.9 %: a "happy" as "half speed", a "left" after a pause as "move left"
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
@@ -176,7 +176,9 @@ TEST(Speech, OnTheUtterancesOwnMeanTheLevelDoesNotMatter) {
   SphinxOptions o;
   o.utterance_mean = true;
   SphinxRecognizer own(grammar(), o);
-  SphinxRecognizer running(grammar());
+  SphinxOptions plain;
+  plain.level_shift = 0;
+  SphinxRecognizer running(grammar(), plain);
   const Utterance u = make_utterance("the blue block is very important", "en-us", 160, 11, 0.5, 1.0);
   auto heard = [](SphinxRecognizer& r, const Audio& a) {
     for (const auto& h : r.recognize(a))
@@ -190,6 +192,38 @@ TEST(Speech, OnTheUtterancesOwnMeanTheLevelDoesNotMatter) {
   std::printf("margin: own mean %.1f -> %.1f at -20 dB, running mean %.1f -> %.1f\n", loud.margin, quiet.margin, running_loud.margin, running_quiet.margin);
   EXPECT_NEAR(quiet.margin, loud.margin, 3.0);
   EXPECT_LT(running_quiet.margin, running_loud.margin - 3.0);
+}
+
+// SphinxOptions::level_shift: on the running mean, the second pass's log energy moved by 3 x the utterance's
+// speech_level against the mean's. A sentence 20 dB quieter keeps its text and nearly its margin (on the
+// running mean unshifted it falls, test above); and so do four of them in one stream, while the mean's own
+// level follows the stream's (were the shift made against the warm-up's level throughout, it would count
+// twice what the running mean has already taken in).
+TEST(Speech, OnALevelShiftedRunningMeanTheLevelMattersLittle) {
+  SphinxOptions o;
+  o.level_shift = 3;  // the default
+  SphinxRecognizer rec(grammar(), o);
+  const std::string sentence = "the blue block is very important";
+  const Utterance u = make_utterance(sentence, "en-us", 160, 11, 0.5, 1.0);
+  const auto said = [](const std::vector<Hypothesis>& hs) {
+    std::vector<Hypothesis> out;
+    for (const auto& h : hs)
+      if (!h.keyword && !h.onset) out.push_back(h);
+    return out;
+  };
+  const std::vector<Hypothesis> loud = said(rec.recognize(u.audio));
+  ASSERT_EQ(loud.size(), 1u);
+  EXPECT_EQ(loud[0].text, sentence);
+  const Audio quiet = with_gain(u.audio, -20, 1.5, 3);
+  Audio four{quiet.rate, {}};
+  for (int i = 0; i < 4; ++i) four.samples.insert(four.samples.end(), quiet.samples.begin(), quiet.samples.end());
+  const std::vector<Hypothesis> quiet_ones = said(rec.recognize(four));
+  ASSERT_EQ(quiet_ones.size(), 4u);
+  for (const auto& h : quiet_ones) {  // measured: 21.3, 18.8, 20.7, 18.3 for 20.2 (5: 20.4, 16.9, 20.7, 18.3)
+    std::printf("margin %.1f at -20 dB (%.1f as synthesized)\n", h.margin, loud[0].margin);
+    EXPECT_EQ(h.text, sentence);
+    EXPECT_NEAR(h.margin, loud[0].margin, 3.0);
+  }
 }
 
 // Real people's speech that is not a command, sentences and digits read aloud (Debian's pocketsphinx-testdata;
@@ -371,7 +405,10 @@ TEST(Speech, EveryVoiceSaysStopAndIsHeard) {
       for (const auto& h : hs) (h.keyword ? kw : grammar_stop) |= h.text == "stop";
       spotted += kw;
       grammar_heard += grammar_stop;
-      EXPECT_TRUE(grammar_stop || kw) << v << " at " << wpm << " wpm";
+      std::string heard;
+      for (const auto& h : hs)
+        if (!h.keyword && !h.onset) heard += " [" + h.heard + ", margin " + std::to_string(h.margin) + ", phone errors " + std::to_string(h.phone_errors) + "]";
+      EXPECT_TRUE(grammar_stop || kw) << v << " at " << wpm << " wpm:" << heard;
     }
   std::printf("\"stop\": spotted %d of %d, the grammar %d\n", spotted, n, grammar_heard);
   EXPECT_GE(spotted, n * 8 / 10);
@@ -433,6 +470,33 @@ TEST(Speech, TheVoiceOnsetIsTheStartOfTheStretchHoldingTheLoudestSound) {
   for (size_t k = 0; k < at(0.6); ++k) a.samples[k] = static_cast<int16_t>(8000 * std::sin(2 * M_PI * 220 * static_cast<double>(k) / kSpeechRate));
   EXPECT_NEAR(voice_onset(a), 0.0, 1e-9);
   EXPECT_EQ(voice_onset(Audio{kSpeechRate, std::vector<int16_t>(kSpeechRate, 0)}), 0.0);
+}
+
+// speech_level: the mean log energy of the loudest 20 frames of 400 samples every 160 (plus one LSB squared).
+TEST(Speech, SpeechLevelIsTheLoudestFramesLogEnergy) {
+  EXPECT_FALSE(speech_level(nullptr, 0).has_value());
+  const std::vector<int16_t> short_one(399, 1000);
+  EXPECT_FALSE(speech_level(short_one.data(), short_one.size()).has_value());
+  // One frame of a constant: its energy exactly.
+  const std::vector<int16_t> one(400, 100);
+  EXPECT_DOUBLE_EQ(*speech_level(one.data(), one.size()), std::log(1.0 + 400.0 * 100 * 100));
+  // Digital silence with a burst of 0.5 s at 1000: the loudest 20 frames lie wholly in the burst, whatever
+  // the silence around it; fewer frames than 20: all of them.
+  std::vector<int16_t> burst(3 * kSpeechRate, 0);
+  std::fill(burst.begin() + kSpeechRate, burst.begin() + kSpeechRate * 3 / 2, int16_t{1000});
+  EXPECT_NEAR(*speech_level(burst.data(), burst.size()), std::log(1.0 + 400.0 * 1000 * 1000), 1e-12);
+  const std::vector<int16_t> two_frames(560, 50);  // frames at 0 and 160
+  EXPECT_NEAR(*speech_level(two_frames.data(), two_frames.size()), std::log(1.0 + 400.0 * 50 * 50), 1e-12);
+  // A step from 2000 to 1000 at sample 1840, 40 frames: frames 0..9 wholly at 2000, frame 10 holds 240
+  // samples of 2000, frame 11 80, the rest none; the loudest 20 are these 12 and 8 at 1000.
+  std::vector<int16_t> steps(160 * 39 + 400, 1000);
+  std::fill(steps.begin(), steps.begin() + 1840, int16_t{2000});
+  const auto energy = [](double high) { return std::log(1.0 + high * 2000 * 2000 + (400 - high) * 1000 * 1000); };
+  EXPECT_NEAR(*speech_level(steps.data(), steps.size()), (10 * energy(400) + energy(240) + energy(80) + 8 * energy(0)) / 20, 1e-9);
+  // A gain g adds 2 ln g (the +1 aside).
+  std::vector<int16_t> quiet(burst.size());
+  std::transform(burst.begin(), burst.end(), quiet.begin(), [](int16_t x) { return static_cast<int16_t>(x / 10); });
+  EXPECT_NEAR(*speech_level(burst.data(), burst.size()) - *speech_level(quiet.data(), quiet.size()), 2 * std::log(10.0), 1e-5);
 }
 
 TEST(Speech, PhoneErrorRateIsTheEditDistancePerExpectedPhone) {
@@ -760,8 +824,7 @@ TEST(Speech, AVoiceHaltsAMovingRobotBeforeItsWordsAreKnown) {
   so.report_onsets = true;
   SphinxRecognizer here(grammar(), so);
   // Each clip with 0.3 s of its own noise floor before it and 0.8 s after, then 1.5 s of a quiet room:
-  // the detector closes the utterance and a rejected one's join window passes (the grammar's result
-  // then comes without the stream ending).
+  // the detector closes the utterance and a rejected one's join window passes, as when a person pauses.
   auto padded = [](const Clip& c) {
     Audio a = pad_clip(resample(c.audio, kSpeechRate), 0.3, 0.8, 7);
     std::mt19937 rng(8);
@@ -803,13 +866,19 @@ TEST(Speech, AVoiceHaltsAMovingRobotBeforeItsWordsAreKnown) {
     ASSERT_TRUE(c.until([](const json& m) { return m["type"] == "audio_ready"; }));
     auto mode = [&] { return request(http.port(), http::verb::get, "/api/v1/state", "", app.token()).j()["mode"].get<std::string>(); };
     auto say = [&](const std::string& t) { return request(http.port(), http::verb::post, "/api/v1/commands", json{{"text", t}}.dump(), app.token()).j(); };
-    // The audio, then what the stream says until the grammar's own result for it.
+    // The audio, then what the stream says until it has said all it heard in it: the stream ends
+    // (audio_end: what the recogniser still holds comes out) and another begins, whose audio_ready
+    // follows it all on the decoding strand. (A wait for the grammar's result instead hung when the
+    // grammar heard nothing in a word: no result then comes.)
     auto speak = [&](const Audio& a) {
       send_audio(c, a);
+      c.ws.text(true);
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_end"})")));
+      c.ws.write(net::buffer(std::string(R"({"type":"audio_start"})")));
       std::vector<json> got;
       EXPECT_TRUE(c.until([&](const json& m) {
         if (m["type"] == "recognized" || m["type"] == "reply") got.push_back(m);
-        return m["type"] == "recognized" && !m["keyword"].get<bool>() && !m["onset"].get<bool>();
+        return m["type"] == "audio_ready";
       }, 1500));  // 30 s of state frames
       return got;
     };

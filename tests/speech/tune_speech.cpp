@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
       .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")
       .action("--utterance-mean", [&] { o.utterance_mean = true; }, "the second pass normalises by the utterance's own cepstral mean, not the stream's running mean")
+      .number("--level-shift", &o.level_shift, 0, 100, "the second pass moves the running mean's c0 by K x the utterance's level against the mean's (0: not)")
       .number("--garbage-coverage", &o.garbage_coverage, 0, 1, "a competitor's share of the command that vetoes it")
       .custom("--risk", "NAME=VETO,OFFSET[,ASK]", [&](const std::string& v) {
          const size_t eq = v.find('='), comma = v.find(','), comma2 = comma == std::string::npos ? comma : v.find(',', comma + 1);

@@ -26,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -82,6 +83,10 @@ struct Hypothesis {
 /// Edit distance (substitutions, insertions, deletions: 1 each) from the phones `heard` to the phones
 /// `expected`, divided by the number expected (0: the same; an empty `expected`: the number heard).
 [[nodiscard]] double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected);
+/// The level of the speech in 16 kHz audio: the mean natural log of the energy (sum of squared samples)
+/// of its loudest 20 frames of 25 ms, every 10 ms (all of them when there are fewer); the frames the
+/// front end cuts. A gain g on the audio adds 2 ln g. nullopt: less than one frame.
+[[nodiscard]] std::optional<double> speech_level(const int16_t* pcm, size_t n);
 
 /// Whether two results of one stream are the same stretch of speech (their times overlap, within 0.1 s):
 /// the grammar's "stop" after the spotter's for the same word is one command, a later "stop" is another
@@ -155,8 +160,11 @@ struct SphinxOptions {
     bool veto_vowel_variants = true;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
-  // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; 4 of 214
-  // non-command clips stop the robot, 31 of 35 "stop" heard with the spotter); "yes" 10 below the rule
+  // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
+  // level_shift 3, 9 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
+  // spotter; 6 or 7 above would stop it on 8 or 7 clips, but the grammar then misses a synthesized "stop"
+  // the spotter misses too, en-us+f4's slow one in Speech.EveryVoiceSaysStopAndIsHeard, and a real one
+  // at -20 dB: lfd-tune-speech --real default [--gain DB], --set stop); "yes" 10 below the rule
   // (28 of 41; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
   // teaching commands exactly at the rule and never out of the grammar's words (none of the 214 moves
   // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
@@ -203,6 +211,24 @@ struct SphinxOptions {
   // early_end_frames 0 the live decoders run the pass: their mean is then the last utterance's until
   // their running mean next updates (their live results are not used).
   bool utterance_mean = false;
+  // On the running mean, the second pass moves the mean's first coefficient (the log energy) by
+  // level_shift x (the utterance's speech_level - the level the running mean stands for) before it
+  // decodes: the running mean lags a microphone louder or quieter than the warm-up by several utterances,
+  // and en-us's front end (-transform dct over 25 mel filters) makes c0 the sum of the filters' log
+  // energies over sqrt(25), so a gain that adds D to every log energy adds 5 D to c0: 5 undoes a gain
+  // exactly (noise removal aside). The level the mean stands for follows the mean: the warm-up's, then
+  // weighted as the running mean weighs each utterance's frames; the shift stays in the pass (the live
+  // decoders go on from the running mean unshifted). 0: no shift. 3, not 5: measured on the real
+  // recordings (lfd-tune-speech --real default --gain DB, stop/yes/no of 35/41/51, non-command clips
+  // taken of 214, moving or confirming) at 0, -20, -10, +10 dB:
+  //   0: 31/27/40 10 2, 20/13/29 4 0, 31/23/36 6 2, 30/26/37 13 2
+  //   3: 32/30/40 11 2, 27/29/40 8 2, 32/29/40 12 3, 31/27/37 15 2
+  //   5: 32/30/38 11 2, 29/30/34 17 1, 32/30/38 15 3, 30/31/37 16 2
+  // and on the synthesized corpora (--set all, 1092; --calibration --set all, 728): 0: 15 and 0 errors;
+  // 3: 16 ("forget everything" once rejected) and 0; 5: 17 and 1, among them two wrong commands done
+  // (en-us+f3's "the relative orientation of the left hand ..." as "... right hand ...", f2's "orange
+  // bowl" as "orange ball"): a full shift also moves the noise floor around the voice.
+  double level_shift = 3;
   // The second pass begins before the detector ends the utterance: a second detector, the same but for
   // ending speech after early_end_frames of silence (the live phone loop's, whose live result the second
   // pass replaces), starts it then on decoders of its own, on the audio until that moment (the speech and
