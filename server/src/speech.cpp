@@ -360,10 +360,12 @@ struct SphinxRecognizer::Impl {
   SphinxRecognizer::SecondPasses passes;
   bool early_speaking = false;  // the live phone loop's detector, which ends speech after early_end_frames
   std::vector<int16_t> untracked;  // live audio the second pass's front ends have not heard yet (a pass ran)
-  // The speech level the running mean stands for (SphinxOptions::level_shift): the warm-up's, then each
-  // pass's weighted as the mean weighs its frames; nullopt until a first pass. `level_warm`: restored
-  // with the warmed-up mean per stream.
-  std::optional<double> level, level_warm;
+  // The speech level the live decoders' running mean stands for (SphinxOptions::level_shift): the
+  // warm-up's, then each pass's weighted about as the mean weighs its frames; nullopt until a first pass.
+  // `pass_level`: the level the second pass's own decoders' mean stands for after their pass, taken
+  // when the live decoders take their mean (live_hear_again; a pass begun early and discarded is not).
+  // `level_warm`: restored with the warmed-up mean per stream.
+  std::optional<double> level, pass_level, level_warm;
 
   ~Impl() { settle(); }
   // Wait for the pass begun early, if one runs (one pass at a time: they share the verifier).
@@ -400,6 +402,7 @@ struct SphinxRecognizer::Impl {
       d->front_end(audio.data(), audio.size(), true);
       if (!opt.utterance_mean) d->follow_mean(grammar_whole);
     }
+    if (pass_level) level = std::exchange(pass_level, std::nullopt);
   }
 
   // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
@@ -513,9 +516,11 @@ struct SphinxRecognizer::Impl {
     for (auto& t : helpers) t.join();
     std::optional<Hypothesis> h = judge(g, p, start, end);
     if (std::isfinite(heard_level)) {
-      // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for).
+      // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for)
+      // (about: PocketSphinx leaves out frames of negative log energy). The live decoders' own pass
+      // moved their mean; the second pass's decoders' mean is the live ones' once they take it.
       const double n = ps_get_n_frames(g.ps), before = std::max(0, frames_before);
-      level = level ? (before * *level + n * heard_level) / std::max(1.0, before + n) : heard_level;
+      (early() ? pass_level : level) = level ? (before * *level + n * heard_level) / std::max(1.0, before + n) : heard_level;
     }
     return h;
   }
@@ -765,6 +770,7 @@ void SphinxRecognizer::reset() {
   // depend on what was decoded before, nor a new speaker's first words on the last one's voice.
   for (Decoder* d : {&m.grammar, &m.phones, &m.keyword}) d->restore_mean();
   if (m.opt.fresh_mean_per_stream) m.level = m.level_warm;
+  m.pass_level.reset();
   m.samples = 0;
   m.speaking = false;
   m.keyword_fired = false;

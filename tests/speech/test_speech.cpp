@@ -164,7 +164,7 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_GE(score.recalled["yes"], 30);   // of 41: 73.2 %
   EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
-  EXPECT_LE(score.any_command, 11);           // 5.1 %: "stop" 9 times ("up" four times, "off" three times, "house", "five"), "half speed", "move left"
+  EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "half speed", "move left"
   EXPECT_LE(score.moving_or_confirming, 2);   // 0.9 %: a "happy" as "half speed", a "left" after a pause as "move left"
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }

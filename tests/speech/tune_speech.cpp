@@ -8,7 +8,7 @@
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
 //                         [--real DIR|default|read] [--gain DB] [--onsets] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
-//                         [--utterance-mean] [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
+//                         [--utterance-mean] [--level-shift K] [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
 // --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
 // that folder; "read": pocketsphinx-testdata's read sentences, none a command) instead, one JSON line per
 // clip with every hypothesis and its scores (the summary on stderr); --gain: each clip as a microphone DB

@@ -161,8 +161,8 @@ struct SphinxOptions {
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
-  // level_shift 3, 9 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
-  // spotter; 6 or 7 above would stop it on 8 or 7 clips, but the grammar then misses a synthesized "stop"
+  // level_shift 3, 8 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
+  // spotter; 6 or 7 above would stop it on fewer clips, but the grammar then misses a synthesized "stop"
   // the spotter misses too, en-us+f4's slow one in Speech.EveryVoiceSaysStopAndIsHeard, and a real one
   // at -20 dB: lfd-tune-speech --real default [--gain DB], --set stop); "yes" 10 below the rule
   // (28 of 41; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
@@ -222,9 +222,10 @@ struct SphinxOptions {
   // recordings (lfd-tune-speech --real default --gain DB, stop/yes/no of 35/41/51, non-command clips
   // taken of 214, moving or confirming) at 0, -20, -10, +10 dB:
   //   0: 31/27/40 10 2, 20/13/29 4 0, 31/23/36 6 2, 30/26/37 13 2
-  //   3: 32/30/40 11 2, 27/29/40 8 2, 32/29/40 12 3, 31/27/37 15 2
+  //   3: 32/30/40 10 2, 27/29/40 8 2, 32/29/40 12 3, 31/27/37 15 2
   //   5: 32/30/38 11 2, 29/30/34 17 1, 32/30/38 15 3, 30/31/37 16 2
-  // and on the synthesized corpora (--set all, 1092; --calibration --set all, 728): 0: 15 and 0 errors;
+  // (the 0 and 5 rows, and the 3 row but its first two, were measured before a pass begun early and then
+  // discarded stopped moving the level too: as recorded it took 11 clips then) and on the synthesized corpora (--set all, 1092; --calibration --set all, 728): 0: 15 and 0 errors;
   // 3: 16 ("forget everything" once rejected) and 0; 5: 17 and 1, among them two wrong commands done
   // (en-us+f3's "the relative orientation of the left hand ..." as "... right hand ...", f2's "orange
   // bowl" as "orange ball"): a full shift also moves the noise floor around the voice.
