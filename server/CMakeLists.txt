@@ -31,7 +31,11 @@ target_link_libraries(lfd_loop PUBLIC lfd_core Threads::Threads)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/api/schemas.json LFD_API_SCHEMAS)
 configure_file(api/schemas.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/api_schemas.cpp @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS api/schemas.json)
+# http.cpp first: it is the longest file to compile (Beast's sessions for TCP and TLS: 75 s in Release,
+# 170 s under the sanitizers), and make starts a target's files in this order, so the others compile
+# beside it instead of after it.
 add_library(lfd_server
+  src/http.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/api_schemas.cpp
   src/app.cpp
   src/speakers.cpp
@@ -39,7 +43,6 @@ add_library(lfd_server
   src/guard.cpp
   src/named_objects.cpp
   src/package_files.cpp
-  src/http.cpp
   src/routes.cpp
   src/session_store.cpp
   src/skill_library.cpp

@@ -32,6 +32,17 @@ target_link_libraries(test_speech PRIVATE lfd_server GTest::gtest GTest::gtest_m
 target_compile_definitions(test_speech PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
 gtest_discover_tests(test_speech TEST_FILTER "Speech.*SecondPass*" DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS "server")
 if(LFD_SANITIZE)
+  # What the sanitizer build's tests need, as one target (cmake --build --preset asan): make builds the
+  # goals of one command line one after another, each with -j2 inside it only, which left a core idle
+  # for a third of the build (12 min); one goal lets make run any two of their files at once.
+  add_custom_target(sanitizer_tests)
+  foreach(t ${LFD_UNIT_TESTS})
+    add_dependencies(sanitizer_tests test_${t})
+  endforeach()
+  add_dependencies(sanitizer_tests test_server test_attacks test_speech)
+  if(LFD_FUZZ)
+    add_dependencies(sanitizer_tests fuzz_targets)
+  endif()
   return()  # the sanitizer build runs the core, server and fuzz tests only (and the speech tests above)
 endif()
 

@@ -3,8 +3,10 @@
 #   for t in http routes command wav files; do build-asan/fuzz_$t -max_total_time=60 build-asan/tests/fuzz/found/$t tests/fuzz/corpus/$t; done
 set(LFD_FUZZ_SECONDS 10 CACHE STRING "seconds each fuzzer runs in ctest")
 set(LFD_FUZZ_TARGETS http routes command wav files)
+add_custom_target(fuzz_targets)  # all of them (the sanitizer build's sanitizer_tests builds it)
 foreach(t ${LFD_FUZZ_TARGETS})
   add_executable(fuzz_${t} fuzz_${t}.cpp)
+  add_dependencies(fuzz_targets fuzz_${t})
   target_link_libraries(fuzz_${t} PRIVATE lfd_server)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   # libFuzzer writes what it finds into the first directory (in the build tree); the seeds stay as they are.
