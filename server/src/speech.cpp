@@ -187,6 +187,26 @@ Audio synthesize(const std::string& text, const std::string& voice, int words_pe
 
 // ---- recognition ---------------------------------------------------------------------------------
 
+bool pronunciation_variant(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  auto phones = [](const std::string& p) {
+    std::vector<std::string> out;
+    std::istringstream in(p);
+    for (std::string ph; in >> ph;) out.push_back(ph);
+    return out;
+  };
+  auto vowel = [](const std::string& ph) { return !ph.empty() && std::strchr("AEIOU", ph[0]) != nullptr; };
+  for (const auto& pa : a)
+    for (const auto& pb : b) {
+      const auto x = phones(pa), y = phones(pb);
+      if (y.size() == x.size() + 1 && std::equal(x.begin(), x.end(), y.begin())) return true;
+      if (x.size() != y.size() || x == y) continue;
+      bool only_vowels = true;
+      for (size_t i = 0; i < x.size() && only_vowels; ++i) only_vowels = x[i] == y[i] || (vowel(x[i]) && vowel(y[i]));
+      if (only_vowels) return true;
+    }
+  return false;
+}
+
 double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected) {
   // Levenshtein distance, one row at a time.
   std::vector<size_t> row(expected.size() + 1);
@@ -224,27 +244,6 @@ using detail::Decoder;
 using detail::IeeeFloats;
 using detail::sphinx_mu;
 
-// Whether two words' pronunciations (phones joined by spaces, as Decoder::pronunciations gives them)
-// differ in their vowels only: the same number of phones, and where they differ both are vowels (ARPAbet
-// vowels begin with A, E, I, O or U).
-bool vowel_variant(const std::vector<std::string>& a, const std::vector<std::string>& b) {
-  auto phones = [](const std::string& p) {
-    std::vector<std::string> out;
-    std::istringstream in(p);
-    for (std::string ph; in >> ph;) out.push_back(ph);
-    return out;
-  };
-  auto vowel = [](const std::string& ph) { return !ph.empty() && std::strchr("AEIOU", ph[0]) != nullptr; };
-  for (const auto& pa : a)
-    for (const auto& pb : b) {
-      const auto x = phones(pa), y = phones(pb);
-      if (x.size() != y.size() || x == y) continue;
-      bool only_vowels = true;
-      for (size_t i = 0; i < x.size() && only_vowels; ++i) only_vowels = x[i] == y[i] || (vowel(x[i]) && vowel(y[i]));
-      if (only_vowels) return true;
-    }
-  return false;
-}
 
 // The n most frequent words of the model's language model (its unigrams), most frequent first; read
 // once per model directory.
@@ -458,7 +457,7 @@ struct SphinxRecognizer::Impl {
     h.risk = r;
     bool out_of_grammar = h.garbage;
     if (out_of_grammar && words.size() == 1 && !opt.by_risk[static_cast<size_t>(r)].veto_vowel_variants)
-      out_of_grammar = !vowel_variant(g.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
+      out_of_grammar = !pronunciation_variant(g.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
     if (opt.accepts(r, h.margin, h.frames, h.phone_errors, out_of_grammar)) h.text = heard;
     if (!h.text.empty() && verifying && !h.garbage && opt.by_risk[static_cast<size_t>(r)].ask_when_heard_otherwise) {
       try {

@@ -105,7 +105,8 @@ TEST(Speech, EveryGrammarSentenceThreeVoicesTwoSpeedsWithNoise) {
   const double accuracy = 1.0 - static_cast<double>(errors.size()) / cases.size();
   std::printf("sentence accuracy %.2f %% (%zu errors of %zu utterances, %zu sentences)\n", 100 * accuracy, errors.size(), cases.size(), sentences.size());
   for (const auto& e : errors) std::printf("  %s\n", e.c_str());
-  // The target. Measured 98.2 % (10 errors of 546 with the naming sentences, 2026-12-21; 16 of
+  // The target. Measured 98.35 % (9 errors of 546, all rejections, with 600 out-of-grammar words
+  // in the verifier, 2026-12-24); 98.2 % (10 errors of 546 with the naming sentences, 2026-12-21; 16 of
   // 876 on the earlier corpus of both speeds per voice, the README's figures; the thresholds were
   // calibrated on other voices and sentences with build/lfd-tune-speech --calibration, where it is
   // 98.8 %): en-us+f3's "move/turn ... left/right" and one-word commands ("no", "yes") are still
@@ -164,8 +165,9 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_GE(score.recalled["yes"], 30);   // of 41: 73.2 %
   EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
-  EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "half speed", "move left"
-  EXPECT_LE(score.moving_or_confirming, 2);   // 0.9 %: a "happy" as "half speed", a "left" after a pause as "move left"
+  EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "no" ("learn"), "move left"
+  EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: a "left" after a pause as "move left" ("happy" as "half speed" is vetoed by
+                                              // "happy", one of the verifier's 600 out-of-grammar words; it was not among 300)
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
@@ -497,6 +499,31 @@ TEST(Speech, SpeechLevelIsTheLoudestFramesLogEnergy) {
   std::vector<int16_t> quiet(burst.size());
   std::transform(burst.begin(), burst.end(), quiet.begin(), [](int16_t x) { return static_cast<int16_t>(x / 10); });
   EXPECT_NEAR(*speech_level(burst.data(), burst.size()) - *speech_level(quiet.data(), quiet.size()), 2 * std::log(10.0), 1e-5);
+}
+
+// The words that do not veto a harmless one-word command ("no") heard as one of the verifier's
+// out-of-grammar words (RiskRule::veto_vowel_variants false): other vowels, or one phone more at the end.
+TEST(Speech, PronunciationVariantsDifferInVowelsOrEndInOnePhoneMore) {
+  using P = std::vector<std::string>;
+  const P no = {"N OW "};  // as Decoder::pronunciations gives them: phones joined by spaces
+  EXPECT_TRUE(pronunciation_variant(no, {"N AW "}));        // "now"
+  EXPECT_TRUE(pronunciation_variant(no, {"N UW "}));        // "new"
+  EXPECT_TRUE(pronunciation_variant(no, {"N OW N "}));      // "known": a trailing nasal
+  EXPECT_TRUE(pronunciation_variant(no, {"N OW T "}));      // "note": a release
+  EXPECT_FALSE(pronunciation_variant(no, {"N OW "}));       // the same: a homophone, never an out-of-grammar word
+  EXPECT_FALSE(pronunciation_variant(no, {"G OW "}));       // "go": another consonant
+  EXPECT_FALSE(pronunciation_variant(no, {"N AY N "}));     // "nine": another vowel and a phone more
+  EXPECT_FALSE(pronunciation_variant(no, {"N OW T S "}));   // "notes": two phones more
+  EXPECT_FALSE(pronunciation_variant(no, {"OW "}));         // "oh": a phone less
+  EXPECT_FALSE(pronunciation_variant(no, {"S N OW "}));     // "snow": a phone more at the start
+  // Any pronunciation of either word: "the" has two, b's second is a variant of a's first.
+  EXPECT_TRUE(pronunciation_variant({"DH AH ", "DH IY "}, {"DH AH S ", "DH EH R "}));
+  EXPECT_FALSE(pronunciation_variant({"DH AH "}, {}));
+  // Longer words: vowels anywhere, consonants in place.
+  const P stop = {"S T AA P "};
+  EXPECT_TRUE(pronunciation_variant(stop, {"S T AO P "}));
+  EXPECT_TRUE(pronunciation_variant(stop, {"S T AA P S "}));  // "stops"
+  EXPECT_FALSE(pronunciation_variant(stop, {"S T AA K "}));
 }
 
 TEST(Speech, PhoneErrorRateIsTheEditDistancePerExpectedPhone) {

@@ -83,6 +83,12 @@ struct Hypothesis {
 /// Edit distance (substitutions, insertions, deletions: 1 each) from the phones `heard` to the phones
 /// `expected`, divided by the number expected (0: the same; an empty `expected`: the number heard).
 [[nodiscard]] double phone_error_rate(const std::vector<std::string>& heard, const std::vector<std::string>& expected);
+/// Whether one of word b's pronunciations (each its phones joined by spaces, "N OW N") is a variant of one
+/// of word a's, as a real speaker's word gives it: as many phones, and where they differ both are vowels (ARPAbet
+/// vowels begin with A, E, I, O or U: "now" N AW, "new" N UW for "no" N OW); or a's phones and one more at
+/// the end (a trailing nasal or release heard as a consonant: "known" N OW N). Not the same pronunciation,
+/// nor another consonant ("go" G OW), nor a vowel and a phone more ("nine" N AY N).
+[[nodiscard]] bool pronunciation_variant(const std::vector<std::string>& a, const std::vector<std::string>& b);
 /// The level of the speech in 16 kHz audio: the mean natural log of the energy (sum of squared samples)
 /// of its loudest 20 frames of 25 ms, every 10 ms (all of them when there are fewer); the frames the
 /// front end cuts. A gain g on the audio adds 2 ln g. nullopt: less than one frame.
@@ -152,11 +158,12 @@ struct SphinxOptions {
     // which command it was is the competing hypothesis a score margin cannot see (en-us+f1's "very
     // important" heard as "unimportant" had good margins and phone error rates alike).
     bool ask_when_heard_otherwise = false;
-    // Whether an out-of-grammar word that differs from the one-word command heard only in its vowels
-    // ("now", "new" for "no": the same consonants in the same order) vetoes it too. Real speakers' vowels
-    // vary with their accent far more than their consonants; on the real recordings the verifier heard
-    // "now" or "new" for 10 of the 15 "no" it vetoed (9 accepted now), and never for a clip that was not "no" ("go",
-    // "though", "oh": other consonants, still vetoed).
+    // Whether an out-of-grammar word that is a variant of the one-word command heard
+    // (pronunciation_variant: other vowels, "now", "new" for "no"; or one phone more at the end, "known")
+    // vetoes it too. Real speakers' vowels vary with their accent far more than their consonants; on the
+    // real recordings the verifier heard "now" or "new" for 10 of the 15 "no" it vetoed (9 accepted now),
+    // and never for a clip that was not "no" ("go", "though", "oh": other consonants, still vetoed). With
+    // 600 out-of-grammar words "known" came in and vetoed 10 real "no"s; it also took one clip, "learn".
     bool veto_vowel_variants = true;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
@@ -245,8 +252,12 @@ struct SphinxOptions {
   // beside the commands: the most frequent words of the model's language model (en-us.lm.bin's
   // unigrams) and the grammar's own words ("left" alone is not "move left"), but no one-word command
   // nor a word that sounds like one (the same pronunciation). Whether a result it heard as one of them
-  // is rejected depends on the command's risk (by_risk).
-  int garbage_words = 300;
+  // is rejected depends on the command's risk (by_risk). 300 -> 600 (lfd-tune-speech --garbage N): of
+  // the 214 real non-command clips 2 -> 1 moving or confirming (a "happy" as "half speed": "happy" is
+  // not among the first 300), the synthesized corpus 16 -> 18 errors of 1092 (two of en-us+f3's commands
+  // rejected, one wrong command of its rejected: "turn a step right" as "move a step right"); 1000: the
+  // same results; 2000: real "no" 40 -> 36 of 51.
+  int garbage_words = 600;
   double garbage_coverage = 0.25;  // the out-of-grammar word must span this part of the command's frames (en-us+f3: "million"
                                    // for a whole "the left hand's ... is important" spans 0.11-0.13; the vetoed real clips 0.3 and more)
   // A speaker's MLLR transform of the model's means (adapt_speaker, lfd/server/adapt.hpp; "": none): every
