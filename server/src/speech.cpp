@@ -244,7 +244,6 @@ using detail::Decoder;
 using detail::IeeeFloats;
 using detail::sphinx_mu;
 
-
 // The n most frequent words of the model's language model (its unigrams), most frequent first; read
 // once per model directory.
 std::vector<std::string> frequent_words(const std::string& model_dir, size_t n) {
