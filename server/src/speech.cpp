@@ -520,36 +520,6 @@ struct SphinxRecognizer::Impl {
       const double n = ps_get_n_frames(g.ps), before = std::max(0, frames_before);
       (early() ? pass_level : level) = level ? (before * *level + n * heard_level) / std::max(1.0, before + n) : heard_level;
     }
-    if (!h && !opt.utterance_mean && opt.own_mean_when_nothing_heard) {
-      // Once more on the utterance's own mean (SphinxOptions::own_mean_when_nothing_heard); PocketSphinx's
-      // batch normalisation writes the mean it computes into the running mean's place: put back after.
-      struct Saved {
-        std::vector<mfcc_t> mean, sum;
-        int32 nframe;
-        cmn_type_t type;
-      };
-      std::vector<Saved> saved;
-      for (Decoder* d : decoders) {
-        feat_t* f = ps_get_feat(d->ps);
-        cmn_t* c = f->cmn_struct;
-        saved.push_back({{c->cmn_mean, c->cmn_mean + c->veclen}, {c->sum, c->sum + c->veclen}, c->nframe, f->cmn});
-        d->start(start);
-        f->cmn = CMN_BATCH;
-      }
-      for (Decoder* d : decoders) d->process_whole(audio.data(), audio.size());
-      h = judge(g, p, start, end);
-      // Taken only when accepted and the verifier heard no word out of the grammar for it; else nothing
-      // was heard, as before (no "Sorry" for a noise the running mean heard nothing in).
-      if (h && (h->garbage || h->rejected())) h.reset();
-      for (size_t i = 0; i < decoders.size(); ++i) {
-        feat_t* f = ps_get_feat(decoders[i]->ps);
-        cmn_t* c = f->cmn_struct;
-        std::copy(saved[i].mean.begin(), saved[i].mean.end(), c->cmn_mean);
-        std::copy(saved[i].sum.begin(), saved[i].sum.end(), c->sum);
-        c->nframe = saved[i].nframe;
-        f->cmn = saved[i].type;
-      }
-    }
     return h;
   }
 

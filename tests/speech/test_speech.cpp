@@ -162,39 +162,13 @@ TEST(Speech, RealPeopleRecordings) {
   // With the second pass's mean moved to the utterance's level (SphinxOptions::level_shift 3; before:
   // 31, 27, 40, 10, 2; these clips' figures move by 1-3 with any small change, see the README):
   EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
-  EXPECT_GE(score.recalled["yes"], 31);   // of 41: 75.6 % (30 before own_mean_when_nothing_heard)
-  EXPECT_GE(score.recalled["no"], 41);    // of 51: 80.4 % (40 before it; 31 before "now"/"new" stopped vetoing it)
+  EXPECT_GE(score.recalled["yes"], 30);   // of 41: 73.2 %
+  EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
   EXPECT_EQ(score.non_command, 214);
   EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "no" ("learn"), "move left"
   EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: a "left" after a pause as "move left" ("happy" as "half speed" is vetoed by
                                               // "happy", one of the verifier's 600 out-of-grammar words; it was not among 300)
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
-}
-
-// SphinxOptions::own_mean_when_nothing_heard (the default): a real "yes" (a clear word, 30 dB above its
-// floor) in which the second pass on the running mean finds no word is heard on the utterance's own mean;
-// a clip the running mean hears is heard the same way before and after it (each file starts from the
-// warm-up's mean: this checks that the fallback leaves no other state behind).
-TEST(Speech, AWordTheRunningMeanHearsNothingInIsHeardOnItsOwnMean) {
-  const std::string dir = real_speech_dir() + "/yes/";
-  auto clip = [&](const std::string& name) { return parse_wav(read_text_file(dir + name, kMaxClipBytes)); };
-  const Audio unheard = clip("af7a8296_nohash_3.wav"), heard = clip("022cd682_nohash_0.wav");
-  auto text = [](SphinxRecognizer& r, const Audio& a) {
-    std::string t;
-    for (const auto& h : r.recognize(a))
-      if (!h.keyword && !h.onset) t += "[" + h.heard + (h.rejected() ? " (rejected)" : "") + "]";
-    return t;
-  };
-  SphinxOptions without;
-  without.own_mean_when_nothing_heard = false;
-  SphinxRecognizer plain(grammar(), without);
-  EXPECT_EQ(text(plain, unheard), "");  // no word at all: no result
-  SphinxRecognizer fallback(grammar());
-  const std::string before = text(fallback, heard);
-  EXPECT_EQ(before, "[yes]");
-  EXPECT_EQ(text(fallback, unheard), "[yes]");
-  EXPECT_EQ(text(fallback, heard), before);
-  EXPECT_EQ(text(plain, heard), before);
 }
 
 // SphinxOptions::utterance_mean (not the default): the second pass normalises by the utterance's own mean,

@@ -8,7 +8,7 @@
 //                         [--phone-weight W] [--phone-ref R] [--max-phone-errors E]
 //                         [--arg -name=value] [--grammar-arg -name=value] [--loop-arg -name=value] [--kws-arg -name=value]
 //                         [--real DIR|default|read] [--gain DB] [--onsets] [--no-batch-cmn] [--cmn-pad S] [--model DIR] [--garbage N]
-//                         [--utterance-mean] [--no-own-mean-fallback] [--level-shift K] [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
+//                         [--utterance-mean] [--level-shift K] [--risk halts|confirms|moves|teaches|harmless=VETO,OFFSET]
 // --real: the recordings of people in DIR's class folders (as tests/data/speech-commands-dev; "default":
 // that folder; "read": pocketsphinx-testdata's read sentences, none a command) instead, one JSON line per
 // clip with every hypothesis and its scores (the summary on stderr); --gain: each clip as a microphone DB
@@ -84,7 +84,6 @@ int main(int argc, char** argv) {
       .text("--model", &o.model_dir, "DIR", "the acoustic model")
       .integer("--garbage", &o.garbage_words, 0, 100000, "the verifier's competitor words")
       .action("--utterance-mean", [&] { o.utterance_mean = true; }, "the second pass normalises by the utterance's own cepstral mean, not the stream's running mean")
-      .action("--no-own-mean-fallback", [&] { o.own_mean_when_nothing_heard = false; }, "an utterance the running mean hears no word in is not decoded again on its own mean")
       .number("--level-shift", &o.level_shift, 0, 100, "the second pass moves the running mean's c0 by K x the utterance's level against the mean's (0: not)")
       .number("--garbage-coverage", &o.garbage_coverage, 0, 1, "a competitor's share of the command that vetoes it")
       .custom("--risk", "NAME=VETO,OFFSET[,ASK]", [&](const std::string& v) {

@@ -218,17 +218,6 @@ struct SphinxOptions {
   // early_end_frames 0 the live decoders run the pass: their mean is then the last utterance's until
   // their running mean next updates (their live results are not used).
   bool utterance_mean = false;
-  // When the second pass on the running mean finds no word in an utterance the detector opened on, decode
-  // it once more on the utterance's own mean (the running mean put back after), and take what that
-  // hears only when it is accepted and the verifier does not veto it (it heard no out-of-grammar word for
-  // it), whatever the command's risk; otherwise nothing was heard, as without it. On the real recordings two clear "yes"s gave no word on the running mean
-  // (pocketsphinx_continuous hears them; the running mean, level-shifted or not, does not fit those
-  // microphones). Measured (lfd-tune-speech --real default, --no-own-mean-fallback for the other): stop/yes/no 32/30/40 ->
-  // 32/31/41, non-command clips taken 10 and moving or confirming 1 unchanged (without the verifier's
-  // veto: 32/32/41, 11, 2: a "left" as "yes"); at -20 dB 27/29/40 -> 27/30/40, 8 (2) unchanged. The
-  // synthesized corpora unchanged to the utterance (--set all: 18 errors of 1092; --calibration --set all:
-  // 0 of 728, 0 of 48 out-of-grammar taken).
-  bool own_mean_when_nothing_heard = true;
   // On the running mean, the second pass moves the mean's first coefficient (the log energy) by
   // level_shift x (the utterance's speech_level - the level the running mean stands for) before it
   // decodes: the running mean lags a microphone louder or quieter than the warm-up by several utterances,
