@@ -171,6 +171,50 @@ TEST(Speech, RealPeopleRecordings) {
   EXPECT_EQ(score.taken["_silence_"], 0);     // background noise is never a command
 }
 
+// RiskRule::accept_when_verified: a result the verifier (the utterance decoded again on its own mean, among
+// 600 out-of-grammar words) heard as the very same words is accepted whatever its margin, but not a command
+// that moves the robot. Real clips as lfd-tune-speech --real default --gain DB plays them: a "no" 20 dB
+// quieter whose margin the rule rejects.
+TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
+  const std::vector<Clip> clips = real_clips();
+  auto clip = [&](const std::string& name, double db) {
+    for (const Clip& c : clips)
+      if (c.file.size() >= name.size() && c.file.compare(c.file.size() - name.size(), name.size(), name) == 0) return with_gain(c.audio, db, 1.5, 301);
+    ADD_FAILURE() << name << " is not among the real recordings";
+    return Audio{};
+  };
+  const Audio no = clip("/no/5f449e17_nohash_0.wav", -20), right = clip("/right/fdb5155e_nohash_2.wav", 10);
+  auto said = [](SphinxRecognizer& r, const Audio& a) {
+    std::vector<Hypothesis> out;
+    for (const auto& h : r.recognize(a))
+      if (!h.keyword && !h.onset) out.push_back(h);
+    return out;
+  };
+  SphinxOptions margin_only;
+  for (auto& rule : margin_only.by_risk) rule.accept_when_verified = false;
+  SphinxRecognizer plain(grammar(), margin_only), agreeing(grammar());
+  // The front end's noise estimate carries over from stream to stream: the three clips before it in that
+  // run first (alone, after the warm-up, the clip scores a margin of 10 and is accepted by the rule).
+  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/no/5f449e17_nohash_0.wav") != std::string::npos; });
+  ASSERT_GE(at - clips.begin(), 3);
+  for (auto c = at - 3; c != at; ++c)
+    for (SphinxRecognizer* r : {&plain, &agreeing}) (void)r->recognize(with_gain(c->audio, -20, 1.5, 301));
+  const auto before = said(plain, no), after = said(agreeing, no);
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_EQ(before[0].heard, "no");
+  EXPECT_EQ(before[0].verified, "no");
+  EXPECT_TRUE(before[0].rejected()) << "margin " << before[0].margin << ", phone errors " << before[0].phone_errors;
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_EQ(after[0].text, "no");
+  EXPECT_DOUBLE_EQ(after[0].margin, before[0].margin);  // the same decode, judged otherwise
+  // Not for a command that moves the robot or teaches: the verifier heard a "right" 10 dB louder as "move
+  // right" in lfd-tune-speech's run of every clip (here, alone, as "right": it is rejected all the same).
+  const SphinxOptions defaults;
+  EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(Risk::moves)].accept_when_verified);
+  EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(Risk::teaches)].accept_when_verified);
+  for (const auto& h : said(agreeing, right)) EXPECT_TRUE(h.rejected()) << h.heard << " taken for a \"right\"";
+}
+
 // SphinxOptions::utterance_mean (not the default): the second pass normalises by the utterance's own mean,
 // so a recording 20 dB quieter gives the same result and nearly the same margin, where on the running mean
 // (which starts at the warm-up's level) the margin falls.

@@ -165,6 +165,17 @@ struct SphinxOptions {
     // and never for a clip that was not "no" ("go", "though", "oh": other consonants, still vetoed). With
     // 600 out-of-grammar words "known" came in and vetoed 10 real "no"s; it also took one clip, "learn".
     bool veto_vowel_variants = true;
+    // Whether a one-word result the verifier heard as the very same word is accepted whatever its margin
+    // and phone errors: two decodes that differ in their normalisation (the running mean and the
+    // utterance's own) and in their words (600 out-of-grammar words beside the commands) agreeing on one
+    // word. Not for longer commands: the verifier's competitors are single words, so a sentence out of
+    // the grammar leaves it a command too (both heard the synthesized "good morning everyone" as
+    // "learning mode").
+    // On the real recordings (lfd-tune-speech --real default [--gain -20|-10|10] [--no-agreement]) it
+    // took no non-command clip in any of the four gains (as "halts", "confirms" or "harmless") and
+    // recalled 3 "stop", 1 "yes", 1 "no" more at -20 dB or +10 dB (at 0 dB: none); for a moving command
+    // it would take a "right" heard as "move right" by both (+10 dB): not for moving or teaching commands.
+    bool accept_when_verified = true;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
@@ -178,7 +189,7 @@ struct SphinxOptions {
   // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
   // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
   // "no" (harmless) is not vetoed by a word that differs from it only in its vowels.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true}, {true, 0, true}, {true, -10, false, false}}};
+  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true, true, false}, {true, 0, true, true, false}, {true, -10, false, false}}};
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
     if (rule.veto_out_of_grammar && out_of_grammar) return false;
