@@ -177,13 +177,12 @@ TEST(Speech, RealPeopleRecordings) {
 // quieter whose margin the rule rejects.
 TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   const std::vector<Clip> clips = real_clips();
-  auto clip = [&](const std::string& name, double db) {
-    for (const Clip& c : clips)
-      if (c.file.size() >= name.size() && c.file.compare(c.file.size() - name.size(), name.size(), name) == 0) return with_gain(c.audio, db, 1.5, 301);
-    ADD_FAILURE() << name << " is not among the real recordings";
-    return Audio{};
+  auto find = [&](const std::string& name) {
+    return std::find_if(clips.begin(), clips.end(), [&](const Clip& c) { return c.file.find(name) != std::string::npos; });
   };
-  const Audio no = clip("/no/5f449e17_nohash_0.wav", -20), right = clip("/right/fdb5155e_nohash_2.wav", 10);
+  const auto at = find("/no/5f449e17_nohash_0.wav"), moving_clip = find("/right/fdb5155e_nohash_2.wav");
+  ASSERT_TRUE(at != clips.end() && moving_clip != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const Audio no = with_gain(at->audio, -20, 1.5, 301), right = with_gain(moving_clip->audio, 10, 1.5, 301);
   auto said = [](SphinxRecognizer& r, const Audio& a) {
     std::vector<Hypothesis> out;
     for (const auto& h : r.recognize(a))
@@ -195,7 +194,6 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   SphinxRecognizer plain(grammar(), margin_only), agreeing(grammar());
   // The front end's noise estimate carries over from stream to stream: the three clips before it in that
   // run first (alone, after the warm-up, the clip scores a margin of 10 and is accepted by the rule).
-  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/no/5f449e17_nohash_0.wav") != std::string::npos; });
   ASSERT_GE(at - clips.begin(), 3);
   for (auto c = at - 3; c != at; ++c)
     for (SphinxRecognizer* r : {&plain, &agreeing}) (void)r->recognize(with_gain(c->audio, -20, 1.5, 301));
@@ -209,9 +207,10 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   EXPECT_DOUBLE_EQ(after[0].margin, before[0].margin);  // the same decode, judged otherwise
   // Not for a command that moves the robot or teaches: the verifier heard a "right" 10 dB louder as "move
   // right" in lfd-tune-speech's run of every clip (here, alone, as "right": it is rejected all the same).
+  // The rule itself: a moving or teaching result heard alike is judged by its margin alone.
   const SphinxOptions defaults;
-  EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(Risk::moves)].accept_when_verified);
-  EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(Risk::teaches)].accept_when_verified);
+  for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.accepts(r, -50, 40, 1.0, false, true));
+  for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.accepts(r, -50, 40, 1.0, true, true));
   for (const auto& h : said(agreeing, right)) EXPECT_TRUE(h.rejected()) << h.heard << " taken for a \"right\"";
 }
 

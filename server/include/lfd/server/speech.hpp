@@ -11,8 +11,8 @@
 //     unconstrained; a sentence of the grammar scores nearly as well per frame as the phone loop, while
 //     speech outside the grammar, forced onto the nearest command, scores far worse. A second measure
 //     does not depend on how well the voice fits the model: the phone loop's phones against the
-//     hypothesis' pronunciation (phone_error_rate). SphinxOptions::accepts() weighs both; a result it
-//     does not accept is rejected — except "stop": a needless stop is safe, a missed one is not;
+//     hypothesis' pronunciation (phone_error_rate). SphinxOptions::accepts() weighs both (or takes a
+//     one-word result the verifier heard alike); a result it does not accept is rejected — except "stop": a needless stop is safe, a missed one is not;
 //   - a rejected utterance waits join_window: if speech resumes, the two are decoded again as one
 //     (a pause inside "the left ... hand is important" closed the first half at the detector);
 //   - "stop" is heard fast: a keyword-spotting decoder ("stop") runs beside them on every chunk and
@@ -190,8 +190,10 @@ struct SphinxOptions {
   // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
   // "no" (harmless) is not vetoed by a word that differs from it only in its vowels.
   std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true, true, false}, {true, 0, true, true, false}, {true, -10, false, false}}};
-  [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar) const {
+  // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
+  [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
+    if (rule.accept_when_verified && verified_alike) return true;
     if (rule.veto_out_of_grammar && out_of_grammar) return false;
     return phone_errors <= max_phone_errors &&
            margin + phone_error_weight * (phone_error_ref - phone_errors) >= required_margin(frames) + rule.offset;
