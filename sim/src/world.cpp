@@ -625,7 +625,8 @@ void World::step() {
     World::Impl* m;
     size_t* fb;
     dNearCallback* near;
-  } ctx{&m, &fb, nullptr};
+    const WorldOptions* opt;
+  } ctx{&m, &fb, nullptr, &opt_};
   ctx.near = [](void* data, dGeomID a, dGeomID b) {
     auto& c = *static_cast<Ctx*>(data);
     if (dGeomIsSpace(a) || dGeomIsSpace(b)) {  // the robot's space against a scene geom: its geoms against it
@@ -642,6 +643,11 @@ void World::step() {
       contact[i].surface.mu = pencil ? 0.25 : 0.6;
       contact[i].surface.soft_cfm = 1e-5;
       contact[i].surface.soft_erp = 0.2;
+      if (pencil && c.opt->pencil_stiffness > 0) {  // ODE's spring-damper form, shared by the n contacts
+        const double k = c.opt->pencil_stiffness / n, d = c.opt->pencil_damping / n, h = c.opt->dt;
+        contact[i].surface.soft_erp = h * k / (h * k + d);
+        contact[i].surface.soft_cfm = 1.0 / (h * k + d);
+      }
       dJointID j = dJointCreateContact(c.m->world, c.m->contacts, &contact[i]);
       dJointAttach(j, ba, bb);
       if (pencil && *c.fb < c.m->feedback.size()) {

@@ -57,6 +57,10 @@ struct WorldOptions {
   double pencil_length = 0.10; // m beyond the tool frame along its x axis (tip)
   double pencil_radius = 0.004;
   double press_threshold = 0.3;  // N normal force for the pencil to mark the paper
+  // The pencil held in the gripper's padded fingers gives way like a spring-damper along its contacts
+  // (N/m, N s/m; 0 stiffness: as rigid as any other contact).
+  double pencil_stiffness = 3000.0;
+  double pencil_damping = 30.0;
   double block_size = 0.04;    // m, cubes
   bool quick_step = false;     // dWorldQuickStep instead of dWorldStep
   // >= 0: a third block carrying this marker, which no configured object names: the camera sees it as
