@@ -152,7 +152,7 @@ TEST(Server, RoutesAndBadInputAndItKeepsServing) {
 TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
   AppOptions opt = options("named");
   // With the improvements beyond the thesis (core/config/lfd-plus.json: shrinkage, derivative DTW, phase
-  // timing; --gtest_repeat=10: the simulated teacher's first ten sets of ten demonstrations, ≤ 0.73 cm):
+  // timing; --gtest_repeat=10: the simulated teacher's first ten sets of ten demonstrations, ≤ 0.82 cm):
   // with the thesis's rules (lfd.json) 2 to 4 of those sets miss, drawing nothing or 1.3-1.4 cm off (the
   // README's "objects named at run time").
   opt.config_path = (fs::path(LFD_DEFAULT_CONFIG).parent_path() / "lfd-plus.json").string();
@@ -181,8 +181,8 @@ TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
     // Nothing else to name: the reply says why.
     EXPECT_EQ(s.say("the new object is the white box").j()["accepted"], false);
     // The drawing task below the red cup, taught on ten cells (the faithful experiment's spoken d_min for
-    // the blue block at N = 10 is 0.31 cm; here 0.34 cm, and 0.06 to 1.40 cm for the teacher's next three
-    // sets of ten; with 3 demonstrations on the paper's right and near rows it was 1.0 to 2.3 cm, for the
+    // the blue block at N = 10 is 0.34 cm; here 0.27 to 0.43 cm (80 runs), and 0.23 to 0.82 cm for the teacher's first ten
+    // sets of ten (--gtest_repeat=10); with 3 demonstrations on the paper's right and near rows it was 1.0 to 2.3 cm, for the
     // blue block moved over the same cells too).
     ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_cup"})").status, 200);
     EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_block"})").status, 400);
