@@ -103,6 +103,36 @@ TEST(World, PencilDrawsOnlyWhereItTouchesThePaper) {
   EXPECT_GT(w.pencil_tip().z(), paper.pose.translation().z() + 0.005);
 }
 
+// The pencil is held compliantly (WorldOptions::pencil_stiffness): pressed by a hand and at rest, the
+// contact carries the hand's force and the tip stands in the paper by force / stiffness (4 N: 1.33 mm);
+// the rigid pencil (stiffness 0) stops on the surface.
+TEST(World, ACompliantPencilPressesIntoThePaperByForceOverStiffness) {
+  for (const double k : {3000.0, 0.0}) {
+    WorldOptions o;
+    o.pencil_stiffness = k;
+    World w(pr2(), o);
+    const Paper& paper = w.paper();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = pencil_down();
+    T.translation() = paper.cell_center(3, 3) + Eigen::Vector3d(0, 0, o.pencil_length + 0.005);
+    w.reset(arm_ik(pr2(), o.torso, Hand::right, T, posture()));
+    double depth = 0;
+    for (int i = 0; i < 3000; ++i) {  // 3 s: down onto the paper, then at rest pressing
+      w.set_hand_wrench(Hand::right, {0, 0, -4.0}, Eigen::Vector3d::Zero());
+      w.step();
+      depth = paper.pose.translation().z() - w.pencil_tip().z();
+    }
+    std::printf("k %.0f N/m: force %.2f N, depth %.3f mm, %zu strokes\n", k, w.pencil_force(), 1000 * depth, w.strokes().size());
+    EXPECT_NEAR(w.pencil_force(), 4.0, 0.1) << "k " << k;
+    if (k > 0) {
+      EXPECT_NEAR(depth, w.pencil_force() / k, 0.05 * w.pencil_force() / k) << "Hooke's law at rest";
+      EXPECT_GT(depth, 0.5e-3);
+    } else {
+      EXPECT_LT(depth, 0.1e-3) << "a rigid pencil stops on the surface";
+    }
+  }
+}
+
 TEST(World, BlocksStandOnCellsAndBadCellsAreRejected) {
   World w(pr2());
   w.place_block("blue_block", 2, 5);
