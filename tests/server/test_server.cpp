@@ -181,9 +181,9 @@ TEST(Server, AnObjectNamedAtRunTimeIsTaughtAndDrawnUnder) {
     // Nothing else to name: the reply says why.
     EXPECT_EQ(s.say("the new object is the white box").j()["accepted"], false);
     // The drawing task below the red cup, taught on ten cells (the faithful experiment's spoken d_min for
-    // the blue block at N = 10 is 0.34 cm; here 0.27 to 0.43 cm (80 runs), and 0.23 to 0.82 cm for the teacher's first ten
-    // sets of ten (--gtest_repeat=10); with 3 demonstrations on the paper's right and near rows it was 1.0 to 2.3 cm, for the
-    // blue block moved over the same cells too).
+    // the blue block at N = 10 is 0.34 cm; here 0.27 to 0.43 cm (80 runs), and 0.23 to 0.82 cm for the
+    // teacher's first ten sets of ten (--gtest_repeat=10); with 3 demonstrations on the paper's right and
+    // near rows it was 1.0 to 2.3 cm, for the blue block moved over the same cells too).
     ASSERT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_cup"})").status, 200);
     EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"target_of": "red_block"})").status, 400);
     EXPECT_EQ(s.put("/api/v1/sim/scene", R"({"red_cup": [4, 2], "target_of": "red_block"})").status, 400);  // all or nothing:

@@ -122,7 +122,7 @@ TEST(World, ACompliantPencilPressesIntoThePaperByForceOverStiffness) {
       w.step();
       depth = paper.pose.translation().z() - w.pencil_tip().z();
     }
-    std::printf("k %.0f N/m: force %.2f N, depth %.3f mm, %zu strokes\n", k, w.pencil_force(), 1000 * depth, w.strokes().size());
+    std::printf("k %.0f N/m: force %.2f N, depth %.3f mm\n", k, w.pencil_force(), 1000 * depth);
     EXPECT_NEAR(w.pencil_force(), 4.0, 0.1) << "k " << k;
     if (k > 0) {
       EXPECT_NEAR(depth, w.pencil_force() / k, 0.05 * w.pencil_force() / k) << "Hooke's law at rest";

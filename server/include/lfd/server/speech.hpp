@@ -12,7 +12,8 @@
 //     speech outside the grammar, forced onto the nearest command, scores far worse. A second measure
 //     does not depend on how well the voice fits the model: the phone loop's phones against the
 //     hypothesis' pronunciation (phone_error_rate). SphinxOptions::accepts() weighs both (or takes a
-//     one-word result the verifier heard alike); a result it does not accept is rejected — except "stop": a needless stop is safe, a missed one is not;
+//     one-word result the verifier heard alike); a result it does not accept is rejected — except
+//     "stop": a needless stop is safe, a missed one is not;
 //   - a rejected utterance waits join_window: if speech resumes, the two are decoded again as one
 //     (a pause inside "the left ... hand is important" closed the first half at the detector);
 //   - "stop" is heard fast: a keyword-spotting decoder ("stop") runs beside them on every chunk and
