@@ -426,7 +426,8 @@ struct SphinxRecognizer::Impl {
     int vsf = -1, vef = -1;
     if (verifying) verified = verifier.end(vs, vsf, vef, &vwords);
     const int frames = ps_get_n_frames(g.ps);
-    if (heard.empty() || sf < 0 || frames <= 0) return std::nullopt;
+    if (frames <= 0) return std::nullopt;
+    if (heard.empty() || sf < 0) return verified_alone(loop, verified, vwords, vsf, vef, start, end);
     Hypothesis h;
     h.heard = heard;
     h.start = static_cast<double>(start) / kSpeechRate;
@@ -465,6 +466,35 @@ struct SphinxRecognizer::Impl {
       } catch (const Error&) {  // the verifier heard no one command: nothing to ask about
       }
     }
+    return h;
+  }
+
+  // The grammar decoder heard no word in the utterance: the one-word command the verifier heard in it
+  // alone, if its class takes that (RiskRule::accept_verified_alone), else nothing (as before: no "Sorry"
+  // for a stretch the grammar heard nothing in, which is as often a noise as a word). `loop`: the phone
+  // loop's phones; `vsf`, `vef`: the verifier's word's first and last frame.
+  std::optional<Hypothesis> verified_alone(const std::vector<std::string>& loop, const std::string& verified, const std::vector<std::string>& vwords,
+                                           int vsf, int vef, long start, long end) {
+    if (!verifier.ps || vwords.size() != 1 || vsf < 0 || vef < vsf) return std::nullopt;
+    const std::string word = vwords[0].substr(0, vwords[0].find('('));
+    if (garbage_words.count(word)) return std::nullopt;
+    Risk r = Risk::moves;
+    try {
+      r = risk(commands.parse(verified).type);
+    } catch (const Error&) {
+      return std::nullopt;
+    }
+    if (!opt.by_risk[static_cast<size_t>(r)].accept_verified_alone) return std::nullopt;
+    Hypothesis h;
+    h.start = static_cast<double>(start) / kSpeechRate;
+    h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+    h.verified = verified;
+    h.risk = r;
+    h.frames = vef - vsf + 1;  // the verifier's word's (margin stays 0: there is no grammar path to compare)
+    h.phone_errors = phone_error_rate(loop, verifier.pronunciation(vwords[0]));
+    const int voice = static_cast<int>((std::max(start, end) - start) / 160);
+    if (h.phone_errors > opt.max_phone_errors || h.frames < opt.garbage_coverage * std::max(1, voice)) return std::nullopt;
+    h.text = verified;
     return h;
   }
 

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <mutex>
 #include <random>
+#include <stdexcept>
 #include <thread>
 
 #include <signal.h>
@@ -162,8 +163,8 @@ TEST(Speech, RealPeopleRecordings) {
   // With the second pass's mean moved to the utterance's level (SphinxOptions::level_shift 3; before:
   // 31, 27, 40, 10, 2; these clips' figures move by 1-3 with any small change, see the README):
   EXPECT_GE(score.recalled["stop"], 32);  // 91.4 % (grammar or spotter; the spotter alone 30)
-  EXPECT_GE(score.recalled["yes"], 30);   // of 41: 73.2 %
-  EXPECT_GE(score.recalled["no"], 40);    // of 51: 78.4 % (31 before "now"/"new" stopped vetoing it)
+  EXPECT_GE(score.recalled["yes"], 31);   // of 41: 75.6 % (30 before the verifier's word alone was taken where the grammar heard none)
+  EXPECT_GE(score.recalled["no"], 41);    // of 51: 80.4 % (31 before "now"/"new" stopped vetoing it, 40 before the verifier's alone)
   EXPECT_EQ(score.non_command, 214);
   EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "no" ("learn"), "move left"
   EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: a "left" after a pause as "move left" ("happy" as "half speed" is vetoed by
@@ -212,6 +213,41 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.accepts(r, -50, 40, 1.0, false, true));
   for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.accepts(r, -50, 40, 1.0, true, true));
   for (const auto& h : said(agreeing, right)) EXPECT_TRUE(h.rejected()) << h.heard << " taken for a \"right\"";
+}
+
+// RiskRule::accept_verified_alone: real clips the grammar decoder heard no word in (its search ended in no
+// whole sentence) while the verifier, among 600 out-of-grammar words, heard the one-word command said.
+TEST(Speech, AWordTheGrammarHeardNothingInIsTheOneWordCommandTheVerifierHeard) {
+  const std::vector<Clip> clips = real_clips();
+  auto clip = [&](const std::string& name) {
+    const auto at = std::find_if(clips.begin(), clips.end(), [&](const Clip& c) { return c.file.find(name) != std::string::npos; });
+    if (at == clips.end()) throw std::runtime_error("the real recordings are missing from " + real_speech_dir());
+    return at->audio;
+  };
+  SphinxOptions without;
+  for (auto& rule : without.by_risk) rule.accept_verified_alone = false;
+  SphinxRecognizer bare(grammar(), without), with(grammar());
+  auto said = [](SphinxRecognizer& r, const Audio& a) {
+    std::vector<Hypothesis> out;
+    for (const auto& h : r.recognize(a))
+      if (!h.keyword && !h.onset) out.push_back(h);
+    return out;
+  };
+  for (const auto& [file, word] : std::vector<std::pair<std::string, std::string>>{{"/yes/af7a8296_nohash_3.wav", "yes"}, {"/no/0c40e715_nohash_0.wav", "no"}}) {
+    const Audio a = clip(file);
+    EXPECT_TRUE(said(bare, a).empty()) << file << ": the grammar decoder heard a word after all";
+    const auto hs = said(with, a);
+    ASSERT_EQ(hs.size(), 1u) << file;
+    EXPECT_EQ(hs[0].text, word) << file;
+    EXPECT_EQ(hs[0].heard, "") << file;  // the grammar's: nothing
+    EXPECT_EQ(hs[0].verified, word) << file;
+    EXPECT_LE(hs[0].phone_errors, SphinxOptions{}.max_phone_errors) << file;
+    EXPECT_GT(hs[0].end, hs[0].start) << file;
+  }
+  // Not for a command that moves the robot or teaches (one-word ones: "continue", "imitate"): as accept_when_verified.
+  const SphinxOptions defaults;
+  for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(r)].accept_verified_alone);
+  for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.by_risk[static_cast<size_t>(r)].accept_verified_alone);
 }
 
 // SphinxOptions::utterance_mean (not the default): the second pass normalises by the utterance's own mean,

@@ -102,6 +102,8 @@ int main(int argc, char** argv) {
        }, "the acceptance rule of one risk class")
       .action("--no-agreement", [&] { for (auto& rule : o.by_risk) rule.accept_when_verified = false; },
               "a result the verifier heard as the same words is not accepted unless its margin is (RiskRule::accept_when_verified)")
+      .action("--no-verified-alone", [&] { for (auto& rule : o.by_risk) rule.accept_verified_alone = false; },
+              "an utterance the grammar heard no word in is not taken as the verifier's one-word command (RiskRule::accept_verified_alone)")
       .number("--warp", &o.warp, 0, 10, "frequency warp")
       .action("--carry-mean", [&] { o.fresh_mean_per_stream = false; }, "keep the cepstral mean between streams")
       .number("--kws", &o.keyword_threshold, 0, 1, "the \"stop\" spotter's threshold")

@@ -177,6 +177,15 @@ struct SphinxOptions {
     // recalled 3 "stop", 1 "yes", 1 "no" more at -20 dB or +10 dB (at 0 dB: none); for a moving command
     // it would take a "right" heard as "move right" by both (+10 dB): not for moving or teaching commands.
     bool accept_when_verified = true;
+    // Whether an utterance the grammar decoder heard no word in (its search ended in no whole sentence)
+    // is taken as the one-word command the verifier heard in it alone: "stop", "yes" or "no" found among
+    // 600 out-of-grammar words, spanning at least garbage_coverage of the voice, with at most
+    // max_phone_errors against the phone loop. On the real recordings the verifier's one-word "stop",
+    // "yes" and "no" were wrong once in 214 non-command clips (a "go" as "no", which the grammar heard too)
+    // however they were played (lfd-tune-speech --real default [--pad-lead 0.3 --pad-tail 0.8]); the
+    // grammar heard no word in 1 real "yes" and 1 "no" that the verifier heard right. Not for moving or
+    // teaching commands (as accept_when_verified).
+    bool accept_verified_alone = true;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
@@ -190,7 +199,11 @@ struct SphinxOptions {
   // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
   // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
   // "no" (harmless) is not vetoed by a word that differs from it only in its vowels.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false}, {false, -10, false}, {true, 0, true, true, false}, {true, 0, true, true, false}, {true, -10, false, false}}};
+  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true},
+                                   {false, -10, false, true, true, true},
+                                   {true, 0, true, true, false, false},
+                                   {true, 0, true, true, false, false},
+                                   {true, -10, false, false, true, true}}};
   // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
