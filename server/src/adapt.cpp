@@ -190,7 +190,8 @@ Adaptation adapt_speaker(const SphinxOptions& o, const std::vector<EnrolmentUtte
     std::vector<mfcc_t> tail(static_cast<size_t>(fe_get_output_size(fe)));
     fe_end_utt(fe, tail.data(), &last);
     const int32 dims = fe_get_output_size(fe);
-    const std::string id = "u" + std::to_string(i + 1);
+    std::string id = "u";  // not "u" + std::to_string(...), which GCC 12 falsely warns about (-Wrestrict)
+    id += std::to_string(i + 1);
     std::ofstream mfc(work / (id + ".mfc"), std::ios::binary);
     const int32 n_floats = (frames + last) * dims;
     mfc.write(reinterpret_cast<const char*>(&n_floats), 4);

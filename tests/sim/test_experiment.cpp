@@ -43,7 +43,9 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
     EXPECT_GE(t.metrics.d_max, t.metrics.d_min);
     EXPECT_GE(t.metrics.length, 0.0);
     sum[t.condition == Condition::spoken] += t.metrics.d_min;
-    if (t.condition == Condition::spoken) EXPECT_LE(t.metrics.length, 0.02) << "a point, not a line";
+    if (t.condition == Condition::spoken) {
+      EXPECT_LE(t.metrics.length, 0.02) << "a point, not a line";
+    }
   }
   const double automatic = sum[0] / 6, spoken = sum[1] / 6;
   std::printf("mean d_min: auto %.2f cm, spoken %.2f cm\n", 100 * automatic, 100 * spoken);
@@ -52,7 +54,9 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   // With one demonstration every task space is equally precise: the automatic selection alone cannot
   // tell the blue block from the rest and misses clearly (the thesis: 10.4 cm mean at N = 1).
   for (const auto& t : r.trials)
-    if (t.condition == Condition::automatic && t.n == 1) EXPECT_GT(t.metrics.d_min, 0.03) << t.cell[0] << "," << t.cell[1];
+    if (t.condition == Condition::automatic && t.n == 1) {
+      EXPECT_GT(t.metrics.d_min, 0.03) << t.cell[0] << "," << t.cell[1];
+    }
   const auto j = experiment_json(r, opt);
   EXPECT_EQ(j["trials"].size(), 18u);
   EXPECT_TRUE(j["summary"].contains("auto+"));
@@ -79,7 +83,9 @@ TEST(Experiment, SmallRunAutomaticIsTwiceWorseThanSpokenOnTheHumanTeacher) {
   EXPECT_NE(plus.find("15.05", thesis), std::string::npos) << "the thesis's automatic (1,1) at N = 1";
   EXPECT_NE(faithful, std::string::npos);
   for (const auto& e : j["per_cell"])
-    if (e["condition"] == "auto+" && e["n"] == 1 && e["cell"] == nlohmann::json{1, 1}) EXPECT_DOUBLE_EQ(e["d_min_thesis_cm"].get<double>(), 15.05);
+    if (e["condition"] == "auto+" && e["n"] == 1 && e["cell"] == nlohmann::json{1, 1}) {
+      EXPECT_DOUBLE_EQ(e["d_min_thesis_cm"].get<double>(), 15.05);
+    }
 }
 
 // spoken+ (issue 14's phase timing): the same spoken selection and the same paths, timed by the
@@ -146,7 +152,9 @@ TEST(Experiment, AShrunkCovarianceKeepsFourHumanDemonstrationsWithinACentimetre)
     ASSERT_EQ(t.n, b.n);
     std::printf("N=%d (%d,%d): thesis rule d_min %.2f cm; auto+ with the sample covariance %.2f cm, shrunk %.2f cm (l %.2f cm)\n", a.n,
                 a.cell[0], a.cell[1], 100 * t.metrics.d_min, 100 * a.metrics.d_min, 100 * b.metrics.d_min, 100 * b.metrics.length);
-    if (a.n <= 2) EXPECT_EQ(a.metrics.d_min, b.metrics.d_min) << "nothing to shrink with two demonstrations";
+    if (a.n <= 2) {
+      EXPECT_EQ(a.metrics.d_min, b.metrics.d_min) << "nothing to shrink with two demonstrations";
+    }
     if (a.n != 4) continue;
     sample_sum += a.metrics.d_min;
     thesis_sum += t.metrics.d_min;

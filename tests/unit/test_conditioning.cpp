@@ -89,7 +89,9 @@ struct ConditioningFixture : LearningTest {
     const int n = 1000, o = pool.spaces()[rel].offset;
     for (size_t k = 0; k < starts.size(); ++k) {
       const Eigen::Vector3d end = goal + Eigen::Vector3d(miss(rng), miss(rng), miss(rng));
-      out.push_back(values_demonstration("d" + std::to_string(k), pool, n, 6.0, [&](int t, auto row) {
+      std::string name = "d";  // not "d" + std::to_string(k), which GCC 12 falsely warns about (-Wrestrict)
+      name += std::to_string(k);
+      out.push_back(values_demonstration(name, pool, n, 6.0, [&](int t, auto row) {
         const double u = std::min(1.0, t / (0.5 * (n - 1)));
         const Eigen::Vector3d y = starts[k] + (end - starts[k]) * (u * u * (3 - 2 * u));
         for (int d = 0; d < 3; ++d) row[o + d] = y[d];

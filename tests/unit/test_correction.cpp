@@ -218,14 +218,18 @@ TEST(Smoothing, AnAdaptiveCorrectionDoesNotReachPastTheMidpointToAnother) {
   update_precision(s);
   const Eigen::VectorXd times = s.times();
   for (int t = 0; t < n; ++t) {
-    if (times[t] <= 2.25) EXPECT_DOUBLE_EQ(s.precision(t, 0), 0.0) << times[t];
+    if (times[t] <= 2.25) {
+      EXPECT_DOUBLE_EQ(s.precision(t, 0), 0.0) << times[t];
+    }
     if (times[t] >= 2.25 + 4 * 0.25) {
       EXPECT_NEAR(s.precision(t, 0), after_first(t, 0), 1e-3 * p_max) << times[t];
       EXPECT_NEAR(s.precision(t, 1), after_first(t, 1), 1e-3 * p_max) << times[t];
     }
     // The first correction's raise of the frame (over the whole skill, where its spread is the same)
     // now stops at the midpoint too: before it the second correction, which left the frame alone, speaks.
-    if (times[t] <= 2.25 - 4 * 0.25) EXPECT_NEAR(s.precision(t, 1), before(t, 1), 1e-3 * p_max) << times[t];
+    if (times[t] <= 2.25 - 4 * 0.25) {
+      EXPECT_NEAR(s.precision(t, 1), before(t, 1), 1e-3 * p_max) << times[t];
+    }
   }
   EXPECT_DOUBLE_EQ(after_first.col(1).minCoeff(), p_max) << "alone, the first raised the whole skill";
   // Without the first correction the same second one lowers the whole skill.
