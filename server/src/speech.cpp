@@ -460,9 +460,12 @@ struct SphinxRecognizer::Impl {
     if (out_of_grammar && words.size() == 1 && !rule.veto_vowel_variants)
       out_of_grammar = !pronunciation_variant(g.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
     if (opt.accepts(r, h.margin, h.frames, h.phone_errors, out_of_grammar, verifying && words.size() == 1 && verified == heard)) h.text = heard;
-    if (!h.text.empty() && verifying && !h.garbage && rule.ask_when_heard_otherwise) {
+    if (!h.text.empty() && verifying && !h.garbage && (rule.ask_when_heard_otherwise || rule.reject_when_heard_otherwise)) {
       try {
-        h.ask = !same_meaning(commands.parse(verified), commands.parse(heard));
+        if (!same_meaning(commands.parse(verified), commands.parse(heard))) {
+          if (rule.reject_when_heard_otherwise) h.text.clear();  // "Sorry": said again rather than done wrong
+          else h.ask = true;
+        }
       } catch (const Error&) {  // the verifier heard no one command: nothing to ask about
       }
     }

@@ -773,7 +773,10 @@ TEST(Server, ExperimentRunner) {
   const std::string id = started.j()["id"];
   EXPECT_EQ(s.post("/api/v1/experiments", "{}").status, 409);  // one at a time
   json e;
-  for (int i = 0; i < 1200; ++i) {
+  // Up to 10 min: a guard against a hang, not a time limit. The experiment runs at nice 10 and yields to
+  // whatever else the host runs (under the sanitizers, beside other tests on a loaded host, it had not
+  // begun its first trial after 2 min once; alone it takes ~20 s there).
+  for (int i = 0; i < 6000; ++i) {
     e = s.get("/api/v1/experiments/" + id).j();
     if (e["status"] != "running") break;
     EXPECT_LE(e["done"].get<int>(), 2);

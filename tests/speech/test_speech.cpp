@@ -47,6 +47,14 @@ std::string text_of(const std::vector<Hypothesis>& hs) {
   return t;
 }
 
+// The results of a recording other than the spotter's and the voice detector's (the grammar's, judged).
+std::vector<Hypothesis> results(SphinxRecognizer& r, const Audio& a) {
+  std::vector<Hypothesis> out;
+  for (const auto& h : r.recognize(a))
+    if (!h.keyword && !h.onset) out.push_back(h);
+  return out;
+}
+
 bool heard_stop(const std::vector<Hypothesis>& hs) {
   return std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.keyword; });
 }
@@ -184,12 +192,6 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   const auto at = find("/no/5f449e17_nohash_0.wav"), moving_clip = find("/right/fdb5155e_nohash_2.wav");
   ASSERT_TRUE(at != clips.end() && moving_clip != clips.end()) << "the real recordings are missing from " << real_speech_dir();
   const Audio no = with_gain(at->audio, -20, 1.5, 301), right = with_gain(moving_clip->audio, 10, 1.5, 301);
-  auto said = [](SphinxRecognizer& r, const Audio& a) {
-    std::vector<Hypothesis> out;
-    for (const auto& h : r.recognize(a))
-      if (!h.keyword && !h.onset) out.push_back(h);
-    return out;
-  };
   SphinxOptions margin_only;
   for (auto& rule : margin_only.by_risk) rule.accept_when_verified = false;
   SphinxRecognizer plain(grammar(), margin_only), agreeing(grammar());
@@ -198,7 +200,7 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   ASSERT_GE(at - clips.begin(), 3);
   for (auto c = at - 3; c != at; ++c)
     for (SphinxRecognizer* r : {&plain, &agreeing}) (void)r->recognize(with_gain(c->audio, -20, 1.5, 301));
-  const auto before = said(plain, no), after = said(agreeing, no);
+  const auto before = results(plain, no), after = results(agreeing, no);
   ASSERT_EQ(before.size(), 1u);
   EXPECT_EQ(before[0].heard, "no");
   EXPECT_EQ(before[0].verified, "no");
@@ -212,7 +214,7 @@ TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   const SphinxOptions defaults;
   for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.accepts(r, -50, 40, 1.0, false, true));
   for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.accepts(r, -50, 40, 1.0, true, true));
-  for (const auto& h : said(agreeing, right)) EXPECT_TRUE(h.rejected()) << h.heard << " taken for a \"right\"";
+  for (const auto& h : results(agreeing, right)) EXPECT_TRUE(h.rejected()) << h.heard << " taken for a \"right\"";
 }
 
 // RiskRule::accept_verified_alone: real clips the grammar decoder heard no word in (its search ended in no
@@ -227,16 +229,10 @@ TEST(Speech, AWordTheGrammarHeardNothingInIsTheOneWordCommandTheVerifierHeard) {
   SphinxOptions without;
   for (auto& rule : without.by_risk) rule.accept_verified_alone = false;
   SphinxRecognizer bare(grammar(), without), with(grammar());
-  auto said = [](SphinxRecognizer& r, const Audio& a) {
-    std::vector<Hypothesis> out;
-    for (const auto& h : r.recognize(a))
-      if (!h.keyword && !h.onset) out.push_back(h);
-    return out;
-  };
   for (const auto& [file, word] : std::vector<std::pair<std::string, std::string>>{{"/yes/af7a8296_nohash_3.wav", "yes"}, {"/no/0c40e715_nohash_0.wav", "no"}}) {
     const Audio a = clip(file);
-    EXPECT_TRUE(said(bare, a).empty()) << file << ": the grammar decoder heard a word after all";
-    const auto hs = said(with, a);
+    EXPECT_TRUE(results(bare, a).empty()) << file << ": the grammar decoder heard a word after all";
+    const auto hs = results(with, a);
     ASSERT_EQ(hs.size(), 1u) << file;
     EXPECT_EQ(hs[0].text, word) << file;
     EXPECT_EQ(hs[0].heard, "") << file;  // the grammar's: nothing
@@ -248,6 +244,30 @@ TEST(Speech, AWordTheGrammarHeardNothingInIsTheOneWordCommandTheVerifierHeard) {
   const SphinxOptions defaults;
   for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(r)].accept_verified_alone);
   for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.by_risk[static_cast<size_t>(r)].accept_verified_alone);
+}
+
+// RiskRule::reject_when_heard_otherwise: a real "yes" the grammar heard as "that's all" (leaving learning
+// mode, harmless) and the verifier as "yes" is rejected ("Sorry") instead of done as the wrong command.
+TEST(Speech, AHarmlessResultTheVerifierHeardAsAnotherCommandIsRejected) {
+  const std::vector<Clip> clips = real_clips();
+  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/yes/adebe223_nohash_0.wav") != std::string::npos; });
+  ASSERT_TRUE(at != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  SphinxOptions doing;
+  for (auto& rule : doing.by_risk) rule.reject_when_heard_otherwise = false;
+  SphinxRecognizer before(grammar(), doing), now(grammar());
+  const auto done = results(before, at->audio), rejected = results(now, at->audio);
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].text, "that's all");  // the wrong command, done
+  EXPECT_EQ(done[0].verified, "yes");
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_TRUE(rejected[0].rejected());
+  EXPECT_EQ(rejected[0].heard, "that's all");
+  EXPECT_EQ(rejected[0].margin, done[0].margin);  // the same decode, judged otherwise
+  // The classes: "yes" and the harmless ones are rejected so, moving and teaching ones asked about, "stop" done.
+  const SphinxOptions defaults;
+  for (Risk r : {Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.by_risk[static_cast<size_t>(r)].reject_when_heard_otherwise);
+  for (Risk r : {Risk::halts, Risk::moves, Risk::teaches}) EXPECT_FALSE(defaults.by_risk[static_cast<size_t>(r)].reject_when_heard_otherwise);
+  for (Risk r : {Risk::moves, Risk::teaches}) EXPECT_TRUE(defaults.by_risk[static_cast<size_t>(r)].ask_when_heard_otherwise);
 }
 
 // SphinxOptions::utterance_mean (not the default): the second pass normalises by the utterance's own mean,

@@ -104,6 +104,8 @@ int main(int argc, char** argv) {
               "a result the verifier heard as the same words is not accepted unless its margin is (RiskRule::accept_when_verified)")
       .action("--no-verified-alone", [&] { for (auto& rule : o.by_risk) rule.accept_verified_alone = false; },
               "an utterance the grammar heard no word in is not taken as the verifier's one-word command (RiskRule::accept_verified_alone)")
+      .action("--no-reject-otherwise", [&] { for (auto& rule : o.by_risk) rule.reject_when_heard_otherwise = false; },
+              "a result the verifier heard as another command is done, not rejected (RiskRule::reject_when_heard_otherwise)")
       .number("--warp", &o.warp, 0, 10, "frequency warp")
       .action("--carry-mean", [&] { o.fresh_mean_per_stream = false; }, "keep the cepstral mean between streams")
       .number("--kws", &o.keyword_threshold, 0, 1, "the \"stop\" spotter's threshold")

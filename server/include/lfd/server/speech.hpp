@@ -186,6 +186,12 @@ struct SphinxOptions {
     // grammar heard no word in 1 real "yes" and 1 "no" that the verifier heard right. Not for moving or
     // teaching commands (as accept_when_verified).
     bool accept_verified_alone = true;
+    // Whether an accepted result that the verifier heard as another command of the grammar is rejected
+    // instead (the robot says "Sorry"): for a class where doing the wrong command costs more than saying
+    // it again and asking is not worth it ("yes", "no", learning mode). On the real recordings a "yes"
+    // was done as "that's all" (leaving learning mode) where the verifier heard "yes", at 0, -10 and
+    // -20 dB; on the synthesized corpora no result of these classes was heard otherwise (1092 + 728).
+    bool reject_when_heard_otherwise = false;
   };
   // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
@@ -197,13 +203,16 @@ struct SphinxOptions {
   // teaching commands exactly at the rule and never out of the grammar's words (none of the 214 moves
   // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
   // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
-  // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it.
-  // "no" (harmless) is not vetoed by a word that differs from it only in its vowels.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true},
-                                   {false, -10, false, true, true, true},
-                                   {true, 0, true, true, false, false},
-                                   {true, 0, true, true, false, false},
-                                   {true, -10, false, false, true, true}}};
+  // waits for a question, and asking "did you say yes?" or about a harmless command is not worth it:
+  // those are rejected then ("Sorry"), "stop" is done. "no" (harmless) is not vetoed by a word that
+  // differs from it only in its vowels.
+  // Fields: veto_out_of_grammar, offset, ask_when_heard_otherwise, veto_vowel_variants,
+  // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise.
+  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false},
+                                   {false, -10, false, true, true, true, true},
+                                   {true, 0, true, true, false, false, false},
+                                   {true, 0, true, true, false, false, false},
+                                   {true, -10, false, false, true, true, true}}};
   // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
