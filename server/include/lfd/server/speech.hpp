@@ -199,7 +199,7 @@ struct SphinxOptions {
   // spotter; 6 or 7 above would stop it on fewer clips, but the grammar then misses a synthesized "stop"
   // the spotter misses too, en-us+f4's slow one in Speech.EveryVoiceSaysStopAndIsHeard, and a real one
   // at -20 dB: lfd-tune-speech --real default [--gain DB], --set stop); "yes" 10 below the rule
-  // (30 of 41; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
+  // (30 of 41 by the rule, 31 with accept_verified_alone; none of the 214 confirms); "no" 10 below but not out of the grammar's words; moving and
   // teaching commands exactly at the rule and never out of the grammar's words (none of the 214 moves
   // the robot: 40 "left"/"right" clips took "move left/right" 18 times before).
   // Moving and teaching commands are asked about when the verifier heard another command; "stop" never
