@@ -13,10 +13,13 @@ endforeach()
 
 # Speech (recognition, synthesis, dictation, the recogniser's process): core's grammar and the speech
 # packages only, so that lfd-recognizer carries no server nor simulator.
-add_library(lfd_speech src/speech.cpp src/adapt.cpp src/dictation.cpp src/recognizer_process.cpp)
+# The word classifier runs its speech embedding with OpenCV's dnn module (server/speech/README.md).
+find_package(OpenCV REQUIRED COMPONENTS core dnn)
+add_library(lfd_speech src/speech.cpp src/adapt.cpp src/dictation.cpp src/recognizer_process.cpp src/word_classifier.cpp)
 target_include_directories(lfd_speech PUBLIC include)
-target_include_directories(lfd_speech PRIVATE ${LFD_SPEECH_INCLUDES})
-target_link_libraries(lfd_speech PUBLIC lfd_core PRIVATE ${SPEECH_LIBRARIES})
+target_include_directories(lfd_speech PRIVATE ${LFD_SPEECH_INCLUDES} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(lfd_speech PUBLIC lfd_core PRIVATE ${SPEECH_LIBRARIES} opencv_core opencv_dnn)
+target_compile_definitions(lfd_speech PRIVATE LFD_WORD_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/speech")
 # Each dictation's recogniser runs in a process of its own (lfd/server/recognizer_process.hpp).
 add_executable(lfd-recognizer src/recognizer_main.cpp)
 target_link_libraries(lfd-recognizer PRIVATE lfd_speech)

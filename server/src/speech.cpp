@@ -323,6 +323,7 @@ struct SphinxRecognizer::Impl {
   explicit Impl(const CommandGrammar& g) : commands(g) {}
   Decoder grammar, phones, keyword;
   Decoder verifier;       // the grammar with out-of-grammar words beside the commands (garbage_words > 0)
+  std::unique_ptr<WordClassifier> words;  // SphinxOptions::word_model_dir; used by one pass at a time
   std::set<std::string> garbage_words;  // the verifier's out-of-grammar words
   std::vector<int16_t> utterance;  // the audio of the grammar decoder's open utterance
   long samples = 0;          // fed so far in this stream
@@ -501,6 +502,36 @@ struct SphinxRecognizer::Impl {
     return h;
   }
 
+  // The word classifier's opinion of a short utterance: recorded on its result, and its word taken when
+  // the decoders did not accept one and the classifier is as sure as its class needs (RiskRule::word_threshold).
+  std::optional<Hypothesis> with_word(std::optional<Hypothesis> h, const std::array<double, 4>& p, long start, long end) {
+    const size_t c = static_cast<size_t>(std::max_element(p.begin(), p.end()) - p.begin());
+    if (h) {
+      h->classified = kWordClasses[c];
+      h->classified_p = p[c];
+    }
+    if (c + 1 == kWordClasses.size() || (h && !h->text.empty())) return h;
+    const std::string word = kWordClasses[c];
+    Risk r = Risk::moves;
+    try {
+      r = risk(commands.parse(word).type);
+    } catch (const Error&) {
+      return h;  // a grammar without the word
+    }
+    if (p[c] < opt.by_risk[static_cast<size_t>(r)].word_threshold) return h;
+    if (!h) {
+      h.emplace();
+      h->start = static_cast<double>(start) / kSpeechRate;
+      h->end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+      h->classified = word;
+      h->classified_p = p[c];
+    }
+    h->risk = r;
+    h->text = word;
+    h->ask = false;
+    return h;
+  }
+
   // Decode a stretch of the stream again as one utterance (the decoders are between utterances): on
   // the second pass's own decoders when it may begin early, else on the live ones.
   std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
@@ -534,6 +565,16 @@ struct SphinxRecognizer::Impl {
     // The whole-utterance passes are independent (one decoder each): side by side, the reply comes
     // sooner after the end of the voice. Without a thread to spare, one after the other.
     std::vector<std::thread> helpers;
+    std::vector<float> word_features;
+    const bool classify = words && std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate);
+    if (classify) {
+      const auto run = [&] { word_features = words->features(audio.data(), audio.size()); };
+      try {
+        helpers.emplace_back(run);
+      } catch (const std::system_error&) {
+        run();
+      }
+    }
     for (size_t i = 1; i < decoders.size(); ++i) {
       try {
         helpers.emplace_back([d = decoders[i], &audio] {
@@ -547,6 +588,10 @@ struct SphinxRecognizer::Impl {
     decoders[0]->process_whole(audio.data(), audio.size());
     for (auto& t : helpers) t.join();
     std::optional<Hypothesis> h = judge(g, p, start, end);
+    if (!word_features.empty()) {
+      if (opt.word_features_sink) opt.word_features_sink(word_features);
+      if (!words->model().empty()) h = with_word(std::move(h), word_probabilities(words->model(), word_features), start, end);
+    }
     if (std::isfinite(heard_level)) {
       // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for)
       // (about: PocketSphinx leaves out frames of negative log energy). The live decoders' own pass
@@ -736,6 +781,9 @@ SphinxRecognizer::SphinxRecognizer(const CommandGrammar& command_grammar, const 
     if (ps_set_jsgf_string(impl_->verifier.ps, "verifier", full.c_str()) != 0) throw Error("PocketSphinx rejected the grammar with out-of-grammar words");
     ps_set_search(impl_->verifier.ps, "verifier");
   }
+  if (!opt.word_model_dir.empty())
+    impl_->words = std::make_unique<WordClassifier>(opt.word_features_sink && opt.word_model.empty() ? WordClassifier::features_only(opt.word_model_dir)
+                                                                                                   : WordClassifier(opt.word_model_dir, opt.word_model));
   Decoder::Args loop = {{"-allphone_ci", "yes"}};  // context-dependent phones: 50x slower
   loop.insert(loop.end(), opt.phone_loop_args.begin(), opt.phone_loop_args.end());
   // With the early pass, the live phone loop's detector is the early one (its live result is not used:
@@ -928,7 +976,8 @@ nlohmann::json hypothesis_json(const Hypothesis& h) {
   return {{"text", h.text},         {"heard", h.heard},     {"start", h.start},       {"end", h.end},
           {"keyword", h.keyword},   {"margin", h.margin},   {"frames", h.frames},     {"verified", h.verified},
           {"garbage", h.garbage},   {"garbage_coverage", h.garbage_coverage},         {"risk", risk_name(h.risk)},
-          {"phone_errors", h.phone_errors}, {"ask", h.ask}, {"onset", h.onset}};
+          {"phone_errors", h.phone_errors}, {"ask", h.ask}, {"onset", h.onset},
+          {"classified", h.classified}, {"classified_p", h.classified_p}};
 }
 
 Hypothesis hypothesis_from_json(const nlohmann::json& j) {
@@ -947,6 +996,8 @@ Hypothesis hypothesis_from_json(const nlohmann::json& j) {
     h.phone_errors = j.at("phone_errors").get<double>();
     h.ask = j.at("ask").get<bool>();
     h.onset = j.at("onset").get<bool>();
+    h.classified = j.at("classified").get<std::string>();
+    h.classified_p = j.at("classified_p").get<double>();
     const std::string r = j.at("risk").get<std::string>();
     const auto risk = risk_from_name(r);
     if (!risk) throw Error("malformed hypothesis: unknown risk '" + r + "'", "halts, confirms, moves, teaches or harmless");

@@ -21,6 +21,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <functional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -32,6 +34,7 @@
 
 #include "lfd/error.hpp"
 #include "lfd/server/adapt.hpp"
+#include "lfd/server/word_classifier.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -52,6 +55,8 @@ int main(int argc, char** argv) {
   double gain_db = 0;                 // --gain: the real clips as a microphone this much louder (dB) recorded them
   std::string enrol;                  // --enrol VOICE: adapt to this voice, then compare
   std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
+  double word_threshold = -1;
+  std::string train_words;            // --train-words FILE: train the word classifier on the real clips (of the other folds)
   long enrol_n = 20;
   long every_n = 1;
   bool full_dictionary = false;
@@ -73,6 +78,11 @@ int main(int argc, char** argv) {
       .text("--real", &real, "DIR|default|read", "recordings of people (class folders; read: pocketsphinx-testdata's sentences, none a command) instead")
       .text("--enrol", &enrol, "VOICE", "adapt to an espeak-ng voice from its first --enrol-n sentences, then decode the rest with and without")
       .text("--mllr", &o.mllr, "FILE", "a speaker's adaptation (an MLLR transform)")
+      .text("--train-words", &train_words, "FILE", "with --real: train the word classifier on the clips (with --real-fold: of the other folds' speakers, then score fold K's with it) and write its model")
+      .action("--no-words", [&] { o.word_model_dir.clear(); }, "no word classifier")
+      .number("--word-threshold", &word_threshold, 0, 2, "the probability the word classifier's word needs (every class that takes it)")
+      .text("--word-model", &o.word_model, "FILE", "the word classifier's model (JSON)")
+      .number("--word-max-voice", &o.word_max_voice, 0, 10, "s: the longest voice the word classifier hears")
       .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
       .integer("--enrol-n", &enrol_n, 1, 1000, "sentences of the enrolment (every k-th of the grammar's)")
       .number("--gain", &gain_db, -60, 30, "dB: each real clip scaled so, with a 1.5 LSB noise floor (a quieter or louder microphone)")
@@ -128,6 +138,9 @@ int main(int argc, char** argv) {
       .custom("--loop-arg", "-name=value", decoder_arg(false, true), "... of the phone-loop decoder only")
       .custom("--kws-arg", "-name=value", decoder_arg(false, false, true), "... of the \"stop\" spotter (e.g. -kws_plp=1e-2)");
   if (const auto code = cli.run(argc, argv)) return *code;
+  if (word_threshold >= 0)
+    for (auto& rule : o.by_risk)
+      if (rule.word_threshold <= 1) rule.word_threshold = word_threshold;
   o.small_dictionary = !full_dictionary;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
@@ -154,11 +167,55 @@ int main(int argc, char** argv) {
   if (!real.empty()) {
     if (real == "default") real = real_speech_dir();
     std::vector<Clip> clips = real == "read" ? read_speech_clips() : real_clips(real);
+    auto played = [&](const Clip& c) {
+      const server::Audio level = gain_db != 0 ? with_gain(c.audio, gain_db, 1.5, 301) : c.audio;
+      return pad_lead + pad_tail > 0 ? pad_clip(level, pad_lead, pad_tail, 300) : level;
+    };
+    // Speakers split by their id (a hash already): fold K of N is scored, the others adapted or trained on.
+    std::function<bool(const Clip&)> in_fold = [](const Clip&) { return false; };
     if (!fold.empty()) {
-      // Speakers split by their id (a hash already): fold K of N is scored, the others adapted to.
       const size_t slash = fold.find('/');
       const unsigned long k = std::stoul(fold.substr(0, slash)), n = std::stoul(fold.substr(slash + 1));
-      auto in_fold = [&](const Clip& c) { return !c.speaker.empty() && std::stoul(c.speaker, nullptr, 16) % n == k; };
+      in_fold = [k, n](const Clip& c) { return !c.speaker.empty() && std::stoul(c.speaker, nullptr, 16) % n == k; };
+      // (the background-noise clips have no speaker: with --train-words they are split by their place)
+      if (!train_words.empty())
+        in_fold = [k, n, &clips](const Clip& c) {
+          if (!c.speaker.empty()) return std::stoul(c.speaker, nullptr, 16) % n == k;
+          return static_cast<unsigned long>(&c - clips.data()) % n == k;
+        };
+    }
+    if (!train_words.empty()) {
+      // The word classifier's features of every utterance the recogniser hears in a clip (as it would
+      // classify them), labelled with the clip's class: stop, yes, no, or other.
+      SphinxOptions feats = o;
+      feats.word_model.clear();
+      std::vector<WordSample>* into = nullptr;
+      int label = 3;
+      feats.word_features_sink = [&](const std::vector<float>& f) {
+        if (into) into->push_back({f, label});
+      };
+      if (feats.word_model_dir.empty()) feats.word_model_dir = default_word_model_dir().string();
+      SphinxRecognizer collect(g, feats);
+      std::vector<WordSample> samples;
+      size_t used = 0;
+      for (const Clip& c : clips) {
+        if (in_fold(c)) continue;
+        label = static_cast<int>(std::find(kWordClasses.begin(), kWordClasses.end() - 1, c.word) - kWordClasses.begin());
+        into = &samples;
+        (void)collect.recognize(played(c));
+        into = nullptr;
+        ++used;
+      }
+      WordModel m = train_word_model(samples);
+      const std::string source = LFD_SOURCE_DIR "/";
+      m.trained_on = std::to_string(samples.size()) + " utterances of " + std::to_string(used) + " clips in " +
+                     (real.rfind(source, 0) == 0 ? real.substr(source.size()) : real) + (fold.empty() ? "" : " (speakers not in fold " + fold + ")");
+      std::ofstream(train_words) << word_model_json(m).dump() << "\n";
+      std::fprintf(stderr, "word classifier: trained on %s, written to %s\n", m.trained_on.c_str(), train_words.c_str());
+      o.word_model = train_words;
+      if (fold.empty()) return 0;
+      clips.erase(std::remove_if(clips.begin(), clips.end(), [&](const Clip& c) { return !in_fold(c); }), clips.end());
+    } else if (!fold.empty()) {
       std::vector<EnrolmentUtterance> utts;
       for (const Clip& c : clips) {
         if (c.speaker.empty() || in_fold(c)) continue;
@@ -183,8 +240,7 @@ int main(int argc, char** argv) {
     SphinxRecognizer rec(g, o);
     RealScore score;
     for (const Clip& c : clips) {
-      const server::Audio level = gain_db != 0 ? with_gain(c.audio, gain_db, 1.5, 301) : c.audio;
-      const auto hs = rec.recognize(pad_lead + pad_tail > 0 ? pad_clip(level, pad_lead, pad_tail, 300) : level);
+      const auto hs = rec.recognize(played(c));
       score.add(c, hs, g, pad_lead);
       // onset: where the clip's voice begins (s), for the spotter's delay (a keyword hypothesis' end is
       // when it fired, fed in 20 ms chunks as a stream is).

@@ -23,6 +23,7 @@
 //   - warm-up: the model's feat.params forces batch cepstral normalisation, which makes a cold first
 //     utterance unreliable; a synthesized utterance is decoded at construction, and every stream
 //     (reset()) starts from the cepstral mean it leaves.
+#include <functional>
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -33,6 +34,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "lfd/server/word_classifier.hpp"
 
 #include "lfd/command.hpp"
 
@@ -73,6 +76,10 @@ struct Hypothesis {
   // command (text empty), but what halts a moving robot before any word is known (App::apply_heard).
   // start: where the speech began; end: when the detector said so.
   bool onset = false;
+  // The word classifier's class of a short utterance ("stop", "yes", "no", "other"; "" when it did not
+  // run) and its probability (SphinxOptions::word_model_dir).
+  std::string classified;
+  double classified_p = 0;
   [[nodiscard]] bool rejected() const { return text.empty(); }
 };
 
@@ -192,8 +199,16 @@ struct SphinxOptions {
     // was done as "that's all" (leaving learning mode) where the verifier heard "yes", at 0, -10 and
     // -20 dB; on the synthesized corpora no result of these classes was heard otherwise (1092 + 728).
     bool reject_when_heard_otherwise = false;
-  };
-  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
+    // The probability with which the word classifier must have heard this class's one-word command
+    // (lfd/server/word_classifier.hpp: a speech embedding of far more speech than the acoustic model's)
+    // in a short utterance that the decoders did not accept (rejected, or no word heard) for it to be
+    // taken; above 1: never. Moving and teaching commands: never (it knows "stop", "yes", "no" only).
+    // Chosen on the real recordings cross-validated by speaker (server/speech/README.md): of the 214
+    // non-command clips, models that had not heard their speakers gave "stop" 0.71 and 0.83, "yes"
+    // 0.79-0.82, "no" 0.82-0.94; of the stop/yes/no the decoders missed they recalled, with these
+    // thresholds, 3 "stop" (0.93-1.0), 4 "yes" (0.87-1.0) and 5 "no" (0.97-1.0).
+    double word_threshold = 2;
+  };  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
   // level_shift 3, 8 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
   // spotter; 6 or 7 above would stop it on fewer clips, but the grammar then misses a synthesized "stop"
@@ -207,12 +222,12 @@ struct SphinxOptions {
   // those are rejected then ("Sorry"), "stop" is done. "no" (harmless) is not vetoed by a word that
   // differs from it only in its vowels.
   // Fields: veto_out_of_grammar, offset, ask_when_heard_otherwise, veto_vowel_variants,
-  // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false},
-                                   {false, -10, false, true, true, true, true},
-                                   {true, 0, true, true, false, false, false},
-                                   {true, 0, true, true, false, false, false},
-                                   {true, -10, false, false, true, true, true}}};
+  // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise, word_threshold.
+  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85},
+                                   {false, -10, false, true, true, true, true, 0.85},
+                                   {true, 0, true, true, false, false, false, 2},
+                                   {true, 0, true, true, false, false, false, 2},
+                                   {true, -10, false, false, true, true, true, 0.95}}};
   // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
@@ -306,6 +321,15 @@ struct SphinxOptions {
   // any word is decoded (the recogniser's part: the detector's vad_startspeech, 10 frames, and a 20 ms
   // chunk). Off for whole files: a transcript has no use for it.
   bool report_onsets = false;
+  // The word classifier (lfd/server/word_classifier.hpp): the directory of its networks and model ("":
+  // none), and the longest voice it hears (s; a one-word command is shorter, a sentence is the
+  // decoders'). The probability its word needs to be taken: RiskRule::word_threshold.
+  std::string word_model_dir = default_word_model_dir().string();
+  std::string word_model;  // the model (JSON), "": word_model_dir's word_classifier.json
+  double word_max_voice = 1.2;
+  // Called with the word classifier's features of every utterance it hears (tuning: training a model;
+  // with word_model "", the classifier then computes the features only, whatever word_model_dir holds).
+  std::function<void(const std::vector<float>&)> word_features_sink;
   bool fresh_mean_per_stream = true;  // reset() restores the warmed-up cepstral mean (else it carries over)
   double join_window = 0.4;          // s: a rejected utterance followed by speech within this is decoded again
                                      // together with it (a pause inside a sentence split it at the detector);
