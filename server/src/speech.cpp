@@ -502,8 +502,8 @@ struct SphinxRecognizer::Impl {
     return h;
   }
 
-  // The word classifier's opinion of a short utterance: recorded on its result, and its word taken when
-  // the decoders did not accept one and the classifier is as sure as its class needs (RiskRule::word_threshold).
+  // The word classifier's opinion of a short utterance the decoders did not accept: recorded on its
+  // result, and its word taken when the classifier is as sure as the word's class needs (RiskRule::word_threshold).
   std::optional<Hypothesis> with_word(std::optional<Hypothesis> h, const std::array<double, 4>& p, long start, long end) {
     const size_t c = static_cast<size_t>(std::max_element(p.begin(), p.end()) - p.begin());
     if (h) {
@@ -565,16 +565,6 @@ struct SphinxRecognizer::Impl {
     // The whole-utterance passes are independent (one decoder each): side by side, the reply comes
     // sooner after the end of the voice. Without a thread to spare, one after the other.
     std::vector<std::thread> helpers;
-    std::vector<float> word_features;
-    const bool classify = words && std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate);
-    if (classify) {
-      const auto run = [&] { word_features = words->features(audio.data(), audio.size()); };
-      try {
-        helpers.emplace_back(run);
-      } catch (const std::system_error&) {
-        run();
-      }
-    }
     for (size_t i = 1; i < decoders.size(); ++i) {
       try {
         helpers.emplace_back([d = decoders[i], &audio] {
@@ -588,9 +578,12 @@ struct SphinxRecognizer::Impl {
     decoders[0]->process_whole(audio.data(), audio.size());
     for (auto& t : helpers) t.join();
     std::optional<Hypothesis> h = judge(g, p, start, end);
-    if (!word_features.empty()) {
-      if (opt.word_features_sink) opt.word_features_sink(word_features);
-      if (!words->model().empty()) h = with_word(std::move(h), word_probabilities(words->model(), word_features), start, end);
+    // The word classifier hears a short utterance the decoders did not accept (an accepted one costs the
+    // reply nothing: its ~20 ms per second of audio come after the decoders, on the rejected path only).
+    if (words && std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate) && (opt.word_features_sink || !h || h->text.empty())) {
+      const std::vector<float> word_features = words->features(audio.data(), audio.size());
+      if (opt.word_features_sink && !word_features.empty()) opt.word_features_sink(word_features);
+      if (!words->model().empty() && !word_features.empty()) h = with_word(std::move(h), word_probabilities(words->model(), word_features), start, end);
     }
     if (std::isfinite(heard_level)) {
       // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for)

@@ -76,8 +76,8 @@ struct Hypothesis {
   // command (text empty), but what halts a moving robot before any word is known (App::apply_heard).
   // start: where the speech began; end: when the detector said so.
   bool onset = false;
-  // The word classifier's class of a short utterance ("stop", "yes", "no", "other"; "" when it did not
-  // run) and its probability (SphinxOptions::word_model_dir).
+  // The word classifier's class of a short utterance the decoders did not accept ("stop", "yes", "no",
+  // "other"; "" when it did not run) and its probability (SphinxOptions::word_model_dir).
   std::string classified;
   double classified_p = 0;
   [[nodiscard]] bool rejected() const { return text.empty(); }
