@@ -414,6 +414,14 @@ struct SphinxRecognizer::Impl {
 
   // End the decoders' utterance and judge it; nullopt when nothing was heard. `g` and `p`: the grammar and
   // phone-loop decoders that heard it (the live ones, or the second pass's).
+  // A hypothesis of the speech from stream sample `start` to `end` (s).
+  static Hypothesis timed(long start, long end) {
+    Hypothesis h;
+    h.start = static_cast<double>(start) / kSpeechRate;
+    h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+    return h;
+  }
+
   std::optional<Hypothesis> judge(Decoder& g, Decoder& p, long start, long end) {
     int32 gs = 0, ps = 0;
     int sf = 0, ef = 0, psf = 0, pef = 0;
@@ -429,10 +437,8 @@ struct SphinxRecognizer::Impl {
     const int frames = ps_get_n_frames(g.ps);
     if (frames <= 0) return std::nullopt;
     if (heard.empty() || sf < 0) return verified_alone(loop, verified, vwords, vsf, vef, start, end);
-    Hypothesis h;
+    Hypothesis h = timed(start, end);
     h.heard = heard;
-    h.start = static_cast<double>(start) / kSpeechRate;
-    h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
     h.frames = ef - sf + 1;
     h.margin = static_cast<double>(gs - ps) / std::max(1, h.frames);
     std::vector<std::string> expected;
@@ -489,9 +495,7 @@ struct SphinxRecognizer::Impl {
       return std::nullopt;
     }
     if (!opt.by_risk[static_cast<size_t>(r)].accept_verified_alone) return std::nullopt;
-    Hypothesis h;
-    h.start = static_cast<double>(start) / kSpeechRate;
-    h.end = static_cast<double>(std::max(start, end)) / kSpeechRate;
+    Hypothesis h = timed(start, end);
     h.verified = verified;
     h.risk = r;
     h.frames = vef - vsf + 1;  // the verifier's word's (margin stays 0: there is no grammar path to compare)
@@ -510,7 +514,7 @@ struct SphinxRecognizer::Impl {
       h->classified = kWordClasses[c];
       h->classified_p = p[c];
     }
-    if (c + 1 == kWordClasses.size() || (h && !h->text.empty())) return h;
+    if (c + 1 == kWordClasses.size() || (h && !h->text.empty())) return h;  // "other", or accepted
     const std::string word = kWordClasses[c];
     Risk r = Risk::moves;
     try {
@@ -519,13 +523,9 @@ struct SphinxRecognizer::Impl {
       return h;  // a grammar without the word
     }
     if (p[c] < opt.by_risk[static_cast<size_t>(r)].word_threshold) return h;
-    if (!h) {
-      h.emplace();
-      h->start = static_cast<double>(start) / kSpeechRate;
-      h->end = static_cast<double>(std::max(start, end)) / kSpeechRate;
-      h->classified = word;
-      h->classified_p = p[c];
-    }
+    if (!h) h = timed(start, end);
+    h->classified = word;
+    h->classified_p = p[c];
     h->risk = r;
     h->text = word;
     h->ask = false;

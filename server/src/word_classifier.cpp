@@ -132,10 +132,9 @@ struct WordClassifier::Impl {
   std::vector<std::array<float, kBands>> mel_frames(const int16_t* pcm, size_t n) {
     std::vector<std::array<float, kBands>> frames;
     if (n < kMinSamples) return frames;
-    cv::Mat in(1, static_cast<int>(n), CV_32F);
-    for (size_t i = 0; i < n; ++i) in.at<float>(0, static_cast<int>(i)) = static_cast<float>(pcm[i]);
-    int shape[2] = {1, static_cast<int>(n)};
-    mel.setInput(cv::Mat(2, shape, CV_32F, in.data));
+    cv::Mat in;  // the 16-bit samples as floats, as openWakeWord feeds them
+    cv::Mat(1, static_cast<int>(n), CV_16S, const_cast<int16_t*>(pcm)).convertTo(in, CV_32F);
+    mel.setInput(in);
     const cv::Mat out = mel.forward();
     const size_t t = out.total() / kBands;
     const float* p = out.ptr<float>();

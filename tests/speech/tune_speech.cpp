@@ -23,6 +23,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -178,11 +179,14 @@ int main(int argc, char** argv) {
       const unsigned long k = std::stoul(fold.substr(0, slash)), n = std::stoul(fold.substr(slash + 1));
       in_fold = [k, n](const Clip& c) { return !c.speaker.empty() && std::stoul(c.speaker, nullptr, 16) % n == k; };
       // (the background-noise clips have no speaker: with --train-words they are split by their place)
-      if (!train_words.empty())
-        in_fold = [k, n, &clips](const Clip& c) {
-          if (!c.speaker.empty()) return std::stoul(c.speaker, nullptr, 16) % n == k;
-          return static_cast<unsigned long>(&c - clips.data()) % n == k;
+      if (!train_words.empty()) {
+        std::set<std::string> noise_in_fold;  // every n-th of them, in the clips' (sorted) order
+        for (size_t i = 0; i < clips.size(); ++i)
+          if (clips[i].speaker.empty() && i % n == k) noise_in_fold.insert(clips[i].file);
+        in_fold = [k, n, noise_in_fold](const Clip& c) {
+          return c.speaker.empty() ? noise_in_fold.count(c.file) > 0 : std::stoul(c.speaker, nullptr, 16) % n == k;
         };
+      }
     }
     if (!train_words.empty()) {
       // The word classifier's features of every utterance the recogniser hears in a clip (as it would
@@ -210,7 +214,12 @@ int main(int argc, char** argv) {
       const std::string source = LFD_SOURCE_DIR "/";
       m.trained_on = std::to_string(samples.size()) + " utterances of " + std::to_string(used) + " clips in " +
                      (real.rfind(source, 0) == 0 ? real.substr(source.size()) : real) + (fold.empty() ? "" : " (speakers not in fold " + fold + ")");
-      std::ofstream(train_words) << word_model_json(m).dump() << "\n";
+      std::ofstream out(train_words);
+      out << word_model_json(m).dump() << "\n";
+      if (!out.flush()) {
+        std::fprintf(stderr, "lfd-tune-speech: cannot write the word model to %s\n", train_words.c_str());
+        return 1;
+      }
       std::fprintf(stderr, "word classifier: trained on %s, written to %s\n", m.trained_on.c_str(), train_words.c_str());
       o.word_model = train_words;
       if (fold.empty()) return 0;
