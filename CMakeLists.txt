@@ -36,6 +36,19 @@ find_package(urdfdom REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(Threads REQUIRED)
 
+# Precompiled headers: Eigen, nlohmann-json and the standard library parsed once per library (and
+# GoogleTest once for all the tests) instead of once per file. LFD_PCH=OFF builds without.
+option(LFD_PCH "precompile the common headers" ON)
+set(LFD_PCH_HEADERS <algorithm> <functional> <map> <memory> <optional> <string> <vector> <Eigen/Dense> <Eigen/Geometry> <nlohmann/json.hpp>)
+# A C++20 target compiles with lfd_core's precompiled headers (lfd_core's own, target_precompile_headers below).
+function(lfd_use_pch)
+  if(LFD_PCH)
+    foreach(t ${ARGN})
+      target_precompile_headers(${t} REUSE_FROM lfd_core)
+    endforeach()
+  endif()
+endfunction()
+
 set(LFD_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 add_subdirectory(core)
 add_subdirectory(sim)

@@ -24,6 +24,10 @@ target_link_libraries(lfd_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
 target_compile_definitions(lfd_core PUBLIC
   LFD_DEFAULT_URDF="${CMAKE_CURRENT_SOURCE_DIR}/urdf/pr2.urdf"
   LFD_DEFAULT_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/lfd.json")
+if(LFD_PCH)
+  target_precompile_headers(lfd_core PRIVATE ${LFD_PCH_HEADERS})
+endif()
 
 add_executable(lfd-synthetic cli/lfd_synthetic.cpp)
 target_link_libraries(lfd-synthetic PRIVATE lfd_core)
+lfd_use_pch(lfd-synthetic)

@@ -58,6 +58,7 @@ add_library(lfd_server
 target_include_directories(lfd_server PUBLIC include)
 target_link_libraries(lfd_server PUBLIC lfd_speech lfd_sim lfd_ros lfd_loop Boost::headers Threads::Threads OpenSSL::SSL OpenSSL::Crypto)
 add_dependencies(lfd_server lfd-recognizer)  # whatever links the server can start dictations
+lfd_use_pch(lfd_speech lfd-recognizer lfd_loop lfd_server)
 
 # The ros backend and lfd-sim-ros (the simulated PR2 as a ROS robot): Debian's roscpp, plain CMake.
 # Without ROS1 (no roscpp found, or -DLFD_ROS=OFF) everything else builds, and --backend ros is a clear
@@ -89,6 +90,7 @@ target_link_libraries(lfd-transcribe PRIVATE lfd_server)
 add_executable(lfd-server src/main.cpp)
 target_link_libraries(lfd-server PRIVATE lfd_server)
 target_compile_definitions(lfd-server PRIVATE LFD_WEB_DIST="${LFD_SOURCE_DIR}/web/dist")
+lfd_use_pch(lfd-transcribe lfd-server)
 
 # The dashboard: npm packages from the lock file, then Vite builds web/dist (served by lfd-server).
 if(LFD_WEB)

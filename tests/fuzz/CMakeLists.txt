@@ -8,6 +8,7 @@ foreach(t ${LFD_FUZZ_TARGETS})
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   add_dependencies(fuzz_targets fuzz_${t})
   target_link_libraries(fuzz_${t} PRIVATE lfd_server)
+  lfd_use_pch(fuzz_${t})
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   # libFuzzer writes what it finds into the first directory (in the build tree); the seeds stay as they are.
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/found/${t})
