@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "lfd/error.hpp"
+#include "lfd/names.hpp"
 
 namespace lfd {
 
@@ -36,9 +37,7 @@ const char* risk_name(Risk r) {
 }
 
 std::optional<Risk> risk_from_name(const std::string& name) {
-  for (const Risk r : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless})
-    if (name == risk_name(r)) return r;
-  return std::nullopt;
+  return find_by_name(name, {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless}, risk_name);
 }
 
 std::string CommandGrammar::normalise(const std::string& text) {

@@ -5,14 +5,13 @@
 #include <limits>
 
 #include "lfd/error.hpp"
+#include "lfd/names.hpp"
 
 namespace lfd {
 
 const char* dtw_features_name(DtwFeatures f) { return f == DtwFeatures::derivatives ? "derivatives" : "values"; }
 DtwFeatures dtw_features_from_name(const std::string& s) {
-  for (DtwFeatures f : {DtwFeatures::values, DtwFeatures::derivatives})
-    if (s == dtw_features_name(f)) return f;
-  throw Error("unknown dtw features '" + s + "'", "values or derivatives");
+  return by_name(s, {DtwFeatures::values, DtwFeatures::derivatives}, dtw_features_name, "dtw features", "values or derivatives");
 }
 
 DtwResult dtw(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const DtwOptions& opt) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "lfd/error.hpp"
+#include "lfd/names.hpp"
 
 namespace lfd {
 
@@ -13,9 +14,7 @@ constexpr const char* kImportanceNames[] = {"none", "important", "very_important
 
 const char* importance_name(Importance i) { return kImportanceNames[static_cast<int>(i)]; }
 std::optional<Importance> importance_from_name(const std::string& s) {
-  for (int i = 0; i < 4; ++i)
-    if (s == kImportanceNames[i]) return static_cast<Importance>(i);
-  return std::nullopt;
+  return find_by_name(s, {Importance::none, Importance::important, Importance::very_important, Importance::unimportant}, importance_name);
 }
 
 const char* selection_name(SelectionRule r) {
@@ -27,16 +26,13 @@ const char* selection_name(SelectionRule r) {
   return "thesis";
 }
 SelectionRule selection_from_name(const std::string& s) {
-  for (SelectionRule r : {SelectionRule::thesis, SelectionRule::inverse_variance, SelectionRule::leave_one_out})
-    if (s == selection_name(r)) return r;
-  throw Error("unknown selection rule '" + s + "'", "thesis (§4.2, the default), inverse_variance or leave_one_out");
+  return by_name(s, {SelectionRule::thesis, SelectionRule::inverse_variance, SelectionRule::leave_one_out}, selection_name, "selection rule",
+                 "thesis (§4.2, the default), inverse_variance or leave_one_out");
 }
 
 const char* correction_window_name(CorrectionWindow w) { return w == CorrectionWindow::adaptive ? "adaptive" : "fixed"; }
 CorrectionWindow correction_window_from_name(const std::string& s) {
-  for (CorrectionWindow w : {CorrectionWindow::fixed, CorrectionWindow::adaptive})
-    if (s == correction_window_name(w)) return w;
-  throw Error("unknown correction window '" + s + "'", "fixed (eq. 4.3, the default) or adaptive");
+  return by_name(s, {CorrectionWindow::fixed, CorrectionWindow::adaptive}, correction_window_name, "correction window", "fixed (eq. 4.3, the default) or adaptive");
 }
 
 double importance_bias(Importance i, double p_max) {

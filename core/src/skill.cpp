@@ -15,6 +15,7 @@
 
 #include "lfd/demonstration.hpp"
 #include "lfd/error.hpp"
+#include "lfd/names.hpp"
 
 namespace lfd {
 
@@ -24,16 +25,10 @@ Eigen::VectorXd Skill::times() const { return Eigen::VectorXd::LinSpaced(n_point
 
 const char* covariance_name(Covariance c) { return c == Covariance::shrinkage ? "shrinkage" : "sample"; }
 Covariance covariance_from_name(const std::string& s) {
-  for (Covariance c : {Covariance::sample, Covariance::shrinkage})
-    if (s == covariance_name(c)) return c;
-  throw Error("unknown covariance '" + s + "'", "sample or shrinkage");
+  return by_name(s, {Covariance::sample, Covariance::shrinkage}, covariance_name, "covariance", "sample or shrinkage");
 }
 const char* timing_name(Timing t) { return t == Timing::phase ? "phase" : "reference"; }
-Timing timing_from_name(const std::string& s) {
-  for (Timing t : {Timing::reference, Timing::phase})
-    if (s == timing_name(t)) return t;
-  throw Error("unknown timing '" + s + "'", "reference or phase");
-}
+Timing timing_from_name(const std::string& s) { return by_name(s, {Timing::reference, Timing::phase}, timing_name, "timing", "reference or phase"); }
 
 namespace {
 
@@ -84,15 +79,10 @@ Correction correction_from_json(const json& j, int D, int n_spaces, const std::s
   if (!v.is_array() || static_cast<int>(v.size()) != n_spaces)
     throw Error("skill: " + where + ".verdict must have one entry per task space (" + std::to_string(n_spaces) + ")");
   for (const auto& e : v) {
-    Violation got{};
-    bool ok = false;
-    for (int k = 0; k < 4; ++k)
-      if (e.is_string() && e.get<std::string>() == violation_name(static_cast<Violation>(k))) {
-        got = static_cast<Violation>(k);
-        ok = true;
-      }
-    if (!ok) throw Error("skill: " + where + ".verdict entries must be none, corrected, demonstration or both");
-    c.verdict.push_back(got);
+    const auto got = e.is_string() ? find_by_name(e.get<std::string>(), {Violation::none, Violation::corrected, Violation::demonstration, Violation::both}, violation_name)
+                                   : std::nullopt;
+    if (!got) throw Error("skill: " + where + ".verdict entries must be none, corrected, demonstration or both");
+    c.verdict.push_back(*got);
   }
   return c;
 }

@@ -12,6 +12,7 @@
 
 #include "lfd/command.hpp"
 #include "lfd/error.hpp"
+#include "lfd/names.hpp"
 #include "lfd/sim/thesis_results.hpp"
 
 namespace lfd::sim {
@@ -62,16 +63,11 @@ TeacherOptions teacher_options(const ExperimentOptions& opt) {
 std::vector<Condition> parse_conditions(const std::string& text) {
   std::vector<Condition> out;
   std::stringstream ss(text);
-  for (std::string c; std::getline(ss, c, ',');) {
-    if (c == "auto") out.push_back(Condition::automatic);
-    else if (c == "spoken") out.push_back(Condition::spoken);
-    else if (c == "correction") out.push_back(Condition::correction);
-    else if (c == "auto+") out.push_back(Condition::automatic_plus);
-    else if (c == "correction+") out.push_back(Condition::correction_plus);
-    else if (c == "spoken+") out.push_back(Condition::spoken_plus);
-    else throw Error("unknown condition '" + c + "'", "auto, spoken, correction, auto+, correction+, spoken+ (comma-separated)");
-  }
-  if (out.empty()) throw Error("no condition given", "auto, spoken, correction, auto+, correction+, spoken+ (comma-separated)");
+  const std::string accepted = "auto, spoken, correction, auto+, correction+, spoken+ (comma-separated)";
+  for (std::string c; std::getline(ss, c, ',');)
+    out.push_back(by_name(c, {Condition::automatic, Condition::spoken, Condition::correction, Condition::automatic_plus, Condition::correction_plus, Condition::spoken_plus},
+                          condition_name, "condition", accepted));
+  if (out.empty()) throw Error("no condition given", accepted);
   return out;
 }
 

@@ -2,11 +2,16 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include <unistd.h>
 
+#include "lfd/command.hpp"
 #include "lfd/config.hpp"
+#include "lfd/dtw.hpp"
 #include "lfd/error.hpp"
+#include "lfd/precision.hpp"
+#include "lfd/skill.hpp"
 
 using namespace lfd;
 
@@ -99,4 +104,35 @@ TEST(Config, AConfigExtendsAnotherWithOnlyWhatDiffers) {
   write("bad.json", R"({"extends": )");
   EXPECT_NE(error_of("bad.json").find("malformed JSON"), std::string::npos);
   std::filesystem::remove_all(dir);
+}
+
+// Every name a config or a skill file spells (lfd/names.hpp): each value read back from its own name, an
+// unknown one refused with what would be accepted.
+TEST(Config, EveryEnumIsReadBackFromItsNameAndAnUnknownOneSaysWhatIsAccepted) {
+  for (auto r : {SelectionRule::thesis, SelectionRule::inverse_variance, SelectionRule::leave_one_out}) EXPECT_EQ(selection_from_name(selection_name(r)), r);
+  for (auto w : {CorrectionWindow::fixed, CorrectionWindow::adaptive}) EXPECT_EQ(correction_window_from_name(correction_window_name(w)), w);
+  for (auto c : {Covariance::sample, Covariance::shrinkage}) EXPECT_EQ(covariance_from_name(covariance_name(c)), c);
+  for (auto t : {Timing::reference, Timing::phase}) EXPECT_EQ(timing_from_name(timing_name(t)), t);
+  for (auto f : {DtwFeatures::values, DtwFeatures::derivatives}) EXPECT_EQ(dtw_features_from_name(dtw_features_name(f)), f);
+  for (auto i : {Importance::none, Importance::important, Importance::very_important, Importance::unimportant})
+    EXPECT_EQ(importance_from_name(importance_name(i)), i);
+  for (auto r : {Risk::halts, Risk::confirms, Risk::moves, Risk::teaches, Risk::harmless}) EXPECT_EQ(risk_from_name(risk_name(r)), r);
+  EXPECT_FALSE(importance_from_name("very important").has_value());  // the file's spelling is very_important
+  EXPECT_FALSE(risk_from_name("").has_value());
+  const std::vector<std::pair<std::function<void()>, std::pair<std::string, std::string>>> refused = {
+      {[] { (void)selection_from_name("best"); }, {"unknown selection rule 'best'", "thesis (§4.2, the default), inverse_variance or leave_one_out"}},
+      {[] { (void)correction_window_from_name("wide"); }, {"unknown correction window 'wide'", "fixed (eq. 4.3, the default) or adaptive"}},
+      {[] { (void)covariance_from_name("Sample"); }, {"unknown covariance 'Sample'", "sample or shrinkage"}},
+      {[] { (void)timing_from_name(""); }, {"unknown timing ''", "reference or phase"}},
+      {[] { (void)dtw_features_from_name("both"); }, {"unknown dtw features 'both'", "values or derivatives"}},
+  };
+  for (const auto& [call, says] : refused) {
+    try {
+      call();
+      ADD_FAILURE() << "accepted: " << says.first;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), says.first);
+      EXPECT_EQ(e.accepted(), says.second);
+    }
+  }
 }
