@@ -404,6 +404,10 @@ struct SphinxRecognizer::Impl {
     if (pass_level) level = std::exchange(pass_level, std::nullopt);
   }
 
+  // Samples of the stream's end the word classifier hears when it ended with no utterance open: the
+  // longest voice it hears, with the second pass's padding on both sides.
+  [[nodiscard]] long word_tail() const { return static_cast<long>((opt.word_max_voice + 2 * opt.batch_cmn_pad) * kSpeechRate); }
+
   // Start the grammar and phone-loop decoders' next utterance at stream sample `at`.
   void restart(long at) {
     utterance.clear();
@@ -532,6 +536,27 @@ struct SphinxRecognizer::Impl {
     return h;
   }
 
+  // The word classifier's opinion of `audio` (stream samples `start` to `end`) beside the decoders'
+  // result `h`, when they did not accept it (and its features to the sink, accepted or not). It hears the
+  // stretch twice, as it is and padded with its own floor (with_floor_padding: a word at the stretch's
+  // edge), and takes each class' higher probability (cross-validated on the real clips, either framing
+  // alone lost a "stop" or three "yes" the other heard; server/speech/README.md).
+  std::optional<Hypothesis> classify(std::optional<Hypothesis> h, const std::vector<int16_t>& audio, long start, long end) {
+    if (!words || (!opt.word_features_sink && h && !h->text.empty())) return h;
+    const std::vector<int16_t> padded = with_floor_padding(audio.data(), audio.size());
+    std::optional<std::array<double, 4>> p;
+    for (const auto* heard : {&audio, &padded}) {
+      const std::vector<float> f = words->features(heard->data(), heard->size());
+      if (f.empty()) continue;
+      if (opt.word_features_sink) opt.word_features_sink(f);
+      if (words->model().empty()) continue;
+      const auto q = word_probabilities(words->model(), f);
+      if (!p) p = q;
+      for (size_t c = 0; c < q.size(); ++c) (*p)[c] = std::max((*p)[c], q[c]);
+    }
+    return p ? with_word(std::move(h), *p, start, end) : h;
+  }
+
   // Decode a stretch of the stream again as one utterance (the decoders are between utterances): on
   // the second pass's own decoders when it may begin early, else on the live ones.
   std::optional<Hypothesis> decode(const std::vector<int16_t>& audio, long start, long end) {
@@ -580,11 +605,7 @@ struct SphinxRecognizer::Impl {
     std::optional<Hypothesis> h = judge(g, p, start, end);
     // The word classifier hears a short utterance the decoders did not accept (an accepted one costs the
     // reply nothing: its ~20 ms per second of audio come after the decoders, on the rejected path only).
-    if (words && std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate) && (opt.word_features_sink || !h || h->text.empty())) {
-      const std::vector<float> word_features = words->features(audio.data(), audio.size());
-      if (opt.word_features_sink && !word_features.empty()) opt.word_features_sink(word_features);
-      if (!words->model().empty() && !word_features.empty()) h = with_word(std::move(h), word_probabilities(words->model(), word_features), start, end);
-    }
+    if (std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate)) h = classify(std::move(h), audio, start, end);
     if (std::isfinite(heard_level)) {
       // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for)
       // (about: PocketSphinx leaves out frames of negative log energy). The live decoders' own pass
@@ -948,6 +969,14 @@ std::vector<Hypothesis> SphinxRecognizer::finish() {
   if (m.grammar.in_utt && m.speaking) {
     m.speech_end = m.samples;
     m.close_utterance(out);
+  } else if (m.words && !m.pending && m.samples - m.silence_since > m.word_tail() && !m.utterance.empty()) {
+    // The stream ended with no utterance in its last seconds: a word the voice detector never opened
+    // one for (cut off by the end before its kStartSpeech frames, or under a noise it took for the floor:
+    // 4 of the 127 real stop/yes/no clips) is the word classifier's alone, on the stream's last seconds.
+    m.settle();
+    const long n = std::min(static_cast<long>(m.utterance.size()), m.word_tail());
+    const std::vector<int16_t> tail(m.utterance.end() - n, m.utterance.end());
+    if (auto h = m.classify(std::nullopt, tail, m.samples - n, m.samples); h && !h->text.empty()) out.push_back(std::move(*h));
   }
   m.flush(out);
   int32 s;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
@@ -216,6 +217,32 @@ std::array<double, 4> WordClassifier::probabilities(const int16_t* pcm, size_t n
 }
 
 const WordModel& WordClassifier::model() const { return impl_->model; }
+
+std::vector<int16_t> with_floor_padding(const int16_t* pcm, size_t n, double pad) {
+  constexpr size_t kBlock = 800;  // 50 ms
+  double mean = 0;
+  for (size_t i = 0; i < n; ++i) mean += pcm[i];
+  mean = n ? mean / static_cast<double>(n) : 0.0;
+  double floor = INFINITY;
+  for (size_t at = 0; at < n; at += kBlock) {
+    const size_t to = std::min(n, at + kBlock);
+    if (to - at < kBlock && at > 0) break;  // a short last block is not the floor
+    double e = 0;
+    for (size_t i = at; i < to; ++i) e += (pcm[i] - mean) * (pcm[i] - mean);
+    floor = std::min(floor, std::sqrt(e / static_cast<double>(to - at)));
+  }
+  if (!std::isfinite(floor)) floor = 0;
+  const size_t k = static_cast<size_t>(std::max(0.0, pad) * 16000);  // 16 kHz audio
+  std::mt19937 rng(0x5eed);
+  std::normal_distribution<double> noise(mean, std::max(floor, 1e-9));
+  auto sample = [&] { return static_cast<int16_t>(std::clamp(std::lround(noise(rng)), -32768L, 32767L)); };
+  std::vector<int16_t> out;
+  out.reserve(n + 2 * k);
+  for (size_t i = 0; i < k; ++i) out.push_back(sample());
+  out.insert(out.end(), pcm, pcm + n);
+  for (size_t i = 0; i < k; ++i) out.push_back(sample());
+  return out;
+}
 
 std::filesystem::path default_word_model_dir() { return LFD_WORD_MODEL_DIR; }
 

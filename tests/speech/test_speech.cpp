@@ -197,6 +197,32 @@ TEST(Speech, TheWordClassifiersNetworksGiveTheReferenceEmbeddings) {
   EXPECT_EQ(words.embeddings(at->audio.samples.data(), 8000).size(), 1u);
 }
 
+// with_floor_padding: the stretch unchanged between two pads of noise at its own floor (its quietest 50 ms,
+// around its mean: a microphone's DC offset is kept), the same samples for the same audio.
+TEST(Speech, TheClassifiersAudioIsPaddedWithItsOwnFloor) {
+  std::vector<int16_t> a(16000);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> quiet(1200, 20), loud(1200, 3000);  // a DC offset of 1200
+  for (size_t i = 0; i < a.size(); ++i) a[i] = static_cast<int16_t>(std::lround(i >= 8000 && i < 12000 ? loud(rng) : quiet(rng)));
+  const std::vector<int16_t> p = with_floor_padding(a.data(), a.size(), 0.5);
+  ASSERT_EQ(p.size(), a.size() + 16000u);
+  EXPECT_TRUE(std::equal(a.begin(), a.end(), p.begin() + 8000));
+  double stretch_mean = 0;
+  for (int16_t x : a) stretch_mean += x;
+  stretch_mean /= static_cast<double>(a.size());
+  for (size_t from : {size_t{0}, size_t{24000}}) {
+    double mean = 0, var = 0;
+    for (size_t i = from; i < from + 8000; ++i) mean += p[i];
+    mean /= 8000;
+    for (size_t i = from; i < from + 8000; ++i) var += (p[i] - mean) * (p[i] - mean);
+    EXPECT_NEAR(mean, stretch_mean, 2) << "the stretch's mean";
+    EXPECT_NEAR(std::sqrt(var / 8000), 20, 4) << "the floor, not the loud part's level";
+  }
+  EXPECT_EQ(with_floor_padding(a.data(), a.size(), 0.5), p) << "seeded";
+  EXPECT_EQ(with_floor_padding(a.data(), a.size(), 0).size(), a.size());
+  EXPECT_EQ(with_floor_padding(nullptr, 0, 0.25), std::vector<int16_t>(8000, 0)) << "nothing: digital silence around it";
+}
+
 // train_word_model fits the regression it describes: on separable features the classes come out right, and
 // the JSON form reads back to the same probabilities; a malformed model is refused with what is wrong.
 TEST(Speech, TheWordModelIsALogisticRegressionThatReadsBack) {
@@ -242,12 +268,13 @@ TEST(Speech, RealPeopleRecordings) {
   std::printf("%s\n", score.summary().c_str());
   EXPECT_EQ(score.clips["stop"], 35);
   // With the word classifier, whose model was trained on these very clips (server/speech/word_classifier.json;
-  // cross-validated by speaker, models that had not heard the clip's speaker: 33, 35, 46, 9 taken, 0 moving or
-  // confirming, server/speech/README.md). Before it: 32, 31, 41, 10, 1 (these clips' figures move by 1-3
+  // cross-validated by speaker, models that had not heard the clip's speaker: 33, 38, 46, 10 taken, 0 moving or
+  // confirming, server/speech/README.md). Before it hears each stretch padded too and a stream's end: 34, 36,
+  // 47 (cross-validated 33, 35, 46, 9, 0); before it: 32, 31, 41, 10, 1 (these clips' figures move by 1-3
   // with any small change of the decoders, see the README).
   EXPECT_GE(score.recalled["stop"], 34);  // 97.1 % (grammar, spotter or classifier; the spotter alone 30)
-  EXPECT_GE(score.recalled["yes"], 36);   // of 41: 87.8 %
-  EXPECT_GE(score.recalled["no"], 47);    // of 51: 92.2 %
+  EXPECT_GE(score.recalled["yes"], 40);   // of 41: 97.6 %
+  EXPECT_GE(score.recalled["no"], 48);    // of 51: 94.1 %
   EXPECT_EQ(score.non_command, 214);
   EXPECT_LE(score.any_command, 10);           // 4.7 %: "stop" 8 times ("up" four times, "off" three times, "house"), "no" ("learn"), "move left"
   EXPECT_LE(score.moving_or_confirming, 1);   // 0.5 %: a "left" after a pause as "move left" ("happy" as "half speed" is vetoed by
@@ -352,6 +379,41 @@ TEST(Speech, AShortUtteranceTheDecodersMissedIsTheWordTheClassifierHeard) {
   const Hypothesis back = hypothesis_from_json(hypothesis_json(h));
   EXPECT_EQ(back.classified, "no");
   EXPECT_DOUBLE_EQ(back.classified_p, 0.97);
+}
+
+// A stream that ends with no utterance open in its last seconds: the word classifier hears its end (a word
+// cut off by the end before the voice detector's 10 frames, or under a noise it took for the floor), as it
+// hears an utterance, twice (as it is and padded with its floor). A stream whose last utterance ended
+// within them: not. Background noise is never a command.
+TEST(Speech, TheStreamsEndIsTheClassifiersWhenNoUtteranceWasOpen) {
+  size_t heard = 0;
+  SphinxOptions counting;
+  counting.word_features_sink = [&](const std::vector<float>& f) {
+    EXPECT_EQ(f.size(), kWordFeatures);
+    ++heard;
+  };
+  SphinxRecognizer rec(grammar(), counting);
+  heard = 0;  // (the warm-up's)
+  std::mt19937 rng(7);
+  std::normal_distribution<double> quiet(0, 5);
+  Audio silence{kSpeechRate, std::vector<int16_t>(kSpeechRate * 2)};
+  for (auto& x : silence.samples) x = static_cast<int16_t>(std::lround(quiet(rng)));
+  EXPECT_TRUE(results(rec, silence).empty());
+  EXPECT_EQ(heard, 2u) << "the stream's end, as it is and padded";
+  // A word, then its end 0.5 s before the stream's: the word, and nothing more from the end.
+  const Utterance u = make_utterance("yes", "en-us", 160, 11, 0.5, 0.5);
+  const auto yes = results(rec, u.audio);
+  ASSERT_EQ(yes.size(), 1u);
+  EXPECT_EQ(yes[0].text, "yes");
+  const std::vector<Clip> clips = real_clips();
+  SphinxRecognizer with(grammar());
+  size_t noise = 0;
+  for (const Clip& c : clips)
+    if (c.word == "_silence_") {
+      ++noise;
+      EXPECT_TRUE(results(with, c.audio).empty()) << c.file;
+    }
+  EXPECT_GE(noise, 10u);
 }
 
 // RiskRule::reject_when_heard_otherwise: a real "yes" the grammar heard as "that's all" (leaving learning

@@ -203,10 +203,10 @@ struct SphinxOptions {
     // (lfd/server/word_classifier.hpp: a speech embedding of far more speech than the acoustic model's)
     // in a short utterance that the decoders did not accept (rejected, or no word heard) for it to be
     // taken; above 1: never. Moving and teaching commands: never (it knows "stop", "yes", "no" only).
-    // Chosen on the real recordings cross-validated by speaker (server/speech/README.md): of the 214
-    // non-command clips, models that had not heard their speakers gave "stop" 0.71 and 0.83, "yes"
-    // 0.79-0.82, "no" 0.82-0.94; of the stop/yes/no the decoders missed they recalled, with these
-    // thresholds, 3 "stop" (0.93-1.0), 4 "yes" (0.87-1.0) and 5 "no" (0.97-1.0).
+    // Chosen on the real recordings cross-validated by speaker (server/speech/README.md; the classifier
+    // hearing each stretch as it is and padded, the higher of the two): of the 214 non-command clips,
+    // models that had not heard their speakers gave "stop" at most 0.76, "yes" 0.89 ("happy"), "no"
+    // 0.74 and once 0.99 ("learn"); the "yes" they recalled came at 0.90-1.0 but one at 0.88.
     double word_threshold = 2;
   };  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
@@ -224,7 +224,7 @@ struct SphinxOptions {
   // Fields: veto_out_of_grammar, offset, ask_when_heard_otherwise, veto_vowel_variants,
   // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise, word_threshold.
   std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85},
-                                   {false, -10, false, true, true, true, true, 0.85},
+                                   {false, -10, false, true, true, true, true, 0.9},
                                    {true, 0, true, true, false, false, false, 2},
                                    {true, 0, true, true, false, false, false, 2},
                                    {true, -10, false, false, true, true, true, 0.95}}};
