@@ -604,7 +604,8 @@ struct SphinxRecognizer::Impl {
     for (auto& t : helpers) t.join();
     std::optional<Hypothesis> h = judge(g, p, start, end);
     // The word classifier hears a short utterance the decoders did not accept (an accepted one costs the
-    // reply nothing: its ~20 ms per second of audio come after the decoders, on the rejected path only).
+    // reply nothing: its ~20 ms per second of audio, twice and once padded, come after the decoders, on
+    // the rejected path only).
     if (std::max(start, end) - start <= static_cast<long>(opt.word_max_voice * kSpeechRate)) h = classify(std::move(h), audio, start, end);
     if (std::isfinite(heard_level)) {
       // The mean took in the pass's frames with the weight frames / (frames + the frames it stood for)
@@ -971,8 +972,8 @@ std::vector<Hypothesis> SphinxRecognizer::finish() {
     m.close_utterance(out);
   } else if (m.words && !m.pending && m.samples - m.silence_since > m.word_tail() && !m.utterance.empty()) {
     // The stream ended with no utterance in its last seconds: a word the voice detector never opened
-    // one for (cut off by the end before its kStartSpeech frames, or under a noise it took for the floor:
-    // 4 of the 127 real stop/yes/no clips) is the word classifier's alone, on the stream's last seconds.
+    // one for (cut off by the end before its kStartSpeech frames) is the word classifier's alone, on the
+    // stream's last seconds.
     m.settle();
     const long n = std::min(static_cast<long>(m.utterance.size()), m.word_tail());
     const std::vector<int16_t> tail(m.utterance.end() - n, m.utterance.end());

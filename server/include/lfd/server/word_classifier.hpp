@@ -78,8 +78,8 @@ class WordClassifier {
 /// How the classifier hears a stretch of a stream, and how its model was trained: the stretch with `pad`
 /// seconds of noise at its own floor on both sides (normal, around its mean, with the RMS of its quietest
 /// 50 ms; seeded, so the same audio gives the same samples). The embedding's 0.76 s windows then centre on
-/// a word wherever it lies, also one cut off by the stretch's edge: real clips classified whole so, the
-/// model recalled 36 of 41 "yes" against 23 unpadded (cross-validated by speaker; server/speech/README.md).
+/// a word wherever it lies, also one cut off by the stretch's edge (checked offline on the real clips, each
+/// classified whole, cross-validated by speaker: 36 of 41 "yes" padded against 23 unpadded).
 [[nodiscard]] std::vector<int16_t> with_floor_padding(const int16_t* pcm, size_t n, double pad = 0.5);
 
 /// Where the models are (the source tree's server/speech, set by the build).
