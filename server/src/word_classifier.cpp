@@ -20,6 +20,7 @@ constexpr int kWindow = 76;  // mel frames per embedding window
 constexpr int kStep = 8;     // mel frames between windows
 constexpr int kEmbedding = 96;
 constexpr size_t kMinSamples = 512;  // one STFT frame
+constexpr double kSampleRate = 16000;  // the networks' audio
 
 std::vector<double> numbers(const nlohmann::json& j, const char* key, size_t n) {
   if (!j.contains(key) || !j[key].is_array() || j[key].size() != n)
@@ -232,7 +233,7 @@ std::vector<int16_t> with_floor_padding(const int16_t* pcm, size_t n, double pad
     floor = std::min(floor, std::sqrt(e / static_cast<double>(to - at)));
   }
   if (!std::isfinite(floor)) floor = 0;
-  const size_t k = static_cast<size_t>(std::max(0.0, pad) * 16000);  // 16 kHz audio
+  const size_t k = static_cast<size_t>(std::max(0.0, pad) * kSampleRate);
   std::mt19937 rng(0x5eed);
   std::normal_distribution<double> noise(mean, std::max(floor, 1e-9));
   auto sample = [&] { return static_cast<int16_t>(std::clamp(std::lround(noise(rng)), -32768L, 32767L)); };

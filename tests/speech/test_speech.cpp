@@ -382,9 +382,9 @@ TEST(Speech, AShortUtteranceTheDecodersMissedIsTheWordTheClassifierHeard) {
 }
 
 // A stream that ends with no utterance open in its last seconds: the word classifier hears its end (a word
-// cut off by the end before the voice detector's 10 frames, or under a noise it took for the floor), as it
-// hears an utterance, twice (as it is and padded with its floor). A stream whose last utterance ended
-// within them: not. Background noise is never a command.
+// cut off by the end before the voice detector's 10 frames), as it hears an utterance, twice (as it is and
+// padded with its floor). A stream whose last utterance ended within them: not. Background noise is never a
+// command.
 TEST(Speech, TheStreamsEndIsTheClassifiersWhenNoUtteranceWasOpen) {
   size_t heard = 0;
   SphinxOptions counting;
