@@ -175,8 +175,10 @@ HttpResponse ExperimentRunner::start(const json& body, sim::ExperimentOptions o)
       r->tables = std::move(tables);
       r->finished = std::chrono::steady_clock::now();
       keep(*r);  // on disk before anyone can see that it ended (a GET meanwhile waits for the write)
+      // Told on the events under the same lock: a client that GETs the run as ended finds its event
+      // (told after the lock, a GET could come between them; the run's thread is at nice 10).
+      events_({{"type", "experiment"}, {"id", r->id}, {"status", status}, {"done", r->done.load()}, {"total", r->total.load()}});
     }
-    events_({{"type", "experiment"}, {"id", r->id}, {"status", status}, {"done", r->done.load()}, {"total", r->total.load()}});
   });
   std::lock_guard<std::mutex> lock(mu_);
   json j = to_json(*run, false);

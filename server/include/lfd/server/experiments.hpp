@@ -24,7 +24,9 @@ namespace lfd::server {
 
 class ExperimentRunner {
  public:
-  /// events: called with {"type": "experiment", "id", "status", "done", "total"} from any thread.
+  /// events: called with {"type": "experiment", "id", "status", "done", "total"} from any thread; a
+  /// run's end is told under the runner's lock (so it must not call back into the runner), and a GET
+  /// that sees the run ended comes after it.
   /// dir: where ended runs are kept ("" keeps them in memory only); created 0700 if needed.
   ExperimentRunner(const RobotModel& model, std::function<void(nlohmann::json)> events, std::filesystem::path dir = {});
   ~ExperimentRunner();
