@@ -511,7 +511,8 @@ struct SphinxRecognizer::Impl {
   }
 
   // The word classifier's opinion of a short utterance the decoders did not accept: recorded on its
-  // result, and its word taken when the classifier is as sure as the word's class needs (RiskRule::word_threshold).
+  // result, and its word taken when the classifier is as sure as the word's class needs (RiskRule::word_threshold,
+  // or word_threshold_heard when the grammar decoder's rejected result was the same word).
   std::optional<Hypothesis> with_word(std::optional<Hypothesis> h, const std::array<double, 4>& p, long start, long end) {
     const size_t c = static_cast<size_t>(std::max_element(p.begin(), p.end()) - p.begin());
     if (h) {
@@ -526,7 +527,9 @@ struct SphinxRecognizer::Impl {
     } catch (const Error&) {
       return h;  // a grammar without the word
     }
-    if (p[c] < opt.by_risk[static_cast<size_t>(r)].word_threshold) return h;
+    const SphinxOptions::RiskRule& rule = opt.by_risk[static_cast<size_t>(r)];
+    const bool heard_alike = h && h->heard == word;  // the grammar decoder's rejected result was this word
+    if (p[c] < (heard_alike ? std::min(rule.word_threshold, rule.word_threshold_heard) : rule.word_threshold)) return h;
     if (!h) h = timed(start, end);
     h->classified = word;
     h->classified_p = p[c];

@@ -202,6 +202,34 @@ inline server::Audio with_gain(const server::Audio& a, double db, double floor, 
   return out;
 }
 
+/// A clip played `f` times as fast (pitch and tempo alike: a shorter or longer vocal tract and a quicker or
+/// slower speaker), by linear interpolation.
+inline server::Audio with_speed(const server::Audio& a, double f) {
+  server::Audio out{a.rate, {}};
+  const size_t n = a.samples.size();
+  for (size_t k = 0; n > 1 && static_cast<double>(k) * f <= static_cast<double>(n - 1) + 1e-9; ++k) {
+    const double t = static_cast<double>(k) * f;
+    const size_t i = std::min(static_cast<size_t>(t), n - 1);
+    const double w = t - static_cast<double>(i), x = a.samples[i] * (1 - w) + (i + 1 < n ? a.samples[i + 1] : a.samples[i]) * w;
+    out.samples.push_back(static_cast<int16_t>(std::clamp(std::round(x), -32768.0, 32767.0)));
+  }
+  return out;
+}
+
+/// A clip with `noise` (looped) added `snr_db` below the clip's RMS, clipped at full scale.
+inline server::Audio with_noise(const server::Audio& a, const server::Audio& noise, double snr_db) {
+  auto rms = [](const std::vector<int16_t>& v) {
+    double e = 0;
+    for (int16_t x : v) e += static_cast<double>(x) * x;
+    return v.empty() ? 0.0 : std::sqrt(e / static_cast<double>(v.size()));
+  };
+  const double rn = rms(noise.samples), g = rn > 0 ? rms(a.samples) / rn * std::pow(10.0, -snr_db / 20) : 0;
+  server::Audio out = a;
+  for (size_t i = 0; i < out.samples.size() && !noise.samples.empty(); ++i)
+    out.samples[i] = static_cast<int16_t>(std::clamp(std::round(a.samples[i] + g * noise.samples[i % noise.samples.size()]), -32768.0, 32767.0));
+  return out;
+}
+
 /// Where the voice starts in a clip (s): the start of the stretch of sound that holds the loudest 10 ms,
 /// walking back from it over 10 ms windows louder than 4 times the floor (the 10th percentile of the
 /// windows that are not digital silence) and a thirtieth of the loudest, across quieter gaps of up to

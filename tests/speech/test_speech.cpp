@@ -199,6 +199,32 @@ TEST(Speech, TheWordClassifiersNetworksGiveTheReferenceEmbeddings) {
 
 // with_floor_padding: the stretch unchanged between two pads of noise at its own floor (its quietest 50 ms,
 // around its mean: a microphone's DC offset is kept), the same samples for the same audio.
+// The word classifier's training also hears each clip played otherwise (lfd-tune-speech --augment): faster
+// or slower (linear interpolation: a ramp stays a ramp, the length scales by 1/f) and over another clip's
+// noise at a given ratio of RMS.
+TEST(Speech, ClipsPlayedOtherwiseForTrainingAreWhatTheySay) {
+  Audio ramp{kSpeechRate, std::vector<int16_t>(1001)};
+  for (size_t i = 0; i < ramp.samples.size(); ++i) ramp.samples[i] = static_cast<int16_t>(10 * i);
+  const Audio fast = with_speed(ramp, 1.25), slow = with_speed(ramp, 0.8);
+  EXPECT_EQ(fast.samples.size(), 801u);  // t = 0, 1.25, ..., 1000
+  EXPECT_EQ(slow.samples.size(), 1251u);
+  for (size_t i = 0; i < fast.samples.size(); ++i) EXPECT_NEAR(fast.samples[i], 12.5 * static_cast<double>(i), 0.51) << i;
+  for (size_t i = 0; i < slow.samples.size(); ++i) EXPECT_NEAR(slow.samples[i], 8.0 * static_cast<double>(i), 0.51) << i;
+  Audio tone{kSpeechRate, std::vector<int16_t>(16000)}, hum{kSpeechRate, std::vector<int16_t>(400)};
+  for (size_t i = 0; i < tone.samples.size(); ++i) tone.samples[i] = static_cast<int16_t>(std::lround(1000 * std::sin(0.05 * static_cast<double>(i))));
+  for (size_t i = 0; i < hum.samples.size(); ++i) hum.samples[i] = (i % 2) ? 300 : -300;  // looped under the tone
+  const Audio mixed = with_noise(tone, hum, 20);
+  ASSERT_EQ(mixed.samples.size(), tone.samples.size());
+  double e_tone = 0, e_added = 0;
+  for (size_t i = 0; i < tone.samples.size(); ++i) {
+    const double d = mixed.samples[i] - tone.samples[i];
+    e_tone += static_cast<double>(tone.samples[i]) * tone.samples[i];
+    e_added += d * d;
+    EXPECT_NEAR(d, (i % 2 ? 1 : -1) * 70.71, 1.0) << i;  // the tone's RMS (1000/sqrt 2) 20 dB down
+  }
+  EXPECT_NEAR(10 * std::log10(e_tone / e_added), 20.0, 0.1);
+}
+
 TEST(Speech, TheClassifiersAudioIsPaddedWithItsOwnFloor) {
   std::vector<int16_t> a(16000);
   std::mt19937 rng(3);
@@ -267,12 +293,13 @@ TEST(Speech, RealPeopleRecordings) {
   for (const auto& n : score.notes) std::printf("  %s\n", n.c_str());
   std::printf("%s\n", score.summary().c_str());
   EXPECT_EQ(score.clips["stop"], 35);
-  // With the word classifier, whose model was trained on these very clips (server/speech/word_classifier.json;
-  // cross-validated by speaker, models that had not heard the clip's speaker: 33, 38, 46, 10 taken, 0 moving or
-  // confirming, server/speech/README.md). Before it hears each stretch padded too and a stream's end: 34, 36,
-  // 47 (cross-validated 33, 35, 46, 9, 0); before it: 32, 31, 41, 10, 1 (these clips' figures move by 1-3
-  // with any small change of the decoders, see the README).
-  EXPECT_GE(score.recalled["stop"], 34);  // 97.1 % (grammar, spotter or classifier; the spotter alone 30)
+  // With the word classifier, whose model was trained on these very clips, each also played faster, slower
+  // and over noise (server/speech/word_classifier.json; cross-validated by speaker, models that had not heard
+  // the clip's speaker: 34, 40, 46, 10 taken, 0 moving or confirming, server/speech/README.md). Trained on the
+  // clips as recorded and "yes" at 0.9: 34, 40, 48 (cross-validated 33, 38, 46, 10, 0). Before it hears each
+  // stretch padded too and a stream's end: 34, 36, 47 (cross-validated 33, 35, 46, 9, 0); before it: 32, 31,
+  // 41, 10, 1 (these clips' figures move by 1-3 with any small change of the decoders, see the README).
+  EXPECT_GE(score.recalled["stop"], 35);  // 100 % (grammar, spotter or classifier; the spotter alone 30)
   EXPECT_GE(score.recalled["yes"], 40);   // of 41: 97.6 %
   EXPECT_GE(score.recalled["no"], 48);    // of 51: 94.1 %
   EXPECT_EQ(score.non_command, 214);
@@ -379,6 +406,44 @@ TEST(Speech, AShortUtteranceTheDecodersMissedIsTheWordTheClassifierHeard) {
   const Hypothesis back = hypothesis_from_json(hypothesis_json(h));
   EXPECT_EQ(back.classified, "no");
   EXPECT_DOUBLE_EQ(back.classified_p, 0.97);
+}
+
+// RiskRule::word_threshold_heard: the classifier's word needs less when the grammar decoder's own rejected
+// result was that very word (two acoustic models agreeing). A real "stop" whose clip ends 0.19 s after the
+// voice begins: the grammar decoder heard "stop" and rejected it, the classifier gives "stop" less than
+// word_threshold; taken by the lower threshold, and without it not.
+TEST(Speech, TheClassifiersWordIsTakenSurerWhenTheGrammarDecoderHeardItToo) {
+  const std::vector<Clip> clips = real_clips();
+  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/stop/5f01c798_nohash_0.wav") != std::string::npos; });
+  ASSERT_TRUE(at != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const Audio& a = at->audio;
+  SphinxOptions alone;
+  for (auto& rule : alone.by_risk) rule.word_threshold_heard = 2;
+  SphinxRecognizer agreeing(grammar()), classifier_alone(grammar(), alone);
+  // The front end's noise estimate carries over from stream to stream: the three clips before it in
+  // lfd-tune-speech's run first (a fresh recogniser's classifier gives it 0.74).
+  ASSERT_GE(at - clips.begin(), 3);
+  for (auto c = at - 3; c != at; ++c)
+    for (SphinxRecognizer* r : {&agreeing, &classifier_alone}) (void)r->recognize(c->audio);
+  const SphinxOptions defaults;
+  const SphinxOptions::RiskRule& halts = defaults.by_risk[static_cast<size_t>(Risk::halts)];
+  const auto hs = results(agreeing, a);
+  ASSERT_EQ(hs.size(), 1u);
+  EXPECT_EQ(hs[0].text, "stop");
+  EXPECT_EQ(hs[0].heard, "stop");
+  EXPECT_EQ(hs[0].classified, "stop");
+  EXPECT_GE(hs[0].classified_p, halts.word_threshold_heard);
+  EXPECT_LT(hs[0].classified_p, halts.word_threshold) << "the classifier alone takes it: no clip for the rule";
+  const auto without = results(classifier_alone, a);
+  ASSERT_EQ(without.size(), 1u);
+  EXPECT_TRUE(without[0].rejected()) << without[0].text;
+  EXPECT_EQ(without[0].heard, "stop");
+  EXPECT_DOUBLE_EQ(without[0].classified_p, hs[0].classified_p);  // the same opinion, judged otherwise
+  // Not for moving or teaching commands (never the classifier's), nor for "no": the grammar decoder's "no"
+  // is where much that is not a command ends (70 of the 76 rejected results it gave as "no" on the real
+  // clips, cross-validated, were not a "no").
+  for (Risk r : {Risk::moves, Risk::teaches, Risk::harmless}) EXPECT_GT(defaults.by_risk[static_cast<size_t>(r)].word_threshold_heard, 1.0);
+  for (Risk r : {Risk::halts, Risk::confirms}) EXPECT_GT(defaults.by_risk[static_cast<size_t>(r)].word_threshold_heard, 0.5);
 }
 
 // A stream that ends with no utterance open in its last seconds: the word classifier hears its end (a word

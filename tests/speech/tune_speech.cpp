@@ -24,6 +24,7 @@
 #include <fstream>
 #include <functional>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -57,7 +58,9 @@ int main(int argc, char** argv) {
   std::string enrol;                  // --enrol VOICE: adapt to this voice, then compare
   std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
   double word_threshold = -1;
+  double word_threshold_heard = -1;
   std::string train_words;            // --train-words FILE: train the word classifier on the real clips (of the other folds)
+  std::string augment;                // --augment speed,noise: ... each also played 10 % slower and faster, over another clip's noise
   long enrol_n = 20;
   long every_n = 1;
   bool full_dictionary = false;
@@ -82,6 +85,8 @@ int main(int argc, char** argv) {
       .text("--train-words", &train_words, "FILE", "with --real: train the word classifier on the clips (with --real-fold: of the other folds' speakers, then score fold K's with it) and write its model")
       .action("--no-words", [&] { o.word_model_dir.clear(); }, "no word classifier")
       .number("--word-threshold", &word_threshold, 0, 2, "the probability the word classifier's word needs (every class that takes it)")
+      .text("--augment", &augment, "speed,noise", "with --train-words: each training clip also played 10 % slower and 10 % faster (speed), over a background-noise clip at 10 dB (noise)")
+      .number("--word-threshold-heard", &word_threshold_heard, 0, 2, "... when the grammar decoder's rejected result was that word (2: the other threshold only)")
       .text("--word-model", &o.word_model, "FILE", "the word classifier's model (JSON)")
       .number("--word-max-voice", &o.word_max_voice, 0, 10, "s: the longest voice the word classifier hears")
       .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
@@ -142,6 +147,9 @@ int main(int argc, char** argv) {
   if (word_threshold >= 0)
     for (auto& rule : o.by_risk)
       if (rule.word_threshold <= 1) rule.word_threshold = word_threshold;
+  if (word_threshold_heard >= 0)
+    for (auto& rule : o.by_risk)
+      if (rule.word_threshold <= 1) rule.word_threshold_heard = word_threshold_heard;
   o.small_dictionary = !full_dictionary;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);
@@ -202,18 +210,36 @@ int main(int argc, char** argv) {
       SphinxRecognizer collect(g, feats);
       std::vector<WordSample> samples;
       size_t used = 0;
+      bool augment_speed = false, augment_noise = false;
+      std::stringstream ways(augment);
+      for (std::string w; std::getline(ways, w, ',');) {
+        if (w == "speed") augment_speed = true;
+        else if (w == "noise") augment_noise = true;
+        else {
+          std::fprintf(stderr, "lfd-tune-speech: --augment %s: '%s' is not a way to play a clip (speed, noise, or both: speed,noise)\n", augment.c_str(), w.c_str());
+          return 2;
+        }
+      }
+      std::vector<const Clip*> noises;  // the training folds' background noise, for --augment noise
+      for (const Clip& c : clips)
+        if (c.word == "_silence_" && !in_fold(c)) noises.push_back(&c);
       for (const Clip& c : clips) {
         if (in_fold(c)) continue;
         label = static_cast<int>(std::find(kWordClasses.begin(), kWordClasses.end() - 1, c.word) - kWordClasses.begin());
         into = &samples;
         (void)collect.recognize(played(c));
+        if (augment_speed)
+          for (double f : {0.9, 1.1}) (void)collect.recognize(played(Clip{c.word, c.speaker, c.file, with_speed(c.audio, f)}));
+        if (augment_noise && !noises.empty() && c.word != "_silence_")
+          (void)collect.recognize(played(Clip{c.word, c.speaker, c.file, with_noise(c.audio, noises[used % noises.size()]->audio, 10)}));
         into = nullptr;
         ++used;
       }
       WordModel m = train_word_model(samples);
       const std::string source = LFD_SOURCE_DIR "/";
       m.trained_on = std::to_string(samples.size()) + " utterances of " + std::to_string(used) + " clips in " +
-                     (real.rfind(source, 0) == 0 ? real.substr(source.size()) : real) + (fold.empty() ? "" : " (speakers not in fold " + fold + ")");
+                     (real.rfind(source, 0) == 0 ? real.substr(source.size()) : real) + (fold.empty() ? "" : " (speakers not in fold " + fold + ")") +
+                     (augment.empty() ? "" : ", each clip also played otherwise (--augment " + augment + ")");
       std::ofstream out(train_words);
       out << word_model_json(m).dump() << "\n";
       if (!out.flush()) {

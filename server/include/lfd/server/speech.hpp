@@ -204,10 +204,21 @@ struct SphinxOptions {
     // in a short utterance that the decoders did not accept (rejected, or no word heard) for it to be
     // taken; above 1: never. Moving and teaching commands: never (it knows "stop", "yes", "no" only).
     // Chosen on the real recordings cross-validated by speaker (server/speech/README.md; the classifier
-    // hearing each stretch as it is and padded, the higher of the two): of the 214 non-command clips,
-    // models that had not heard their speakers gave "stop" at most 0.76, "yes" 0.89 ("happy"), "no"
-    // 0.74 and once 0.99 ("learn"); the "yes" they recalled came at 0.90-1.0 but one at 0.88.
+    // hearing each stretch as it is and padded, the higher of the two; its model trained on each clip
+    // also played 10 % faster, slower and over noise): of the 214 non-command clips, models that had not
+    // heard their speakers gave "stop" at most 0.71 ("up"), "yes" to none, "no" 0.81-0.88 three times and
+    // once 0.97 ("learn"); the "stop" they recalled came at 0.97-1.0, the "yes" at 0.89-1.0.
     double word_threshold = 2;
+    // The probability the classifier's word needs when the grammar decoder's own (rejected) result was
+    // that very word: two opinions, from different acoustic models, agreeing on it (the lower of the two
+    // thresholds applies). Cross-validated by speaker, the grammar decoder's rejected "stop" was a "stop"
+    // 2 times in 27 and its "yes" 4 in 7, and the classifier gave none of the others its word; its "no"
+    // was a "no" 6 times in 76, and the classifier gave 4 of the 70 others "no" (0.81-0.97): "no" is where
+    // much that is not a command ends, so not for "no". With the model trained without the played-
+    // otherwise clips (server/speech/README.md) the rule took 2 "yes" (0.72, 0.88) and a "no" (0.93) more
+    // and nothing else; with today's it takes nothing more on those folds, and in-sample one cut-off
+    // "stop" (0.80).
+    double word_threshold_heard = 2;
   };  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
   // level_shift 3, 8 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
@@ -222,12 +233,13 @@ struct SphinxOptions {
   // those are rejected then ("Sorry"), "stop" is done. "no" (harmless) is not vetoed by a word that
   // differs from it only in its vowels.
   // Fields: veto_out_of_grammar, offset, ask_when_heard_otherwise, veto_vowel_variants,
-  // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise, word_threshold.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85},
-                                   {false, -10, false, true, true, true, true, 0.9},
-                                   {true, 0, true, true, false, false, false, 2},
-                                   {true, 0, true, true, false, false, false, 2},
-                                   {true, -10, false, false, true, true, true, 0.95}}};
+  // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise, word_threshold,
+  // word_threshold_heard.
+  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85, 0.75},
+                                   {false, -10, false, true, true, true, true, 0.85, 0.75},
+                                   {true, 0, true, true, false, false, false, 2, 2},
+                                   {true, 0, true, true, false, false, false, 2, 2},
+                                   {true, -10, false, false, true, true, true, 0.95, 2}}};
   // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
   [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
