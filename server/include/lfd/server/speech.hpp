@@ -215,8 +215,8 @@ struct SphinxOptions {
     // 2 times in 27 and its "yes" 4 in 7, and the classifier gave none of the others its word; its "no"
     // was a "no" 6 times in 76, and the classifier gave 4 of the 70 others "no" (0.81-0.97): "no" is where
     // much that is not a command ends, so not for "no". With the model trained without the played-
-    // otherwise clips (server/speech/README.md) the rule took 2 "yes" (0.72, 0.88) and a "no" (0.93) more
-    // and nothing else; with today's it takes nothing more on those folds, and in-sample one cut-off
+    // otherwise clips (server/speech/README.md) the rule (at 0.7, "no" at 0.85) took 2 "yes" (0.72, 0.88)
+    // and a "no" (0.93) more and nothing else; with today's it takes nothing more on those folds, and in-sample one cut-off
     // "stop" (0.80).
     double word_threshold_heard = 2;
   };  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
