@@ -55,12 +55,13 @@ std::vector<Hypothesis> results(SphinxRecognizer& r, const Audio& a) {
   return out;
 }
 
-// The audio of the real clip whose path holds `name` (throws when the recordings are missing).
-Audio clip_audio(const std::vector<Clip>& clips, const std::string& name) {
+// The real clip whose path holds `name`, and its audio (throw when the recordings are missing).
+std::vector<Clip>::const_iterator find_clip(const std::vector<Clip>& clips, const std::string& name) {
   const auto at = std::find_if(clips.begin(), clips.end(), [&](const Clip& c) { return c.file.find(name) != std::string::npos; });
   if (at == clips.end()) throw std::runtime_error("the real recordings are missing from " + real_speech_dir());
-  return at->audio;
+  return at;
 }
+Audio clip_audio(const std::vector<Clip>& clips, const std::string& name) { return find_clip(clips, name)->audio; }
 
 bool heard_stop(const std::vector<Hypothesis>& hs) {
   return std::any_of(hs.begin(), hs.end(), [](const Hypothesis& h) { return h.keyword; });
@@ -172,8 +173,7 @@ TEST(Speech, OutOfGrammarSpeechIsRejected) {
 // openWakeWord feeds them): the first 8 of the 96 numbers of each of the clip's three windows and their sum.
 TEST(Speech, TheWordClassifiersNetworksGiveTheReferenceEmbeddings) {
   const std::vector<Clip> clips = real_clips();
-  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/yes/022cd682_nohash_0.wav") != std::string::npos; });
-  ASSERT_TRUE(at != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const auto at = find_clip(clips, "/yes/022cd682_nohash_0.wav");
   WordClassifier words = WordClassifier::features_only(default_word_model_dir());
   const auto e = words.embeddings(at->audio.samples.data(), at->audio.samples.size());
   const std::vector<std::array<double, 8>> first = {{4.35898, 34.1883, -5.09935, 3.88718, 29.3208, 6.82732, 5.86087, 0.543029},
@@ -315,11 +315,7 @@ TEST(Speech, RealPeopleRecordings) {
 // quieter whose margin the rule rejects.
 TEST(Speech, AResultTheVerifierHeardAlikeIsTakenUnlessItMoves) {
   const std::vector<Clip> clips = real_clips();
-  auto find = [&](const std::string& name) {
-    return std::find_if(clips.begin(), clips.end(), [&](const Clip& c) { return c.file.find(name) != std::string::npos; });
-  };
-  const auto at = find("/no/5f449e17_nohash_0.wav"), moving_clip = find("/right/fdb5155e_nohash_2.wav");
-  ASSERT_TRUE(at != clips.end() && moving_clip != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const auto at = find_clip(clips, "/no/5f449e17_nohash_0.wav"), moving_clip = find_clip(clips, "/right/fdb5155e_nohash_2.wav");
   const Audio no = with_gain(at->audio, -20, 1.5, 301), right = with_gain(moving_clip->audio, 10, 1.5, 301);
   SphinxOptions margin_only, no_words;
   no_words.word_model_dir.clear();  // the rule alone, without the word classifier
@@ -414,8 +410,7 @@ TEST(Speech, AShortUtteranceTheDecodersMissedIsTheWordTheClassifierHeard) {
 // word_threshold; taken by the lower threshold, and without it not.
 TEST(Speech, TheClassifiersWordIsTakenSurerWhenTheGrammarDecoderHeardItToo) {
   const std::vector<Clip> clips = real_clips();
-  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/stop/5f01c798_nohash_0.wav") != std::string::npos; });
-  ASSERT_TRUE(at != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const auto at = find_clip(clips, "/stop/5f01c798_nohash_0.wav");
   const Audio& a = at->audio;
   SphinxOptions alone;
   for (auto& rule : alone.by_risk) rule.word_threshold_heard = 2;
@@ -485,8 +480,7 @@ TEST(Speech, TheStreamsEndIsTheClassifiersWhenNoUtteranceWasOpen) {
 // mode, harmless) and the verifier as "yes" is rejected ("Sorry") instead of done as the wrong command.
 TEST(Speech, AHarmlessResultTheVerifierHeardAsAnotherCommandIsRejected) {
   const std::vector<Clip> clips = real_clips();
-  const auto at = std::find_if(clips.begin(), clips.end(), [](const Clip& c) { return c.file.find("/yes/adebe223_nohash_0.wav") != std::string::npos; });
-  ASSERT_TRUE(at != clips.end()) << "the real recordings are missing from " << real_speech_dir();
+  const auto at = find_clip(clips, "/yes/adebe223_nohash_0.wav");
   SphinxOptions doing, no_words;
   no_words.word_model_dir.clear();  // the rule alone, without the word classifier
   doing.word_model_dir.clear();

@@ -147,6 +147,20 @@ int main(int argc, char** argv) {
   if (word_threshold >= 0)
     for (auto& rule : o.by_risk)
       if (rule.word_threshold <= 1) rule.word_threshold = word_threshold;
+  bool augment_speed = false, augment_noise = false;
+  std::stringstream ways(augment);
+  for (std::string w; std::getline(ways, w, ',');) {
+    if (w == "speed") augment_speed = true;
+    else if (w == "noise") augment_noise = true;
+    else {
+      std::fprintf(stderr, "lfd-tune-speech: --augment %s: '%s' is not a way to play a clip (speed, noise, or both: speed,noise)\n", augment.c_str(), w.c_str());
+      return 2;
+    }
+  }
+  if (!augment.empty() && (train_words.empty() || real.empty())) {
+    std::fprintf(stderr, "lfd-tune-speech: --augment plays the training clips otherwise: it needs --real DIR and --train-words FILE\n");
+    return 2;
+  }
   if (word_threshold_heard >= 0)
     for (auto& rule : o.by_risk)
       if (rule.word_threshold <= 1) rule.word_threshold_heard = word_threshold_heard;
@@ -210,16 +224,6 @@ int main(int argc, char** argv) {
       SphinxRecognizer collect(g, feats);
       std::vector<WordSample> samples;
       size_t used = 0;
-      bool augment_speed = false, augment_noise = false;
-      std::stringstream ways(augment);
-      for (std::string w; std::getline(ways, w, ',');) {
-        if (w == "speed") augment_speed = true;
-        else if (w == "noise") augment_noise = true;
-        else {
-          std::fprintf(stderr, "lfd-tune-speech: --augment %s: '%s' is not a way to play a clip (speed, noise, or both: speed,noise)\n", augment.c_str(), w.c_str());
-          return 2;
-        }
-      }
       std::vector<const Clip*> noises;  // the training folds' background noise, for --augment noise
       for (const Clip& c : clips)
         if (c.word == "_silence_" && !in_fold(c)) noises.push_back(&c);
