@@ -470,7 +470,7 @@ struct SphinxRecognizer::Impl {
     bool out_of_grammar = h.garbage;
     if (out_of_grammar && words.size() == 1 && !rule.veto_vowel_variants)
       out_of_grammar = !pronunciation_variant(g.pronunciations(words[0].substr(0, words[0].find('('))), verifier.pronunciations(vwords[0].substr(0, vwords[0].find('('))));
-    if (opt.accepts(r, h.margin, h.frames, h.phone_errors, out_of_grammar, verifying && words.size() == 1 && verified == heard)) h.text = heard;
+    if (opt.accepts(r, h.margin, h.frames, h.phone_errors, out_of_grammar, verifying && words.size() == 1 && verified == heard, expected.size())) h.text = heard;
     if (!h.text.empty() && verifying && !h.garbage && (rule.ask_when_heard_otherwise || rule.reject_when_heard_otherwise)) {
       try {
         if (!same_meaning(commands.parse(verified), commands.parse(heard))) {

@@ -441,6 +441,44 @@ TEST(Speech, TheClassifiersWordIsTakenSurerWhenTheGrammarDecoderHeardItToo) {
   for (Risk r : {Risk::halts, Risk::confirms}) EXPECT_GT(defaults.by_risk[static_cast<size_t>(r)].word_threshold_heard, 0.5);
 }
 
+// RiskRule::min_frames_per_phone: a moving command whose words span fewer frames than a person could say
+// them in is not believed. A real "right" on a microphone 10 dB quieter, as lfd-tune-speech --real default
+// --gain -10 plays it: the grammar decoder and the verifier both heard "move right", in about 0.26 s.
+TEST(Speech, AMovingCommandSaidFasterThanAPersonCanIsNotBelieved) {
+  const std::vector<Clip> clips = real_clips();
+  const auto at = find_clip(clips, "/right/fdb5155e_nohash_0.wav");
+  SphinxOptions no_floor;
+  for (auto& rule : no_floor.by_risk) rule.min_frames_per_phone = 0;
+  SphinxRecognizer floored(grammar()), unfloored(grammar(), no_floor);
+  // The front end's noise estimate carries over from stream to stream: the three clips before it in that
+  // run first.
+  ASSERT_GE(at - clips.begin(), 3);
+  for (auto c = at - 3; c != at; ++c)
+    for (SphinxRecognizer* r : {&floored, &unfloored}) (void)r->recognize(with_gain(c->audio, -10, 1.5, 301));
+  const Audio right = with_gain(at->audio, -10, 1.5, 301);
+  const SphinxOptions defaults;
+  const double floor = defaults.by_risk[static_cast<size_t>(Risk::moves)].min_frames_per_phone;
+  const auto without = results(unfloored, right);
+  ASSERT_EQ(without.size(), 1u);
+  EXPECT_EQ(without[0].text, "move right") << "taken without the floor: the clip shows the rule at work";
+  EXPECT_EQ(without[0].verified, "move right");
+  EXPECT_LT(without[0].frames, floor * 6);  // M UW V R AY T
+  const auto with = results(floored, right);
+  ASSERT_EQ(with.size(), 1u);
+  EXPECT_EQ(with[0].heard, "move right");
+  EXPECT_TRUE(with[0].rejected()) << "a \"right\" taken as \"move right\" in " << with[0].frames << " frames";
+  EXPECT_EQ(with[0].frames, without[0].frames);  // the same decode, judged otherwise
+  // The rule itself, exactly at the floor: 5.5 frames a phone for moving and teaching commands, whatever
+  // their margin; none for "stop", "yes", "no" (espeak-ng's commands span 6.8 and more).
+  EXPECT_DOUBLE_EQ(floor, 5.5);
+  for (Risk r : {Risk::moves, Risk::teaches}) {
+    EXPECT_TRUE(defaults.accepts(r, 50, 33, 0.5, false, false, 6)) << risk_name(r);
+    EXPECT_FALSE(defaults.accepts(r, 50, 32, 0.5, false, false, 6)) << risk_name(r);
+    EXPECT_TRUE(defaults.accepts(r, 50, 32, 0.5, false, false, 0)) << "no pronunciation known: no floor";
+  }
+  for (Risk r : {Risk::halts, Risk::confirms, Risk::harmless}) EXPECT_TRUE(defaults.accepts(r, 50, 3, 0.5, false, false, 3)) << risk_name(r);
+}
+
 // A stream that ends with no utterance open in its last seconds: the word classifier hears its end (a word
 // cut off by the end before the voice detector's 10 frames), as it hears an utterance, twice (as it is and
 // padded with its floor). A stream whose last utterance ended within them: not. Background noise is never a

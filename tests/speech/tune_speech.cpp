@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   std::string fold;                   // --real-fold K/N: adapt to the other folds' speakers, score fold K's
   double word_threshold = -1;
   double word_threshold_heard = -1;
+  double min_frames_per_phone = -1;   // --min-frames-per-phone: for the classes that have a floor (moving, teaching)
   std::string train_words;            // --train-words FILE: train the word classifier on the real clips (of the other folds)
   std::string augment;                // --augment speed,noise: ... each also played 10 % slower and faster, over another clip's noise
   long enrol_n = 20;
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
       .number("--word-threshold", &word_threshold, 0, 2, "the probability the word classifier's word needs (every class that takes it)")
       .text("--augment", &augment, "speed,noise", "with --train-words: each training clip also played 10 % slower and 10 % faster (speed), over a background-noise clip at 10 dB (noise)")
       .number("--word-threshold-heard", &word_threshold_heard, 0, 2, "... when the grammar decoder's rejected result was that word (2: the other threshold only)")
+      .number("--min-frames-per-phone", &min_frames_per_phone, 0, 20, "the fewest frames per phone a moving or teaching command may span (0: no floor)")
       .text("--word-model", &o.word_model, "FILE", "the word classifier's model (JSON)")
       .number("--word-max-voice", &o.word_max_voice, 0, 10, "s: the longest voice the word classifier hears")
       .text("--real-fold", &fold, "K/N", "with --real: adapt to the clips of the speakers not in fold K of N, then score fold K's clips")
@@ -164,6 +166,9 @@ int main(int argc, char** argv) {
   if (word_threshold_heard >= 0)
     for (auto& rule : o.by_risk)
       if (rule.word_threshold <= 1) rule.word_threshold_heard = word_threshold_heard;
+  if (min_frames_per_phone >= 0)
+    for (auto& rule : o.by_risk)
+      if (rule.min_frames_per_phone > 0) rule.min_frames_per_phone = min_frames_per_phone;
   o.small_dictionary = !full_dictionary;
   every = static_cast<size_t>(every_n);
   const CommandGrammar g(load_config().objects);

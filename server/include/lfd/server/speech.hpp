@@ -219,6 +219,13 @@ struct SphinxOptions {
     // and a "no" (0.93) more and nothing else; with today's it takes nothing more on those folds, and in-sample one cut-off
     // "stop" (0.80).
     double word_threshold_heard = 2;
+    // The fewest frames (10 ms) per phone of its pronunciation the result's words may span: a command said
+    // faster is not believed. The grammar decoder fits a whole command into a short word: real people's
+    // "right" was heard as "move right" in 0.26 and 0.31 s (4.3 and 5.2 frames per phone; the verifier
+    // heard it so too), and a "three" as "turn right" in 0.23 s (3.8), where the HMMs' own floor is 3. espeak-ng's
+    // commands at 175 words a minute span 6.8 frames per phone and more (its moving ones 7.8: lfd-tune-speech
+    // --set in); natural fast speech is about 15 phones a second (6.7). 0: no floor.
+    double min_frames_per_phone = 0;
   };  // Chosen on the real recordings and the calibration voices (1168 synthesized utterances): "stop" may
   // be out of the grammar's words if it scores 5 above the rule (a needless stop is cheap; with
   // level_shift 3, 8 of the 214 non-command clips stop the robot, 32 of 35 "stop" heard with the
@@ -234,15 +241,20 @@ struct SphinxOptions {
   // differs from it only in its vowels.
   // Fields: veto_out_of_grammar, offset, ask_when_heard_otherwise, veto_vowel_variants,
   // accept_when_verified, accept_verified_alone, reject_when_heard_otherwise, word_threshold,
-  // word_threshold_heard.
-  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85, 0.75},
-                                   {false, -10, false, true, true, true, true, 0.85, 0.75},
-                                   {true, 0, true, true, false, false, false, 2, 2},
-                                   {true, 0, true, true, false, false, false, 2, 2},
-                                   {true, -10, false, false, true, true, true, 0.95, 2}}};
+  // word_threshold_heard, min_frames_per_phone. Moving and teaching commands need 5.5 frames a phone
+  // (18 phones a second); the others none ("stop" is never refused for being quick, and "yes"/"no" are
+  // one word the decoders cannot squeeze a longer command into).
+  std::array<RiskRule, 5> by_risk{{{false, 5, false, true, true, true, false, 0.85, 0.75, 0},
+                                   {false, -10, false, true, true, true, true, 0.85, 0.75, 0},
+                                   {true, 0, true, true, false, false, false, 2, 2, 5.5},
+                                   {true, 0, true, true, false, false, false, 2, 2, 5.5},
+                                   {true, -10, false, false, true, true, true, 0.95, 2, 0}}};
   // `verified_alike`: the result is one word and the verifier heard that very word (accept_when_verified).
-  [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false) const {
+  // `phones`: the phones of the result's pronunciation (0: unknown, no floor on its frames).
+  [[nodiscard]] bool accepts(Risk r, double margin, int frames, double phone_errors, bool out_of_grammar, bool verified_alike = false,
+                             size_t phones = 0) const {
     const RiskRule& rule = by_risk[static_cast<size_t>(r)];
+    if (frames < rule.min_frames_per_phone * static_cast<double>(phones)) return false;
     if (rule.accept_when_verified && verified_alike) return true;
     if (rule.veto_out_of_grammar && out_of_grammar) return false;
     return phone_errors <= max_phone_errors &&
