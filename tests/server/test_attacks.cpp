@@ -31,6 +31,7 @@
 #include "lfd/server/guard.hpp"
 #include "lfd/server/http.hpp"
 #include "sanitized.hpp"
+#include "scratch.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
 
@@ -51,8 +52,7 @@ using Server = RunningServer;
 
 AppOptions options(const std::string& name) {
   AppOptions o;
-  o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-attack-" + name + "-" + std::to_string(::getpid()))).string();
-  fs::remove_all(o.data_dir);
+  o.data_dir = lfd::test::scratch_path("attack-" + name).string();
   o.sim_speed = 0;
   return o;
 }
@@ -206,8 +206,7 @@ TEST(Attack, AClientThatSendsAWholeLargeBodyFirstReadsThe413) {
 
 // The containment check compared string prefixes: /x/lfd-data starts with /x/lfd.
 TEST(Attack, NoFileOutsideTheWebRoot) {
-  const fs::path base = fs::path(::testing::TempDir()) / ("lfd-contain-" + std::to_string(::getpid()));
-  fs::remove_all(base);
+  const fs::path base = lfd::test::scratch_path("contain");
   fs::create_directories(base / "lfd");
   std::ofstream(base / "lfd" / "index.html") << "<html>dashboard</html>";
   AppOptions o = options("contain");
@@ -642,8 +641,7 @@ TEST(Attack, BadFilesAreKeptAsideAndIdsAreNeverReused) {
 // With --tls-cert/--tls-key the same port serves HTTPS and WSS (a client verifies the certificate),
 // plain text on it gets no answer, and files that cannot be used are a clear error at start.
 TEST(Attack, TlsServesHttpsAndWssAndNothingInPlainText) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("lfd-tls-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = lfd::test::scratch_path("tls");
   fs::create_directories(dir);
   const std::string cert = (dir / "cert.pem").string(), key = (dir / "key.pem").string(), other = (dir / "other.pem").string();
   auto openssl = [&](const std::string& args) { return std::system(("openssl " + args + " >/dev/null 2>&1").c_str()); };

@@ -17,6 +17,7 @@
 
 #include "lfd/demonstration.hpp"
 #include "lfd/skill.hpp"
+#include "scratch.hpp"
 #include "server/client.hpp"
 
 using namespace lfd;
@@ -79,10 +80,8 @@ std::optional<Result> try_post(ServerProcess& s, const std::string& t, const std
 }  // namespace
 
 TEST(Persistence, KillNineLosesAtMostTheDemonstrationBeingRecorded) {
-  const std::string dir = (fs::path(::testing::TempDir()) / ("lfd-crash-" + std::to_string(::getpid()))).string();
+  const std::string dir = lfd::test::scratch_path("crash").string();
   const std::string log = dir + ".log";
-  fs::remove_all(dir);
-  fs::remove(log);
   std::mt19937 rng(7);
   size_t acknowledged = 0;  // demonstrations the server answered 200 for: they must survive
   const int cells[][2] = {{4, 1}, {2, 3}, {5, 3}, {3, 2}, {1, 2}};

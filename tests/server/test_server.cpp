@@ -26,6 +26,7 @@
 #include "lfd/server/views.hpp"
 #include "fake_backend.hpp"
 #include "sanitized.hpp"
+#include "scratch.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
 
@@ -90,8 +91,7 @@ std::string read_file(const fs::path& p) {
 
 AppOptions options(const std::string& name) {
   AppOptions o;
-  o.data_dir = (fs::path(::testing::TempDir()) / ("lfd-server-" + name + "-" + std::to_string(::getpid()))).string();
-  fs::remove_all(o.data_dir);
+  o.data_dir = lfd::test::scratch_path("server-" + name).string();
   o.sim_speed = 0;  // as fast as the machine allows
   return o;
 }

@@ -26,6 +26,7 @@
 #include "lfd/server/recognizer_process.hpp"
 #include "server/client.hpp"
 #include "server/running.hpp"
+#include "scratch.hpp"
 #include "speech/corpus.hpp"
 
 using namespace lfd;
@@ -940,8 +941,7 @@ TEST(Speech, WavFilesInAnyCommonFormat) {
 // POST /speech/recognize) has a grammar with it, without a restart.
 TEST(Speech, AnObjectNamedByVoiceIsHeardByItsNameWithoutARestart) {
   AppOptions o;
-  o.data_dir = ::testing::TempDir() + "/lfd-speech-named-" + std::to_string(::getpid());
-  std::filesystem::remove_all(o.data_dir);
+  o.data_dir = lfd::test::scratch_path("speech-named").string();
   o.sim_speed = 0;
   RunningServer s(o);
   const Utterance naming = make_utterance("the new object is the red cup", "en-us", 160, 3);
@@ -979,7 +979,7 @@ TEST(Speech, AnObjectNamedByVoiceIsHeardByItsNameWithoutARestart) {
 
 TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
   AppOptions o;
-  o.data_dir = ::testing::TempDir() + "/lfd-speech-server-" + std::to_string(::getpid());
+  o.data_dir = lfd::test::scratch_path("speech-server").string();
   o.sim_speed = 0;
   App app(o);
   HttpServer http(app, "127.0.0.1", 0);
@@ -1051,7 +1051,7 @@ TEST(Speech, TheServerRecognisesWavFilesAndDictation) {
 // it, so a typed "stop" waited for the decoding of whatever audio had been sent).
 TEST(Speech, ATypedCommandDoesNotWaitForTheAudioBeforeIt) {
   AppOptions o;
-  o.data_dir = ::testing::TempDir() + "/lfd-speech-typed-" + std::to_string(::getpid());
+  o.data_dir = lfd::test::scratch_path("speech-typed").string();
   o.sim_speed = 0;
   RunningServer s(o);
   WsClient c(s.port, s.app->token());
@@ -1420,7 +1420,7 @@ TEST(Speech, ARecogniserThatCannotStartIsAnError) {
 // only after "yes": the reply is the question, the state says what is asked, nothing moves before.
 TEST(Speech, AResultTheRecogniserWasNotSureOfIsAskedAbout) {
   AppOptions o;
-  o.data_dir = ::testing::TempDir() + "/lfd-speech-ask-" + std::to_string(::getpid());
+  o.data_dir = lfd::test::scratch_path("speech-ask").string();
   o.sim_speed = 0;
   RunningServer s(o);
   Hypothesis h;
