@@ -17,6 +17,7 @@ add_library(lfd_core
   src/objects.cpp
   src/session.cpp
   src/cli.cpp
+  src/json.cpp
 )
 target_include_directories(lfd_core PUBLIC include ${urdfdom_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(lfd_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json ${urdfdom_LIBRARIES} ${orocos_kdl_LIBRARIES})

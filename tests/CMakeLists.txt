@@ -15,7 +15,7 @@ function(lfd_use_test_pch target)
   endif()
 endfunction()
 
-set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn timing conditioning config command objects session cli)
+set(LFD_UNIT_TESTS robot_model task_space dtw promp precision correction controller demonstration skill learn timing conditioning config command objects session cli json)
 foreach(t ${LFD_UNIT_TESTS})
   add_executable(test_${t} unit/test_${t}.cpp)
   target_include_directories(test_${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 
 namespace lfd {
 
@@ -85,7 +86,7 @@ json read_config_document(const std::filesystem::path& path, int depth) {
   if (!in) throw Error("cannot read config file '" + path.string() + "'");
   json j;
   try {
-    j = json::parse(in);
+    j = parse_json(in);
   } catch (const json::parse_error& e) {
     throw Error("config '" + path.string() + "': malformed JSON: " + e.what());
   }

@@ -15,6 +15,7 @@
 
 #include "lfd/demonstration.hpp"
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/names.hpp"
 
 namespace lfd {
@@ -248,7 +249,7 @@ Skill skill_from_json(const json& j) {
 Skill skill_from_text(const std::string& t) {
   json j;
   try {
-    j = json::parse(t);
+    j = parse_json(t);
   } catch (const json::exception& e) {  // parse errors and numbers out of range (1e400)
     throw Error(std::string("skill: malformed JSON: ") + e.what(), "an lfd-skill JSON document");
   }

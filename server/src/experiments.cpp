@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/storage.hpp"
 #include "lfd/skill.hpp"
 
@@ -68,7 +69,7 @@ void ExperimentRunner::restore() {
       if (!n) throw Error("not an experiment's file (exp-N.json)");
       json j;
       try {
-        j = json::parse(read_text_file(p, 64u << 20));
+        j = parse_json(read_text_file(p, 64u << 20));
       } catch (const json::exception& e) {
         throw Error(std::string("malformed JSON: ") + e.what());
       }

@@ -25,6 +25,7 @@
 #include <boost/beast/websocket/ssl.hpp>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/guard.hpp"
 
@@ -295,7 +296,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
   std::vector<json> process(const std::string& msg, bool binary, std::optional<std::string>& audio_event) {
     if (binary) return {};
     json reply = {{"type", "reply"}};
-    const json m = json::parse(msg, nullptr, false);
+    const json m = parse_json_or_discarded(msg);
     const std::string type = m.is_object() && m.contains("type") && m["type"].is_string() ? m["type"].get<std::string>() : "";
     if (type == "audio_start") {
       commanded_ = true;
@@ -333,7 +334,10 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
       return {reply};
     }
     reply["status"] = 400;
-    reply["result"] = {{"error", m.is_discarded() ? "malformed JSON message" : "unknown message"},
+    const std::string what = !m.is_discarded() ? "unknown message"
+                             : json_too_deep(msg) ? "JSON message nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects"
+                                                  : "malformed JSON message";
+    reply["result"] = {{"error", what},
                        {"detail", "{\"type\": \"command\", \"text\": \"...\"}, {\"type\": \"audio_start\"} or {\"type\": \"audio_end\"}"}};
     return {reply};
   }

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/storage.hpp"
 #include "lfd/skill.hpp"
 
@@ -39,7 +40,7 @@ NamedObjects::NamedObjects(std::filesystem::path dir, std::map<std::string, std:
   std::error_code ec;
   if (std::filesystem::exists(file_, ec)) {
     try {
-      catalog_ = ObjectCatalog::from_json(configured, json::parse(read_text_file(file_, 1 << 20)));
+      catalog_ = ObjectCatalog::from_json(configured, parse_json(read_text_file(file_, 1 << 20)));
     } catch (const std::exception& e) {  // unparseable, a name in use, ...: kept aside, never fatal
       kept_aside_ = keep_file_aside(file_, e.what());
     }

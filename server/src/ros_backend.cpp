@@ -31,6 +31,7 @@
 #include <sound_play/SoundRequest.h>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/objects.hpp"
 #include "lfd/perception/markers.hpp"
 
@@ -268,7 +269,7 @@ void RosBackend::connect_loop() {
           }));
   }
   node->drawing = nh.subscribe<std_msgs::String>(cfg_.sim_drawing, 2, boost::function<void(const std_msgs::String::ConstPtr&)>([this](const std_msgs::String::ConstPtr& m) {
-    json j = json::parse(m->data, nullptr, false);
+    json j = parse_json_or_discarded(m->data);
     if (j.is_discarded()) return;
     std::lock_guard<std::mutex> lock(mu_);
     drawing_ = std::move(j);

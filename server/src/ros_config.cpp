@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/ros_config.hpp"
 
 namespace lfd::server {
@@ -14,7 +15,7 @@ using nlohmann::json;
 RosConfig load_ros_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw Error("cannot read the ROS config " + path, "a JSON file like server/ros/pr2.json");
-  const json j = json::parse(in, nullptr, false);
+  const json j = parse_json_or_discarded(in);
   if (j.is_discarded() || !j.is_object()) throw Error("the ROS config " + path + " is not a JSON object");
   RosConfig c;
   auto str = [&](const json& o, const char* key, std::string& out) {

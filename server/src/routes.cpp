@@ -4,6 +4,7 @@
 #include <set>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/guard.hpp"
 
 namespace lfd::server {
@@ -20,7 +21,7 @@ HttpResponse error_response(int status, const std::string& what, const json& det
 
 json body_json(const HttpRequest& req) {
   try {
-    return json::parse(req.body);
+    return parse_json(req.body);
   } catch (const json::exception& e) {  // parse errors and out-of-range numbers (1e400)
     throw Error(std::string("malformed JSON: ") + e.what(), "a JSON object");
   }

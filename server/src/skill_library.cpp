@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/storage.hpp"
 
 namespace lfd::server {
@@ -69,7 +70,7 @@ json SkillLibrary::list() const {
   for (const auto& p : files) {
     const std::string name = p.stem().string();
     try {
-      const StoredSkill s = from_document(name, json::parse(read_text_file(p, kMaxSkillFile)));
+      const StoredSkill s = from_document(name, parse_json(read_text_file(p, kMaxSkillFile)));
       out.push_back({{"name", name}, {"demonstrations", s.demonstrations.size()}, {"learned", s.skill.learned()}, {"task_spaces", s.skill.pool.size()}});
     } catch (const std::exception& e) {
       out.push_back({{"name", name}, {"error", e.what()}});
@@ -94,7 +95,7 @@ json SkillLibrary::document(const std::string& name) const {
   std::lock_guard<std::mutex> lock(mu_);
   std::error_code ec;
   if (!fs::exists(file(name), ec)) throw Error("no skill '" + name + "'", "a name from GET /api/v1/skills");
-  json j = json::parse(read_text_file(file(name), kMaxSkillFile));
+  json j = parse_json(read_text_file(file(name), kMaxSkillFile));
   (void)from_document(name, j);
   return j;
 }
@@ -139,7 +140,7 @@ std::optional<SkillLibrary::Held> SkillLibrary::held() const {
     std::lock_guard<std::mutex> lock(mu_);
     std::ifstream in(held_file());
     if (!in) return std::nullopt;
-    j = nlohmann::json::parse(in, nullptr, false);
+    j = parse_json_or_discarded(in);
   }
   if (!j.is_object() || !j.contains("name") || !j["name"].is_string()) return std::nullopt;
   Held h{j["name"].get<std::string>(), j.value("fingerprint", nlohmann::json())};

@@ -5,6 +5,7 @@
 #include <system_error>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/server/storage.hpp"
 #include "lfd/skill.hpp"
 
@@ -76,7 +77,7 @@ nlohmann::json SpeakerStore::list() const {
     nlohmann::json s = {{"name", name}, {"recorded", recorded}, {"adapted", fs::exists(d / "mllr_matrix")}};
     if (fs::exists(d / "adaptation.json")) {
       try {
-        const auto a = nlohmann::json::parse(read_text_file(d / "adaptation.json", 4096));
+        const auto a = parse_json(read_text_file(d / "adaptation.json", 4096));
         s["utterances"] = a.value("utterances", 0);
         s["seconds"] = a.value("seconds", 0.0);
       } catch (const std::exception&) {

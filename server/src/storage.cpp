@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/session.hpp"
 
 namespace lfd::server {
@@ -186,7 +187,7 @@ Restored Storage::restore(const TaskSpacePool& given, const LearnOptions& learn,
   const fs::path cp = dir_ / "calibration.json";
   if (fs::exists(cp, ec)) {
     try {
-      const json j = json::parse(read_text_file(cp, kMaxFile));
+      const json j = parse_json(read_text_file(cp, kMaxFile));
       if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("motions") || !j["motions"].is_array())
         throw Error("not a calibration file (format_version 1 with a motions array)");
       std::vector<Demonstration> motions;
@@ -208,7 +209,7 @@ Restored Storage::restore(const TaskSpacePool& given, const LearnOptions& learn,
   const fs::path rp = dir_ / "last_reproduction.json";
   if (fs::exists(rp, ec)) {
     try {
-      json j = json::parse(read_text_file(rp, kMaxFile));
+      json j = parse_json(read_text_file(rp, kMaxFile));
       if (!j.is_object() || j.value("format_version", 0) != 1 || !j.contains("result") || !j["result"].is_object() ||
           !j["result"].contains("drawn") || !j["result"]["drawn"].is_boolean() || !j["result"].contains("strokes_cm") ||
           !j["result"]["strokes_cm"].is_array())
@@ -228,7 +229,7 @@ Restored Storage::restore(const TaskSpacePool& given, const LearnOptions& learn,
   }
   for (const auto& p : files) {
     try {
-      Demonstration d = demonstration_from_json(json::parse(read_text_file(p, kMaxFile)));
+      Demonstration d = demonstration_from_json(parse_json(read_text_file(p, kMaxFile)));
       if (d.id != p.stem().string()) throw Error("its id '" + d.id + "' is not its file name");
       if (demonstration_number(d.id) <= 0) throw Error("its id '" + d.id + "' is not demo-N");
       // Without a usable skill the demonstrations say the pool (all one, from before a naming or not).

@@ -10,6 +10,7 @@
 #include <opencv2/dnn.hpp>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 
 namespace lfd::server {
 
@@ -178,7 +179,7 @@ WordClassifier::WordClassifier(const std::filesystem::path& dir, const std::file
   std::ifstream in(file);
   if (!in) throw Error("the word classifier's model " + file.string() + " cannot be read", "lfd-tune-speech --real default --train-words FILE writes one");
   try {
-    impl_->model = word_model_from_json(nlohmann::json::parse(in));
+    impl_->model = word_model_from_json(parse_json(in));
   } catch (const nlohmann::json::exception& e) {
     throw Error("the word classifier's model " + file.string() + " is not JSON: " + e.what());
   }

@@ -11,6 +11,7 @@
 
 #include "lfd/config.hpp"
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/skill.hpp"
 #include "lfd/sim/experiment_cli.hpp"
 #include "lfd/sim/plots.hpp"
@@ -30,7 +31,7 @@ json read_json(const std::string& path, const std::string& what) {
   std::ifstream in(path);
   if (!in) throw Error("cannot read " + what + " '" + path + "'");
   try {
-    return json::parse(in);
+    return parse_json(in);
   } catch (const json::exception& e) {
     throw Error(what + " '" + path + "' is not JSON: " + e.what());
   }
@@ -260,7 +261,7 @@ std::string run_file(const std::string& dir, const StudyRun& run) { return (fs::
 std::optional<json> finished_run(const std::string& dir, const StudyRun& run) {
   std::ifstream in(run_file(dir, run));
   if (!in) return std::nullopt;
-  const json j = json::parse(in, nullptr, false);
+  const json j = parse_json_or_discarded(in);
   if (j.is_discarded() || !j.is_object() || j.value("options", json()) != run.options ||
       !(j.contains("summary") && j.contains("sigma_max") && j.contains("calibrated")))
     return std::nullopt;

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include <boost/asio/ip/tcp.hpp>
@@ -353,6 +354,69 @@ TEST(Attack, HugeMessagesAndCommandsAreRefusedAtOnce) {
   ASSERT_TRUE(reply);
   EXPECT_EQ((*reply)["status"], 422);
   EXPECT_TRUE(s.alive());
+}
+
+// Copying, comparing and writing a JSON value recurse once per level: a request body of a million
+// nested arrays overflowed the handler thread's stack and took the server down (2026-12-25). Every route
+// that takes a body, every stream message and every file the server reads back refuses JSON nested
+// deeper than kMaxJsonDepth with a 400 or by keeping the file aside.
+TEST(Attack, DeeplyNestedJsonIsA400NeverACrash) {
+  const AppOptions o = options("deep");
+  const std::string nest = std::string(400000, '[') + std::string(400000, ']');
+  const std::string deep_object = [] {
+    std::string t;
+    for (int i = 0; i < 150000; ++i) t += "{\"a\":";
+    return t + "1" + std::string(150000, '}');
+  }();
+  fs::create_directories(fs::path(o.data_dir) / "demonstrations");
+  fs::create_directories(fs::path(o.data_dir) / "skills");
+  std::ofstream(fs::path(o.data_dir) / "demonstrations" / "demo-1.json") << deep_object;
+  std::ofstream(fs::path(o.data_dir) / "skills" / "deep.json") << "{\"format\": " << nest << "}";
+  Server s(o);
+  EXPECT_TRUE(fs::exists(fs::path(o.data_dir) / "demonstrations" / "demo-1.json.rejected"));
+  EXPECT_TRUE(s.get("/api/v1/demonstrations").j().empty());
+  const json skills = s.get("/api/v1/skills").j()["skills"];
+  ASSERT_EQ(skills.size(), 1u) << skills.dump();
+  EXPECT_NE(skills[0].value("error", "").find("nested deeper"), std::string::npos) << skills.dump();
+  // A stored skill that does not read is the server's own error (500, as for any damaged file), with why.
+  const Result load = s.get("/api/v1/skills/deep");
+  EXPECT_EQ(load.status, 500) << load.body;
+  EXPECT_NE(load.body.find("nested deeper than 64"), std::string::npos) << load.body;
+  // Every route that takes a body, from the server's own list; those that read JSON say why.
+  const std::set<std::string> reads_json = {"POST /api/v1/commands",    "PUT /api/v1/sim/scene",         "PUT /api/v1/skills/{id}",
+                                            "POST /api/v1/experiments", "PUT /api/v1/speakers/active", "PUT /api/v1/demonstrations/{id}"};
+  int json_routes = 0;
+  for (const json& r : s.get("/api/v1/routes").j()) {
+    const std::string method = r["method"], path = r["path"];
+    if (method != "POST" && method != "PUT") continue;
+    std::string target = path;
+    if (const auto at = target.find("{id}"); at != std::string::npos) target.replace(at, 4, path.find("demonstrations") != std::string::npos ? "demo-1" : "x1");
+    for (const std::string& body : {nest, "{\"text\": " + nest + "}", deep_object}) {
+      const Result res = request(s.port, method == "POST" ? http::verb::post : http::verb::put, target, body, s.app->token());
+      EXPECT_GE(res.status, 200) << method << " " << target << ": " << res.body.substr(0, 200);
+      EXPECT_LT(res.status, 500) << method << " " << target << ": " << res.body.substr(0, 200);
+      if (reads_json.count(method + " " + path)) {
+        EXPECT_EQ(res.status, 400) << method << " " << target;
+        EXPECT_NE(res.body.find("nested deeper than 64"), std::string::npos) << method << " " << target << ": " << res.body.substr(0, 200);
+      }
+      ASSERT_TRUE(s.alive()) << method << " " << target;
+    }
+    json_routes += reads_json.count(method + " " + path) ? 1 : 0;
+  }
+  EXPECT_EQ(json_routes, static_cast<int>(reads_json.size()));
+  // Over the stream: a command whose text is nested a million levels (under the message limit).
+  WsClient c(s.port, s.app->token());
+  c.ws.write(net::buffer("{\"type\": \"command\", \"text\": " + nest + "}"));
+  const auto reply = c.until([](const json& m) { return m["type"] == "reply"; });
+  ASSERT_TRUE(reply);
+  EXPECT_EQ((*reply)["status"], 400);
+  EXPECT_NE((*reply)["result"].value("error", "").find("nested deeper"), std::string::npos) << reply->dump();
+  c.ws.write(net::buffer(std::string(900000, '[')));
+  const auto reply2 = c.until([](const json& m) { return m["type"] == "reply"; });
+  ASSERT_TRUE(reply2);
+  EXPECT_EQ((*reply2)["status"], 400);
+  EXPECT_TRUE(s.alive());
+  EXPECT_EQ(s.say("pay attention").status, 200);
 }
 
 // Stream clients used a polling thread each (2 ms): 200 of them cost a core.
