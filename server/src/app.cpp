@@ -981,17 +981,23 @@ HttpResponse App::command(const json& t) {
   return json_response(200, out);
 }
 
-HttpResponse App::route(const HttpRequest& req) {
-  const std::string api = "/api/v1";
-  const bool in_api = req.path.rfind(api, 0) == 0;
-  const std::string p = in_api ? req.path.substr(api.size()) : "";
+namespace {
+const std::string kApi = "/api/v1";
+bool in_api(const HttpRequest& req) { return req.path.rfind(kApi, 0) == 0; }
+}  // namespace
+
+std::optional<HttpResponse> App::refuse_head(const HttpRequest& head) const {
+  const std::string method = head.method == "HEAD" ? "GET" : head.method;  // HEAD is GET without the body
   // /health alone is public (a liveness probe); the dashboard's files carry no data.
-  if (const auto refused = refuse(req, in_api && routes_.needs_token(req.method, p))) return *refused;
-  if (!in_api) {
-    if (req.method != "GET") return error(405, "only GET is served outside /api/v1");
-    return static_file(req.path);
-  }
-  return routes_.dispatch(req, p);
+  if (const auto refused = refuse(head, in_api(head) && routes_.needs_token(method, head.path.substr(kApi.size())))) return refused;
+  if (!in_api(head) && method != "GET") return error(405, "only GET is served outside /api/v1");
+  return std::nullopt;
+}
+
+HttpResponse App::route(const HttpRequest& req) {
+  if (const auto refused = refuse_head(req)) return *refused;
+  if (!in_api(req)) return static_file(req.path);
+  return routes_.dispatch(req, req.path.substr(kApi.size()));
 }
 
 std::string App::teachable() {

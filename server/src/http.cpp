@@ -462,6 +462,17 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
                        token_equal(auth.substr(7), srv_.app.token());
     const size_t limit = skill ? srv_.lim.max_skill_body : srv_.lim.max_body;
     if (const auto length = parser_->content_length(); length && *length > limit) return on_read(http::error::body_limit, n);
+    // A body is read only for a request that may be served: without the token (or from a Host not
+    // served) it is answered now and its body dropped as it comes, never held.
+    if (parser_->chunked() || parser_->content_length().value_or(0) > 0) {
+      std::optional<HttpResponse> refused;
+      try {
+        refused = srv_.app.refuse_head(to_request(h));
+      } catch (const Error& e) {
+        refused = error_response(400, e.what(), e.accepted());
+      }
+      if (refused) return respond(*refused, h.version() == 10 ? 10 : 11, false, false, true);
+    }
     parser_->body_limit(limit);  // a chunked body is counted against it as it comes
     http::async_read(stream_, buf_, *parser_, beast::bind_front_handler(&HttpSession<Stream>::on_read, this->shared_from_this()));
   }

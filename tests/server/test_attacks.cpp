@@ -194,6 +194,45 @@ TEST(Attack, ClientErrorsAre4xxNot500) {
 }
 
 // A client that sends its whole body before reading (Python's urllib) got a reset instead of the 413.
+// Every body up to 1 MiB was read before the token was checked: 3000 connections without it, each
+// sending a header and 1 MiB, held 1.3 GB of the server's memory until their read timeout (4096, the
+// connection cap, would hold 4 GB). Now a request with a body that will be refused (no token, a Host not
+// served, a method outside /api/v1) is answered at its header and its body dropped as it comes: the
+// answer arrives before any byte of the body is sent.
+TEST(Attack, ABodyIsNotReadForARequestThatWillBeRefused) {
+  Server s(options("body-refused"));
+  const std::string token = s.app->token();
+  auto head = [](const std::string& request_line, const std::string& fields) { return request_line + " HTTP/1.1\r\n" + fields + "\r\n"; };
+  const std::string json_body = "Content-Type: application/json\r\nContent-Length: 1000000\r\n";
+  const std::string no_token = raw(s.port, head("POST /api/v1/commands", "Host: 127.0.0.1\r\n" + json_body));
+  EXPECT_EQ(status_of(no_token), 401) << no_token;
+  EXPECT_NE(no_token.find("missing access token"), std::string::npos) << no_token;
+  const std::string wrong = raw(s.port, head("PUT /api/v1/skills/big", "Host: 127.0.0.1\r\nAuthorization: Bearer 0123\r\n" + json_body));
+  EXPECT_EQ(status_of(wrong), 401) << wrong;
+  const std::string chunked = raw(s.port, head("POST /api/v1/commands", "Host: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n") + "100000\r\n");
+  EXPECT_EQ(status_of(chunked), 401) << chunked;
+  const std::string host = raw(s.port, head("POST /api/v1/commands?token=" + token, "Host: evil.example\r\n" + json_body));
+  EXPECT_EQ(status_of(host), 403) << host;
+  const std::string outside = raw(s.port, head("POST /index.html", "Host: 127.0.0.1\r\n" + json_body));
+  EXPECT_EQ(status_of(outside), 405) << outside;
+  const std::string bad_query = raw(s.port, head("POST /api/v1/commands?token=%zz", "Host: 127.0.0.1\r\n" + json_body));
+  EXPECT_EQ(status_of(bad_query), 400) << bad_query;
+  // Many at once: each answered at its header.
+  std::vector<std::thread> clients;
+  std::atomic<int> refused{0};
+  for (int i = 0; i < 8; ++i)
+    clients.emplace_back([&] {
+      for (int k = 0; k < 40; ++k)
+        if (status_of(raw(s.port, head("POST /api/v1/commands", "Host: 127.0.0.1\r\n" + json_body))) == 401) ++refused;
+    });
+  for (auto& c : clients) c.join();
+  EXPECT_EQ(refused.load(), 320);
+  // With the token the body is read and served as before; without a body, the refusal is the route's.
+  EXPECT_EQ(s.say("pay attention").status, 200);
+  EXPECT_EQ(request(s.port, http::verb::post, "/api/v1/commands", json{{"text", "pay attention"}}.dump()).status, 401);
+  EXPECT_EQ(status_of(raw(s.port, "GET /api/v1/state HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")), 401);
+}
+
 TEST(Attack, AClientThatSendsAWholeLargeBodyFirstReadsThe413) {
   Server s(options("413"));
   const std::string body(8 << 20, 'x');

@@ -90,6 +90,10 @@ class App {
   /// two frames old and made after every command so far), for the transport to send at once; nullopt:
   /// call handle() on a handler thread.
   std::optional<HttpResponse> handle_now(const HttpRequest& req);
+  /// What handle() would refuse from a request's head alone (its Host, its token; the method outside
+  /// /api/v1), nullopt when it may go on. The transport asks before it reads a body: a client without the
+  /// token never has a body held in memory (4096 connections sending 1 MiB each held 4 GB).
+  std::optional<HttpResponse> refuse_head(const HttpRequest& head) const;
   /// A WebSocket upgrade: nullopt when it may open the stream, else the refusal (404 elsewhere than
   /// /api/v1/stream, 403 for a Host or Origin not allowed, 401 without the token).
   std::optional<HttpResponse> authorize_stream(const HttpRequest& req) const;
