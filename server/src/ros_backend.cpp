@@ -197,13 +197,24 @@ void RosBackend::connect_loop() {
   node->joint_states = nh.subscribe<sensor_msgs::JointState>(
       cfg_.joint_states, 10, boost::function<void(const sensor_msgs::JointState::ConstPtr&)>([this](const sensor_msgs::JointState::ConstPtr& m) {
         std::lock_guard<std::mutex> lock(mu_);
+        // A message with a position or velocity that is not a number (a failed encoder, a broken driver)
+        // is dropped whole: the controller would command from it. The last good state stays, and its age
+        // grows: if only such messages come, the robot is lost and no longer commanded, as when none come.
+        for (size_t i = 0; i < m->name.size(); ++i) {
+          const bool used = m->name[i] == "torso_lift_joint" || model_.joint_index(m->name[i]) >= 0;
+          if (used && ((i < m->position.size() && !std::isfinite(m->position[i])) || (i < m->velocity.size() && !std::isfinite(m->velocity[i])))) {
+            fault_once("nonfinite_joint_state", "The robot's joint states on " + cfg_.joint_states + " give " + m->name[i] +
+                                                    " a position or velocity that is not a number: I ignore such messages.");
+            return;
+          }
+        }
         for (size_t i = 0; i < m->name.size(); ++i) {
           if (m->name[i] == "torso_lift_joint" && i < m->position.size()) snapshot_.torso = m->position[i];
           const int k = model_.joint_index(m->name[i]);
           if (k < 0) continue;
           if (i < m->position.size()) snapshot_.q[k] = m->position[i];
           if (i < m->velocity.size()) snapshot_.qd[k] = m->velocity[i];
-          if (i < m->effort.size()) snapshot_.effort[k] = m->effort[i];
+          if (i < m->effort.size() && std::isfinite(m->effort[i])) snapshot_.effort[k] = m->effort[i];
         }
         last_joint_state_ = clock();
       }));
@@ -211,7 +222,7 @@ void RosBackend::connect_loop() {
       cfg_.base_odometry, 10, boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([this](const nav_msgs::Odometry::ConstPtr& m) {
         const auto& p = m->pose.pose;
         const Eigen::Quaterniond r(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
-        if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !(r.norm() > 0.5)) return;  // not a pose
+        if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !r.coeffs().allFinite() || !(r.norm() > 0.5)) return;  // not a pose
         const Eigen::Vector3d heading = r.normalized() * Eigen::Vector3d::UnitX();
         std::lock_guard<std::mutex> lock(mu_);
         snapshot_.base_pose = {p.position.x, p.position.y, std::atan2(heading.y(), heading.x())};

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 
@@ -14,6 +15,7 @@
 
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
+#include <sensor_msgs/JointState.h>
 #include <std_msgs/Header.h>
 #include <trajectory_msgs/JointTrajectory.h>
 
@@ -39,6 +41,7 @@ struct Listener {
   std::mutex mu;
   std::vector<double> arm_times;         // steady s of each /r_arm_controller/command with points
   std::vector<size_t> arm_points;        // points per message
+  size_t arm_nonfinite = 0;              // messages with a position or velocity that is not a number
   std::vector<std::pair<double, double>> twists;  // (steady s, |v|)
   double odom_vx = 0, odom_wz = 0;                 // the largest forward and turning speeds on /base_odometry/odom
   ros::Subscriber arm, base, odom;
@@ -50,6 +53,12 @@ struct Listener {
                                                            std::lock_guard<std::mutex> lock(mu);
                                                            arm_times.push_back(now());
                                                            arm_points.push_back(m->points.size());
+                                                           for (const auto& p : m->points)
+                                                             if (!std::all_of(p.positions.begin(), p.positions.end(), [](double x) { return std::isfinite(x); }) ||
+                                                                 !std::all_of(p.velocities.begin(), p.velocities.end(), [](double x) { return std::isfinite(x); })) {
+                                                               ++arm_nonfinite;
+                                                               break;
+                                                             }
                                                          }));
     base = nh.subscribe<geometry_msgs::Twist>("/base_controller/command", 100, boost::function<void(const geometry_msgs::Twist::ConstPtr&)>([this](const auto& m) {
       std::lock_guard<std::mutex> lock(mu);
@@ -258,6 +267,45 @@ TEST_F(Ros, BasePoseFollowsTheOdometryOfSteps) {
 
 // The robot killed mid-reproduction: the server says it lost the robot, stops commanding, and recovers
 // when the robot comes back.
+// A joint state that is not a number (a failed encoder, a broken driver) was taken into the robot's state
+// and commanded from. Now such a message is dropped whole and said once; the robot's own good messages
+// go on, the reproduction with them, and no command that is not a number goes out.
+TEST_F(Ros, JointStatesThatAreNotNumbersAreNotCommandedFrom) {
+  ros::NodeHandle nh;
+  ros::Publisher pub = nh.advertise<sensor_msgs::JointState>("/joint_states", 100);
+  ASSERT_TRUE(wait_for([&] { return pub.getNumSubscribers() >= 1; }, 5.0)) << "the server never subscribed";
+  ASSERT_TRUE(stack->say("imitate").j()["accepted"].get<bool>());
+  const size_t commands0 = listener->arm_count();
+  sensor_msgs::JointState bad;
+  bad.name = {"r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_elbow_flex_joint", "torso_lift_joint"};
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  int states_read = 0;
+  for (int i = 0; i < 150; ++i) {
+    bad.header.stamp = ros::Time::now();
+    bad.position = {i % 3 == 0 ? nan : 0.1, i % 3 == 1 ? inf : 0.2, 0.3, i % 3 == 2 ? -inf : 0.1};
+    bad.velocity = {0, i % 2 ? nan : 0.0, 0, 0};
+    pub.publish(bad);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // the stimulus' rate, 100 Hz as the robot's
+    if (i % 15 == 0) {
+      const json st = stack->get("/api/v1/state").j();
+      for (const auto& q : st["q"]) ASSERT_TRUE(q.is_number()) << st["q"];  // NaN would be written as null
+      EXPECT_TRUE(st["healthy"].get<bool>()) << st["status"];
+      ++states_read;
+    }
+  }
+  EXPECT_EQ(states_read, 10);
+  EXPECT_GT(listener->arm_count(), commands0 + 50) << "the reproduction went on with the robot's own states";
+  {
+    std::lock_guard<std::mutex> lock(listener->mu);
+    EXPECT_EQ(listener->arm_nonfinite, 0u);
+  }
+  const json events = stack->get("/api/v1/events?since=0").j();
+  int said = 0;
+  for (const auto& e : events) said += e["type"] == "said" && e["text"].get<std::string>().find("not a number") != std::string::npos;
+  EXPECT_EQ(said, 1) << "said once";
+  wait_reproduction_end(30.0);  // to its end, as the reproductions before
+}
+
 TEST_F(Ros, KilledRobotIsReportedAndRecoveredFrom) {
   ASSERT_TRUE(stack->say("imitate").j()["accepted"].get<bool>());
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
