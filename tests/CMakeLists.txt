@@ -34,6 +34,7 @@ gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "server"
 add_executable(test_attacks server/test_attacks.cpp)
 target_include_directories(test_attacks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_attacks PRIVATE lfd_server GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_attacks PRIVATE LFD_SOURCE_DIR="${LFD_SOURCE_DIR}")
 lfd_use_test_pch(test_attacks)
 gtest_discover_tests(test_attacks DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "server")
 

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "lfd/error.hpp"
+#include "lfd/json.hpp"
 #include "lfd/realtime.hpp"
 #include "lfd/server/guard.hpp"
 
@@ -954,6 +955,17 @@ std::optional<HttpResponse> App::authorize_stream(const HttpRequest& req) const 
     return refuse(req, true);
   } catch (const Error& e) {
     return error(400, e.what());
+  }
+}
+
+bool App::halts(const HttpRequest& req) const {
+  if (req.method != "POST" || req.path != "/api/v1/commands") return false;
+  const json body = parse_json_or_discarded(req.body);
+  if (!body.is_object() || !body.contains("text") || !body["text"].is_string()) return false;
+  try {
+    return risk(grammar()->parse(body["text"].get<std::string>()).type) == Risk::halts;
+  } catch (const Error&) {  // not a command: the handler's 422
+    return false;
   }
 }
 

@@ -134,6 +134,10 @@ struct HttpServer::Impl {
   // The pools outlive the I/O context: destroying the context destroys the sessions left in it, and a
   // session holds a strand of stream_work (found by UBSan: the strand service was already gone).
   net::thread_pool handlers, stream_work;
+  // A REST "stop" (POST /commands, as the dashboard's Stop and Escape send it): a thread of its own, never
+  // behind the handlers' requests. The stream's typed commands stay in order on their client's strand (a
+  // "stop" ahead of an "imitate" sent before it would let the robot start after it).
+  net::thread_pool urgent{1};
   WorkerPool decode;
   net::io_context ioc;
   tcp::acceptor acceptor{net::make_strand(ioc)};
@@ -261,6 +265,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     in_.consume(in_.size());
     const bool binary = ws_.got_binary();
     ++in_flight_;
+
     // Off the I/O threads, in the order received, on this connection's command strand: typed commands
     // there (one waits for the control loop), dictation (audio and its start and end) passed on to its
     // decoding strand, on the lower-priority decoding threads; a typed command (a "stop") therefore
@@ -289,6 +294,13 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
       self->pump();
       if (self->in_flight_ < self->srv_.lim.ws_max_pending) self->read();
     });
+  }
+
+  // A typed command applied, and its reply message.
+  json command_reply(const json& text) {
+    commanded_ = true;
+    const HttpResponse r = srv_.app.command(text);
+    return {{"type", "reply"}, {"status", r.status}, {"result", json::parse(r.body, nullptr, false)}};
   }
 
   // Runs on the command strand (one message at a time, in order): a typed command's replies, or
@@ -326,13 +338,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
       audio_event = type;
       return {};
     }
-    if (type == "command" && m.contains("text")) {
-      commanded_ = true;
-      const HttpResponse r = srv_.app.command(m["text"]);
-      reply["status"] = r.status;
-      reply["result"] = json::parse(r.body, nullptr, false);
-      return {reply};
-    }
+    if (type == "command" && m.contains("text")) return {command_reply(m["text"])};
     reply["status"] = 400;
     const std::string what = !m.is_discarded() ? "unknown message"
                              : json_too_deep(msg) ? "JSON message nested deeper than " + std::to_string(kMaxJsonDepth) + " arrays and objects"
@@ -511,19 +517,23 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
       guarded("request", [&] { now = srv_.app.handle_now(r); });
       if (now) return respond(*now, version, keep_alive, head, false);  // nothing to wait for: no handler thread
     }
-    if (srv_.pending.load() >= srv_.lim.max_pending) {
+    // A "stop" is never refused as busy and never waits behind the handlers' requests.
+    const bool urgent = srv_.app.halts(r);
+    if (!urgent && srv_.pending.load() >= srv_.lim.max_pending) {
       ++srv_.refused_busy;
       return respond(error_response(503, "the server is busy", "try again later"), version, keep_alive, head, false);
     }
     ++srv_.pending;
-    net::post(srv_.handlers, [self = this->shared_from_this(), r = std::move(r), version, keep_alive, head] {
+    auto job = [self = this->shared_from_this(), r = std::move(r), version, keep_alive, head] {
       HttpResponse out = error_response(500, "internal error");
       guarded("request", [&] { out = self->srv_.app.handle(r); });
       --self->srv_.pending;
       net::post(self->stream_.get_executor(), [self, out = std::move(out), version, keep_alive, head] {
         self->respond(out, version, keep_alive, head, false);
       });
-    });
+    };
+    if (urgent) net::post(srv_.urgent, std::move(job));
+    else net::post(srv_.handlers, std::move(job));
   }
 
   // linger: after an early error the client may still be sending its body; read and drop it (bounded)
@@ -702,6 +712,7 @@ void HttpServer::stop() {
     if (t.joinable()) t.join();
   // Handlers still running finish (they answer into the stopped context, which drops the answers).
   s.handlers.join();
+  s.urgent.join();
   s.stream_work.join();
   s.decode.join();
   beast::error_code ec;

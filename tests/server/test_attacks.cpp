@@ -9,11 +9,13 @@
 #include <unistd.h>
 #include <time.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <boost/asio/ip/tcp.hpp>
@@ -31,6 +33,7 @@
 #include "lfd/error.hpp"
 #include "lfd/server/guard.hpp"
 #include "lfd/server/http.hpp"
+#include "lfd/server/speech.hpp"
 #include "sanitized.hpp"
 #include "scratch.hpp"
 #include "server/client.hpp"
@@ -456,6 +459,51 @@ TEST(Attack, DeeplyNestedJsonIsA400NeverACrash) {
   EXPECT_EQ((*reply2)["status"], 400);
   EXPECT_TRUE(s.alive());
   EXPECT_EQ(s.say("pay attention").status, 200);
+}
+
+// A REST "stop" (the dashboard's Stop button and Escape send one) waited for a handler thread: four POST
+// /speech/recognize of 29 s of real speech held all four for 40 s, and a "stop" sent while the robot
+// reproduced was applied 22 s later, after the reproduction had ended. Now it runs on a thread of its
+// own: with the one handler thread decoding and another decode waiting, the moving robot's "stop" is
+// answered first, and stops it.
+TEST(Attack, AStopNeverWaitsBehindSlowRequests) {
+  ServerLimits lim;
+  lim.handler_threads = 1;
+  Server s(options("urgent-stop"), lim);
+  Audio speech{16000, {}};  // 12 s of real people saying other words, one clip after another
+  std::vector<fs::path> clips;
+  for (const auto& e : fs::directory_iterator(fs::path(LFD_SOURCE_DIR) / "tests/data/speech-commands-dev/_unknown_")) clips.push_back(e.path());
+  std::sort(clips.begin(), clips.end());
+  ASSERT_GE(clips.size(), 12u);
+  for (size_t i = 0; i < 12; ++i) {
+    std::stringstream ss;
+    ss << std::ifstream(clips[i], std::ios::binary).rdbuf();
+    const Audio a = parse_wav(ss.str());
+    speech.samples.insert(speech.samples.end(), a.samples.begin(), a.samples.end());
+  }
+  const std::string wav = wav_bytes(speech);
+  const json moving = s.say("move forward").j();
+  ASSERT_TRUE(moving["accepted"].get<bool>()) << moving;
+  ASSERT_EQ(moving["mode"], "teleoperation");
+  std::atomic<int> finished{0};
+  int decoded_at[2] = {0, 0};
+  std::vector<std::thread> slow;
+  for (int i = 0; i < 2; ++i)
+    slow.emplace_back([&, i] {
+      const Result r = s.post("/api/v1/speech/recognize", wav);
+      EXPECT_EQ(r.status, 200) << r.body.substr(0, 200);
+      decoded_at[i] = ++finished;
+    });
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["pending"] == 2; })) << s.http->stats();  // one decoding, one waiting
+  const Result stop = s.say("stop");
+  const int stopped_at = ++finished;
+  for (auto& t : slow) t.join();
+  ASSERT_EQ(stop.status, 200) << stop.body;
+  EXPECT_TRUE(stop.j()["accepted"].get<bool>()) << stop.body;
+  EXPECT_NE(stop.j()["mode"], "teleoperation") << stop.body;
+  EXPECT_EQ(stopped_at, 1) << "the stop was answered after " << stopped_at - 1 << " decodes";
+  EXPECT_EQ(decoded_at[0] + decoded_at[1], 5);
+  EXPECT_NE(s.get("/api/v1/state").j()["mode"], "teleoperation");
 }
 
 // Stream clients used a polling thread each (2 ms): 200 of them cost a core.
