@@ -265,7 +265,6 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     in_.consume(in_.size());
     const bool binary = ws_.got_binary();
     ++in_flight_;
-
     // Off the I/O threads, in the order received, on this connection's command strand: typed commands
     // there (one waits for the control loop), dictation (audio and its start and end) passed on to its
     // decoding strand, on the lower-priority decoding threads; a typed command (a "stop") therefore
