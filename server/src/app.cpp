@@ -958,15 +958,19 @@ std::optional<HttpResponse> App::authorize_stream(const HttpRequest& req) const 
   }
 }
 
-bool App::halts(const HttpRequest& req) const {
-  if (req.method != "POST" || req.path != "/api/v1/commands") return false;
-  const json body = parse_json_or_discarded(req.body);
-  if (!body.is_object() || !body.contains("text") || !body["text"].is_string()) return false;
+bool App::halts(const json& text) const {
+  if (!text.is_string()) return false;
   try {
-    return risk(grammar()->parse(body["text"].get<std::string>()).type) == Risk::halts;
+    return risk(grammar()->parse(text.get<std::string>()).type) == Risk::halts;
   } catch (const Error&) {  // not a command: the handler's 422
     return false;
   }
+}
+
+bool App::halts(const HttpRequest& req) const {
+  if (req.method != "POST" || req.path != "/api/v1/commands") return false;
+  const json body = parse_json_or_discarded(req.body);
+  return body.is_object() && body.contains("text") && halts(body["text"]);
 }
 
 HttpResponse App::command(const json& t) {

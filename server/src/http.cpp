@@ -134,9 +134,9 @@ struct HttpServer::Impl {
   // The pools outlive the I/O context: destroying the context destroys the sessions left in it, and a
   // session holds a strand of stream_work (found by UBSan: the strand service was already gone).
   net::thread_pool handlers, stream_work;
-  // A REST "stop" (POST /commands, as the dashboard's Stop and Escape send it): a thread of its own, never
-  // behind the handlers' requests. The stream's typed commands stay in order on their client's strand (a
-  // "stop" ahead of an "imitate" sent before it would let the robot start after it).
+  // "stop" typed over REST (POST /commands, as the dashboard's Stop and Escape send it) or over the stream
+  // (when nothing of its client's is still to run before it): a thread of its own, never behind the
+  // handlers' requests or other clients' stream messages.
   net::thread_pool urgent{1};
   WorkerPool decode;
   net::io_context ioc;
@@ -265,6 +265,21 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     in_.consume(in_.size());
     const bool binary = ws_.got_binary();
     ++in_flight_;
+    // A typed "stop" with nothing of this client's before it still to run goes to the urgent thread, not
+    // behind other clients' messages on the shared command threads (two clients starting dictation at
+    // once held both for 0.8 s); the next message is read once it is applied (deliver reads again), so
+    // the client's order stays.
+    if (!binary && in_flight_ == 1) {
+      json m = parse_json_or_discarded(msg);
+      if (m.is_object() && m.value("type", json()) == "command" && m.contains("text") && srv_.app.halts(m["text"])) {
+        net::post(srv_.urgent, [self = this->shared_from_this(), text = std::move(m["text"])] {
+          std::vector<json> out;
+          guarded("stream message", [&] { out = {self->command_reply(text)}; });
+          self->deliver(std::move(out));
+        });
+        return;
+      }
+    }
     // Off the I/O threads, in the order received, on this connection's command strand: typed commands
     // there (one waits for the control loop), dictation (audio and its start and end) passed on to its
     // decoding strand, on the lower-priority decoding threads; a typed command (a "stop") therefore

@@ -506,6 +506,47 @@ TEST(Attack, AStopNeverWaitsBehindSlowRequests) {
   EXPECT_NE(s.get("/api/v1/state").j()["mode"], "teleoperation");
 }
 
+// The same over the stream: a client's typed "stop" waited for one of the threads every client's stream
+// commands share, and a client's audio_start holds one while its recogniser process starts (two clients
+// starting dictation at once delayed a third's "stop" by 0.8 s). Now a "stop" with nothing of its client's
+// before it goes to the urgent thread: with the one stream thread starting a recogniser, the teleoperated
+// robot's "stop" is answered before that recogniser is ready.
+TEST(Attack, AStreamStopNeverWaitsBehindAnotherClientsDictation) {
+  ServerLimits lim;
+  lim.stream_threads = 1;
+  Server s(options("urgent-stream-stop"), lim);
+  const json moving = s.say("move forward").j();
+  ASSERT_EQ(moving["mode"], "teleoperation") << moving;
+  WsClient dictating(s.port, s.app->token()), stopping(s.port, s.app->token());
+  std::atomic<int> order{0};
+  int ready_at = 0, stopped_at = 0;
+  json stop_reply;
+  dictating.ws.write(net::buffer(std::string(R"({"type": "audio_start"})")));
+  ASSERT_TRUE(eventually([&] { return s.http->stats()["dictations"] == 1; }));  // its recogniser is starting
+  std::thread ready([&] {
+    if (dictating.until([](const json& m) { return m["type"] == "audio_ready"; })) ready_at = ++order;
+  });
+  stopping.ws.write(net::buffer(json{{"type", "command"}, {"text", "stop"}}.dump()));
+  if (const auto r = stopping.until([](const json& m) { return m["type"] == "reply"; })) {
+    stopped_at = ++order;
+    stop_reply = *r;
+  }
+  ready.join();
+  EXPECT_EQ(stopped_at, 1) << "the stop came after the other client's recogniser was ready";
+  EXPECT_EQ(ready_at, 2);
+  EXPECT_EQ(stop_reply["status"], 200) << stop_reply;
+  EXPECT_TRUE(stop_reply["result"]["accepted"].get<bool>()) << stop_reply;
+  EXPECT_NE(s.get("/api/v1/state").j()["mode"], "teleoperation");
+  // In order: a "stop" sent right after a command of the same client is applied after it.
+  stopping.ws.write(net::buffer(json{{"type", "command"}, {"text", "move backward"}}.dump()));
+  stopping.ws.write(net::buffer(json{{"type", "command"}, {"text", "stop"}}.dump()));
+  std::vector<std::string> replies;
+  for (int i = 0; i < 2; ++i)
+    if (const auto r = stopping.until([](const json& m) { return m["type"] == "reply"; })) replies.push_back(r->at("result").value("command", ""));
+  EXPECT_EQ(replies, (std::vector<std::string>{"move", "stop"}));
+  EXPECT_NE(s.get("/api/v1/state").j()["mode"], "teleoperation");
+}
+
 // Stream clients used a polling thread each (2 ms): 200 of them cost a core.
 TEST(Attack, TwoHundredStreamClientsCostLittle) {
   AppOptions o = options("idle-streams");

@@ -99,9 +99,11 @@ class App {
   std::optional<HttpResponse> authorize_stream(const HttpRequest& req) const;
   /// A typed command from an authorised client (the body of POST /commands: its "text").
   HttpResponse command(const nlohmann::json& text);
-  /// Whether a request is POST /api/v1/commands of a text that halts the robot ("stop", lfd::Risk::halts):
-  /// the transport runs it on a thread of its own, never behind other requests (a REST "stop" waited 22 s
-  /// behind four long POST /speech/recognize on the handler threads, and the robot went on moving).
+  /// Whether a typed command's text halts the robot ("stop", lfd::Risk::halts): the transport runs it on
+  /// a thread of its own, never behind other requests (a REST "stop" waited 22 s behind four long POST
+  /// /speech/recognize on the handler threads, and the robot went on moving).
+  [[nodiscard]] bool halts(const nlohmann::json& text) const;
+  /// The same for a request: POST /api/v1/commands whose body's "text" halts.
   [[nodiscard]] bool halts(const HttpRequest& req) const;
 
   /// Events after sequence number `since` (what the robot said, commands and their replies, recorded
