@@ -968,7 +968,8 @@ bool App::halts(const json& text) const {
 }
 
 bool App::halts(const HttpRequest& req) const {
-  if (req.method != "POST" || req.path != "/api/v1/commands") return false;
+  // A command's body is small; a larger one is not parsed here, on the transport's thread.
+  if (req.method != "POST" || req.path != "/api/v1/commands" || req.body.size() > 1024) return false;
   const json body = parse_json_or_discarded(req.body);
   return body.is_object() && body.contains("text") && halts(body["text"]);
 }

@@ -269,7 +269,7 @@ class WsSession : public std::enable_shared_from_this<WsSession<Stream>> {
     // behind other clients' messages on the shared command threads (two clients starting dictation at
     // once held both for 0.8 s); the next message is read once it is applied (deliver reads again), so
     // the client's order stays.
-    if (!binary && in_flight_ == 1) {
+    if (!binary && in_flight_ == 1 && msg.size() <= 1024) {  // a command's message is small: others are not parsed here
       json m = parse_json_or_discarded(msg);
       if (m.is_object() && m.value("type", json()) == "command" && m.contains("text") && srv_.app.halts(m["text"])) {
         net::post(srv_.urgent, [self = this->shared_from_this(), text = std::move(m["text"])] {
